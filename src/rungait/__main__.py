@@ -1,0 +1,3 @@
+from rungait.cli import main
+
+main()

@@ -1,0 +1,64 @@
+"""Shared helpers to validate TOML-backed pydantic models and report every problem at once."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any, TypeVar
+
+from pydantic import BaseModel, ValidationError
+
+from .errors import ConfigError
+
+__all__ = ["format_validation_error", "load_toml", "validate_model"]
+
+M = TypeVar("M", bound=BaseModel)
+
+_FIXES = {
+    "extra_forbidden": "remove it or check its spelling",
+    "greater_than": "use a larger value",
+    "greater_than_equal": "use a larger value",
+    "less_than": "use a smaller value",
+    "less_than_equal": "use a smaller value",
+    "finite_number": "use a finite number (nan and inf are not allowed)",
+    "missing": "add it",
+    "float_parsing": "use a number",
+    "float_type": "use a number",
+    "int_parsing": "use an integer",
+    "int_type": "use an integer",
+}
+
+
+def format_validation_error(err: ValidationError) -> list[str]:
+    """One line per pydantic error: ``field = value: problem (fix)``."""
+    lines = []
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"]) or "<root>"
+        value = e.get("input")
+        fix = _FIXES.get(e["type"], "")
+        msg = e["msg"].removeprefix("Value error, ")
+        shown = "" if e["type"] == "missing" else f" = {value!r}"
+        lines.append(f"{loc}{shown}: {msg}" + (f" ({fix})" if fix else ""))
+    return lines
+
+
+def load_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError([f"file {str(p)!r} does not exist (check the path)"], source=str(p)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError([f"not valid TOML: {exc} (fix the syntax)"], source=str(p)) from None
+    except OSError as exc:
+        raise ConfigError([f"cannot read {str(p)!r}: {exc}"], source=str(p)) from None
+
+
+def validate_model(model: type[M], data: dict[str, Any], source: str) -> M:
+    """Validate ``data`` against ``model``; every problem is reported in one :class:`ConfigError`."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(format_validation_error(err), source=source) from None

@@ -1,0 +1,15 @@
+"""Robot model: the frozen :class:`Robot`, its TOML loader and its URDF writer."""
+
+from .model import JOINT_TYPES, SIDES, KinematicTree, Robot, RobotSpec, default_robot, load_robot
+from .urdf import robot_to_urdf
+
+__all__ = [
+    "JOINT_TYPES",
+    "SIDES",
+    "KinematicTree",
+    "Robot",
+    "RobotSpec",
+    "default_robot",
+    "load_robot",
+    "robot_to_urdf",
+]

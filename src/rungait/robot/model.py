@@ -1,0 +1,380 @@
+"""The robot: one frozen dataclass, loaded from TOML and validated.
+
+The body tree (13 bodies, 12 revolute joints) is fixed by design; only its sizes, masses and limits come from
+the file. All frames are parallel to the world at q = 0, so a joint origin is a pure translation in its parent.
+
+Body order (also the URDF order and Pinocchio's joint order)::
+
+    0 trunk (root, floating base; frame at the centre of the two hip joints, CTHJ)
+    1..6   l_hip_yaw_link, l_hip_roll_link, l_thigh, l_shank, l_ankle_pitch_link, l_foot
+    7..12  r_hip_yaw_link, r_hip_roll_link, r_thigh, r_shank, r_ankle_pitch_link, r_foot
+
+Joint ``j`` (0..11) moves body ``j + 1``. Per leg: hip yaw (z), hip roll (x), hip pitch (y), knee (y),
+ankle pitch (y), ankle roll (x). Every angle follows the right-hand rule about its axis: hip pitch < 0 swings
+the thigh forward, knee > 0 flexes the knee, ankle pitch > 0 points the toes down; roll > 0 tilts about +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ..config import load_toml, validate_model
+from ..errors import ConfigError
+
+__all__ = [
+    "JOINT_TYPES",
+    "SIDES",
+    "KinematicTree",
+    "Robot",
+    "RobotSpec",
+    "default_robot",
+    "default_robot_path",
+    "load_robot",
+]
+
+SIDES = ("l", "r")
+JOINT_TYPES = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+_AXIS = {"hip_yaw": 2, "hip_roll": 0, "hip_pitch": 1, "knee": 1, "ankle_pitch": 1, "ankle_roll": 0}
+_MIRRORED = ("hip_yaw", "hip_roll", "ankle_roll")
+
+Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class TrunkSpec(_Strict):
+    length: Pos
+    mass: Pos
+    depth: Pos
+    width: Pos
+
+
+class SegmentSpec(_Strict):
+    length: Pos
+    mass: Pos
+    radius: Pos
+
+
+class FootSpec(_Strict):
+    ankle_height: Pos
+    mass: Pos
+    sole_length: Pos
+    sole_width: Pos
+    ankle_to_heel: NonNeg
+    sole_pad_mass: Pos
+
+    @model_validator(mode="after")
+    def _consistent(self) -> FootSpec:
+        problems = []
+        if self.ankle_to_heel >= self.sole_length:
+            problems.append(
+                f"foot.ankle_to_heel = {self.ankle_to_heel} must be < foot.sole_length = {self.sole_length} "
+                "(the ankle must lie above the sole)"
+            )
+        if self.sole_pad_mass >= self.mass:
+            problems.append(f"foot.sole_pad_mass = {self.sole_pad_mass} must be < foot.mass = {self.mass}")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+
+class BracketSpec(_Strict):
+    mass: Pos
+    radius: Pos
+
+
+class RobotSpec(_Strict):
+    """The TOML schema of a robot file (``extra="forbid"``: unknown keys are errors)."""
+
+    name: str = "robot"
+    gravity: Pos = 9.81
+    friction_coefficient: Pos
+    hip_width: Pos
+    trunk: TrunkSpec
+    thigh: SegmentSpec
+    shank: SegmentSpec
+    foot: FootSpec
+    bracket: BracketSpec
+    joint_limits: dict[str, tuple[Annotated[float, Field(allow_inf_nan=False)], ...]]
+    assumptions: dict[str, str] = {}
+
+    @field_validator("joint_limits")
+    @classmethod
+    def _limits(cls, v: dict[str, tuple[float, ...]]) -> dict[str, tuple[float, ...]]:
+        problems = []
+        for name in v:
+            if name not in JOINT_TYPES:
+                problems.append(f"unknown joint {name!r} (use one of {', '.join(JOINT_TYPES)})")
+        for name in JOINT_TYPES:
+            if name not in v:
+                problems.append(f"{name}: missing (add {name} = [lower, upper])")
+                continue
+            lim = v[name]
+            if len(lim) != 2:
+                problems.append(f"{name} = {list(lim)}: needs exactly two values [lower, upper]")
+            elif not lim[0] < lim[1]:
+                problems.append(f"{name} = {list(lim)}: lower bound must be < upper bound (swap or widen them)")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return v
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicTree:
+    """Array view of the body tree, as the dynamics kernels want it.
+
+    Attributes:
+        parent: (B,) parent body index, -1 for the root.
+        joint_axis: (B,) axis index 0/1/2 (x/y/z) of the joint moving body b, -1 for the root.
+        joint_origin: (B, 3) joint position in the parent frame [m].
+        mass: (B,) [kg].
+        com: (B, 3) centre of mass in the body frame [m].
+        inertia: (B, 3, 3) rotational inertia about the CoM, body axes [kg·m²].
+    """
+
+    parent: np.ndarray
+    joint_axis: np.ndarray
+    joint_origin: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+
+    @property
+    def n_bodies(self) -> int:
+        return int(self.parent.shape[0])
+
+
+def _box_inertia(m: float, sx: float, sy: float, sz: float) -> np.ndarray:
+    return m / 12.0 * np.diag([sy**2 + sz**2, sx**2 + sz**2, sx**2 + sy**2])
+
+
+def _cylinder_z_inertia(m: float, r: float, h: float) -> np.ndarray:
+    ixx = m * (3 * r**2 + h**2) / 12.0
+    return np.diag([ixx, ixx, 0.5 * m * r**2])
+
+
+def _sphere_inertia(m: float, r: float) -> np.ndarray:
+    return 0.4 * m * r**2 * np.eye(3)
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A small humanoid with 6-DoF legs. Built by :func:`load_robot`; immutable.
+
+    Lengths in [m], masses in [kg], angles in [rad]. See ``robots/paper_table1.toml`` for the meaning and source
+    of every value.
+    """
+
+    spec: RobotSpec
+    source: str = "<memory>"
+    tree: KinematicTree = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "tree", self._build_tree())
+
+    # --- names -----------------------------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def body_names(self) -> tuple[str, ...]:
+        legs = ("hip_yaw_link", "hip_roll_link", "thigh", "shank", "ankle_pitch_link", "foot")
+        return ("trunk",) + tuple(f"{s}_{b}" for s in SIDES for b in legs)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The 12 joint names in URDF / Pinocchio order, e.g. ``l_hip_yaw`` … ``r_ankle_roll``."""
+        return tuple(f"{s}_{j}" for s in SIDES for j in JOINT_TYPES)
+
+    # --- geometry --------------------------------------------------------------------------------------------
+    @property
+    def gravity(self) -> float:
+        return self.spec.gravity
+
+    @property
+    def mu(self) -> float:
+        """Friction coefficient μ of the sole on the floor [-]."""
+        return self.spec.friction_coefficient
+
+    @property
+    def thigh_length(self) -> float:
+        return self.spec.thigh.length
+
+    @property
+    def shank_length(self) -> float:
+        return self.spec.shank.length
+
+    @property
+    def ankle_height(self) -> float:
+        return self.spec.foot.ankle_height
+
+    @property
+    def leg_length(self) -> float:
+        """Hip joint to sole with the knee straight [m]."""
+        return self.thigh_length + self.shank_length + self.ankle_height
+
+    def hip_offset(self, side: str) -> np.ndarray:
+        """Hip-joint position in the trunk frame [m]; left is +y."""
+        return np.array([0.0, (0.5 if side == "l" else -0.5) * self.spec.hip_width, 0.0])
+
+    @property
+    def sole_rectangle(self) -> tuple[float, float, float, float]:
+        """Sole extent in its ``*_sole`` frame (under the ankle): ``(x_min, x_max, y_min, y_max)`` [m]."""
+        f = self.spec.foot
+        return (-f.ankle_to_heel, f.sole_length - f.ankle_to_heel, -0.5 * f.sole_width, 0.5 * f.sole_width)
+
+    @property
+    def sole_center(self) -> np.ndarray:
+        """Sole centre in the sole frame [m]."""
+        x0, x1, y0, y1 = self.sole_rectangle
+        return np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0])
+
+    @property
+    def sole_half_sizes(self) -> tuple[float, float]:
+        """Half length X and half width Y of the sole [m]."""
+        return 0.5 * self.spec.foot.sole_length, 0.5 * self.spec.foot.sole_width
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.tree.mass.sum())
+
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper joint limits (12,) [rad] in joint order; yaw and roll mirrored on the right leg."""
+        lo, hi = [], []
+        for side in SIDES:
+            for j in JOINT_TYPES:
+                a, b = self.spec.joint_limits[j]
+                if side == "r" and j in _MIRRORED:
+                    a, b = -b, -a
+                lo.append(a)
+                hi.append(b)
+        return np.array(lo), np.array(hi)
+
+    # --- body-level description, shared by the URDF writer and the dynamics ----------------------------------
+    def body_shapes(self) -> list[dict[str, Any]]:
+        """Per body: mass, com, inertia and the solid shape they come from (``box``/``cylinder``/``sphere``).
+
+        The foot entry describes the foot *without* its sole pad; the pad is listed under ``pad``.
+        """
+        s = self.spec
+        t, th, sh, ft, br = s.trunk, s.thigh, s.shank, s.foot, s.bracket
+        bodies: list[dict[str, Any]] = [
+            dict(
+                shape="box", size=(t.depth, t.width, t.length), com=(0.0, 0.0, 0.5 * t.length),
+                mass=t.mass, inertia=_box_inertia(t.mass, t.depth, t.width, t.length),
+            )
+        ]
+        m_box = ft.mass - ft.sole_pad_mass
+        cx = float(self.sole_center[0])
+        for _side in SIDES:
+            bracket = dict(shape="sphere", size=(br.radius,), com=(0.0, 0.0, 0.0), mass=br.mass,
+                           inertia=_sphere_inertia(br.mass, br.radius))
+            bodies += [
+                bracket,
+                dict(bracket),
+                dict(shape="cylinder", size=(th.radius, th.length), com=(0.0, 0.0, -0.5 * th.length),
+                     mass=th.mass, inertia=_cylinder_z_inertia(th.mass, th.radius, th.length)),
+                dict(shape="cylinder", size=(sh.radius, sh.length), com=(0.0, 0.0, -0.5 * sh.length),
+                     mass=sh.mass, inertia=_cylinder_z_inertia(sh.mass, sh.radius, sh.length)),
+                dict(bracket),
+                dict(shape="box", size=(ft.sole_length, ft.sole_width, ft.ankle_height),
+                     com=(cx, 0.0, -0.5 * ft.ankle_height), mass=m_box,
+                     inertia=_box_inertia(m_box, ft.sole_length, ft.sole_width, ft.ankle_height),
+                     pad=dict(mass=ft.sole_pad_mass, com=(0.0, 0.0, -ft.ankle_height),
+                              inertia=_sphere_inertia(ft.sole_pad_mass, 0.005))),
+            ]
+        return bodies
+
+    def _build_tree(self) -> KinematicTree:
+        s = self.spec
+        shapes = self.body_shapes()
+        nb = len(shapes)
+        parent = np.full(nb, -1, dtype=np.int64)
+        axis = np.full(nb, -1, dtype=np.int64)
+        origin = np.zeros((nb, 3))
+        mass = np.zeros(nb)
+        com = np.zeros((nb, 3))
+        inertia = np.zeros((nb, 3, 3))
+        for b, sh in enumerate(shapes):
+            m, c, inert = sh["mass"], np.array(sh["com"]), sh["inertia"]
+            if "pad" in sh:  # composite of foot box and sole pad, as Pinocchio merges the fixed sole link
+                pm, pc, pi = sh["pad"]["mass"], np.array(sh["pad"]["com"]), sh["pad"]["inertia"]
+                mt = m + pm
+                ct = (m * c + pm * pc) / mt
+                inert = _shift(inert, m, c - ct) + _shift(pi, pm, pc - ct)
+                m, c = mt, ct
+            mass[b], com[b], inertia[b] = m, c, inert
+        for k, side in enumerate(SIDES):
+            base = 1 + 6 * k
+            for j, jt in enumerate(JOINT_TYPES):
+                b = base + j
+                parent[b] = 0 if j == 0 else b - 1
+                axis[b] = _AXIS[jt]
+            origin[base] = self.hip_offset(side)
+            origin[base + 3] = (0.0, 0.0, -s.thigh.length)
+            origin[base + 4] = (0.0, 0.0, -s.shank.length)
+        return KinematicTree(parent, axis, origin, mass, com, inertia)
+
+    # --- export --------------------------------------------------------------------------------------------------
+    def to_urdf(self) -> str:
+        from .urdf import robot_to_urdf
+
+        return robot_to_urdf(self)
+
+
+def _shift(inertia_c: np.ndarray, m: float, d: np.ndarray) -> np.ndarray:
+    """Parallel-axis theorem: inertia about a point at ``-d`` from the CoM."""
+    return inertia_c + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+
+
+def default_robot_path() -> Path:
+    """The packaged copy of ``robots/paper_table1.toml``."""
+    return Path(__file__).resolve().parent.parent / "data" / "paper_table1.toml"
+
+
+def load_robot(path: str | Path | None = None) -> Robot:
+    """Load and validate a robot TOML file; ``None`` gives the paper's Table 1 robot.
+
+    Raises:
+        ConfigError: listing every invalid field, its value and the fix.
+    """
+    p = default_robot_path() if path is None else Path(path)
+    data = load_toml(p)
+    spec = validate_model(RobotSpec, data, source=str(p))
+    problems = [
+        f"assumptions.{k}: names no field of the robot (use a dotted field name such as 'shank.length')"
+        for k in spec.assumptions
+        if not _field_exists(data, k)
+    ]
+    if problems:
+        raise ConfigError(problems, source=str(p))
+    return Robot(spec=spec, source=str(p))
+
+
+def _field_exists(data: dict[str, Any], dotted: str) -> bool:
+    node: Any = data
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
+_DEFAULT: Robot | None = None
+
+
+def default_robot() -> Robot:
+    """The paper's robot, loaded once and cached (it is immutable)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = load_robot(None)
+    return _DEFAULT
