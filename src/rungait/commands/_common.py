@@ -1,0 +1,43 @@
+"""Options and error handling shared by every command."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+
+from ..errors import ConfigError
+
+__all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "user_errors"]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+RobotOpt = Annotated[
+    Path | None, typer.Option("--robot", help="Robot TOML file (default: the paper's Table 1 robot).")
+]
+ParamsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--params",
+        help="Six comma-separated gait parameters d_xs,d_xe,D_s,theta_trunk,H_f,S_f [m,m,m,rad,m,m/s] "
+        "(default: the nominal domain-knowledge gait).",
+    ),
+]
+OutOpt = Annotated[Path, typer.Option("--out", help="Output path.")]
+
+
+def user_errors(fn: F) -> F:
+    """Turn :class:`ConfigError` into a readable message on stderr and exit code 2 (no traceback)."""
+
+    @wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except ConfigError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(code=2) from None
+
+    return wrapper  # type: ignore[return-value]
