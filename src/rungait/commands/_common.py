@@ -11,7 +11,7 @@ import typer
 
 from ..errors import ConfigError
 
-__all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "user_errors"]
+__all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "resolve_params", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -41,3 +41,12 @@ def user_errors(fn: F) -> F:
             raise typer.Exit(code=2) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def resolve_params(text: str | None, robot: Any = None) -> Any:
+    """The (6,) parameters from ``--params``, or the documented nominal gait when it is absent."""
+    from ..gait import nominal_params, parse_params
+
+    if text is None:
+        return nominal_params(robot)
+    return parse_params(text, robot)

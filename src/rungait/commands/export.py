@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 
-from ._common import OutOpt, RobotOpt, user_errors
+from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -21,6 +23,32 @@ def export_urdf(out: OutOpt, robot: RobotOpt = None) -> None:
     r = load_robot(robot)
     write_text(out, r.to_urdf())
     typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
+
+
+@export_app.command("trajectory")
+@user_errors
+def export_trajectory(
+    out: OutOpt,
+    params: ParamsOpt = None,
+    robot: RobotOpt = None,
+    csv: Annotated[bool, typer.Option("--csv", help="Also write a controller-friendly CSV next to the NPZ.")] = False,
+    sample_rate: Annotated[float, typer.Option("--sample-rate", help="Samples per second [Hz].")] = 100.0,
+) -> None:
+    """Write one gait's joint trajectories (and dynamics, when available) as NPZ, optionally CSV."""
+    from ..export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
+    from ..gait import GaitOptions, generate_gaits
+    from ..robot import load_robot
+
+    r = load_robot(robot)
+    x = resolve_params(params, r)
+    opts = GaitOptions(sample_rate=sample_rate)
+    arrays = trajectory_arrays(generate_gaits(x, r, opts))
+    write_trajectory_npz(out, arrays)
+    typer.echo(f"wrote {out} ({arrays['t'].shape[0]} samples, {len(arrays['joint_names'])} joints)")
+    if csv:
+        path = out.with_suffix(".csv")
+        write_trajectory_csv(path, arrays)
+        typer.echo(f"wrote {path}")
 
 
 def register(app: typer.Typer) -> None:

@@ -72,9 +72,9 @@ class GaitTrajectory:
     @property
     def flight(self) -> np.ndarray:
         """(N, T) bool: both feet off the ground."""
-        return ~self.contact.any(axis=-1)
+        return np.asarray(~self.contact.any(axis=-1))
 
     @property
     def double_support(self) -> np.ndarray:
         """(N, T) bool: both feet on the ground."""
-        return self.contact.all(axis=-1)
+        return np.asarray(self.contact.all(axis=-1))

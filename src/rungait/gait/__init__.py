@@ -1,0 +1,28 @@
+"""Gait generation: parameters and bounds, the running timeline, batched splines, leg IK and the generator."""
+
+from .generator import generate_gaits, swing_profile
+from .ik import leg_fk, leg_ik, leg_jacobian, leg_rates
+from .params import PARAM_NAMES, PARAM_UNITS, as_param_batch, nominal_params, param_bounds, parse_params
+from .spline import ClampedCubicSpline
+from .timeline import GaitOptions, Timeline, plan_timeline
+from .trajectory import GaitTrajectory
+
+__all__ = [
+    "PARAM_NAMES",
+    "PARAM_UNITS",
+    "ClampedCubicSpline",
+    "GaitOptions",
+    "GaitTrajectory",
+    "Timeline",
+    "as_param_batch",
+    "generate_gaits",
+    "leg_fk",
+    "leg_ik",
+    "leg_jacobian",
+    "leg_rates",
+    "nominal_params",
+    "param_bounds",
+    "parse_params",
+    "plan_timeline",
+    "swing_profile",
+]

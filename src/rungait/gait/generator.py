@@ -1,0 +1,165 @@
+"""``generate_gaits``: six parameters per particle in, whole-body joint trajectories out, for N particles at once.
+
+Pipeline (all vectorised over N particles and T samples):
+
+1. :func:`~rungait.gait.timeline.plan_timeline` turns the parameters into knots and a contact schedule.
+2. One clamped cubic spline (zero end slopes, C² everywhere) through the knots gives the base position and
+   trunk pitch with analytic first and second derivatives.
+3. Each swing foot follows x = x₀ + Δx·w(u), z = h(w(u)) where u is the normalised swing time, w the quintic
+   smoothstep (w′ = w″ = 0 at both ends, so the sole meets stance with zero velocity and acceleration: C²) and h
+   a clamped cubic spline through (0, 0), (½, swing_height), (1, 0). During stance a foot is exactly still.
+4. Leg IK (analytic) gives q; the leg Jacobian gives q̇ and q̈ from the analytic twists.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..robot import Robot, default_robot
+from .ik import leg_ik, leg_rates, rot_y
+from .params import as_param_batch
+from .spline import ClampedCubicSpline
+from .timeline import ContactInterval, GaitOptions, plan_timeline
+from .trajectory import GaitTrajectory
+
+__all__ = ["generate_gaits", "swing_profile"]
+
+_SWING = ClampedCubicSpline.fit(np.array([[0.0, 0.5, 1.0]]), np.array([[[0.0], [1.0], [0.0]]]))
+
+
+def swing_profile(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Normalised swing height h(s) and its first two derivatives in s, for s in [0, 1] (any shape)."""
+    y, dy, ddy = _SWING.evaluate(np.reshape(s, (1, -1)))
+    shape = np.shape(s)
+    return y.reshape(shape), dy.reshape(shape), ddy.reshape(shape)
+
+
+def _smoothstep(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Quintic 10u³ − 15u⁴ + 6u⁵ and its derivatives in u."""
+    return (
+        u**3 * (10 - 15 * u + 6 * u**2),
+        30 * u**2 * (1 - u) ** 2,
+        60 * u * (1 - u) * (1 - 2 * u),
+    )
+
+
+def _sole_motion(
+    t: np.ndarray, contacts: tuple[ContactInterval, ...], lateral: float, swing_height: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration (N, T, 3) and contact flag (N, T) of one sole."""
+    n = contacts[0].x.shape[0]
+    tt = np.broadcast_to(t, (n, t.shape[0]))
+    pos = np.zeros((n, t.shape[0], 3))
+    vel = np.zeros_like(pos)
+    acc = np.zeros_like(pos)
+    pos[..., 0] = contacts[0].x[:, None]
+    pos[..., 1] = lateral
+    on = np.zeros(tt.shape, dtype=bool)
+    for c in contacts:
+        on |= (tt >= c.start[:, None]) & (tt <= c.end[:, None])
+    for prev, nxt in zip(contacts[:-1], contacts[1:], strict=True):
+        dur = (nxt.start - prev.end)[:, None]
+        u = (tt - prev.end[:, None]) / dur
+        swing = (u > 0) & (u < 1)
+        after = u >= 1
+        uc = np.clip(u, 0.0, 1.0)
+        w, dw, ddw = _smoothstep(uc)
+        dx = (nxt.x - prev.x)[:, None]
+        h, dh, ddh = swing_profile(w)
+        wd, wdd = dw / dur, ddw / dur**2
+        pos[..., 0] = np.where(after, nxt.x[:, None], np.where(swing, prev.x[:, None] + dx * w, pos[..., 0]))
+        vel[..., 0] = np.where(swing, dx * wd, vel[..., 0])
+        acc[..., 0] = np.where(swing, dx * wdd, acc[..., 0])
+        pos[..., 2] = np.where(swing, swing_height * h, pos[..., 2])
+        vel[..., 2] = np.where(swing, swing_height * dh * wd, vel[..., 2])
+        acc[..., 2] = np.where(swing, swing_height * (ddh * wd**2 + dh * wdd), acc[..., 2])
+    return pos, vel, acc, on
+
+
+def generate_gaits(
+    params: np.ndarray | list[float], robot: Robot | None = None, options: GaitOptions | None = None, **kwargs: Any
+) -> GaitTrajectory:
+    """Plan N running gaits at once.
+
+    Args:
+        params: (N, 6) or (6,) ``[d_xs, d_xe, D_s, theta_trunk, H_f, S_f]`` [m, m, m, rad, m, m/s].
+        robot: the robot (default: the paper's Table 1 robot).
+        options: procedure options; keyword arguments override single fields (``sample_rate=200``).
+
+    Returns:
+        A :class:`GaitTrajectory` of arrays (N, T, …). Unreachable leg targets never raise: the IK projects them
+        onto the reachable shell and reports the distance in ``reach_violation``.
+    """
+    rb = default_robot() if robot is None else robot
+    opts = options or GaitOptions()
+    if kwargs:
+        opts = GaitOptions(**{**opts.__dict__, **kwargs})
+    x = as_param_batch(params)
+    tl = plan_timeline(x, rb, opts)
+    t = opts.sample_times()
+    n = x.shape[0]
+
+    spline = ClampedCubicSpline.fit(tl.knot_times, tl.base_knots)
+    b, bd, bdd = spline.evaluate(t)
+    base_pos, base_vel, base_acc = b[..., :3], bd[..., :3], bdd[..., :3]
+    pitch, pitch_d, pitch_dd = b[..., 3], bd[..., 3], bdd[..., 3]
+    base_rot = rot_y(pitch)
+    zeros = np.zeros_like(pitch)
+    ang_vel = np.stack([zeros, pitch_d, zeros], axis=-1)
+    ang_acc = np.stack([zeros, pitch_dd, zeros], axis=-1)
+    quat = np.stack([zeros, np.sin(0.5 * pitch), zeros, np.cos(0.5 * pitch)], axis=-1)
+
+    half_w = 0.5 * rb.spec.hip_width
+    sole = [_sole_motion(t, tl.contacts[k], lat, opts.swing_height) for k, lat in enumerate((half_w, -half_w))]
+    sole_pos = np.stack([s[0] for s in sole], axis=2)
+    sole_vel = np.stack([s[1] for s in sole], axis=2)
+    sole_acc = np.stack([s[2] for s in sole], axis=2)
+    contact = np.stack([s[3] for s in sole], axis=-1)
+
+    # Relative targets in the base frame; the soles stay flat, so the foot rotation is the identity.
+    rt = np.swapaxes(base_rot, -1, -2)[:, :, None]  # (N, T, 1, 3, 3) base-from-world
+    w_b = np.einsum("ntij,ntj->nti", rt[:, :, 0], ang_vel)[:, :, None]  # body-frame ω
+    wd_b = np.einsum("ntij,ntj->nti", rt[:, :, 0], ang_acc)[:, :, None]
+    ankle = sole_pos + np.array([0.0, 0.0, rb.ankle_height])
+    rel = ankle - base_pos[:, :, None]
+    rel_d = sole_vel - base_vel[:, :, None]
+    rel_dd = sole_acc - base_acc[:, :, None]
+    u = np.einsum("ntkij,ntkj->ntki", rt, rel)
+    u_d_world = np.einsum("ntkij,ntkj->ntki", rt, rel_d)
+    u_d = u_d_world - np.cross(w_b, u)
+    u_dd = np.einsum("ntkij,ntkj->ntki", rt, rel_dd) - np.cross(w_b, u_d_world) - np.cross(wd_b, u) - np.cross(w_b, u_d)
+    hips = np.stack([rb.hip_offset("l"), rb.hip_offset("r")])
+    foot_rot = np.broadcast_to(rt, u.shape + (3,))
+    ik = leg_ik(u - hips, foot_rot, rb.thigh_length, rb.shank_length)
+    w_b2 = np.broadcast_to(w_b, u.shape)
+    twist = np.concatenate([u_d, -w_b2], axis=-1)
+    twist_rate = np.concatenate([u_dd, np.broadcast_to(-wd_b, u.shape)], axis=-1)
+    qd, qdd = leg_rates(ik.q, twist, twist_rate, rb.thigh_length, rb.shank_length)
+
+    def joints(a: np.ndarray) -> np.ndarray:
+        return a.reshape(n, t.shape[0], 12)
+
+    return GaitTrajectory(
+        robot=rb,
+        params=x,
+        t=t,
+        base_pos=base_pos,
+        base_rot=base_rot,
+        base_quat=quat,
+        base_lin_vel=base_vel,
+        base_ang_vel=ang_vel,
+        base_lin_acc=base_acc,
+        base_ang_acc=ang_acc,
+        q=joints(ik.q),
+        qd=joints(qd),
+        qdd=joints(qdd),
+        contact=contact,
+        sole_pos=sole_pos,
+        sole_vel=sole_vel,
+        sole_acc=sole_acc,
+        reach_violation=ik.reach_violation,
+        knot_times=tl.knot_times,
+        flight_time=tl.flight_time,
+    )

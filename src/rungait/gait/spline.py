@@ -1,0 +1,126 @@
+"""Batched clamped cubic spline (the paper's eq. 6–10, corrected).
+
+For knots t_0 < … < t_n with values f_i and end slopes m_0, m_n, the second derivatives M_i solve
+
+    2 M_0 + M_1                       = d_0 = 6/h_0 · ((f_1 − f_0)/h_0 − m_0)
+    μ_i M_{i−1} + 2 M_i + λ_i M_{i+1} = d_i = 6/(h_{i−1} + h_i) · ((f_{i+1} − f_i)/h_i − (f_i − f_{i−1})/h_{i−1})
+    M_{n−1} + 2 M_n                   = d_n = 6/h_{n−1} · (m_n − (f_n − f_{n−1})/h_{n−1})
+
+with h_i = t_{i+1} − t_i, μ_i = h_{i−1}/(h_{i−1} + h_i), λ_i = h_i/(h_{i−1} + h_i), for i = 1 … n−1. The paper's
+eq. 9 swaps μ and λ, its eq. 10 runs the interior index over 0 … n−1, and its eq. 6 writes (t − t_{i+1})³ where
+(t − t_i)³ is meant; see docs/model.md.
+
+Every particle may have its own knot times: knots are (N, K), values (N, K, D). The tridiagonal systems are solved
+by a Thomas sweep vectorised over N and D (the loop runs over the K knots, never over samples or particles).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ClampedCubicSpline"]
+
+
+@dataclass(frozen=True, eq=False)
+class ClampedCubicSpline:
+    """A batch of clamped cubic splines. Build with :meth:`fit`.
+
+    Attributes:
+        knots: (N, K) strictly increasing knot times.
+        values: (N, K, D) knot values.
+        second_derivatives: (N, K, D) the M_i of eq. 6.
+    """
+
+    knots: np.ndarray
+    values: np.ndarray
+    second_derivatives: np.ndarray
+
+    @classmethod
+    def fit(
+        cls,
+        knots: np.ndarray,
+        values: np.ndarray,
+        start_slope: np.ndarray | float = 0.0,
+        end_slope: np.ndarray | float = 0.0,
+    ) -> ClampedCubicSpline:
+        """Fit splines through ``values`` at ``knots`` with the given end slopes, (N, D) or scalars."""
+        t = np.asarray(knots, dtype=float)
+        f = np.asarray(values, dtype=float)
+        if t.ndim != 2 or f.ndim != 3 or f.shape[:2] != t.shape:
+            raise ValueError(f"need knots (N, K) and values (N, K, D); got {t.shape} and {f.shape}")
+        n_batch, k, d = f.shape
+        if k < 2:
+            raise ValueError("a spline needs at least two knots")
+        h = np.diff(t, axis=1)
+        if not np.all(h > 0):
+            bad = np.argwhere(~(h > 0))[0]
+            raise ValueError(f"knot times must increase strictly: particle {bad[0]}, knots {bad[1]} and {bad[1] + 1}")
+        m0 = np.broadcast_to(np.asarray(start_slope, dtype=float), (n_batch, d))
+        mn = np.broadcast_to(np.asarray(end_slope, dtype=float), (n_batch, d))
+        h3 = h[:, :, None]
+        slope = np.diff(f, axis=1) / h3  # (N, K-1, D)
+        # Rows of the tridiagonal system: sub a, diag 2, super c, right-hand side rhs.
+        a = np.zeros((n_batch, k))
+        c = np.zeros((n_batch, k))
+        rhs = np.empty((n_batch, k, d))
+        c[:, 0] = 1.0
+        rhs[:, 0] = 6.0 / h3[:, 0] * (slope[:, 0] - m0)
+        a[:, -1] = 1.0
+        rhs[:, -1] = 6.0 / h3[:, -1] * (mn - slope[:, -1])
+        if k > 2:
+            hsum = h[:, :-1] + h[:, 1:]
+            a[:, 1:-1] = h[:, :-1] / hsum  # μ_i
+            c[:, 1:-1] = h[:, 1:] / hsum  # λ_i
+            rhs[:, 1:-1] = 6.0 / hsum[:, :, None] * (slope[:, 1:] - slope[:, :-1])
+        # Thomas algorithm (diagonally dominant, so no pivoting is needed).
+        cp = np.empty((n_batch, k))
+        dp = np.empty((n_batch, k, d))
+        cp[:, 0] = c[:, 0] / 2.0
+        dp[:, 0] = rhs[:, 0] / 2.0
+        for i in range(1, k):
+            denom = 2.0 - a[:, i] * cp[:, i - 1]
+            cp[:, i] = c[:, i] / denom
+            dp[:, i] = (rhs[:, i] - a[:, i, None] * dp[:, i - 1]) / denom[:, None]
+        m = np.empty((n_batch, k, d))
+        m[:, -1] = dp[:, -1]
+        for i in range(k - 2, -1, -1):
+            m[:, i] = dp[:, i] - cp[:, i, None] * m[:, i + 1]
+        return cls(knots=t, values=f, second_derivatives=m)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(N, K, D)."""
+        n, k, d = self.values.shape
+        return n, k, d
+
+    def interval(self, t: np.ndarray) -> np.ndarray:
+        """Index i of the knot interval [t_i, t_{i+1}] holding each sample; ``t`` is (T,) or (N, T)."""
+        tt = np.broadcast_to(np.asarray(t, dtype=float), (self.knots.shape[0], np.shape(t)[-1]))
+        idx = (tt[:, :, None] >= self.knots[:, None, 1:-1]).sum(axis=-1)
+        return idx
+
+    def evaluate(
+        self, t: np.ndarray, interval: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Value, first and second derivative at ``t`` (T,) or (N, T): each (N, T, D).
+
+        ``interval`` forces the cubic piece used (to take one-sided limits at a knot); by default it is the piece
+        holding each sample. Outside the knots the end cubics are extrapolated.
+        """
+        n = self.knots.shape[0]
+        tt = np.broadcast_to(np.asarray(t, dtype=float), (n, np.shape(t)[-1]))
+        i = self.interval(tt) if interval is None else np.broadcast_to(interval, tt.shape)
+        rows = np.arange(n)[:, None]
+        t0 = self.knots[rows, i][..., None]
+        t1 = self.knots[rows, i + 1][..., None]
+        f0, f1 = self.values[rows, i], self.values[rows, i + 1]
+        m0, m1 = self.second_derivatives[rows, i], self.second_derivatives[rows, i + 1]
+        h = t1 - t0
+        u = t1 - tt[..., None]  # t_{i+1} − t
+        v = tt[..., None] - t0  # t − t_i
+        y = (m0 * u**3 + m1 * v**3) / (6 * h) + (f0 - m0 * h**2 / 6) * u / h + (f1 - m1 * h**2 / 6) * v / h
+        dy = (-m0 * u**2 + m1 * v**2) / (2 * h) + (f1 - f0) / h - (m1 - m0) * h / 6
+        ddy = (m0 * u + m1 * v) / h
+        return y, dy, ddy

@@ -1,0 +1,75 @@
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from rungait.cli import app
+from rungait.gait import nominal_params
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+
+
+def test_export_trajectory_npz_and_csv(tmp_path):
+    out = tmp_path / "traj.npz"
+    res = runner.invoke(app, ["export", "trajectory", "--out", str(out), "--csv"])
+    assert res.exit_code == 0, res.output
+    d = np.load(out, allow_pickle=False)
+    t = d["t"]
+    assert t.shape == (481,)
+    assert d["joint_names"].dtype.kind == "U" and list(d["joint_names"][:2]) == ["l_hip_yaw", "l_hip_roll"]
+    for k, shape in (("q", (481, 12)), ("qd", (481, 12)), ("qdd", (481, 12)), ("base_pos", (481, 3)),
+                     ("base_quat", (481, 4)), ("base_lin_vel", (481, 3)), ("base_ang_vel", (481, 3)),
+                     ("base_lin_acc", (481, 3)), ("base_ang_acc", (481, 3)), ("contact", (481, 2))):
+        assert d[k].shape == shape, k
+    assert d["contact"].dtype == bool
+    np.testing.assert_allclose(d["params"], nominal_params(), rtol=0, atol=0)
+    rows = (tmp_path / "traj.csv").read_text().splitlines()
+    assert len(rows) == 482 and rows[0].startswith("t,base_x")
+    first = np.array(rows[1].split(","), dtype=float)
+    assert first.shape == (10 + 36,)
+    np.testing.assert_allclose(first[10:22], d["q"][0], atol=1e-9)
+
+
+def test_export_urdf(tmp_path):
+    out = tmp_path / "robot.urdf"
+    res = runner.invoke(app, ["export", "urdf", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "<robot" in out.read_text() and "r_sole" in out.read_text()
+
+
+@pytest.mark.parametrize(
+    ("params", "needle"),
+    [
+        ("0.02,0.02,0.1", "need exactly 6"),
+        ("0.02,0.02,0.1,0.1,0.01,0.1,0.3", "need exactly 6"),
+        ("0.02,nan,0.1,0.1,0.01,0.1", "d_xe"),
+        ("0.02,0.02,abc,0.1,0.01,0.1", "D_s"),
+        ("0.02,0.02,0.1,0.1,0.5,0.1", "H_f = 0.5: outside"),
+    ],
+)
+def test_bad_params_exit_2(tmp_path, params, needle):
+    res = runner.invoke(app, ["export", "trajectory", "--out", str(tmp_path / "x.npz"), "--params", params])
+    assert res.exit_code == 2
+    assert needle in res.output
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_bad_robot_file_exit_2_in_a_real_process(tmp_path):
+    bad = tmp_path / "bad.toml"
+    text = (ROOT / "robots" / "paper_table1.toml").read_text()
+    bad.write_text(text.replace("mass = 1.38 ", "mass = -1.38 ").replace("hip_width = 0.08", "hip_width = 0.08\nfoo = 1"))
+    proc = subprocess.run([sys.executable, "-m", "rungait", "export", "urdf", "--robot", str(bad), "--out",
+                           str(tmp_path / "r.urdf")], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "trunk.mass" in proc.stderr and "foo" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_bad_robot_missing_file_exit_2(tmp_path):
+    res = runner.invoke(app, ["export", "urdf", "--robot", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "r")])
+    assert res.exit_code == 2 and "does not exist" in res.output
