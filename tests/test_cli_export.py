@@ -62,7 +62,8 @@ def test_bad_params_exit_2(tmp_path, params, needle):
 def test_bad_robot_file_exit_2_in_a_real_process(tmp_path):
     bad = tmp_path / "bad.toml"
     text = (ROOT / "robots" / "paper_table1.toml").read_text()
-    bad.write_text(text.replace("mass = 1.38 ", "mass = -1.38 ").replace("hip_width = 0.08", "hip_width = 0.08\nfoo = 1"))
+    text = text.replace("mass = 1.38 ", "mass = -1.38 ").replace("hip_width = 0.08", "hip_width = 0.08\nfoo = 1")
+    bad.write_text(text)
     proc = subprocess.run([sys.executable, "-m", "rungait", "export", "urdf", "--robot", str(bad), "--out",
                            str(tmp_path / "r.urdf")], capture_output=True, text=True)
     assert proc.returncode == 2
