@@ -1,0 +1,50 @@
+"""Dynamics of the planned motion: batched Newton–Euler, contact split, ZMP, yaw moment, friction limit,
+support polygon and flight residual. Data flows robot → gait → dynamics → objectives; nothing here imports
+objectives, optim, experiments, plots or the CLI. See ``docs/dynamics.md`` for the physics."""
+
+from .analysis import GaitDynamics, analyse_motion
+from .contact import FlightResidual, double_support_share, flight_residual, masked_integral
+from .friction import (
+    DEFAULT_FRICTION_MODEL,
+    FRICTION_MODELS,
+    FrictionBounds,
+    cwc_yaw_bounds,
+    friction_moment_limit,
+    pivot_radius,
+)
+from .inverse_dynamics import InverseDynamics, MotionLike, inverse_dynamics
+from .kinematics import BodyPoses, TreeArrays, forward_kinematics, tree_arrays
+from .support import SupportPolygon, signed_distance, support_polygon
+from .yaw import yaw_moment, yaw_moment_pointmass_links
+from .zmp import FZ_MIN_FRACTION, zmp_from_wrench, zmp_mask, zmp_pointmass_links
+
+__all__ = [
+    "DEFAULT_FRICTION_MODEL",
+    "FRICTION_MODELS",
+    "FZ_MIN_FRACTION",
+    "BodyPoses",
+    "FlightResidual",
+    "FrictionBounds",
+    "GaitDynamics",
+    "InverseDynamics",
+    "MotionLike",
+    "SupportPolygon",
+    "TreeArrays",
+    "analyse_motion",
+    "cwc_yaw_bounds",
+    "double_support_share",
+    "flight_residual",
+    "forward_kinematics",
+    "friction_moment_limit",
+    "inverse_dynamics",
+    "masked_integral",
+    "pivot_radius",
+    "signed_distance",
+    "support_polygon",
+    "tree_arrays",
+    "yaw_moment",
+    "yaw_moment_pointmass_links",
+    "zmp_from_wrench",
+    "zmp_mask",
+    "zmp_pointmass_links",
+]

@@ -1,0 +1,87 @@
+"""Contact rules: which foot carries the ground wrench, and the physical residual of flight phases.
+
+* **Single support**: the stance foot carries the whole ground wrench (f, n_O).
+* **Double support** (start and stop of the procedure): the wrench is split by the *ZMP-projection rule*.
+  Let c_L, c_R be the two sole centres and p the ZMP (all on the ground plane z = 0). The right foot's share is
+
+      α_R = clip( (p - c_L)·(c_R - c_L) / |c_R - c_L|², 0, 1 ),   α_L = 1 - α_R,
+
+  i.e. the foot nearer the ZMP carries more (Kajita et al.'s ankle-torque distribution, linearised). Foot i gets
+  the force α_i f, acting at its own centre of pressure c_i + δ with the common shift
+  δ = p - (α_L c_L + α_R c_R) (zero when the ZMP lies on the segment between the centres), plus the share
+  α_i M_z of the free yaw moment about the ZMP. The two wrenches sum exactly to the total one. If the total
+  normal force is below the ZMP threshold the split is 50 / 50.
+* **Flight**: there is no ground wrench. The wrench the planned motion would need is a residual, a measure of its
+  physical inconsistency: its force part ‖m(c̈ − g)‖ [N] and the rate of centroidal angular momentum ‖L̇_G‖
+  [N·m], reported per sample with their time integrals over the flight samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+__all__ = ["FlightResidual", "double_support_share", "flight_residual", "masked_integral"]
+
+
+@njit(cache=True)
+def double_support_share(px: float, py: float, clx: float, cly: float, crx: float, cry: float) -> float:
+    """Share α_R ∈ [0, 1] of the ground wrench carried by the right foot in double support (ZMP-projection rule).
+
+    Args:
+        px, py: ZMP [m]. clx, cly / crx, cry: left / right sole centre [m].
+    """
+    ux = crx - clx
+    uy = cry - cly
+    uu = ux * ux + uy * uy
+    if uu <= 1e-18:
+        return 0.5
+    a = ((px - clx) * ux + (py - cly) * uy) / uu
+    return min(1.0, max(0.0, a))
+
+
+def masked_integral(values: np.ndarray, mask: np.ndarray, dt: float) -> np.ndarray:
+    """∫ values dt over the samples where ``mask`` holds (rectangle rule, last axis = time) [unit·s]."""
+    return np.where(mask, values, 0.0).sum(axis=-1) * dt
+
+
+@dataclass(frozen=True, eq=False)
+class FlightResidual:
+    """The ground wrench a planned motion would need while no foot touches the ground.
+
+    Attributes:
+        force: (N, T) ‖m(c̈ − g)‖ on flight samples, 0 elsewhere [N].
+        moment: (N, T) ‖L̇_G‖ on flight samples, 0 elsewhere [N·m].
+        force_integral: (N,) ∫ force dt [N·s]. moment_integral: (N,) ∫ moment dt [N·m·s].
+        flight_duration: (N,) total flight time in the samples [s].
+        relative: (N,) force_integral / (m g · flight_duration): the mean residual in body weights [-] (0 when a
+            gait has no flight).
+    """
+
+    force: np.ndarray
+    moment: np.ndarray
+    force_integral: np.ndarray
+    moment_integral: np.ndarray
+    flight_duration: np.ndarray
+    relative: np.ndarray
+
+
+def flight_residual(
+    ground_wrench: np.ndarray, com: np.ndarray, flight: np.ndarray, dt: float, weight: float
+) -> FlightResidual:
+    """Flight-phase residual from the required ground wrench.
+
+    Args:
+        ground_wrench: (N, T, 6) required wrench [f, n_O], world frame about the origin [N, N·m].
+        com: (N, T, 3) whole-body CoM [m]. flight: (N, T) bool. dt: sample period [s]. weight: m·g [N].
+    """
+    f = ground_wrench[..., :3]
+    n_g = ground_wrench[..., 3:] - np.cross(com, f)  # moment about the CoM = L̇_G
+    force = np.where(flight, np.linalg.norm(f, axis=-1), 0.0)
+    moment = np.where(flight, np.linalg.norm(n_g, axis=-1), 0.0)
+    fi = masked_integral(force, flight, dt)
+    dur = flight.sum(axis=-1) * dt
+    rel = np.divide(fi, weight * dur, out=np.zeros_like(fi), where=dur > 0)
+    return FlightResidual(force, moment, fi, masked_integral(moment, flight, dt), dur, rel)

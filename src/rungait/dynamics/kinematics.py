@@ -1,0 +1,164 @@
+"""Batched forward kinematics of the body tree: body poses, sole frames and the centre of mass.
+
+The tree is the robot's :class:`~rungait.robot.KinematicTree`: every joint is revolute about a body axis
+(x, y or z) and every joint origin is a pure translation in the parent frame, so a body's rotation is its parent's
+times one elementary rotation. The same recursion is inlined (with velocities and accelerations) in the
+Newton–Euler kernel of :mod:`rungait.dynamics.inverse_dynamics`; this module is the position-only version, for
+callers that want every body's pose (plots, tests) rather than wrenches.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..robot import Robot
+
+__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "forward_kinematics", "SOLE_SIDES"]
+
+SOLE_SIDES = ("l", "r")
+
+
+@dataclass(frozen=True, eq=False)
+class TreeArrays:
+    """The robot flattened into the contiguous arrays the numba kernels take.
+
+    Attributes:
+        parent, axis: (B,) int64 parent index (-1 root) and joint axis 0/1/2 (-1 root).
+        origin: (B, 3) joint origin in the parent frame [m].
+        mass: (B,) [kg]. com: (B, 3) body-frame CoM [m]. inertia: (B, 3, 3) about the CoM, body axes [kg·m²].
+        foot: (2,) int64 body index of the left and right foot.
+        chain: (2, B) bool, ``chain[s, b]``: body b lies on the path from the root (excluded) to foot s, i.e.
+            joint b-1 carries a wrench applied to that foot.
+        sole_offset: (3,) sole-frame origin in the foot frame [m]. sole_center: (3,) sole centre in the sole
+            frame [m]. gravity: g [m/s²], pointing along -z.
+    """
+
+    parent: np.ndarray
+    axis: np.ndarray
+    origin: np.ndarray
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    foot: np.ndarray
+    chain: np.ndarray
+    sole_offset: np.ndarray
+    sole_center: np.ndarray
+    gravity: float
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.mass.sum())
+
+
+def tree_arrays(robot: Robot) -> TreeArrays:
+    """Pack ``robot.tree`` for the kernels (checks that parents precede children, which the recursions need)."""
+    t = robot.tree
+    parent = np.ascontiguousarray(t.parent, dtype=np.int64)
+    if np.any(parent[1:] >= np.arange(1, parent.size)) or parent[0] != -1:
+        raise ValueError("kinematic tree must list every parent before its children, with the root first")
+    names = robot.body_names
+    foot = np.array([names.index(f"{s}_foot") for s in SOLE_SIDES], dtype=np.int64)
+    chain = np.zeros((2, parent.size), dtype=np.bool_)
+    for s, b in enumerate(foot):
+        while b > 0:
+            chain[s, b] = True
+            b = parent[b]
+    return TreeArrays(
+        parent=parent,
+        axis=np.ascontiguousarray(t.joint_axis, dtype=np.int64),
+        origin=np.ascontiguousarray(t.joint_origin, dtype=np.float64),
+        mass=np.ascontiguousarray(t.mass, dtype=np.float64),
+        com=np.ascontiguousarray(t.com, dtype=np.float64),
+        inertia=np.ascontiguousarray(t.inertia, dtype=np.float64),
+        foot=foot,
+        chain=chain,
+        sole_offset=np.array([0.0, 0.0, -robot.ankle_height]),
+        sole_center=np.ascontiguousarray(robot.sole_center, dtype=np.float64),
+        gravity=float(robot.gravity),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class BodyPoses:
+    """World poses of every body, for samples of shape ``S`` (e.g. ``(N, T)``).
+
+    Attributes:
+        rot: (*S, B, 3, 3) world-from-body rotation. pos: (*S, B, 3) body-frame origin [m].
+        com: (*S, B, 3) body CoM [m]. total_com: (*S, 3) whole-robot CoM [m].
+        sole_pos: (*S, 2, 3) ``*_sole`` frame origin [m]. sole_rot: (*S, 2, 3, 3) its rotation.
+        sole_center: (*S, 2, 3) sole centre (world) [m].
+    """
+
+    rot: np.ndarray
+    pos: np.ndarray
+    com: np.ndarray
+    total_com: np.ndarray
+    sole_pos: np.ndarray
+    sole_rot: np.ndarray
+    sole_center: np.ndarray
+
+
+@njit(cache=True)
+def _fk_kernel(parent, axis, origin, com, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover - numba
+    m_samples = q.shape[0]
+    nb = parent.shape[0]
+    for i in range(m_samples):
+        for r in range(3):
+            pos[i, 0, r] = base_pos[i, r]
+            for c in range(3):
+                rot[i, 0, r, c] = base_rot[i, r, c]
+        for b in range(1, nb):
+            pp = parent[b]
+            k = axis[b]
+            ci = (k + 1) % 3
+            cj = (k + 2) % 3
+            sq = np.sin(q[i, b - 1])
+            cq = np.cos(q[i, b - 1])
+            for r in range(3):
+                pos[i, b, r] = (pos[i, pp, r] + rot[i, pp, r, 0] * origin[b, 0] + rot[i, pp, r, 1] * origin[b, 1]
+                                + rot[i, pp, r, 2] * origin[b, 2])
+                ri = rot[i, pp, r, ci]
+                rj = rot[i, pp, r, cj]
+                rot[i, b, r, k] = rot[i, pp, r, k]
+                rot[i, b, r, ci] = cq * ri + sq * rj
+                rot[i, b, r, cj] = -sq * ri + cq * rj
+        for b in range(nb):
+            for r in range(3):
+                cpos[i, b, r] = (pos[i, b, r] + rot[i, b, r, 0] * com[b, 0] + rot[i, b, r, 1] * com[b, 1]
+                                 + rot[i, b, r, 2] * com[b, 2])
+
+
+def forward_kinematics(robot: Robot, base_pos: np.ndarray, base_rot: np.ndarray, q: np.ndarray) -> BodyPoses:
+    """Body poses for a batch of configurations.
+
+    Args:
+        base_pos: (*S, 3) base origin [m]. base_rot: (*S, 3, 3) world-from-base rotation.
+        q: (*S, 12) joint angles in URDF order [rad].
+    """
+    tree = tree_arrays(robot)
+    shape = q.shape[:-1]
+    m = int(np.prod(shape)) if shape else 1
+    nb = tree.parent.size
+    bp = np.ascontiguousarray(base_pos, dtype=np.float64).reshape(m, 3)
+    br = np.ascontiguousarray(base_rot, dtype=np.float64).reshape(m, 3, 3)
+    qq = np.ascontiguousarray(q, dtype=np.float64).reshape(m, -1)
+    rot = np.empty((m, nb, 3, 3))
+    pos = np.empty((m, nb, 3))
+    cpos = np.empty((m, nb, 3))
+    _fk_kernel(tree.parent, tree.axis, tree.origin, tree.com, bp, br, qq, rot, pos, cpos)
+    total_com = np.einsum("b,mbk->mk", tree.mass, cpos) / tree.total_mass
+    frot = rot[:, tree.foot]
+    sole_pos = pos[:, tree.foot] + frot @ tree.sole_offset
+    sole_center = sole_pos + frot @ tree.sole_center
+    return BodyPoses(
+        rot=rot.reshape(*shape, nb, 3, 3),
+        pos=pos.reshape(*shape, nb, 3),
+        com=cpos.reshape(*shape, nb, 3),
+        total_com=total_com.reshape(*shape, 3),
+        sole_pos=sole_pos.reshape(*shape, 2, 3),
+        sole_rot=frot.reshape(*shape, 2, 3, 3),
+        sole_center=sole_center.reshape(*shape, 2, 3),
+    )
