@@ -1,0 +1,29 @@
+"""``rungait plot gait|stability``."""
+
+from __future__ import annotations
+
+import typer
+
+from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+
+__all__ = ["register"]
+
+plot_app = typer.Typer(help="Draw the paper's figures for one gait.", no_args_is_help=True)
+
+
+@plot_app.command("gait")
+@user_errors
+def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
+    """Fig. 5 (3D stick figure), Fig. 6 (sagittal view) and Fig. 7 (hip and ankle angles) as PNGs in OUT."""
+    from ..gait import generate_gaits
+    from ..plots.gait import plot_gait
+    from ..robot import load_robot
+
+    r = load_robot(robot)
+    traj = generate_gaits(resolve_params(params, r), r)
+    for p in plot_gait(traj, out):
+        typer.echo(f"wrote {p}")
+
+
+def register(app: typer.Typer) -> None:
+    app.add_typer(plot_app, name="plot")
