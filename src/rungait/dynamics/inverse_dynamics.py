@@ -41,15 +41,32 @@ FZ_EPS = 1e-9
 class MotionLike(Protocol):
     """The fields of :class:`~rungait.gait.GaitTrajectory` the dynamics read (any object with them works)."""
 
-    base_pos: np.ndarray
-    base_rot: np.ndarray
-    base_ang_vel: np.ndarray
-    base_lin_acc: np.ndarray
-    base_ang_acc: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    contact: np.ndarray
+    @property
+    def base_pos(self) -> np.ndarray: ...
+
+    @property
+    def base_rot(self) -> np.ndarray: ...
+
+    @property
+    def base_ang_vel(self) -> np.ndarray: ...
+
+    @property
+    def base_lin_acc(self) -> np.ndarray: ...
+
+    @property
+    def base_ang_acc(self) -> np.ndarray: ...
+
+    @property
+    def q(self) -> np.ndarray: ...
+
+    @property
+    def qd(self) -> np.ndarray: ...
+
+    @property
+    def qdd(self) -> np.ndarray: ...
+
+    @property
+    def contact(self) -> np.ndarray: ...
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,363 @@
+"""Objectives and constraints of a batch of gaits: ``(N, 6)`` parameters → ``(N, 3)`` objectives and
+``(N, m)`` constraints, in one vectorised pass (gait generation, then :mod:`rungait.dynamics`).
+
+Objectives (all minimised), in the order of :data:`OBJECTIVE_NAMES`:
+
+0. ``energy_W`` — J_e, eq. 10: the mean absolute joint power (1/T) Σ_j ∫ |τ_j θ̇_j| dt over the whole
+   procedure (trapezoid rule), T its duration [W].
+1. ``zmp_margin`` — J_h, eq. 8: a·mean|r_x| + b·mean|r_y| [m], r the offset of the ZMP from the support centre
+   (the stance sole centre; the midpoint of both sole centres in double support), averaged over the samples
+   where the ZMP is defined (a mean, not the paper's sum, so the value does not depend on the sample rate).
+   Default weights a = Y/(X+Y), b = X/(X+Y) (X, Y the sole half length and width, a + b = 1): an offset of a
+   given fraction of the sole's half size then costs the same in x and in y.
+2. ``yaw_sq`` — J_v, eq. 9: ‖M_z‖² = ∫ M_z² dt over the contact samples [N²·m²·s], with the full multibody M_z
+   about the full ZMP by default (``model="pointmass"`` gives the paper's eq. 1 and eq. 2).
+
+Constraints g ≤ 0 (satisfied), in the order of :func:`constraint_names`, each the worst sample of the gait and
+normalised so that 1 is a violation of the size of the sole: lengths by the sole half width Y, moments by the
+standing friction limit μ k m g (pivot model), forces by m g, joint angles by the joint's range.
+
+* ``zmp_support`` — −min signed distance of the ZMP to the support-polygon edge / Y.
+* ``yaw_friction`` — max(M_z − upper, lower − M_z) / (μ k m g), the yaw moment beyond the friction bounds.
+* ``normal_force`` — max over contact samples of (f_min − f_z) / (m g): the ground can only push
+  (f_min = the ZMP masking threshold).
+* ``joint_limits`` — max over samples and joints of max(q − q_max, q_min − q) / (q_max − q_min).
+* ``ik_reach`` — max ``traj.reach_violation`` / Y: how far the IK had to project an ankle target.
+* ``swing_clearance`` — max over swing samples of (c_min − z_sole) / Y, from the planned ``traj.sole_pos``
+  (c_min = ``min_clearance``, default 0: the swing sole must not go below the floor).
+* ``finite`` — 0, or :data:`VIOLATION_PENALTY` if any objective or constraint came out non-finite.
+* ``flight_residual`` (only with ``flight_tolerance``) — mean flight residual ∫‖m(c̈ − g)‖dt / (m g T_flight)
+  minus the tolerance: how far the planned flight is from ballistic, in body weights.
+
+Non-finite values never leak out: a non-finite constraint becomes :data:`VIOLATION_PENALTY` and a non-finite
+objective :data:`OBJECTIVE_PENALTY`, and the gait is infeasible.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .dynamics import (
+    DEFAULT_FRICTION_MODEL,
+    FRICTION_MODELS,
+    GaitDynamics,
+    analyse_motion,
+    masked_integral,
+    signed_distance,
+)
+from .dynamics.friction import pivot_radius
+from .dynamics.zmp import FZ_MIN_FRACTION
+from .errors import ConfigError
+from .gait import GaitOptions, GaitTrajectory, generate_gaits
+from .robot import Robot, default_robot
+
+__all__ = [
+    "BASE_CONSTRAINT_NAMES",
+    "OBJECTIVE_NAMES",
+    "OBJECTIVE_PENALTY",
+    "VIOLATION_PENALTY",
+    "EvaluationOptions",
+    "GaitEvaluation",
+    "constraint_names",
+    "evaluate_gaits",
+    "evaluate_trajectory",
+]
+
+OBJECTIVE_NAMES = ("energy_W", "zmp_margin", "yaw_sq")
+BASE_CONSTRAINT_NAMES = (
+    "zmp_support", "yaw_friction", "normal_force", "joint_limits", "ik_reach", "swing_clearance", "finite",
+)
+#: value given to a non-finite objective [same unit as the objective]
+OBJECTIVE_PENALTY = 1e6
+#: value given to a non-finite (or otherwise unevaluable) constraint [-]
+VIOLATION_PENALTY = 1e3
+# the swing sole leaves and reaches the floor at z = 0 up to rounding; do not call 1e-17 m a collision
+_FLOOR_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class EvaluationOptions:
+    """Options of :func:`evaluate_gaits` (gait-generation options are passed on to :class:`GaitOptions`).
+
+    Attributes:
+        model: ``"full"`` (default; multibody ZMP and M_z) or ``"pointmass"`` (the paper's eq. 1, 2) for J_h, J_v
+            and the ZMP / yaw constraints.
+        friction_model: ``"pivot"`` (default) or ``"cwc"``, see :mod:`rungait.dynamics.friction`.
+        mu: friction coefficient [-] (default ``robot.mu``).
+        zmp_weights: (a, b) of eq. 8, a + b = 1 (default Y/(X+Y), X/(X+Y)).
+        fz_min_fraction: ZMP masking threshold, fraction of m g [-].
+        min_clearance: lowest allowed swing-sole height [m].
+        flight_tolerance: enable the ``flight_residual`` constraint with this tolerance [body weights]; None = off.
+    """
+
+    model: str = "full"
+    friction_model: str = DEFAULT_FRICTION_MODEL
+    mu: float | None = None
+    zmp_weights: tuple[float, float] | None = None
+    fz_min_fraction: float = FZ_MIN_FRACTION
+    min_clearance: float = 0.0
+    flight_tolerance: float | None = None
+
+    def __post_init__(self) -> None:
+        problems = []
+        if self.model not in ("full", "pointmass"):
+            problems.append(f"model = {self.model!r}: use 'full' or 'pointmass'")
+        if self.friction_model not in FRICTION_MODELS:
+            problems.append(f"friction_model = {self.friction_model!r}: use one of {', '.join(FRICTION_MODELS)}")
+        if self.mu is not None and not (np.isfinite(self.mu) and self.mu > 0):
+            problems.append(f"mu = {self.mu!r}: must be a finite number > 0")
+        if self.zmp_weights is not None:
+            a, b = self.zmp_weights
+            if not (a >= 0 and b >= 0 and abs(a + b - 1.0) < 1e-12):
+                problems.append(f"zmp_weights = {self.zmp_weights!r}: need a, b >= 0 with a + b = 1 (eq. 8)")
+        if not (np.isfinite(self.fz_min_fraction) and 0 <= self.fz_min_fraction < 1):
+            problems.append(f"fz_min_fraction = {self.fz_min_fraction!r}: must be in [0, 1)")
+        if not np.isfinite(self.min_clearance):
+            problems.append(f"min_clearance = {self.min_clearance!r}: must be finite")
+        ft = self.flight_tolerance
+        if ft is not None and not (np.isfinite(ft) and ft >= 0):
+            problems.append(f"flight_tolerance = {self.flight_tolerance!r}: must be a finite number >= 0, or None")
+        if problems:
+            raise ConfigError(problems, source="evaluation options")
+
+
+def constraint_names(options: EvaluationOptions | None = None) -> tuple[str, ...]:
+    """Names of the constraint columns for these options."""
+    opts = options or EvaluationOptions()
+    return BASE_CONSTRAINT_NAMES + (("flight_residual",) if opts.flight_tolerance is not None else ())
+
+
+@dataclass(frozen=True, eq=False)
+class GaitEvaluation:
+    """Scores of N gaits and the per-sample arrays behind them.
+
+    Attributes:
+        objectives: (N, 3) in the order :data:`OBJECTIVE_NAMES` = (J_e [W], J_h [m], J_v [N²·m²·s]).
+        constraints: (N, m) g ≤ 0 satisfied, columns :attr:`constraint_names`. feasible: (N,) bool.
+        trajectory: the planned gaits. dynamics: every per-sample dynamics quantity.
+        zmp, zmp_pointmass: (N, T, 2) full and eq. 2 ZMP, NaN where undefined [m].
+        yaw_moment, yaw_moment_pointmass: (N, T) full and eq. 1 M_z, NaN where undefined [N·m].
+        zmp_margin: (N, T) signed distance of the evaluated ZMP (full or point-mass) to the support-polygon edge,
+            > 0 inside, NaN where undefined [m].
+        friction_moment_limit: (N, T) symmetric friction bound on |M_z| of the chosen model, NaN where undefined
+            [N·m].
+        tau: (N, T, 12) joint torques [N·m]. ground_wrench: (N, T, 6) [f, n] world frame about the origin [N, N·m].
+        flight_residual_force, flight_residual_moment: (N, T) ‖m(c̈ − g)‖ [N] and ‖L̇_G‖ [N·m] in flight, else 0.
+        options: the evaluation options used.
+    """
+
+    objectives: np.ndarray
+    constraints: np.ndarray
+    constraint_names: tuple[str, ...]
+    feasible: np.ndarray
+    trajectory: GaitTrajectory
+    dynamics: GaitDynamics
+    zmp: np.ndarray
+    zmp_pointmass: np.ndarray
+    yaw_moment: np.ndarray
+    yaw_moment_pointmass: np.ndarray
+    zmp_margin: np.ndarray
+    friction_moment_limit: np.ndarray
+    tau: np.ndarray
+    ground_wrench: np.ndarray
+    flight_residual_force: np.ndarray
+    flight_residual_moment: np.ndarray
+    options: EvaluationOptions
+
+    objective_names: tuple[str, ...] = OBJECTIVE_NAMES
+
+    @property
+    def n(self) -> int:
+        return int(self.objectives.shape[0])
+
+    @property
+    def max_abs_yaw_moment(self) -> np.ndarray:
+        """(N,) max |M_z| over the contact samples [N·m] (of the evaluation's model)."""
+        return _nanmax(np.abs(self._yaw))
+
+    @property
+    def min_friction_margin(self) -> np.ndarray:
+        """(N,) min over contact samples of the distance of M_z to the nearer friction bound [N·m] (< 0: slips)."""
+        return _nanmin(self.dynamics.friction.margin(self._yaw))
+
+    @property
+    def min_zmp_margin(self) -> np.ndarray:
+        """(N,) min signed distance of the ZMP to the support-polygon edge [m] (< 0: outside)."""
+        return _nanmin(self.zmp_margin)
+
+    @property
+    def zmp_inside_support(self) -> np.ndarray:
+        """(N,) bool: the ZMP stays in the support polygon on every sample where it is defined."""
+        return np.asarray(self.min_zmp_margin >= 0)
+
+    @property
+    def flight_residual_integral(self) -> np.ndarray:
+        """(N, 2) ∫‖m(c̈ − g)‖dt [N·s] and ∫‖L̇_G‖dt [N·m·s] over the flight samples."""
+        f = self.dynamics.flight
+        return np.stack([f.force_integral, f.moment_integral], axis=-1)
+
+    @property
+    def _yaw(self) -> np.ndarray:
+        return self.yaw_moment if self.options.model == "full" else self.yaw_moment_pointmass
+
+    def constraint_dict(self, i: int = 0) -> dict[str, float]:
+        """Constraint name → value of gait ``i``."""
+        return {k: float(v) for k, v in zip(self.constraint_names, self.constraints[i], strict=True)}
+
+    def violated(self, i: int = 0) -> list[str]:
+        """Names of the constraints gait ``i`` violates (g > 0)."""
+        return [k for k, v in self.constraint_dict(i).items() if v > 0]
+
+    def export_fields(self, i: int = 0) -> dict[str, np.ndarray]:
+        """Per-sample dynamics of gait ``i`` for the trajectory export (NaN where undefined)."""
+        return {
+            "zmp": self.zmp[i],
+            "zmp_pointmass": self.zmp_pointmass[i],
+            "yaw_moment": self.yaw_moment[i],
+            "yaw_moment_pointmass": self.yaw_moment_pointmass[i],
+            "friction_moment_limit": self.friction_moment_limit[i],
+            "tau": self.tau[i],
+            "ground_wrench": self.ground_wrench[i],
+            "flight_residual_force": self.flight_residual_force[i],
+            "flight_residual_moment": self.flight_residual_moment[i],
+        }
+
+
+def _nanmax(x: np.ndarray) -> np.ndarray:
+    ok = np.isfinite(x)
+    return np.where(ok.any(axis=-1), np.where(ok, x, -np.inf).max(axis=-1), np.nan)
+
+
+def _nanmin(x: np.ndarray) -> np.ndarray:
+    ok = np.isfinite(x)
+    return np.where(ok.any(axis=-1), np.where(ok, x, np.inf).min(axis=-1), np.nan)
+
+
+def _split_options(options: EvaluationOptions | None, kwargs: dict[str, Any]) -> tuple[EvaluationOptions, dict]:
+    eval_fields = {f.name for f in dataclasses.fields(EvaluationOptions)}
+    gait_fields = {f.name for f in dataclasses.fields(GaitOptions)}
+    unknown = sorted(set(kwargs) - eval_fields - gait_fields)
+    if unknown:
+        raise ConfigError(
+            [f"{k}: unknown option (evaluation: {', '.join(sorted(eval_fields))}; "
+             f"gait: {', '.join(sorted(gait_fields))})" for k in unknown],
+            source="evaluate_gaits options",
+        )
+    ev = {k: v for k, v in kwargs.items() if k in eval_fields}
+    opts = dataclasses.replace(options or EvaluationOptions(), **ev)
+    return opts, {k: v for k, v in kwargs.items() if k in gait_fields}
+
+
+def evaluate_gaits(
+    params: np.ndarray | list[float], robot: Robot | None = None, options: EvaluationOptions | None = None,
+    **kwargs: Any,
+) -> GaitEvaluation:
+    """Generate and score N gaits in one batched pass.
+
+    Args:
+        params: (N, 6) or (6,) ``[d_xs, d_xe, D_s, theta_trunk, H_f, S_f]`` [m, m, m, rad, m, m/s].
+        robot: the robot (default: the paper's Table 1 robot).
+        options: evaluation options; keyword arguments override single fields of :class:`EvaluationOptions` or
+            are passed to :func:`rungait.gait.generate_gaits` (e.g. ``sample_rate=200``).
+
+    Raises:
+        ConfigError: an unknown or invalid option. ParamsError: params of the wrong shape.
+    """
+    rb = default_robot() if robot is None else robot
+    opts, gait_kwargs = _split_options(options, kwargs)
+    traj = generate_gaits(params, rb, **gait_kwargs)
+    return evaluate_trajectory(traj, opts)
+
+
+def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None = None) -> GaitEvaluation:
+    """Score already generated gaits (see :func:`evaluate_gaits`)."""
+    opts = options or EvaluationOptions()
+    rb = traj.robot
+    dt = traj.dt
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        dyn = analyse_motion(traj, rb, dt, friction_model=opts.friction_model, mu=opts.mu,
+                             fz_min_fraction=opts.fz_min_fraction)
+        margin = dyn.zmp_margin if opts.model == "full" else signed_distance(dyn.support, dyn.zmp_pointmass)
+        objectives, constraints = _score(traj, dyn, margin, rb, opts)
+    bad = ~(np.isfinite(objectives).all(axis=1) & np.isfinite(constraints).all(axis=1))
+    objectives = np.where(np.isfinite(objectives), objectives, OBJECTIVE_PENALTY)
+    constraints = np.where(np.isfinite(constraints), constraints, VIOLATION_PENALTY)
+    names = constraint_names(opts)
+    constraints[:, names.index("finite")] = np.where(bad, VIOLATION_PENALTY, 0.0)
+    return GaitEvaluation(
+        objectives=objectives,
+        constraints=constraints,
+        constraint_names=names,
+        feasible=np.all(constraints <= 0, axis=1),
+        trajectory=traj,
+        dynamics=dyn,
+        zmp=dyn.zmp,
+        zmp_pointmass=dyn.zmp_pointmass,
+        yaw_moment=dyn.yaw_moment,
+        yaw_moment_pointmass=dyn.yaw_moment_pointmass,
+        zmp_margin=margin,
+        friction_moment_limit=dyn.friction.limit,
+        tau=dyn.tau,
+        ground_wrench=dyn.ground_wrench,
+        flight_residual_force=dyn.flight.force,
+        flight_residual_moment=dyn.flight.moment,
+        options=opts,
+    )
+
+
+def _score(
+    traj: GaitTrajectory, dyn: GaitDynamics, margin: np.ndarray, rb: Robot, opts: EvaluationOptions
+) -> tuple[np.ndarray, np.ndarray]:
+    X, Y = rb.sole_half_sizes
+    mu = rb.mu if opts.mu is None else opts.mu
+    weight = dyn.inverse.total_mass * dyn.inverse.gravity
+    a, b = opts.zmp_weights if opts.zmp_weights is not None else (Y / (X + Y), X / (X + Y))
+    t = traj.t
+    duration = float(t[-1] - t[0])
+    dt = traj.dt
+    valid = dyn.zmp_valid
+    full = opts.model == "full"
+    zmp = dyn.zmp if full else dyn.zmp_pointmass
+    yaw = dyn.yaw_moment if full else dyn.yaw_moment_pointmass
+
+    # J_e, eq. 10: trapezoid rule over the whole procedure
+    p = np.abs(dyn.power).sum(axis=-1)
+    j_e = dt * (p.sum(axis=-1) - 0.5 * (p[:, 0] + p[:, -1])) / duration
+    # J_h, eq. 8
+    r = np.abs(zmp - dyn.support.center)
+    n_valid = valid.sum(axis=-1)
+    denom = np.where(n_valid > 0, n_valid, np.nan)
+    j_h = (a * np.where(valid, r[..., 0], 0.0).sum(axis=-1) + b * np.where(valid, r[..., 1], 0.0).sum(axis=-1)) / denom
+    # J_v, eq. 9
+    j_v = masked_integral(np.where(valid, yaw, 0.0) ** 2, valid, dt)
+    objectives = np.stack([j_e, j_h, j_v], axis=-1)
+
+    # constraints: worst sample, normalised
+    moment_scale = mu * pivot_radius(X, Y) * weight
+    g_zmp = -_nanmin(margin) / Y
+    fr = dyn.friction
+    yaw_excess = np.maximum(yaw - fr.upper, fr.lower - yaw)
+    g_yaw = _nanmax(yaw_excess) / moment_scale
+    in_contact = np.asarray(traj.contact).any(axis=-1)
+    fz = dyn.ground_wrench[..., 2]
+    g_fz = np.where(in_contact, opts.fz_min_fraction * weight - fz, -np.inf).max(axis=-1) / weight
+    lo, hi = rb.joint_limits()
+    g_joint = (np.maximum(traj.q - hi, lo - traj.q) / (hi - lo)).max(axis=(1, 2))
+    g_reach = np.asarray(traj.reach_violation).reshape(traj.n, -1).max(axis=-1) / Y
+    swing = ~np.asarray(traj.contact)
+    z = np.asarray(traj.sole_pos)[..., 2]
+    g_clear = np.where(swing, opts.min_clearance - _FLOOR_TOL - z, -np.inf).reshape(traj.n, -1).max(axis=-1) / Y
+    # a gait without contact samples has no ZMP / yaw value at all: that is a violation, not a pass
+    g_zmp = np.where(n_valid > 0, g_zmp, np.nan)
+    g_yaw = np.where(n_valid > 0, g_yaw, np.nan)
+    cols = [g_zmp, g_yaw, g_fz, g_joint, g_reach, g_clear, np.zeros(traj.n)]
+    if opts.flight_tolerance is not None:
+        cols.append(dyn.flight.relative - opts.flight_tolerance)
+    # -inf (no sample of that kind, e.g. no swing phase) means nothing to violate
+    constraints = np.stack(cols, axis=-1)
+    constraints = np.where(np.isneginf(constraints), -1.0, constraints)
+    return objectives, constraints

@@ -1,0 +1,155 @@
+"""evaluate_gaits: shapes, names, statics, infeasibility reporting and non-finite handling."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rungait.dynamics import forward_kinematics
+from rungait.errors import ConfigError
+from rungait.gait import GaitTrajectory, generate_gaits, nominal_params, param_bounds
+from rungait.objectives import (
+    OBJECTIVE_NAMES,
+    OBJECTIVE_PENALTY,
+    VIOLATION_PENALTY,
+    constraint_names,
+    evaluate_gaits,
+    evaluate_trajectory,
+)
+from rungait.robot import default_robot
+
+ROBOT = default_robot()
+UNREACHABLE = np.array([0.07, 0.07, 0.14, 0.30, 0.03, 0.5])  # longest step, fastest, highest: beyond the legs
+
+
+@pytest.fixture(scope="module")
+def batch():
+    lo, hi = param_bounds(ROBOT)
+    x = np.vstack([nominal_params(ROBOT), UNREACHABLE, lo + (hi - lo) * np.random.default_rng(1).random((3, 6))])
+    return x, evaluate_gaits(x, ROBOT)
+
+
+def test_shapes_and_names(batch):
+    x, ev = batch
+    assert OBJECTIVE_NAMES == ("energy_W", "zmp_margin", "yaw_sq") == ev.objective_names
+    assert ev.objectives.shape == (5, 3) and ev.feasible.shape == (5,)
+    assert ev.constraints.shape == (5, len(ev.constraint_names))
+    assert ev.constraint_names == constraint_names() and "flight_residual" not in ev.constraint_names
+    t = ev.trajectory.t.size
+    assert ev.zmp.shape == ev.zmp_pointmass.shape == (5, t, 2)
+    assert ev.yaw_moment.shape == ev.friction_moment_limit.shape == (5, t)
+    assert ev.tau.shape == (5, t, 12) and ev.ground_wrench.shape == (5, t, 6)
+    assert np.all(np.isfinite(ev.objectives)) and np.all(np.isfinite(ev.constraints))
+    np.testing.assert_array_equal(ev.feasible, np.all(ev.constraints <= 0, axis=1))
+    fields = ev.export_fields(0)
+    assert fields["zmp"].shape == (t, 2) and fields["ground_wrench"].shape == (t, 6)
+
+
+def test_single_param_set_and_batch_agree(batch):
+    x, ev = batch
+    one = evaluate_gaits(x[2], ROBOT)
+    assert one.objectives.shape == (1, 3)
+    np.testing.assert_allclose(one.objectives[0], ev.objectives[2], rtol=1e-12)
+    np.testing.assert_allclose(one.constraints[0], ev.constraints[2], rtol=1e-12, atol=1e-15)
+
+
+def test_nominal_gait_values_are_physical(batch):
+    _, ev = batch
+    j_e, j_h, j_v = ev.objectives[0]
+    assert 0.5 < j_e < 50  # a 3.7 kg robot running: watts, not kilowatts
+    assert 0 < j_h < 0.05  # the ZMP stays within centimetres of the support centre
+    assert 0 < j_v < 1.0
+    traj = ev.trajectory
+    contact = traj.contact[0].any(axis=-1)
+    assert np.all(np.isfinite(ev.zmp[0][contact])) and np.all(np.isnan(ev.zmp[0][~contact]))
+    assert np.all(np.isnan(ev.yaw_moment[0][~contact]))
+    # J_v is ∫ M_z² dt, J_e the trapezoid mean of Σ|τ θ̇|
+    np.testing.assert_allclose(j_v, np.nansum(ev.yaw_moment[0] ** 2) * traj.dt, rtol=1e-12)
+    p = np.abs(ev.tau[0] * traj.qd[0]).sum(axis=-1)
+    np.testing.assert_allclose(j_e, np.trapezoid(p, traj.t) / (traj.t[-1] - traj.t[0]), rtol=1e-12)
+    assert ev.max_abs_yaw_moment[0] == pytest.approx(np.nanmax(np.abs(ev.yaw_moment[0])))
+    assert ev.flight_residual_integral.shape == (5, 2)
+
+
+def test_unreachable_gait_is_infeasible_and_named(batch):
+    _, ev = batch
+    assert not ev.feasible[1]
+    assert "ik_reach" in ev.violated(1)
+    assert ev.constraint_dict(1)["ik_reach"] > 0
+    assert np.all(np.isfinite(ev.objectives[1]))
+
+
+def standing_trajectory(t=21) -> GaitTrajectory:
+    q = np.zeros((1, t, 12))
+    for o, (hip, knee) in zip((0, 6), ((-0.3, 0.6), (-0.2, 0.5)), strict=True):
+        q[..., o + 2], q[..., o + 3], q[..., o + 4] = hip, knee, -(hip + knee)
+    base_rot = np.broadcast_to(np.eye(3), (1, t, 3, 3)).copy()
+    base_pos = np.zeros((1, t, 3))
+    fk = forward_kinematics(ROBOT, base_pos, base_rot, q)
+    base_pos[..., 2] = -fk.sole_pos[..., 0, 2]  # left sole on the floor
+    fk = forward_kinematics(ROBOT, base_pos, base_rot, q)
+    z3 = np.zeros((1, t, 3))
+    z23 = np.zeros((1, t, 2, 3))
+    return GaitTrajectory(
+        robot=ROBOT, params=nominal_params(ROBOT)[None], t=np.linspace(0, 1, t), base_pos=base_pos,
+        base_rot=base_rot, base_quat=np.tile([0.0, 0.0, 0.0, 1.0], (1, t, 1)), base_lin_vel=z3, base_ang_vel=z3,
+        base_lin_acc=z3, base_ang_acc=z3, q=q, qd=np.zeros_like(q), qdd=np.zeros_like(q),
+        contact=np.ones((1, t, 2), dtype=bool), sole_pos=fk.sole_pos, sole_vel=z23, sole_acc=z23,
+        reach_violation=np.zeros((1, t, 2)), knot_times=np.zeros((1, 2)), flight_time=np.zeros(1),
+    )
+
+
+def test_standing_still_costs_no_energy_and_no_yaw():
+    traj = standing_trajectory()
+    ev = evaluate_trajectory(traj)
+    m, g = ROBOT.total_mass, ROBOT.gravity
+    assert np.all(ev.ground_wrench[..., 2] == pytest.approx(m * g, rel=1e-15, abs=0))
+    com = forward_kinematics(ROBOT, traj.base_pos, traj.base_rot, traj.q).total_com
+    np.testing.assert_allclose(ev.zmp, com[..., :2], atol=1e-15)
+    np.testing.assert_allclose(ev.yaw_moment, 0.0, atol=1e-15)
+    assert ev.objectives[0, 0] == 0.0  # J_e
+    assert ev.objectives[0, 2] == pytest.approx(0.0, abs=1e-28)  # J_v
+    assert ev.feasible[0], ev.constraint_dict()
+
+
+def test_non_finite_motion_is_infeasible_never_nan():
+    traj = standing_trajectory()
+    q = traj.q.copy()
+    q[0, 5, 3] = np.nan
+    ev = evaluate_trajectory(dataclasses.replace(traj, q=q))
+    assert np.all(np.isfinite(ev.objectives)) and np.all(np.isfinite(ev.constraints))
+    assert not ev.feasible[0]
+    assert ev.constraint_dict()["finite"] == VIOLATION_PENALTY
+    assert OBJECTIVE_PENALTY in ev.objectives[0]
+
+
+def test_options_change_models_and_columns():
+    x = nominal_params(ROBOT)
+    full = evaluate_gaits(x, ROBOT)
+    pm = evaluate_gaits(x, ROBOT, model="pointmass", friction_model="cwc", flight_tolerance=0.1, sample_rate=50.0)
+    assert pm.constraint_names[-1] == "flight_residual"
+    assert pm.trajectory.t.size == 241
+    assert pm.objectives[0, 1] != full.objectives[0, 1]
+    res = pm.dynamics.flight.relative[0]
+    assert pm.constraint_dict()["flight_residual"] == pytest.approx(res - 0.1)
+    w = evaluate_gaits(x, ROBOT, zmp_weights=(1.0, 0.0))
+    r = np.abs(w.zmp[0] - w.dynamics.support.center[0])[:, 0]
+    assert w.objectives[0, 1] == pytest.approx(np.nanmean(r))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "needle"),
+    [({"frobnicate": 1}, "frobnicate"), ({"friction_model": "coulomb"}, "friction_model"),
+     ({"zmp_weights": (0.7, 0.7)}, "zmp_weights"), ({"model": "3d"}, "model")],
+)
+def test_bad_options_raise_config_error(kwargs, needle):
+    with pytest.raises(ConfigError, match=needle):
+        evaluate_gaits(nominal_params(ROBOT), ROBOT, **kwargs)
+
+
+def test_generated_gait_is_deterministic():
+    a = evaluate_gaits(nominal_params(ROBOT), ROBOT)
+    b = evaluate_trajectory(generate_gaits(nominal_params(ROBOT), ROBOT))
+    np.testing.assert_array_equal(a.objectives, b.objectives)
