@@ -194,3 +194,31 @@ def test_pointmass_zmp_and_eq1_match_the_literal_link_sums(pin_model):
     assert rel_err(dyn.yaw_moment_pointmass, yaw_lit) < RTOL
     # on random 3D motion the links' rotational inertia matters: the models differ
     assert np.max(np.abs(dyn.yaw_moment - dyn.yaw_moment_pointmass)) > 1e-3
+
+
+def test_generated_gaits_match_pinocchio(pin_model):
+    """Torques, ground wrench, full ZMP and M_z of generated gaits (nominal and a random one) against Pinocchio."""
+    from rungait.gait import generate_gaits, nominal_params, param_bounds
+
+    model, data = pin_model
+    lo, hi = param_bounds(ROBOT)
+    x = np.vstack([nominal_params(ROBOT), lo + (hi - lo) * np.random.default_rng(2).random(6)])
+    traj = generate_gaits(x, ROBOT)
+    dyn = analyse_motion(traj, ROBOT, traj.dt)
+    idx = np.arange(0, traj.t.size, 6)  # every 6th sample keeps the test fast and covers every phase
+    sub = types.SimpleNamespace(**{k: getattr(traj, k)[:, idx] for k in (
+        "base_pos", "base_rot", "base_lin_vel", "base_ang_vel", "base_lin_acc", "base_ang_acc", "q", "qd", "qdd",
+        "contact")})
+    res, ref = pin_reference(model, data, sub)
+    single_or_flight = ~sub.contact.all(axis=-1)
+    assert (~sub.contact.any(axis=-1)).any() and (sub.contact.sum(axis=-1) == 1).any()
+    for i, k in zip(*np.nonzero(single_or_flight), strict=True):
+        assert rel_err(res.tau[i, k], ref["tau"][i, k]) < RTOL, (i, k)
+    assert rel_err(dyn.ground_wrench[:, idx], ref["wrench"]) < RTOL
+    f, n = ref["wrench"][..., :3], ref["wrench"][..., 3:]
+    ok = dyn.zmp_valid[:, idx]
+    assert ok.sum() > 50
+    px, py = -n[..., 1] / f[..., 2], n[..., 0] / f[..., 2]
+    mz = n[..., 2] - px * f[..., 1] + py * f[..., 0]
+    assert rel_err(dyn.zmp[:, idx][ok], np.stack([px, py], axis=-1)[ok]) < RTOL
+    assert rel_err(dyn.yaw_moment[:, idx][ok], mz[ok]) < RTOL

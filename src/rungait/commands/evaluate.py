@@ -1,0 +1,86 @@
+"""``rungait evaluate``: score one gait (objectives, constraints, stability summary)."""
+
+from __future__ import annotations
+
+import json
+from typing import Annotated, Any
+
+import typer
+
+from ._common import ParamsOpt, RobotOpt, resolve_params, user_errors
+
+__all__ = ["register"]
+
+
+@user_errors
+def evaluate_cmd(
+    params: ParamsOpt = None,
+    robot: RobotOpt = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print a JSON object instead of a table.")] = False,
+    model: Annotated[
+        str, typer.Option("--model", help="'full' multibody ZMP and yaw moment, or the paper's 'pointmass'.")
+    ] = "full",
+    friction_model: Annotated[
+        str, typer.Option("--friction-model", help="Yaw friction limit: 'pivot' (uniform pressure) or 'cwc'.")
+    ] = "pivot",
+) -> None:
+    """Generate the gait, run the dynamics and print J_e, J_h, J_v, the constraints and the stability summary."""
+    from ..gait import PARAM_NAMES
+    from ..objectives import evaluate_gaits
+    from ..robot import load_robot
+
+    r = load_robot(robot)
+    x = resolve_params(params, r)
+    ev = evaluate_gaits(x, r, model=model, friction_model=friction_model)
+    summary = _summary(ev, PARAM_NAMES)
+    if as_json:
+        from ..io import to_jsonable
+
+        typer.echo(json.dumps(to_jsonable(summary), indent=2, allow_nan=False))
+        return
+    typer.echo(_table(summary))
+
+
+def _summary(ev: Any, param_names: tuple[str, ...]) -> dict[str, Any]:
+    fl = ev.dynamics.flight
+    return {
+        "params": dict(zip(param_names, ev.trajectory.params[0].tolist(), strict=True)),
+        "model": ev.options.model,
+        "friction_model": ev.options.friction_model,
+        "objectives": dict(zip(ev.objective_names, ev.objectives[0].tolist(), strict=True)),
+        "max_abs_yaw_moment_Nm": float(ev.max_abs_yaw_moment[0]),
+        "min_friction_margin_Nm": float(ev.min_friction_margin[0]),
+        "min_zmp_margin_m": float(ev.min_zmp_margin[0]),
+        "zmp_inside_support": bool(ev.zmp_inside_support[0]),
+        "feasible": bool(ev.feasible[0]),
+        "violated": ev.violated(0),
+        "constraints": ev.constraint_dict(0),
+        "flight_residual": {
+            "force_integral_Ns": float(fl.force_integral[0]),
+            "moment_integral_Nms": float(fl.moment_integral[0]),
+            "mean_body_weights": float(fl.relative[0]),
+            "flight_time_s": float(fl.flight_duration[0]),
+        },
+    }
+
+
+def _table(s: dict[str, Any]) -> str:
+    units = {"energy_W": "W", "zmp_margin": "m", "yaw_sq": "N²·m²·s"}
+    lines = ["params: " + ", ".join(f"{k}={v:.4g}" for k, v in s["params"].items()),
+             f"model: {s['model']} (friction: {s['friction_model']})", "", "objectives"]
+    lines += [f"  {k:<24} {v:>12.6g} {units[k]}" for k, v in s["objectives"].items()]
+    lines += ["", "stability",
+              f"  {'max |M_z|':<24} {s['max_abs_yaw_moment_Nm']:>12.6g} N·m",
+              f"  {'min friction margin':<24} {s['min_friction_margin_Nm']:>12.6g} N·m",
+              f"  {'min ZMP margin':<24} {s['min_zmp_margin_m']:>12.6g} m",
+              f"  {'ZMP inside support':<24} {'yes' if s['zmp_inside_support'] else 'NO':>12}",
+              f"  {'flight residual':<24} {s['flight_residual']['force_integral_Ns']:>12.6g} N·s"
+              f" ({s['flight_residual']['mean_body_weights']:.3g} body weights)",
+              "", "constraints (g <= 0 satisfied)"]
+    lines += [f"  {k:<24} {v:>12.6g}  {'VIOLATED' if v > 0 else 'ok'}" for k, v in s["constraints"].items()]
+    lines += ["", f"feasible: {'yes' if s['feasible'] else 'no (' + ', '.join(s['violated']) + ')'}"]
+    return "\n".join(lines)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("evaluate")(evaluate_cmd)

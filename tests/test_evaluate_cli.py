@@ -1,0 +1,77 @@
+"""``rungait evaluate``: table, JSON keys, exit code 2 on bad input, infeasible gaits named."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from rungait.cli import app
+from rungait.objectives import constraint_names, evaluate_gaits
+
+ROOT = Path(__file__).resolve().parents[1]
+runner = CliRunner()
+UNREACHABLE = "0.07,0.07,0.14,0.30,0.03,0.5"
+
+
+def run_json(*args: str) -> dict:
+    res = runner.invoke(app, ["evaluate", "--json", *args])
+    assert res.exit_code == 0, res.output
+    return json.loads(res.stdout)
+
+
+def test_json_has_the_documented_keys_and_matches_the_api():
+    d = run_json()
+    assert set(d["objectives"]) == {"energy_W", "zmp_margin", "yaw_sq"}
+    for k in ("max_abs_yaw_moment_Nm", "min_friction_margin_Nm", "zmp_inside_support", "feasible", "constraints",
+              "flight_residual"):
+        assert k in d, k
+    assert isinstance(d["zmp_inside_support"], bool) and isinstance(d["feasible"], bool)
+    assert list(d["constraints"]) == list(constraint_names())
+    ev = evaluate_gaits(list(d["params"].values()))
+    assert d["objectives"]["energy_W"] == pytest.approx(ev.objectives[0, 0], rel=1e-12)
+    assert d["max_abs_yaw_moment_Nm"] == pytest.approx(ev.max_abs_yaw_moment[0], rel=1e-12)
+    assert d["flight_residual"]["force_integral_Ns"] > 0
+
+
+def test_unreachable_gait_is_reported_infeasible():
+    d = run_json("--params", UNREACHABLE)
+    assert d["feasible"] is False
+    assert "ik_reach" in d["violated"] and d["constraints"]["ik_reach"] > 0
+
+
+def test_table_output_names_objectives_and_constraints():
+    res = runner.invoke(app, ["evaluate", "--params", UNREACHABLE])
+    assert res.exit_code == 0, res.output
+    for word in ("energy_W", "zmp_margin", "yaw_sq", "ik_reach", "VIOLATED", "feasible: no"):
+        assert word in res.stdout, word
+
+
+@pytest.mark.parametrize(
+    ("params", "needle"),
+    [("1,2", "need exactly 6"), ("0.02,0.02,abc,0.1,0.01,0.2", "D_s"), ("0.02,0.02,0.1,0.1,0.01,9", "S_f"),
+     ("0.02,0.02,0.1,nan,0.01,0.2", "theta_trunk")],
+)
+def test_bad_params_exit_2_naming_the_problem(params, needle):
+    res = runner.invoke(app, ["evaluate", "--params", params])
+    assert res.exit_code == 2
+    assert needle in res.output
+    assert "Traceback" not in res.output
+
+
+def test_bad_robot_file_exits_2_naming_the_field(tmp_path):
+    text = (ROOT / "robots" / "paper_table1.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("friction_coefficient = 0.6", "friction_coefficient = -0.6", 1))
+    res = runner.invoke(app, ["evaluate", "--robot", str(bad)])
+    assert res.exit_code == 2
+    assert "friction_coefficient" in res.output
+    missing = runner.invoke(app, ["evaluate", "--robot", str(tmp_path / "nope.toml")])
+    assert missing.exit_code == 2
+
+
+def test_bad_model_option_exits_2():
+    res = runner.invoke(app, ["evaluate", "--friction-model", "coulomb"])
+    assert res.exit_code == 2 and "friction_model" in res.output
