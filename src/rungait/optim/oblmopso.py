@@ -1,0 +1,457 @@
+"""OBLMOPSO: the paper's opposition-based multi-objective PSO (Algorithm 1), every choice a documented setting.
+
+One iteration (see ``docs/optim.md`` for sources and the reasoning behind each default):
+
+1. velocity ``v = chi * (w v + c1 r1 (pbest - x) + c2 r2 (leader - x))`` (paper eq. 12, with r1, r2 ~ U[0, 1] per
+   particle and dimension), clamped to ``+-vmax_fraction * (xu - xl)``; position ``x += v`` (eq. 13); a coordinate
+   that leaves the box is put on the wall and its velocity multiplied by ``bound_velocity``;
+2. polynomial mutation of a random ``mutation_fraction`` of the particles (SMPSO's turbulence);
+3. the whole swarm is evaluated in one batch; pbest is replaced unless it constraint-dominates the new point;
+   the bounded crowding archive is updated; leaders are drawn from it by binary tournament on crowding;
+4. with probability ``1 - jcr`` (the paper's ``rand(0,1) > jcr``) the ``n_op`` worst particles are reflected to
+   their opposites ``a + b - x``, which are evaluated in a second batch, and either replace them (the paper) or
+   compete with the swarm for the N slots (ODE-style selection).
+
+With ``n_obj == 1`` the archive holds the single best point (gbest under Deb's feasibility rules) and the algorithm
+is OBL-PSO, the single-objective form behind the paper's BFV/VTR stopping rule.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from enum import Enum, StrEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .base import Algorithm
+from .operators import polynomial_mutation
+from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
+from .pareto import Archive, dominates, rank_crowding_order
+
+__all__ = ["OBLMOPSO", "OBLMOPSOSettings", "Phase", "Velocity"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+
+class Velocity(StrEnum):
+    """Preset for the velocity constants; explicit ``w``, ``c1``, ``c2`` settings override the preset.
+
+    ``SMPSO`` (Nebro et al. 2009): w = 0.1, c1, c2 ~ U[1.5, 2.5] per particle and iteration, Clerc's constriction
+    chi(c1 + c2), a bouncing wall (velocity x -1) and polynomial mutation on 15 % of the particles.
+    ``CLERC_KENNEDY`` (Clerc & Kennedy 2002): the constricted constants w = 0.7298, c1 = c2 = 1.49618, an absorbing
+    wall (velocity set to 0) and no mutation.
+    ``AUTO``: SMPSO for several objectives, Clerc-Kennedy for one.
+    """
+
+    AUTO = "auto"
+    SMPSO = "smpso"
+    CLERC_KENNEDY = "clerc_kennedy"
+
+
+class Phase(StrEnum):
+    """What the next ``ask`` returns."""
+
+    INIT = "init"
+    MOVE = "move"
+    OPPOSE = "oppose"
+
+
+Coef = float | tuple[float, float]
+
+
+@dataclass(frozen=True)
+class OBLMOPSOSettings:
+    """Settings of :class:`OBLMOPSO` (``None`` means "from the ``velocity`` preset").
+
+    Attributes:
+        swarm_size: number of particles N.
+        archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest).
+        velocity: preset of the constants below, see :class:`Velocity`.
+        w: inertia weight.
+        c1, c2: cognitive and social coefficients, a float or a range ``(lo, hi)`` drawn per particle per iteration.
+        constriction: multiply the new velocity by Clerc's chi(c1 + c2) = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| when
+            phi = c1 + c2 > 4 (chi = 1 otherwise).
+        vmax_fraction: velocity bound as a fraction of the box width ``xu - xl`` (SMPSO: 0.5).
+        bound_velocity: factor applied to a velocity component whose position hit a wall (-1 bounce, 0 absorb).
+        mutation_fraction: expected fraction of particles given polynomial mutation each iteration.
+        mutation_eta: distribution index of the polynomial mutation (20, Deb).
+        opposition: enable the opposition step (False gives plain PSO/MOPSO, the ablation).
+        jcr: the opposition step runs when U(0, 1) > jcr (paper, line 14), i.e. with probability ``1 - jcr``.
+        n_op: number of worst particles reflected per opposition step.
+        opposition_bounds: ``static`` (problem box, as in the paper) or ``dynamic`` (the swarm's min/max, ODE).
+        opposition_mode: ``replace`` (the paper) or ``select`` (best N of P U OP).
+        domain_init: use the problem's ``initial_points`` and ``screen`` hooks to build the start swarm.
+        screen_budget: maximum number of random candidates evaluated beyond the first batch while screening
+            (``None``: 5 x swarm_size). Every one of them counts toward NFC.
+    """
+
+    swarm_size: int = 100
+    archive_size: int = 100
+    velocity: Velocity = Velocity.AUTO
+    w: float | None = None
+    c1: Coef | None = None
+    c2: Coef | None = None
+    constriction: bool | None = None
+    vmax_fraction: float = 0.5
+    r_per_dimension: bool = True
+    signed_constriction: bool = False
+    bound_velocity: float | None = None
+    mutation_fraction: float | None = None
+    mutation_eta: float = 20.0
+    opposition: bool = True
+    jcr: float = 0.7
+    n_op: int = 10
+    opposition_bounds: OppositionBounds = OppositionBounds.DYNAMIC
+    opposition_mode: OppositionMode = OppositionMode.SELECT
+    domain_init: bool = True
+    screen_budget: int | None = None
+
+    def __post_init__(self) -> None:
+        # Accept plain strings for the enums (from TOML/CLI) but store the enum.
+        object.__setattr__(self, "velocity", Velocity(self.velocity))
+        object.__setattr__(self, "opposition_bounds", OppositionBounds(self.opposition_bounds))
+        object.__setattr__(self, "opposition_mode", OppositionMode(self.opposition_mode))
+        problems = []
+        if self.swarm_size < 2:
+            problems.append(f"swarm_size must be >= 2, got {self.swarm_size}")
+        if self.archive_size < 1:
+            problems.append(f"archive_size must be >= 1, got {self.archive_size}")
+        if not 0.0 <= self.jcr <= 1.0:
+            problems.append(f"jcr must be in [0, 1], got {self.jcr}")
+        if not 0 <= self.n_op <= self.swarm_size:
+            problems.append(f"n_op must be in [0, swarm_size={self.swarm_size}], got {self.n_op}")
+        if not 0.0 < self.vmax_fraction <= 1.0:
+            problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
+        if self.mutation_fraction is not None and not 0.0 <= self.mutation_fraction <= 1.0:
+            problems.append(f"mutation_fraction must be in [0, 1], got {self.mutation_fraction}")
+        if self.screen_budget is not None and self.screen_budget < 0:
+            problems.append(f"screen_budget must be >= 0, got {self.screen_budget}")
+        for name in ("c1", "c2"):
+            c = getattr(self, name)
+            if isinstance(c, tuple) and (len(c) != 2 or c[0] > c[1]):
+                problems.append(f"{name} range must be (lo, hi) with lo <= hi, got {c}")
+        if problems:
+            raise ValueError("invalid OBLMOPSO settings: " + "; ".join(problems))
+
+    def as_dict(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        for k, v in out.items():
+            if isinstance(v, Enum):
+                out[k] = v.value
+            elif isinstance(v, tuple):
+                out[k] = list(v)
+        return out
+
+
+@dataclass(frozen=True)
+class _Resolved:
+    w: float
+    c1: tuple[float, float]
+    c2: tuple[float, float]
+    constriction: bool
+    bound_velocity: float
+    mutation_fraction: float
+
+
+_PRESETS = {
+    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, -1.0, 0.15),
+    Velocity.CLERC_KENNEDY: _Resolved(0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0),
+}
+
+
+def _as_range(c: Coef) -> tuple[float, float]:
+    return (float(c[0]), float(c[1])) if isinstance(c, tuple) else (float(c), float(c))
+
+
+def constriction_factor(phi: FloatArray, signed: bool = False) -> FloatArray:
+    """Clerc's chi(phi) = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| for phi > 4, else 1.
+
+    ``signed=True`` drops the absolute value, as jMetal's and jMetalPy's SMPSO code does; chi is then negative for
+    phi > 4, which reverses the step of about half of the particles in each iteration.
+    """
+    with np.errstate(invalid="ignore"):
+        den = 2.0 - phi - np.sqrt(np.maximum(phi * phi - 4.0 * phi, 0.0))
+        chi = 2.0 / (den if signed else np.abs(den))
+    return np.where(phi > 4.0, chi, 1.0)
+
+
+class OBLMOPSO(Algorithm):
+    """Opposition-based (multi-objective) particle swarm optimiser; see the module docstring.
+
+    Args:
+        settings: an :class:`OBLMOPSOSettings`; keyword ``overrides`` replace individual fields.
+    """
+
+    name = "OBLMOPSO"
+
+    def __init__(self, settings: OBLMOPSOSettings | None = None, **overrides: Any) -> None:
+        super().__init__()
+        base = settings if settings is not None else OBLMOPSOSettings()
+        self.settings = dataclasses.replace(base, **overrides) if overrides else base
+
+    def settings_dict(self) -> dict[str, Any]:
+        return self.settings.as_dict()
+
+    # -- setup ------------------------------------------------------------------------------------------------
+    def _resolve(self, n_obj: int) -> _Resolved:
+        s = self.settings
+        preset = s.velocity
+        if preset is Velocity.AUTO:
+            preset = Velocity.SMPSO if n_obj > 1 else Velocity.CLERC_KENNEDY
+        p = _PRESETS[preset]
+        return _Resolved(
+            w=p.w if s.w is None else float(s.w),
+            c1=p.c1 if s.c1 is None else _as_range(s.c1),
+            c2=p.c2 if s.c2 is None else _as_range(s.c2),
+            constriction=p.constriction if s.constriction is None else bool(s.constriction),
+            bound_velocity=p.bound_velocity if s.bound_velocity is None else float(s.bound_velocity),
+            mutation_fraction=p.mutation_fraction if s.mutation_fraction is None else float(s.mutation_fraction),
+        )
+
+    def _setup(self) -> None:
+        p = self.problem
+        assert p is not None
+        s = self.settings
+        self.params = self._resolve(p.n_obj)
+        cap = s.archive_size if p.n_obj > 1 else 1
+        self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr)
+        self.phase = Phase.INIT
+        N = s.swarm_size
+        self.vmax = s.vmax_fraction * (p.xu - p.xl)
+        self._seeds = self._load_seeds() if s.domain_init else np.zeros((0, p.n_var))
+        self._screening: bool | None = None  # unknown until the problem's screen hook has been called once
+        self._screen_left = 5 * N if s.screen_budget is None else s.screen_budget
+        self._pool_X = np.zeros((0, p.n_var))
+        self._pool_F = np.zeros((0, p.n_obj))
+        self._pool_G = np.zeros((0, p.n_constr))
+        self._pool_cv = np.zeros(0)
+        self._pool_ok = np.zeros(0, dtype=bool)
+        self.n_screen_evals = 0
+        self.n_opposition_evals = 0
+        self.n_opposition_steps = 0
+        self._first_init = True
+        self.x = np.zeros((0, p.n_var))
+
+    def _load_seeds(self) -> FloatArray:
+        p = self.problem
+        assert p is not None
+        raw = p.initial_points()
+        if raw is None:
+            return np.zeros((0, p.n_var))
+        S = np.atleast_2d(np.asarray(raw, dtype=float))
+        if S.ndim != 2 or S.shape[1] != p.n_var:
+            raise ValueError(f"initial_points must have shape (k, {p.n_var}), got {S.shape}")
+        bad = ~np.isfinite(S) | (S < p.xl) | (S > p.xu)
+        if np.any(bad):
+            i, j = np.argwhere(bad)[0]
+            raise ValueError(
+                f"initial_points row {i}, variable {j} = {S[i, j]!r} is outside [{p.xl[j]!r}, {p.xu[j]!r}] "
+                f"({int(bad.any(axis=1).sum())} bad row(s))"
+            )
+        return S[: self.settings.swarm_size]
+
+    # -- ask --------------------------------------------------------------------------------------------------
+    def _ask(self) -> FloatArray:
+        if self.phase is Phase.INIT:
+            return self._ask_init()
+        if self.phase is Phase.MOVE:
+            return self._ask_move()
+        return self._opp_x
+
+    def _uniform(self, n: int) -> FloatArray:
+        p = self.problem
+        assert p is not None
+        return p.xl + self.rng.random((n, p.n_var)) * (p.xu - p.xl)
+
+    def _ask_init(self) -> FloatArray:
+        N = self.settings.swarm_size
+        if self._first_init:
+            return np.concatenate([self._seeds, self._uniform(N - len(self._seeds))])
+        n = min(N - int(self._pool_ok.sum()), self._screen_left)
+        return self._uniform(max(n, 1))
+
+    def _ask_move(self) -> FloatArray:
+        p = self.problem
+        assert p is not None
+        rp = self.params
+        N, d = self.x.shape
+        rng = self.rng
+        c1 = rng.uniform(rp.c1[0], rp.c1[1], (N, 1)) if rp.c1[0] < rp.c1[1] else np.full((N, 1), rp.c1[0])
+        c2 = rng.uniform(rp.c2[0], rp.c2[1], (N, 1)) if rp.c2[0] < rp.c2[1] else np.full((N, 1), rp.c2[0])
+        chi = constriction_factor(c1 + c2, self.settings.signed_constriction) if rp.constriction else np.ones((N, 1))
+        shape = (N, d) if self.settings.r_per_dimension else (N, 1)
+        r1 = rng.random(shape)
+        r2 = rng.random(shape)
+        # A particle without a valid pbest (only NaN so far) has no cognitive pull; without archive, no social pull.
+        pb = np.where(self.pbest_valid[:, None], self.pbest_x, self.x)
+        if len(self.archive):
+            leaders = self.archive.X[self.archive.select_leaders(rng, N)]
+        else:
+            leaders = pb
+        v = chi * (rp.w * self.v + c1 * r1 * (pb - self.x) + c2 * r2 * (leaders - self.x))
+        v = np.clip(v, -self.vmax, self.vmax)
+        x = self.x + v
+        hit = (x < p.xl) | (x > p.xu)
+        x = np.clip(x, p.xl, p.xu)
+        v = np.where(hit, rp.bound_velocity * v, v)
+        if rp.mutation_fraction > 0:
+            rows = rng.random(N) < rp.mutation_fraction
+            x = polynomial_mutation(x, p.xl, p.xu, rng, eta=self.settings.mutation_eta, rows=rows)
+        self._next_v = v
+        return x
+
+    # -- tell -------------------------------------------------------------------------------------------------
+    def _tell(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        self.archive.update(X, F, G, cv)
+        if self.phase is Phase.INIT:
+            self._tell_init(X, F, G, cv)
+        elif self.phase is Phase.MOVE:
+            self._tell_move(X, F, G, cv)
+        else:
+            self._tell_oppose(X, F, G, cv)
+
+    def _tell_init(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        p = self.problem
+        assert p is not None
+        N = self.settings.swarm_size
+        k = X.shape[0]
+        finite = np.isfinite(cv)
+        if self._first_init:
+            n_seed = min(len(self._seeds), k)
+            is_seed = np.arange(k) < n_seed
+        else:
+            is_seed = np.zeros(k, dtype=bool)
+            self._screen_left -= k
+            self.n_screen_evals += k
+        mask = p.screen(F, G) if self.settings.domain_init else None
+        if self._screening is None:
+            self._screening = mask is not None
+        if mask is None:
+            ok = np.ones(k, dtype=bool)
+        else:
+            mask = np.asarray(mask, dtype=bool).reshape(-1)
+            if mask.shape != (k,):
+                raise ValueError(f"screen must return a boolean mask of shape ({k},), got {mask.shape}")
+            # Seeds are trusted domain knowledge: kept even if the screen rejects them. NaN rows never pass.
+            ok = is_seed | (mask & finite)
+        self._first_init = False
+        self._pool_X = np.concatenate([self._pool_X, X])
+        self._pool_F = np.concatenate([self._pool_F, F])
+        self._pool_G = np.concatenate([self._pool_G, G])
+        self._pool_cv = np.concatenate([self._pool_cv, cv])
+        self._pool_ok = np.concatenate([self._pool_ok, ok])
+        n_ok = int(self._pool_ok.sum())
+        if n_ok >= N or not self._screening or self._screen_left <= 0:
+            self._finish_init()
+
+    def _finish_init(self) -> None:
+        N = self.settings.swarm_size
+        acc = np.flatnonzero(self._pool_ok)[:N]
+        rest = np.flatnonzero(~self._pool_ok)
+        if len(acc) < N and len(rest):
+            # Too few screened-in points: fill with the best rejected ones (already evaluated, so free).
+            order, _, _ = rank_crowding_order(self._pool_F[rest], self._pool_cv[rest])
+            acc = np.concatenate([acc, rest[order[: N - len(acc)]]])
+        # With fewer evaluated points than particles (tiny budgets), the swarm is smaller; it cannot grow later.
+        idx = np.sort(acc)
+        self.x = self._pool_X[idx].copy()
+        self.f = self._pool_F[idx].copy()
+        self.g = self._pool_G[idx].copy()
+        self.cv = self._pool_cv[idx].copy()
+        self.v = np.zeros_like(self.x)  # Algorithm 1, line 3
+        self.pbest_x = self.x.copy()
+        self.pbest_f = self.f.copy()
+        self.pbest_g = self.g.copy()
+        self.pbest_cv = self.cv.copy()
+        self.pbest_valid = np.isfinite(self.cv)
+        self.phase = Phase.MOVE
+        del self._pool_X, self._pool_F, self._pool_G, self._pool_cv, self._pool_ok
+
+    def _update_pbest(self, idx: NDArray[np.intp], F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        """pbest takes the new point unless the old pbest constraint-dominates it; NaN/inf points never enter."""
+        new_ok = np.isfinite(cv)
+        keep_old = self.pbest_valid[idx] & dominates(self.pbest_f[idx], self.pbest_cv[idx], F, cv)
+        take = new_ok & ~keep_old
+        t = idx[take]
+        self.pbest_x[t] = self.x[t]
+        self.pbest_f[t] = F[take]
+        self.pbest_g[t] = G[take]
+        self.pbest_cv[t] = cv[take]
+        self.pbest_valid[t] = True
+
+    def _tell_move(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        k = X.shape[0]
+        idx = np.arange(k)
+        # Particles beyond k were not evaluated (budget exhausted): they stay where they were.
+        self.x[:k] = X
+        self.v[:k] = self._next_v[:k]
+        self.f[:k] = F
+        self.g[:k] = G
+        self.cv[:k] = cv
+        self._update_pbest(idx, F, G, cv)
+        self.n_iter += 1
+        s = self.settings
+        if s.opposition and s.n_op > 0 and self.rng.random() > s.jcr:
+            self._prepare_opposition()
+
+    def _prepare_opposition(self) -> None:
+        p = self.problem
+        assert p is not None
+        s = self.settings
+        n_op = min(s.n_op, len(self.x))
+        self._opp_idx = worst_indices(self.f, self.cv, n_op)
+        lo, hi = opposition_box(self.x, p.xl, p.xu, s.opposition_bounds)
+        self._opp_x = opposite(self.x[self._opp_idx], lo, hi)
+        self.phase = Phase.OPPOSE
+
+    def _tell_oppose(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        k = X.shape[0]
+        self.n_opposition_evals += k
+        self.n_opposition_steps += 1
+        self.phase = Phase.MOVE
+        src = self._opp_idx[:k]
+        if self.settings.opposition_mode is OppositionMode.REPLACE:
+            slots = src
+            take = np.arange(k)
+        else:
+            N = len(self.x)
+            Fp = np.concatenate([self.f, F])
+            cp = np.concatenate([self.cv, cv])
+            order, _, _ = rank_crowding_order(Fp, cp)
+            pos = np.empty(len(order), dtype=np.intp)
+            pos[order] = np.arange(len(order))
+            survivors = order[:N]
+            winners = survivors[survivors >= N]
+            losers = np.setdiff1d(np.arange(N), survivors)
+            # The best surviving opposite takes the slot of the worst eliminated particle, and so on.
+            slots = losers[np.argsort(-pos[losers], kind="stable")]
+            take = winners[np.argsort(pos[winners], kind="stable")] - N
+        if len(slots) == 0:
+            return
+        self.x[slots] = X[take]
+        self.f[slots] = F[take]
+        self.g[slots] = G[take]
+        self.cv[slots] = cv[take]
+        # A reflected particle has no motion history to keep.
+        self.v[slots] = 0.0
+        self._update_pbest(np.asarray(slots, dtype=np.intp), F[take], G[take], cv[take])
+
+    # -- results ----------------------------------------------------------------------------------------------
+    def result_set(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self.archive.X.copy(), self.archive.F.copy(), self.archive.G.copy()
+
+    @property
+    def archive_size(self) -> int:
+        return len(self.archive)
+
+    # -- extra state, for tests and reports -------------------------------------------------------------------
+    @property
+    def swarm_size(self) -> int:
+        return int(self.x.shape[0])
+
+    def __repr__(self) -> str:
+        return f"{self.name}({self.settings})"

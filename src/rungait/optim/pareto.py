@@ -1,0 +1,208 @@
+"""Pareto machinery: constraint violation, constraint domination, non-dominated sorting, crowding, bounded archive.
+
+Constraint domination follows Deb's feasibility rules (Deb 2000, "An efficient constraint handling method for
+genetic algorithms"; also used by NSGA-II): a feasible point beats any infeasible one; of two infeasible points the
+one with the smaller total violation wins; of two feasible points Pareto dominance decides. A row with any non-finite
+value in ``F`` or ``G`` gets violation ``+inf``: it is infeasible, loses to every finite row, and :class:`Archive`
+never admits it.
+
+Everything is vectorised over the population; the only Python loops are over fronts and archive removals.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "Archive",
+    "constraint_violation",
+    "crowding_distance",
+    "dominance_matrix",
+    "dominates",
+    "non_dominated_mask",
+    "non_dominated_sort",
+    "rank_crowding_order",
+    "scalar_better",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+BoolArray = NDArray[np.bool_]
+
+
+def constraint_violation(F: FloatArray, G: FloatArray) -> FloatArray:
+    """Total violation ``sum(max(G, 0))`` per row ``(N,)``; 0 means feasible; ``+inf`` if the row has NaN or inf."""
+    F = np.asarray(F, dtype=float)
+    G = np.asarray(G, dtype=float)
+    n = F.shape[0]
+    if G.size:
+        with np.errstate(invalid="ignore"):
+            cv = np.sum(np.maximum(G, 0.0), axis=1)
+        bad = ~np.all(np.isfinite(G), axis=1)
+    else:
+        cv = np.zeros(n)
+        bad = np.zeros(n, dtype=bool)
+    bad |= ~np.all(np.isfinite(F.reshape(n, -1)), axis=1)
+    cv = np.where(bad | ~np.isfinite(cv), np.inf, cv)
+    return cv.astype(float)
+
+
+def dominates(Fa: FloatArray, cva: FloatArray, Fb: FloatArray, cvb: FloatArray) -> BoolArray:
+    """Row-wise constraint domination: ``out[i]`` is True when ``(Fa[i], cva[i])`` dominates ``(Fb[i], cvb[i])``."""
+    fa = cva == 0
+    fb = cvb == 0
+    with np.errstate(invalid="ignore"):
+        pareto = np.all(Fa <= Fb, axis=1) & np.any(Fa < Fb, axis=1)
+    return (fa & ~fb) | (fa & fb & pareto) | (~fa & ~fb & (cva < cvb))
+
+
+def dominance_matrix(F: FloatArray, cv: FloatArray) -> BoolArray:
+    """``D[i, j]`` is True when row ``i`` constraint-dominates row ``j``; ``(N, N)``."""
+    feas = cv == 0
+    with np.errstate(invalid="ignore"):
+        le = np.all(F[:, None, :] <= F[None, :, :], axis=2)
+        lt = np.any(F[:, None, :] < F[None, :, :], axis=2)
+    both = feas[:, None] & feas[None, :]
+    d = both & le & lt
+    d |= feas[:, None] & ~feas[None, :]
+    d |= ~feas[:, None] & ~feas[None, :] & (cv[:, None] < cv[None, :])
+    return d
+
+
+def non_dominated_mask(F: FloatArray, cv: FloatArray) -> BoolArray:
+    """Mask of the rows that no other row constraint-dominates."""
+    if F.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    return ~np.any(dominance_matrix(F, cv), axis=0)
+
+
+def non_dominated_sort(F: FloatArray, cv: FloatArray) -> IntArray:
+    """Front index per row (0 = non-dominated), under constraint domination."""
+    n = F.shape[0]
+    rank = np.full(n, -1, dtype=np.intp)
+    if n == 0:
+        return rank
+    d = dominance_matrix(F, cv)
+    counts = d.sum(axis=0)
+    front = 0
+    current = np.flatnonzero(counts == 0)
+    while current.size:
+        rank[current] = front
+        counts = counts - d[current].sum(axis=0)
+        counts[rank >= 0] = -1
+        current = np.flatnonzero(counts == 0)
+        front += 1
+    return rank
+
+
+def crowding_distance(F: FloatArray) -> FloatArray:
+    """NSGA-II crowding distance ``(N,)``: boundary points get ``inf``; each objective is scaled by its range."""
+    n, m = F.shape
+    if n <= 2:
+        return np.full(n, np.inf)
+    order = np.argsort(F, axis=0, kind="stable")
+    Fs = np.take_along_axis(F, order, axis=0)
+    span = Fs[-1] - Fs[0]
+    span = np.where(span > 0, span, 1.0)
+    gaps = (Fs[2:] - Fs[:-2]) / span
+    cd_sorted = np.zeros((n, m))
+    cd_sorted[0] = np.inf
+    cd_sorted[-1] = np.inf
+    cd_sorted[1:-1] = gaps
+    cd = np.zeros((n, m))
+    np.put_along_axis(cd, order, cd_sorted, axis=0)
+    return cd.sum(axis=1)
+
+
+def rank_crowding_order(F: FloatArray, cv: FloatArray) -> tuple[IntArray, IntArray, FloatArray]:
+    """Order rows best first by (front ascending, crowding descending); return ``(order, rank, crowding)``.
+
+    For one objective this is the order of Deb's feasibility rules: feasible by ``F`` ascending, then infeasible
+    by violation ascending.
+    """
+    n = F.shape[0]
+    rank = non_dominated_sort(F, cv)
+    cd = np.zeros(n)
+    if F.shape[1] > 1:
+        for r in np.unique(rank):
+            idx = np.flatnonzero(rank == r)
+            cd[idx] = crowding_distance(F[idx])
+        order = np.lexsort((-cd, rank))
+    else:
+        # A single objective has total order within the feasible set; crowding would only add noise.
+        key = np.where(cv == 0, F[:, 0], np.inf)
+        order = np.lexsort((np.arange(n), key, cv))
+        rank = np.empty(n, dtype=np.intp)
+        rank[order] = np.arange(n)
+    return order.astype(np.intp), rank, cd
+
+
+def scalar_better(fa: FloatArray, cva: FloatArray, fb: FloatArray, cvb: FloatArray) -> BoolArray:
+    """Feasibility rules for one scalar per row: True where ``a`` is strictly better than ``b``."""
+    fa_ok = cva == 0
+    fb_ok = cvb == 0
+    return (fa_ok & ~fb_ok) | (fa_ok & fb_ok & (fa < fb)) | (~fa_ok & ~fb_ok & (cva < cvb))
+
+
+class Archive:
+    """Bounded external archive of mutually non-dominated points (constraint domination).
+
+    When more than ``capacity`` points are non-dominated, the point with the smallest crowding distance is removed
+    one at a time, recomputing the distances after each removal; removing all excess points at once would empty whole
+    crowded regions (Deb 2002, NSGA-II; SMPSO, Nebro et al. 2009, uses the same crowding archive). Rows with NaN or
+    inf anywhere are never admitted. Points with identical objective vectors are kept once (the earliest).
+
+    Attributes:
+        capacity: the maximum number of members.
+        X, F, G, cv: the members, in admission order.
+        crowding: crowding distance of each member (``inf`` at the extremes), used for leader selection.
+    """
+
+    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int) -> None:
+        if capacity < 1:
+            raise ValueError(f"archive capacity must be >= 1, got {capacity}")
+        self.capacity = int(capacity)
+        self.X = np.zeros((0, n_var))
+        self.F = np.zeros((0, n_obj))
+        self.G = np.zeros((0, n_constr))
+        self.cv = np.zeros(0)
+        self.crowding = np.zeros(0)
+
+    def __len__(self) -> int:
+        return int(self.X.shape[0])
+
+    def update(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray | None = None) -> None:
+        """Offer a batch of evaluated points; keep the non-dominated ones, truncated to ``capacity``."""
+        if cv is None:
+            cv = constraint_violation(F, G)
+        ok = np.isfinite(cv)
+        if not np.any(ok):
+            return
+        Xa = np.concatenate([self.X, X[ok]])
+        Fa = np.concatenate([self.F, F[ok]])
+        Ga = np.concatenate([self.G, G[ok]])
+        ca = np.concatenate([self.cv, cv[ok]])
+        keep = np.flatnonzero(non_dominated_mask(Fa, ca))
+        # Duplicates in objective space add no information and would crowd out real diversity.
+        _, first = np.unique(np.column_stack([Fa[keep], ca[keep]]), axis=0, return_index=True)
+        keep = keep[np.sort(first)]
+        Xa, Fa, Ga, ca = Xa[keep], Fa[keep], Ga[keep], ca[keep]
+        alive = np.ones(len(keep), dtype=bool)
+        n_alive = len(keep)
+        while n_alive > self.capacity:
+            idx = np.flatnonzero(alive)
+            cd = crowding_distance(Fa[idx])
+            alive[idx[int(np.argmin(cd))]] = False
+            n_alive -= 1
+        self.X, self.F, self.G, self.cv = Xa[alive], Fa[alive], Ga[alive], ca[alive]
+        self.crowding = crowding_distance(self.F) if self.F.shape[1] > 1 else np.full(len(self), np.inf)
+
+    def select_leaders(self, rng: np.random.Generator, n: int) -> IntArray:
+        """Binary tournament on crowding distance (larger wins): ``n`` member indices, one per particle."""
+        size = len(self)
+        if size == 0:
+            raise RuntimeError("cannot select a leader from an empty archive")
+        pairs = rng.integers(0, size, size=(n, 2))
+        a, b = pairs[:, 0], pairs[:, 1]
+        return np.where(self.crowding[a] >= self.crowding[b], a, b).astype(np.intp)

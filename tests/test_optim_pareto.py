@@ -1,0 +1,142 @@
+"""Constraint domination, non-dominated sorting, crowding and the bounded archive."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from rungait.optim.pareto import (
+    Archive,
+    constraint_violation,
+    crowding_distance,
+    dominance_matrix,
+    dominates,
+    non_dominated_mask,
+    non_dominated_sort,
+)
+
+small = st.floats(min_value=-10, max_value=10, allow_nan=False, allow_infinity=False)
+
+
+def _brute_dominates(fa: np.ndarray, ca: float, fb: np.ndarray, cb: float) -> bool:
+    if ca == 0 and cb > 0:
+        return True
+    if ca > 0 and cb == 0:
+        return False
+    if ca > 0 and cb > 0:
+        return bool(ca < cb)
+    return bool(np.all(fa <= fb) and np.any(fa < fb))
+
+
+def test_constraint_violation_values() -> None:
+    F = np.array([[1.0, 2.0], [1.0, np.nan], [0.0, 0.0], [0.0, 0.0]])
+    G = np.array([[-1.0, 0.5], [0.0, 0.0], [np.inf, -1.0], [-2.0, 0.0]])
+    np.testing.assert_array_equal(constraint_violation(F, G), [0.5, np.inf, np.inf, 0.0])
+    np.testing.assert_array_equal(constraint_violation(np.array([[1.0], [np.inf]]), np.zeros((2, 0))), [0.0, np.inf])
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    arrays(np.float64, (12, 2), elements=small),
+    arrays(np.float64, 12, elements=st.sampled_from([0.0, 0.0, 0.5, 1.0, 2.0, np.inf])),
+)
+def test_dominance_matrix_matches_definition(F: np.ndarray, cv: np.ndarray) -> None:
+    D = dominance_matrix(F, cv)
+    for i in range(len(F)):
+        for j in range(len(F)):
+            assert D[i, j] == _brute_dominates(F[i], cv[i], F[j], cv[j])
+    # Any feasible point beats any infeasible one, whatever the objectives.
+    feas = cv == 0
+    assert np.all(D[np.ix_(feas, ~feas)])
+    assert not np.any(D[np.ix_(~feas, feas)])
+    np.testing.assert_array_equal(dominates(F, cv, F[::-1], cv[::-1]), np.diag(D[:, ::-1]))
+
+
+def test_feasible_beats_infeasible_even_with_far_better_objectives() -> None:
+    Fa = np.array([[100.0, 100.0]])
+    Fb = np.array([[-100.0, -100.0]])
+    assert dominates(Fa, np.array([0.0]), Fb, np.array([1e-12]))[0]
+    assert not dominates(Fb, np.array([1e-12]), Fa, np.array([0.0]))[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.float64, (15, 3), elements=small))
+def test_non_dominated_sort_fronts_are_consistent(F: np.ndarray) -> None:
+    cv = np.zeros(len(F))
+    rank = non_dominated_sort(F, cv)
+    D = dominance_matrix(F, cv)
+    assert np.all(rank >= 0)
+    np.testing.assert_array_equal(rank == 0, non_dominated_mask(F, cv))
+    # Within a front nobody dominates anybody; every point of front k>0 is dominated by someone in front k-1.
+    for r in np.unique(rank):
+        idx = np.flatnonzero(rank == r)
+        assert not np.any(D[np.ix_(idx, idx)])
+        if r > 0:
+            prev = np.flatnonzero(rank == r - 1)
+            assert np.all(np.any(D[np.ix_(prev, idx)], axis=0))
+
+
+def test_crowding_distance_known_values() -> None:
+    F = np.array([[0.0, 1.0], [0.25, 0.5], [0.5, 0.25], [1.0, 0.0]])
+    cd = crowding_distance(F)
+    # Interior i: (f1[i+1]-f1[i-1]) / 1 + (f2[i-1]-f2[i+1]) / 1.
+    np.testing.assert_allclose(cd[1:3], [0.5 + 0.75, 0.75 + 0.5], rtol=0, atol=1e-15)
+    assert np.isinf(cd[0]) and np.isinf(cd[3])
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(1, 12),
+    st.lists(arrays(np.float64, (9, 2), elements=small), min_size=1, max_size=5),
+)
+def test_archive_is_non_dominated_bounded_and_finite(capacity: int, batches: list[np.ndarray]) -> None:
+    bounded = Archive(capacity, n_var=2, n_obj=2, n_constr=0)
+    unbounded = Archive(1000, n_var=2, n_obj=2, n_constr=0)
+    seen = []
+    truncated = False
+    for k, F in enumerate(batches):
+        F = F.copy()
+        F[k % 9, 0] = np.nan  # one non-finite row per batch must never enter
+        for arch in (bounded, unbounded):
+            arch.update(F.copy(), F, np.zeros((len(F), 0)))
+        seen.append(F)
+        truncated |= len(unbounded) > capacity
+        assert 1 <= len(bounded) <= capacity
+        for arch in (bounded, unbounded):
+            assert np.all(np.isfinite(arch.F))
+            assert np.all(non_dominated_mask(arch.F, arch.cv))
+            assert len(np.unique(arch.F, axis=0)) == len(arch)
+    allF = np.concatenate(seen)
+    allF = allF[np.all(np.isfinite(allF), axis=1)]
+    # Without truncation the archive is exactly the set of distinct non-dominated vectors ever offered.
+    expected = np.unique(allF[non_dominated_mask(allF, np.zeros(len(allF)))], axis=0)
+    np.testing.assert_array_equal(np.unique(unbounded.F, axis=0), expected)
+    # The bounded one equals it as long as nothing ever had to be removed (a removed point can let a dominated
+    # later one in).
+    if not truncated:
+        np.testing.assert_array_equal(np.unique(bounded.F, axis=0), expected)
+
+
+def test_archive_truncation_keeps_extremes_and_spreads() -> None:
+    f1 = np.linspace(0, 1, 21)
+    F = np.column_stack([f1, 1 - f1])
+    arch = Archive(5, n_var=2, n_obj=2, n_constr=0)
+    arch.update(F.copy(), F, np.zeros((21, 0)))
+    assert len(arch) == 5
+    got = np.sort(arch.F[:, 0])
+    # One-at-a-time crowding removal (ties go to the lowest index) keeps both extremes and an even spread.
+    np.testing.assert_allclose(got, [0.0, 0.25, 0.45, 0.65, 1.0], rtol=0, atol=1e-12)
+
+
+def test_archive_prefers_feasible_and_least_violation() -> None:
+    arch = Archive(10, n_var=1, n_obj=2, n_constr=1)
+    F = np.array([[0.0, 0.0], [5.0, 5.0]])
+    X = np.zeros((2, 1))
+    arch.update(X, F, np.array([[0.5], [0.1]]))
+    # Both infeasible: only the smaller violation survives.
+    np.testing.assert_array_equal(arch.F, [[5.0, 5.0]])
+    arch.update(np.ones((1, 1)), np.array([[9.0, 9.0]]), np.array([[-1.0]]))
+    np.testing.assert_array_equal(arch.F, [[9.0, 9.0]])
+    assert np.all(arch.cv == 0)
