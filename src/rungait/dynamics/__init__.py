@@ -12,8 +12,8 @@ from .friction import (
     friction_moment_limit,
     pivot_radius,
 )
-from .inverse_dynamics import InverseDynamics, MotionLike, inverse_dynamics
 from .kinematics import BodyPoses, TreeArrays, forward_kinematics, tree_arrays
+from .newton_euler import InverseDynamics, MotionLike, inverse_dynamics
 from .support import SupportPolygon, signed_distance, support_polygon
 from .yaw import yaw_moment, yaw_moment_pointmass_links
 from .zmp import FZ_MIN_FRACTION, zmp_from_wrench, zmp_mask, zmp_pointmass_links

@@ -10,8 +10,8 @@ import numpy as np
 from ..robot import Robot
 from .contact import FlightResidual, flight_residual
 from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit
-from .inverse_dynamics import InverseDynamics, MotionLike, inverse_dynamics
 from .kinematics import TreeArrays
+from .newton_euler import InverseDynamics, MotionLike, inverse_dynamics
 from .support import SupportPolygon, signed_distance, support_polygon
 from .yaw import yaw_moment
 from .zmp import FZ_MIN_FRACTION, zmp_from_wrench, zmp_mask
@@ -25,7 +25,7 @@ class GaitDynamics:
     :mod:`rungait.dynamics.zmp`).
 
     Attributes:
-        inverse: the raw :class:`~rungait.dynamics.inverse_dynamics.InverseDynamics` result.
+        inverse: the raw :class:`~rungait.dynamics.newton_euler.InverseDynamics` result.
         zmp_valid: (N, T) bool, the ZMP is defined.
         zmp, zmp_pointmass: (N, T, 2) full and point-mass (eq. 2) ZMP [m].
         yaw_moment, yaw_moment_pointmass: (N, T) full M_z about the full ZMP and eq. 1 about the point-mass ZMP

@@ -3,7 +3,7 @@
 The tree is the robot's :class:`~rungait.robot.KinematicTree`: every joint is revolute about a body axis
 (x, y or z) and every joint origin is a pure translation in the parent frame, so a body's rotation is its parent's
 times one elementary rotation. The same recursion is inlined (with velocities and accelerations) in the
-Newton–Euler kernel of :mod:`rungait.dynamics.inverse_dynamics`; this module is the position-only version, for
+Newton–Euler kernel of :mod:`rungait.dynamics.newton_euler`; this module is the position-only version, for
 callers that want every body's pose (plots, tests) rather than wrenches.
 """
 

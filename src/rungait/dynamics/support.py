@@ -38,17 +38,18 @@ class SupportPolygon:
 
 
 @njit(cache=True)
-def _hull_kernel(corners, use, verts, count):  # pragma: no cover - numba
-    m = corners.shape[0]
+def _hull_kernel(sole_pos, sole_rot, local, use, verts, count):  # pragma: no cover - numba
+    m = sole_pos.shape[0]
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
     for i in range(m):
         n = 0
         for s in range(2):
             if use[i, s]:
-                for c in range(4):
-                    pts[n, 0] = corners[i, s, c, 0]
-                    pts[n, 1] = corners[i, s, c, 1]
+                for c in range(4):  # corner = sole origin + R · local corner, projected on the floor
+                    for r in range(2):
+                        pts[n, r] = (sole_pos[i, s, r] + sole_rot[i, s, r, 0] * local[c, 0]
+                                     + sole_rot[i, s, r, 1] * local[c, 1] + sole_rot[i, s, r, 2] * local[c, 2])
                     n += 1
         for v in range(8):
             verts[i, v, 0] = np.nan
@@ -140,20 +141,20 @@ def support_polygon(
     """
     x0, x1, y0, y1 = rectangle
     local = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]])
-    corners = sole_pos[..., None, :] + np.einsum("...ij,cj->...ci", sole_rot, local)
     shape = contact.shape[:-1]
     m = int(np.prod(shape))
     verts = np.empty((m, MAX_VERTICES, 2))
     count = np.empty(m, dtype=np.int64)
     use = np.ascontiguousarray(contact, dtype=np.bool_).reshape(m, 2)
-    _hull_kernel(np.ascontiguousarray(corners[..., :2]).reshape(m, 2, 4, 2), use, verts, count)
+    _hull_kernel(np.ascontiguousarray(sole_pos, dtype=np.float64).reshape(m, 2, 3),
+                 np.ascontiguousarray(sole_rot, dtype=np.float64).reshape(m, 2, 3, 3), local, use, verts, count)
     if sole_center is None:
         sole_center = sole_pos + sole_rot @ np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0])
     c = sole_center[..., :2]
     w = np.asarray(contact, dtype=float)
-    nc = w.sum(axis=-1, keepdims=True)
-    center = np.einsum("...s,...sk->...k", w, c) / np.where(nc > 0, nc, 1.0)
-    center[nc[..., 0] == 0] = np.nan
+    nc = w[..., 0] + w[..., 1]
+    center = (w[..., 0, None] * c[..., 0, :] + w[..., 1, None] * c[..., 1, :]) / np.where(nc > 0, nc, 1.0)[..., None]
+    center[nc == 0] = np.nan
     return SupportPolygon(verts.reshape(*shape, MAX_VERTICES, 2), count.reshape(shape), center)
 
 

@@ -106,7 +106,7 @@ class InverseDynamics:
         return w
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract", "nsz", "arcp"})
 def _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                R, P, W, DW, A, Z, F,
