@@ -127,7 +127,7 @@ def write_gait_gif(
         if z.ndim != 2 or z.shape[0] != n_t or z.shape[1] < 1:
             raise ValueError(f"zmp must have shape (T, 2) with T={n_t}, got {np.shape(zmp)}")
         zmp_xy = z
-    frames = gif_frame_indices(n_t, traj.dt, fps, max_frames)
+    frames = gif_frame_indices(n_t, traj.dt if n_t > 1 else 1.0, fps, max_frames)  # traj.dt needs two samples
 
     pts = {k: v[index] for k, v in skeleton_points(traj).items()}
     x0, x1, z0, z1, follow = _view(pts)
