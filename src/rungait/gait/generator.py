@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from ..robot import Robot, default_robot
+from .com import com_offset
 from .ik import leg_ik, leg_rates, rot_y
 from .params import as_param_batch
 from .spline import ClampedCubicSpline
-from .timeline import ContactInterval, GaitOptions, plan_timeline
+from .timeline import ContactInterval, GaitOptions, Timeline, plan_timeline
 from .trajectory import GaitTrajectory
 
 __all__ = ["generate_gaits", "swing_profile"]
@@ -50,8 +51,8 @@ def _sole_motion(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration (N, T, 3) and contact flag (N, T) of one sole."""
     n = contacts[0].x.shape[0]
-    tt = np.broadcast_to(t, (n, t.shape[0]))
-    pos = np.zeros((n, t.shape[0], 3))
+    tt = np.broadcast_to(t, (n, np.shape(t)[-1]))
+    pos = np.zeros(tt.shape + (3,))
     vel = np.zeros_like(pos)
     acc = np.zeros_like(pos)
     pos[..., 0] = contacts[0].x[:, None]
@@ -78,6 +79,51 @@ def _sole_motion(
     return pos, vel, acc, on
 
 
+def _soles(
+    t: np.ndarray, tl: Timeline, rb: Robot, opts: GaitOptions
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Both soles: position, velocity, acceleration (N, T, 2, 3) and contact (N, T, 2)."""
+    half_w = 0.5 * rb.spec.hip_width
+    sole = [_sole_motion(t, tl.contacts[k], lat, opts.swing_height) for k, lat in enumerate((half_w, -half_w))]
+    return (
+        np.stack([s[0] for s in sole], axis=2),
+        np.stack([s[1] for s in sole], axis=2),
+        np.stack([s[2] for s in sole], axis=2),
+        np.stack([s[3] for s in sole], axis=-1),
+    )
+
+
+def _joint_angles(rb: Robot, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray) -> np.ndarray:
+    """Leg IK for both legs: q (N, T, 12) from base poses and (flat) sole positions."""
+    rt = np.swapaxes(base_rot, -1, -2)[:, :, None]
+    ankle = sole_pos + np.array([0.0, 0.0, rb.ankle_height])
+    u = np.einsum("ntkij,ntkj->ntki", rt, ankle - base_pos[:, :, None])
+    hips = np.stack([rb.hip_offset("l"), rb.hip_offset("r")])
+    ik = leg_ik(u - hips, np.broadcast_to(rt, u.shape + (3,)), rb.thigh_length, rb.shank_length)
+    return ik.q.reshape(base_pos.shape[:2] + (12,))
+
+
+def _com_corrected_knots(tl: Timeline, rb: Robot, opts: GaitOptions) -> np.ndarray:
+    """Base knots that make the whole-body CoM, not the hip centre, pass through the key states.
+
+    The key states place the hip centre; the legs (2.4 of the robot's 3.75 kg) and the trunk lean move the CoM away
+    from it. We want the CoM to keep, at every knot, the offset from the key state it has in the upright standing
+    pose (the first knot), so the hip is shifted by (that offset − the current offset). The offset depends on the
+    legs' pose and hence on the shift: a fixed-point iteration at the knot times only (cheap: K ≪ T samples).
+    """
+    knots = tl.base_knots.copy()
+    kt = tl.knot_times
+    soles = _soles(kt, tl, rb, opts)[0]
+    reference = None
+    for _ in range(opts.com_iterations):
+        rot = rot_y(knots[..., 3])
+        offset = com_offset(rb, rot, _joint_angles(rb, knots[..., :3], rot, soles))
+        if reference is None:
+            reference = offset[:, :1]
+        knots[..., :2] = tl.base_knots[..., :2] + (reference - offset)[..., :2]
+    return knots
+
+
 def generate_gaits(
     params: np.ndarray | list[float], robot: Robot | None = None, options: GaitOptions | None = None, **kwargs: Any
 ) -> GaitTrajectory:
@@ -100,8 +146,9 @@ def generate_gaits(
     tl = plan_timeline(x, rb, opts)
     t = opts.sample_times()
     n = x.shape[0]
+    knots = _com_corrected_knots(tl, rb, opts)
 
-    spline = ClampedCubicSpline.fit(tl.knot_times, tl.base_knots)
+    spline = ClampedCubicSpline.fit(tl.knot_times, knots)
     b, bd, bdd = spline.evaluate(t)
     base_pos, base_vel, base_acc = b[..., :3], bd[..., :3], bdd[..., :3]
     pitch, pitch_d, pitch_dd = b[..., 3], bd[..., 3], bdd[..., 3]
@@ -111,12 +158,7 @@ def generate_gaits(
     ang_acc = np.stack([zeros, pitch_dd, zeros], axis=-1)
     quat = np.stack([zeros, np.sin(0.5 * pitch), zeros, np.cos(0.5 * pitch)], axis=-1)
 
-    half_w = 0.5 * rb.spec.hip_width
-    sole = [_sole_motion(t, tl.contacts[k], lat, opts.swing_height) for k, lat in enumerate((half_w, -half_w))]
-    sole_pos = np.stack([s[0] for s in sole], axis=2)
-    sole_vel = np.stack([s[1] for s in sole], axis=2)
-    sole_acc = np.stack([s[2] for s in sole], axis=2)
-    contact = np.stack([s[3] for s in sole], axis=-1)
+    sole_pos, sole_vel, sole_acc, contact = _soles(t, tl, rb, opts)
 
     # Relative targets in the base frame; the soles stay flat, so the foot rotation is the identity.
     rt = np.swapaxes(base_rot, -1, -2)[:, :, None]  # (N, T, 1, 3, 3) base-from-world

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LegIK", "leg_fk", "leg_ik", "leg_jacobian", "leg_rates", "rot_x", "rot_y", "rot_z"]
+__all__ = ["LegIK", "leg_fk", "leg_ik", "leg_jacobian", "leg_link_frames", "leg_rates", "rot_x", "rot_y", "rot_z"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·_REACH; farther targets are projected onto it and reported.
@@ -85,6 +85,21 @@ def leg_ik(ankle: np.ndarray, foot_rot: np.ndarray, thigh: float, shank: float) 
     hip_pitch = np.arctan2(-rr[..., 2, 0], rr[..., 2, 2])
     q = np.stack([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll], axis=-1)
     return LegIK(q=q, reach_violation=violation)
+
+
+def leg_link_frames(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Rotations (6 × (…, 3, 3)) and origins (6 × (…, 3)) of the six leg links (hip-yaw link … foot) relative to the
+    hip joint, base frame. A link's origin is its joint's point."""
+    r1 = rot_z(q[..., 0])
+    r2 = r1 @ rot_x(q[..., 1])
+    r3 = r2 @ rot_y(q[..., 2])
+    r4 = r3 @ rot_y(q[..., 3])
+    r5 = r4 @ rot_y(q[..., 4])
+    r6 = r5 @ rot_x(q[..., 5])
+    zero = np.zeros(q.shape[:-1] + (3,))
+    knee = -thigh * r3[..., :, 2]
+    ankle = knee - shank * r4[..., :, 2]
+    return [r1, r2, r3, r4, r5, r6], [zero, zero, zero, knee, ankle, ankle]
 
 
 def _chain(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:

@@ -60,13 +60,13 @@ def param_bounds(robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
 def nominal_params(robot: Robot | None = None, step_time: float = 0.6) -> np.ndarray:
     """The domain-knowledge gait: constant forward speed D_s / step_time through stance and flight.
 
-    H_f = 1 cm, D_s = 0.10 m (the paper's step), θ_trunk = 0.10 rad; S_f is the mean speed and
-    d_xs = d_xe split the stance distance evenly, so the hip neither brakes nor surges at landing or take-off.
-    This gait satisfies the ZMP criterion on the default robot (tested).
+    H_f = 1.5 cm, D_s = 0.10 m (the paper's step), θ_trunk = 0.10 rad; S_f is the mean speed and
+    d_xs = d_xe split the stance distance evenly about the ankle, so the body neither brakes nor surges at
+    landing or take-off. This gait satisfies the ZMP criterion on the default robot (tested).
     """
     scale = _size_scale(robot)
     g = 9.81 if robot is None else robot.gravity
-    d_s, h_f, theta = 0.10 * scale, 0.01 * scale, 0.10
+    d_s, h_f, theta = 0.10 * scale, 0.015 * scale, 0.10
     flight = 2.0 * math.sqrt(2.0 * h_f / g)
     speed = d_s / step_time
     d_x = 0.5 * (d_s - speed * flight)

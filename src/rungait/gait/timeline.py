@@ -2,8 +2,9 @@
 
 Procedure (defaults: cycle 1.2 s, so a step takes T_st = 0.6 s; two periodic cycles; 4.8 s in all)::
 
-    [0, T_st]            start: double support, the hip shifts over the left foot and leans the trunk
-    step k = 0           start: left stance from t_0 = T_st, then the first flight; the right foot lands at D_s
+    [0, T_st]            start: double support, the hip sways over the left foot and the trunk leans
+    step k = 0           start: left stance from t_0 = T_st (hip 1/6 sole length behind the ankle), then the first
+                         flight; the right foot lands at D_s
     steps k = 1 … 2c     periodic running (c cycles of two steps)
     step k = 2c + 1      stop: right stance without flight, the left foot lands beside it
     [end − T_st, end]    stop: double support, the hip comes to rest over both feet
@@ -13,13 +14,17 @@ stance for T_s = T_st − T_f, then flight for T_f = 2·√(2 H_f / g) (rise tim
 The key states of step k (the paper's t_2 … t_7 of Fig. 1, made explicit) are::
 
     landing     t_k                x = X_k − d_xs                  z = z_c
+    stance/4    t_k + T_s/4        linear landing → leaving        z = z_c − H_f·sin(π/4)
     mid-stance  t_k + T_s/2        x = X_k + (d_xe − d_xs)/2       z = z_c − H_f
+    stance·3/4  t_k + 3T_s/4       linear landing → leaving        z = z_c − H_f·sin(π/4)
     leaving     t_k + T_s          x = X_k + d_xe                  z = z_c
     rise/2      + T_r/2            x = x_leave + S_f·T_r/2         z = z_c + 3/4·H_f   (ballistic)
     apex        + T_r              x = x_leave + S_f·T_r           z = z_c + H_f       (eq. 4's t_3 → t_4)
     fall/2      + 3/2·T_r          halfway from apex to landing    z = z_c + 3/4·H_f   (ballistic)
 
 z_c is the stance hip height. The vertical knots of the flight lie on the ballistic parabola of apex H_f.
+The lateral knots follow a periodic linear inverted pendulum (:class:`_LateralSway`). The generator then shifts
+the x and y knots so that the whole-body CoM, not the bare hip centre, follows these key states.
 """
 
 from __future__ import annotations
@@ -32,6 +37,9 @@ import numpy as np
 from ..errors import ConfigError
 from ..robot import Robot
 
+# The start gait stands, and begins the first stance, with the hip this fraction of the sole length behind the
+# ankles: the body then accelerates to running speed over the whole first stance with its ZMP on the sole.
+_START_HIP_X_PER_SOLE = -1.0 / 6.0
 __all__ = ["ContactInterval", "GaitOptions", "Timeline", "plan_timeline"]
 
 
@@ -47,6 +55,8 @@ class GaitOptions:
         swing_height: apex height of the swing sole above the floor [m].
         sway_gain: lateral hip sway relative to the linear-inverted-pendulum amplitude that puts the ZMP under
             the stance ankle [-].
+        com_iterations: fixed-point iterations that move the hip so that the whole-body CoM follows the key
+            states (0 plans the hip centre itself, as the paper does).
     """
 
     cycle_time: float = 1.2
@@ -55,6 +65,7 @@ class GaitOptions:
     hip_height_ratio: float = 0.9
     swing_height: float = 0.02
     sway_gain: float = 1.0
+    com_iterations: int = 4
 
     def __post_init__(self) -> None:
         problems = []
@@ -62,6 +73,8 @@ class GaitOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 problems.append(f"{name} = {v!r}: must be a finite number > 0")
+        if not (isinstance(self.com_iterations, int) and self.com_iterations >= 0):
+            problems.append(f"com_iterations = {self.com_iterations!r}: must be an integer >= 0")
         if not (isinstance(self.running_cycles, int) and self.running_cycles >= 0):
             problems.append(f"running_cycles = {self.running_cycles!r}: must be an integer >= 0")
         if not (isinstance(self.sway_gain, (int, float)) and math.isfinite(self.sway_gain) and self.sway_gain >= 0):
@@ -112,7 +125,7 @@ class Timeline:
         flight_time: (N,) T_f [s].
         stance_time: (N,) T_s of a running step [s].
         hip_height: z_c [m].
-        sway_amplitude: A, lateral hip sway [m].
+        sway_amplitude: (N,) lateral hip offset at mid-stance [m].
     """
 
     knot_times: np.ndarray
@@ -121,7 +134,7 @@ class Timeline:
     flight_time: np.ndarray
     stance_time: np.ndarray
     hip_height: float
-    sway_amplitude: float
+    sway_amplitude: np.ndarray
 
 
 def plan_timeline(params: np.ndarray, robot: Robot, options: GaitOptions) -> Timeline:
@@ -135,15 +148,8 @@ def plan_timeline(params: np.ndarray, robot: Robot, options: GaitOptions) -> Tim
     t_f = 2.0 * t_r
     t_s = t_st - t_f
     z_c = robot.ankle_height + options.hip_height_ratio * (robot.thigh_length + robot.shank_length)
-    # Lateral sway of a linear inverted pendulum at the CoM height whose ZMP sits under the stance ankle
-    # for a sinusoid of period 2·T_st: y_zmp = y (1 + z ω² / g), ω = π / T_st.
-    z_com = z_c + _com_height_offset(robot)
-    omega = math.pi / t_st
-    amp = options.sway_gain * 0.5 * robot.spec.hip_width / (1.0 + z_com * omega**2 / g)
-    m0 = t_st + 0.5 * t_s  # mid-stance of step 0
-
-    def sway(t: np.ndarray) -> np.ndarray:
-        return amp * np.cos(np.pi * (t - m0) / t_st)
+    n_run = options.n_running_steps
+    sway = _LateralSway(robot, options, z_c, t_s, t_f)
 
     ones = np.ones(n)
     knots: list[tuple[np.ndarray, ...]] = []
@@ -152,33 +158,42 @@ def plan_timeline(params: np.ndarray, robot: Robot, options: GaitOptions) -> Tim
             pitch: np.ndarray | float) -> None:
         knots.append(tuple(np.asarray(v, dtype=float) * ones for v in (t, x, y, z, pitch)))
 
-    # start: standing over both ankles, then shift toward the first stance foot
-    add(0.0, 0.0, 0.0, z_c, 0.0)
-    add(0.5 * t_st, -0.5 * d_xs, 0.5 * sway(np.full(n, t_st)), z_c, 0.5 * theta)
-    n_run = options.n_running_steps
+    # start: standing over both ankles; swing out to the right first so that the hip arrives over the left
+    # foot with the pendulum's landing velocity
+    y_land, v_land = sway.landing_state()
+    x_rest = x_first = _START_HIP_X_PER_SOLE * robot.spec.foot.sole_length
+    add(0.0, x_rest, 0.0, z_c, 0.0)
+    add(0.5 * t_st, x_rest, y_land - 0.25 * t_st * v_land, z_c, 0.5 * theta)
     for k in range(n_run):
         t_k = (k + 1) * t_st
         x_k = k * d_s
         x_leave = x_k + d_xe
         x_apex = x_leave + s_f * t_r
         x_next = (k + 1) * d_s - d_xs
-        for t, x, z in (
-            (t_k, x_k - d_xs, z_c),
-            (t_k + 0.5 * t_s, x_k + 0.5 * (d_xe - d_xs), z_c - h_f),
-            (t_k + t_s, x_leave, z_c),
-            (t_k + t_s + 0.5 * t_r, x_leave + 0.5 * s_f * t_r, z_c + 0.75 * h_f),
-            (t_k + t_s + t_r, x_apex, z_c + h_f),
-            (t_k + t_s + 1.5 * t_r, 0.5 * (x_apex + x_next), z_c + 0.75 * h_f),
+        side = 1.0 if k % 2 == 0 else -1.0
+        dip = np.sin(np.pi * 0.25) * h_f
+        x_land = x_k - d_xs if k else x_first * ones
+        span = x_leave - x_land
+        for tau, x, z in (
+            (0.0, x_land, z_c),
+            (0.25 * t_s, x_land + 0.25 * span, z_c - dip),
+            (0.5 * t_s, x_land + 0.5 * span, z_c - h_f),
+            (0.75 * t_s, x_land + 0.75 * span, z_c - dip),
+            (t_s, x_leave, z_c),
+            (t_s + 0.5 * t_r, x_leave + 0.5 * s_f * t_r, z_c + 0.75 * h_f),
+            (t_s + t_r, x_apex, z_c + h_f),
+            (t_s + 1.5 * t_r, 0.5 * (x_apex + x_next), z_c + 0.75 * h_f),
         ):
-            tt = np.asarray(t) * ones
-            add(tt, x, sway(tt), z, theta)
+            tau_arr = np.asarray(tau) * ones
+            add(t_k + tau_arr, x, side * sway(tau_arr), z, theta)
     # stop step: stance on the right foot without flight, the left lands beside it at t_end − T_st
     t_k = (n_run + 1) * t_st
     x_k = n_run * d_s
-    add(t_k, x_k - d_xs, sway(np.full(n, t_k)), z_c, theta)
-    add(t_k + 0.5 * t_st, x_k - 0.25 * d_xs, -amp, z_c - 0.5 * h_f, theta)
-    add(t_k + t_st, x_k, -0.5 * amp, z_c, 0.5 * theta)
-    add(t_k + 1.5 * t_st, x_k, -0.1 * amp, z_c, 0.1 * theta)
+    y_mid = sway.mid_stance()
+    add(t_k, x_k - d_xs, -y_land, z_c, theta)
+    add(t_k + 0.5 * t_st, x_k - 0.25 * d_xs, -y_mid, z_c - 0.5 * h_f, theta)
+    add(t_k + t_st, x_k, -0.5 * y_mid, z_c, 0.5 * theta)
+    add(t_k + 1.5 * t_st, x_k, -0.1 * y_mid, z_c, 0.1 * theta)
     add(t_k + 2.0 * t_st, x_k, 0.0, z_c, 0.0)
 
     arr = np.stack([np.stack(kn, axis=-1) for kn in knots], axis=1)  # (N, K, 5)
@@ -201,8 +216,38 @@ def plan_timeline(params: np.ndarray, robot: Robot, options: GaitOptions) -> Tim
         flight_time=t_f,
         stance_time=t_s,
         hip_height=z_c,
-        sway_amplitude=amp,
+        sway_amplitude=sway.mid_stance(),
     )
+
+
+class _LateralSway:
+    """Lateral hip motion of a periodic linear-inverted-pendulum run, evaluated at the knots.
+
+    During a stance on the foot at y = p (p = ±w_hip/2 · sway_gain) the pendulum keeps its ZMP under the ankle:
+    y(τ) = p + a·cosh((τ − T_s/2)/T_c), T_c = √(z_G/g). In flight ÿ = 0 (ballistic), and by symmetry y crosses 0
+    at mid-flight, which fixes a = −p / (cosh(T_s/2T_c) + sinh(T_s/2T_c)·T_f/(2T_c)).
+    """
+
+    def __init__(self, robot: Robot, options: GaitOptions, z_c: float, t_s: np.ndarray, t_f: np.ndarray) -> None:
+        self.t_c = math.sqrt(max(z_c + _com_height_offset(robot), 1e-3) / robot.gravity)
+        self.t_s = np.maximum(t_s, 1e-6)
+        self.p = options.sway_gain * 0.5 * robot.spec.hip_width
+        half = self.t_s / (2 * self.t_c)
+        self.a = -self.p / (np.cosh(half) + np.sinh(half) * t_f / (2 * self.t_c))
+
+    def __call__(self, tau: np.ndarray) -> np.ndarray:
+        """y at time ``tau`` after landing on the left foot (mirror for the right) [m]."""
+        stance = self.p + self.a * np.cosh((np.minimum(tau, self.t_s) - 0.5 * self.t_s) / self.t_c)
+        v_leave = self.a / self.t_c * np.sinh(0.5 * self.t_s / self.t_c)
+        return np.where(tau <= self.t_s, stance, stance + v_leave * (tau - self.t_s))
+
+    def landing_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity at landing on the left foot [m, m/s]."""
+        half = 0.5 * self.t_s / self.t_c
+        return self.p + self.a * np.cosh(half), -self.a / self.t_c * np.sinh(half)
+
+    def mid_stance(self) -> np.ndarray:
+        return self.p + self.a
 
 
 def _com_height_offset(robot: Robot) -> float:
