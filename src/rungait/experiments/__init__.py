@@ -1,0 +1,90 @@
+"""rungait.experiments: the paper's Table 2 as a reproducible, resumable, parallel campaign.
+
+- :mod:`.fitness`: the scalar fitness behind BFV/VTR (normalised weighted sum, +inf when infeasible);
+- :mod:`.vtr`: the value to reach from pooled reference runs, cached;
+- :mod:`.variants`: named algorithm variants (OBL-PSO, its ablations, the baselines);
+- :mod:`.campaign`: seeded tasks, joblib (loky or Dask), ``runs.jsonl``, resume, ``manifest.json``;
+- :mod:`.stats` and :mod:`.table`: stuck count, NFC, AAR with bootstrap CIs, MWU, A12; CSV and Markdown;
+- :mod:`.config`: the campaign config (pydantic, TOML).
+
+See ``docs/experiments.md``. Nothing here imports the CLI or plotting.
+"""
+
+from __future__ import annotations
+
+from .campaign import (
+    CampaignOutcome,
+    CampaignPlan,
+    RunStore,
+    RunTask,
+    Stage,
+    campaign_tasks,
+    execute_campaign,
+    execute_task,
+    outcomes_from_records,
+    prepare_campaign,
+    rebuild_run,
+    reference_seed,
+    run_campaign,
+    run_seed,
+)
+from .config import DEFAULT_ALGORITHMS, CampaignConfig, DaskConfig, FitnessConfig, VTRConfig, load_campaign_config
+from .fitness import Fitness, ScalarizedProblem, first_column_fitness, reference_point
+from .problems import ToyGaitProblem, build_problem, get_problem, problem_names, register_problem
+from .stats import AlgorithmStats, Interval, RunOutcome, a12, mann_whitney_p, quantile, summarize
+from .table import table_csv, table_markdown, table_rows, write_tables
+from .variants import VARIANTS, Family, Space, Variant, get_variant, variant_names
+from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
+
+__all__ = [
+    "DEFAULT_ALGORITHMS",
+    "VARIANTS",
+    "AlgorithmStats",
+    "CampaignConfig",
+    "CampaignOutcome",
+    "CampaignPlan",
+    "DaskConfig",
+    "Family",
+    "Fitness",
+    "FitnessConfig",
+    "Interval",
+    "RunOutcome",
+    "RunStore",
+    "RunTask",
+    "ScalarizedProblem",
+    "Space",
+    "Stage",
+    "ToyGaitProblem",
+    "VTRConfig",
+    "VTRInfo",
+    "Variant",
+    "a12",
+    "build_problem",
+    "campaign_tasks",
+    "execute_campaign",
+    "execute_task",
+    "first_column_fitness",
+    "get_problem",
+    "get_variant",
+    "load_campaign_config",
+    "load_vtr_cache",
+    "mann_whitney_p",
+    "outcomes_from_records",
+    "pooled_vtr",
+    "prepare_campaign",
+    "problem_names",
+    "quantile",
+    "rebuild_run",
+    "reference_point",
+    "reference_seed",
+    "register_problem",
+    "run_campaign",
+    "run_seed",
+    "save_vtr_cache",
+    "summarize",
+    "table_csv",
+    "table_markdown",
+    "table_rows",
+    "variant_names",
+    "write_tables",
+]
