@@ -1,0 +1,96 @@
+"""The running-gait optimisation as a :class:`rungait.optim.Problem`: six gait parameters in, the three objectives
+of eq. 11 (J_e, J_h, J_v) and the constraints of :mod:`rungait.objectives` out.
+
+The paper's domain knowledge (Fig. 3, "DP(n) … which satisfy the ZMP criteria") enters through two hooks:
+
+* :meth:`GaitProblem.initial_points` — a deterministic design of seed gaits: the constant-speed family of the
+  nominal gait over D_s × H_f × θ_trunk (27 gaits), then a Halton design of 33 gaits within ±15 % of the
+  parameter ranges around the nominal one. No randomness: the same 60 seeds every run.
+* :meth:`GaitProblem.screen` — the ZMP criterion: the ZMP stays inside the support polygon (``zmp_support <= 0``)
+  and the evaluation is finite.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+from .gait import GaitOptions, nominal_params, param_bounds
+from .objectives import EvaluationOptions, constraint_names, evaluate_gaits
+from .optim import Problem
+from .robot import Robot, default_robot
+
+__all__ = ["GaitProblem", "domain_knowledge_params", "gait_problem"]
+
+
+def domain_knowledge_params(robot: Robot | None = None, options: GaitOptions | None = None) -> np.ndarray:
+    """Seed gaits (60, 6): the constant-speed family around the nominal gait and a Halton design near it."""
+    rb = default_robot() if robot is None else robot
+    opts = options or GaitOptions()
+    lo, hi = param_bounds(rb)
+    x0 = nominal_params(rb, opts.step_time)
+    rows = []
+    for d_s in x0[2] * np.array([0.8, 1.0, 1.2]):
+        for h_f in x0[4] * np.array([2.0 / 3.0, 1.0, 4.0 / 3.0]):
+            for theta in x0[3] * np.array([0.5, 1.0, 1.5]):
+                flight = 2.0 * math.sqrt(2.0 * h_f / rb.gravity)
+                speed = d_s / opts.step_time
+                d_x = 0.5 * (d_s - speed * flight)
+                rows.append([d_x, d_x, d_s, theta, h_f, speed])
+    halton = qmc.Halton(d=6, scramble=False).random(34)[1:]  # skip the origin
+    near = x0 + (2.0 * halton - 1.0) * 0.15 * (hi - lo)
+    seeds = np.vstack([np.array(rows), near])
+    return np.clip(seeds, lo, hi)
+
+
+class GaitProblem(Problem):
+    """Minimise (J_e [W], J_h [m], J_v [N²·m²·s]) over the six gait parameters, subject to g(x) <= 0.
+
+    Args:
+        robot: the robot (default: the paper's Table 1 robot).
+        evaluation: objective and constraint options (:class:`~rungait.objectives.EvaluationOptions`).
+        gait: procedure options (:class:`~rungait.gait.GaitOptions`).
+    """
+
+    def __init__(
+        self, robot: Robot | None = None, evaluation: EvaluationOptions | None = None, gait: GaitOptions | None = None
+    ) -> None:
+        self.robot = default_robot() if robot is None else robot
+        self.evaluation = evaluation or EvaluationOptions()
+        self.gait = gait or GaitOptions()
+        self.constraint_names = constraint_names(self.evaluation)
+        lo, hi = param_bounds(self.robot)
+        super().__init__(lo, hi, n_obj=3, n_constr=len(self.constraint_names), name="running-gait")
+        self._zmp = self.constraint_names.index("zmp_support")
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ev = evaluate_gaits(X, self.robot, self.evaluation, **self.gait.__dict__)
+        return ev.objectives, ev.constraints
+
+    def initial_points(self) -> np.ndarray:
+        return domain_knowledge_params(self.robot, self.gait)
+
+    def screen(self, F: np.ndarray, G: np.ndarray) -> np.ndarray:
+        ok = np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1)
+        return np.asarray(ok & (G[:, self._zmp] <= 0.0))
+
+
+def gait_problem(robot: Robot | str | None = None, **options: Any) -> GaitProblem:
+    """Build the gait problem; ``robot`` may be a TOML path, ``options`` any field of EvaluationOptions or
+    GaitOptions (e.g. ``sample_rate=50``, ``friction_model="cwc"``)."""
+    from .robot import load_robot
+
+    rb = load_robot(robot) if isinstance(robot, str) else robot
+    ev_fields = set(EvaluationOptions.__dataclass_fields__)
+    gait_fields = set(GaitOptions.__dataclass_fields__)
+    unknown = sorted(set(options) - ev_fields - gait_fields)
+    if unknown:
+        from .errors import ConfigError
+
+        raise ConfigError([f"{k}: unknown gait-problem option" for k in unknown], source="gait problem")
+    ev = EvaluationOptions(**{k: v for k, v in options.items() if k in ev_fields})
+    gait = GaitOptions(**{k: v for k, v in options.items() if k in gait_fields})
+    return GaitProblem(rb, ev, gait)

@@ -1,0 +1,70 @@
+import numpy as np
+import pytest
+
+from rungait.errors import ConfigError
+from rungait.gait import nominal_params, param_bounds
+from rungait.objectives import evaluate_gaits
+from rungait.optim import OBLMOPSO, CountingProblem, minimize
+from rungait.problems import domain_knowledge_params, gait_problem
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return gait_problem(sample_rate=50.0)
+
+
+def test_problem_shape_and_bounds(problem):
+    lo, hi = param_bounds()
+    np.testing.assert_array_equal(problem.xl, lo)
+    np.testing.assert_array_equal(problem.xu, hi)
+    assert (problem.n_var, problem.n_obj, problem.n_constr) == (6, 3, len(problem.constraint_names))
+
+
+def test_evaluate_matches_evaluate_gaits(problem):
+    X = np.vstack([nominal_params(), domain_knowledge_params()[:3]])
+    F, G = problem.evaluate(X)
+    ev = evaluate_gaits(X, sample_rate=50.0)
+    np.testing.assert_array_equal(F, ev.objectives)
+    np.testing.assert_array_equal(G, ev.constraints)
+
+
+def test_nominal_gait_satisfies_the_zmp_criterion():
+    ev = evaluate_gaits(nominal_params())
+    assert ev.feasible[0], ev.violated(0)
+    assert ev.constraint_dict(0)["zmp_support"] < 0
+
+
+def test_domain_knowledge_seeds(problem):
+    s = problem.initial_points()
+    assert s.shape == (60, 6)
+    assert np.all((s >= problem.xl) & (s <= problem.xu))
+    np.testing.assert_array_equal(s, domain_knowledge_params())  # deterministic design, no RNG
+    F, G = problem.evaluate(s)
+    ok = problem.screen(F, G)
+    assert 15 <= ok.sum() < 60  # the screen is selective, and the seeds are mostly good
+    # random gaits rarely satisfy the ZMP criterion: that is what the domain knowledge buys
+    rng = np.random.default_rng(0)
+    X = problem.xl + rng.random((60, 6)) * (problem.xu - problem.xl)
+    assert problem.screen(*problem.evaluate(X)).sum() < ok.sum() / 2
+
+
+def test_screen_rejects_unreachable_and_non_finite(problem):
+    x = nominal_params()
+    F, G = problem.evaluate(np.vstack([x, x]))
+    G[1, 0] = 0.5
+    F[0, 0] = np.nan
+    np.testing.assert_array_equal(problem.screen(F, G), [False, False])
+
+
+def test_unknown_option_is_a_config_error():
+    with pytest.raises(ConfigError, match="sample_rat"):
+        gait_problem(sample_rat=10)
+
+
+def test_short_oblmopso_run_finds_feasible_gaits(problem):
+    counting = CountingProblem(problem)
+    res = minimize(counting, OBLMOPSO(swarm_size=20, archive_size=20), max_nfc=120, seed=3)
+    assert res.nfc == counting.n_evals == 120
+    assert len(res.X) >= 1
+    assert np.all(res.G <= 0)
+    assert np.all(np.isfinite(res.F))
