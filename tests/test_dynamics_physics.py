@@ -111,7 +111,6 @@ def test_pivot_radius_is_the_mean_distance_of_the_sole():
     y = (np.arange(n) + 0.5) / n * 2 * Y - Y
     numeric = np.hypot(x[:, None], y[None, :]).mean()
     assert k == pytest.approx(numeric, rel=1e-6)
-    assert ROBOT.sole_half_sizes == (X, Y)
 
 
 def test_cwc_reduces_to_mu_x_plus_y_fz_without_tangential_force():
@@ -135,8 +134,9 @@ def test_friction_limit_of_a_centred_vertical_load():
     zmp = c[None, None, :2]
     piv = friction_moment_limit(cw, centres, rot, zmp, ROBOT.mu, ROBOT.sole_half_sizes, "pivot")
     cwc = friction_moment_limit(cw, centres, rot, zmp, ROBOT.mu, ROBOT.sole_half_sizes, "cwc")
-    assert piv.limit[0, 0] == pytest.approx(ROBOT.mu * pivot_radius(0.05, 0.03) * fz, rel=1e-14)
-    assert cwc.limit[0, 0] == pytest.approx(ROBOT.mu * 0.08 * fz, rel=1e-14)
+    X, Y = ROBOT.sole_half_sizes
+    assert piv.limit[0, 0] == pytest.approx(ROBOT.mu * pivot_radius(X, Y) * fz, rel=1e-14)
+    assert cwc.limit[0, 0] == pytest.approx(ROBOT.mu * (X + Y) * fz, rel=1e-14)
     assert cwc.upper[0, 0] == pytest.approx(-cwc.lower[0, 0], rel=1e-14)
     with pytest.raises(ValueError, match="friction model"):
         friction_moment_limit(cw, centres, rot, zmp, ROBOT.mu, ROBOT.sole_half_sizes, "coulomb")
@@ -162,8 +162,8 @@ def test_single_support_polygon_is_the_sole_rectangle():
     x0, x1, y0, y1 = ROBOT.sole_rectangle
     np.testing.assert_allclose(np.sort(poly.vertices[0, 0, :4, 0]), [x0, x0, x1, x1])
     np.testing.assert_allclose(poly.center[0, 0], [0.5 * (x0 + x1), 0.04])
-    d = signed_distance(poly, np.array([[[0.01, 0.04]]]))  # sole centre: half the width to the nearest edge
-    assert d[0, 0] == pytest.approx(0.03, abs=1e-15)
+    d = signed_distance(poly, np.array([[[0.5 * (x0 + x1), 0.04]]]))  # sole centre: half the width to the edge
+    assert d[0, 0] == pytest.approx(ROBOT.sole_half_sizes[1], abs=1e-15)
     d = signed_distance(poly, np.array([[[x1 + 0.03, 0.04 + y1 + 0.04]]]))  # outside, off a corner
     assert d[0, 0] == pytest.approx(-0.05, abs=1e-15)
 

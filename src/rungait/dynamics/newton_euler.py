@@ -32,8 +32,10 @@ from ..robot import Robot
 from .contact import double_support_share
 from .kinematics import TreeArrays, tree_arrays
 
-__all__ = ["MotionLike", "InverseDynamics", "inverse_dynamics", "FZ_EPS"]
+__all__ = ["MotionLike", "InverseDynamics", "inverse_dynamics", "FZ_EPS", "PARALLEL_MIN_SAMPLES"]
 
+#: batches smaller than this many samples per thread run on one thread
+PARALLEL_MIN_SAMPLES = 4096
 #: normal force [N] below which the kernel does not divide by f_z (the split falls back to 50/50)
 FZ_EPS = 1e-9
 
@@ -314,15 +316,35 @@ def _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_of
                         + Z[b, 2] * (cwrench[i, s, 5] - (P[b, 0] * cwrench[i, s, 1] - P[b, 1] * cwrench[i, s, 0])))
 
 
-@njit(cache=True, parallel=True)
-def _ne_kernel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-               base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact, n_chunks,
+@njit(cache=True)
+def _ne_serial(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+               base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec):  # pragma: no cover - numba
+    nb = parent.shape[0]
+    # scratch, once per call: the per-sample loop allocates nothing
+    R = np.empty((nb, 3, 3))
+    P = np.empty((nb, 3))
+    W = np.empty((nb, 3))
+    DW = np.empty((nb, 3))
+    A = np.empty((nb, 3))
+    Z = np.zeros((nb, 3))
+    F = np.empty((nb, 6))
+    for i in range(q.shape[0]):
+        _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+                   base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
+                   R, P, W, DW, A, Z, F,
+                   tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+
+
+@njit(cache=True, parallel=True)
+def _ne_parallel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+                 base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact, n_chunks,
+                 tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec):  # pragma: no cover - numba
     m_samples = q.shape[0]
     nb = parent.shape[0]
     step = (m_samples + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
-        # scratch, once per chunk: the per-sample loop allocates nothing
+        # scratch, once per chunk
         R = np.empty((nb, 3, 3))
         P = np.empty((nb, 3))
         W = np.empty((nb, 3))
@@ -368,14 +390,18 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     solep = np.empty((m, 2, 3))
     soler = np.empty((m, 2, 3, 3))
     solec = np.empty((m, 2, 3))
-    # one chunk per thread, but never chunks so small that thread start-up dominates
-    n_chunks = max(1, min(numba.get_num_threads(), m // 256))
-    _ne_kernel(tr.parent, tr.axis, tr.origin, tr.mass, tr.com, tr.inertia, tr.chain, tr.foot, tr.sole_offset,
-               tr.sole_center, tr.gravity,
-               _flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
-               _flat(motion.base_lin_acc, m, 3), _flat(motion.base_ang_acc, m, 3),
-               _flat(motion.q, m, nj), _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact, n_chunks,
-               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+    ins = (tr.parent, tr.axis, tr.origin, tr.mass, tr.com, tr.inertia, tr.chain, tr.foot, tr.sole_offset,
+           tr.sole_center, tr.gravity,
+           _flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
+           _flat(motion.base_lin_acc, m, 3), _flat(motion.base_ang_acc, m, 3),
+           _flat(motion.q, m, nj), _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact)
+    outs = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+    # one chunk per thread; below PARALLEL_MIN_SAMPLES waking the thread pool costs more than it saves
+    n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
+    if n_chunks >= 2:
+        _ne_parallel(*ins, n_chunks, *outs)
+    else:
+        _ne_serial(*ins, *outs)
     return InverseDynamics(
         tau=tau.reshape(*shape, nj),
         ground_wrench=wrench.reshape(*shape, 6),

@@ -1,0 +1,148 @@
+"""Benchmark: full batched evaluation (gait generation + dynamics + objectives) against a per-sample Pinocchio loop.
+
+Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--repeats 5]``. Not a test: it prints a table.
+
+* ``evaluate_gaits`` of the default 4.8 s procedure at the default sample rate for batches of 1, 40 and 400,
+  timed whole and split into gait generation and dynamics + objectives (best of ``--repeats``).
+* The reference: one gait's torques, ground wrench, ZMP, M_z and joint power from a Python loop over its samples
+  calling Pinocchio (``rnea`` + ``computeCentroidalMomentumTimeVariation``); the q, v, a arrays are prepared
+  outside the timed loop, so the loop is charged for the dynamics only.
+* A flop floor: an operation count of the Newton–Euler kernel and the post-processing per sample, divided by
+  this machine's measured dense matrix-multiply rate on all cores (the best it can do), gives the lowest time
+  any implementation of the same arithmetic could reach.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numba
+import numpy as np
+
+from rungait.dynamics import analyse_motion
+from rungait.gait import generate_gaits, nominal_params, param_bounds
+from rungait.objectives import evaluate_gaits, evaluate_trajectory
+from rungait.robot import default_robot
+
+SINCOS_FLOPS = 20  # a sin or a cos, counted as 20 flops
+
+
+def kernel_flops_per_sample(n_bodies: int = 13, chain: int = 6) -> int:
+    """Operation count of one Newton–Euler sample (see the kernel in rungait.dynamics.newton_euler)."""
+    joint = 2 * SINCOS_FLOPS + 15 + 3 + 18 + 6 + 21 + 33  # sincos, offset, position, rotation, ω, ω̇, a
+    body = 15 + 33 + 3 + 4 + 30 + 42 + 15 + 15 + 12  # CoM, its acc., force, R^T, Euler, R, sums, moment
+    backward = 6 + 17  # wrench accumulation and joint torque, per joint
+    contact = 17 * chain  # torque correction along the stance chain
+    soles = 60
+    post = 150  # ZMPs, yaw moments, friction bound, support polygon distance, power, flight residual
+    nj = n_bodies - 1
+    return nj * (joint + backward) + n_bodies * body + contact + soles + post
+
+
+def measured_peak_flops(n: int = 1200) -> float:
+    """Dense matrix multiply rate [flop/s] with numpy's BLAS on every core: the machine's practical peak."""
+    a = np.random.default_rng(0).random((n, n))
+    a @ a
+    best = np.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        a @ a
+        best = min(best, time.perf_counter() - t0)
+    return 2.0 * n**3 / best
+
+
+def best_of(fn, repeats: int) -> float:
+    fn()
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def pinocchio_loop(traj, robot):
+    """Per-sample Python loop: torques, world ground wrench, ZMP, M_z and power with Pinocchio."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
+    model.gravity.linear[:] = [0.0, 0.0, -robot.gravity]
+    data = model.createData()
+    rt = np.swapaxes(traj.base_rot[0], -1, -2)
+    vl = np.einsum("tij,tj->ti", rt, traj.base_lin_vel[0])
+    wl = np.einsum("tij,tj->ti", rt, traj.base_ang_vel[0])
+    al = np.einsum("tij,tj->ti", rt, traj.base_lin_acc[0]) - np.cross(wl, vl)
+    dwl = np.einsum("tij,tj->ti", rt, traj.base_ang_acc[0])
+    qs = np.ascontiguousarray(np.concatenate([traj.base_pos[0], traj.base_quat[0], traj.q[0]], axis=-1))
+    vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
+    as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
+    qd = traj.qd[0]
+    t_n = qs.shape[0]
+    out = np.empty((t_n, 4))
+
+    def run():
+        for k in range(t_n):
+            q, v, a = qs[k], vs[k], as_[k]
+            tau = pin.rnea(model, data, q, v, a).copy()
+            w = pin.XYZQUATToSE3(q[:7]).act(pin.Force(tau[:6]))
+            pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+            f, n = w.linear, w.angular
+            px, py = -n[1] / f[2], n[0] / f[2]
+            out[k, 0], out[k, 1] = px, py
+            out[k, 2] = n[2] - px * f[1] + py * f[0]
+            out[k, 3] = float(np.abs(tau[6:] * qd[k]).sum())
+
+    return run, out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=5)
+    args = ap.parse_args()
+    robot = default_robot()
+    lo, hi = param_bounds(robot)
+    rng = np.random.default_rng(0)
+    t_n = generate_gaits(nominal_params(robot), robot).t.size
+    print(f"rungait evaluation benchmark: 4.8 s procedure, {t_n} samples per gait, numba threads = "
+          f"{numba.get_num_threads()}")
+    print(f"{'batch':>6} {'evaluate [ms/gait]':>19} {'gait gen':>10} {'dyn+obj':>10} {'kernel-only path':>17}")
+    per_gait = {}
+    for n in (1, 40, 400):
+        x = np.vstack([nominal_params(robot), lo + (hi - lo) * rng.random((n - 1, 6))])
+        reps = args.repeats if n < 400 else max(2, args.repeats // 2)
+        t_all = best_of(lambda x=x: evaluate_gaits(x, robot), reps) / n
+        t_gen = best_of(lambda x=x: generate_gaits(x, robot), reps) / n
+        traj = generate_gaits(x, robot)
+        t_dyn = best_of(lambda traj=traj: evaluate_trajectory(traj), reps) / n
+        t_ana = best_of(lambda traj=traj: analyse_motion(traj, robot, traj.dt), reps) / n
+        per_gait[n] = (t_all, t_gen, t_dyn, t_ana)
+        print(f"{n:>6} {t_all * 1e3:>19.3f} {t_gen * 1e3:>10.3f} {t_dyn * 1e3:>10.3f} {t_ana * 1e3:>17.3f}")
+
+    try:
+        traj = generate_gaits(nominal_params(robot), robot)
+        run, out = pinocchio_loop(traj, robot)
+        t_pin = best_of(run, args.repeats)
+        ev = evaluate_gaits(nominal_params(robot), robot)
+        ok = ev.dynamics.zmp_valid[0]
+        err = float(np.max(np.abs(out[ok, 2] - ev.yaw_moment[0, ok])))
+        print(f"\nPinocchio per-sample loop (rnea + centroidal + ZMP + M_z + power): {t_pin * 1e3:.3f} ms/gait "
+              f"({t_pin / t_n * 1e6:.2f} µs/sample); max |ΔM_z| vs rungait = {err:.1e} N·m")
+        t_all40, _, t_dyn40, _ = per_gait[40]
+        print(f"speed-up at batch 40: full evaluation {t_pin / t_all40:.1f}x, dynamics + objectives alone "
+              f"{t_pin / t_dyn40:.1f}x (target >= 10x)")
+    except ImportError:
+        print("\npinocchio not installed: reference loop skipped")
+
+    flops = kernel_flops_per_sample()
+    peak = measured_peak_flops()
+    floor = flops * t_n / peak
+    t_dyn400 = per_gait[400][2]
+    print(f"\nflop floor: {flops} flop/sample x {t_n} samples = {flops * t_n / 1e6:.2f} Mflop/gait; "
+          f"machine DGEMM rate {peak / 1e9:.1f} Gflop/s -> floor {floor * 1e3:.3f} ms/gait")
+    print(f"dynamics + objectives at batch 400: {t_dyn400 / floor:.1f}x the floor; "
+          f"full evaluation: {per_gait[400][0] / floor:.1f}x (gait generation not in the flop count)")
+
+
+if __name__ == "__main__":
+    main()
