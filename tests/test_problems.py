@@ -39,6 +39,8 @@ def test_domain_knowledge_seeds(problem):
     assert s.shape == (60, 6)
     assert np.all((s >= problem.xl) & (s <= problem.xu))
     np.testing.assert_array_equal(s, domain_knowledge_params())  # deterministic design, no RNG
+    np.testing.assert_array_equal(s[0], nominal_params())  # the reference gait of the scalar fitness
+    assert len(np.unique(s.round(12), axis=0)) == 60
     F, G = problem.evaluate(s)
     ok = problem.screen(F, G)
     assert 15 <= ok.sum() < 60  # the screen is selective, and the seeds are mostly good

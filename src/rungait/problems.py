@@ -3,9 +3,9 @@ of eq. 11 (J_e, J_h, J_v) and the constraints of :mod:`rungait.objectives` out.
 
 The paper's domain knowledge (Fig. 3, "DP(n) … which satisfy the ZMP criteria") enters through two hooks:
 
-* :meth:`GaitProblem.initial_points` — a deterministic design of seed gaits: the constant-speed family of the
-  nominal gait over D_s × H_f × θ_trunk (27 gaits), then a Halton design of 33 gaits within ±15 % of the
-  parameter ranges around the nominal one. No randomness: the same 60 seeds every run.
+* :meth:`GaitProblem.initial_points` — a deterministic design of seed gaits: the nominal gait first, then the rest
+  of its constant-speed family over D_s × H_f × θ_trunk (26 more gaits), then a Halton design of 33 gaits within
+  ±15 % of the parameter ranges around the nominal one. No randomness: the same 60 seeds every run.
 * :meth:`GaitProblem.screen` — the ZMP criterion: the ZMP stays inside the support polygon (``zmp_support <= 0``)
   and the evaluation is finite.
 """
@@ -42,7 +42,9 @@ def domain_knowledge_params(robot: Robot | None = None, options: GaitOptions | N
                 rows.append([d_x, d_x, d_s, theta, h_f, speed])
     halton = qmc.Halton(d=6, scramble=False).random(34)[1:]  # skip the origin
     near = x0 + (2.0 * halton - 1.0) * 0.15 * (hi - lo)
-    seeds = np.vstack([np.array(rows), near])
+    grid = np.array(rows)
+    others = grid[np.any(np.abs(grid - x0) > 1e-12, axis=1)]
+    seeds = np.vstack([x0, others, near])  # the nominal gait first: it is the reference of the scalar fitness
     return np.clip(seeds, lo, hi)
 
 
