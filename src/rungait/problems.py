@@ -67,6 +67,8 @@ class GaitProblem(Problem):
         lo, hi = param_bounds(self.robot)
         super().__init__(lo, hi, n_obj=3, n_constr=len(self.constraint_names), name="running-gait")
         self._zmp = self.constraint_names.index("zmp_support")
+        # the scalar fitness normalises each objective by its value on the nominal gait
+        self.reference_x = nominal_params(self.robot, self.gait.step_time)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ev = evaluate_gaits(X, self.robot, self.evaluation, **self.gait.__dict__)

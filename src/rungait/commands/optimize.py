@@ -1,0 +1,60 @@
+"""``rungait optimize``: one seeded optimisation of the running gait."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import OutOpt, RobotOpt, user_errors
+
+__all__ = ["register"]
+
+
+@user_errors
+def optimize(
+    out: OutOpt,
+    config: Annotated[Path | None, typer.Option("--config", help="TOML file with the optimisation settings.")] = None,
+    algorithm: Annotated[
+        str | None, typer.Option("--algorithm", help="oblpso | pso | ga | nsga2 | cmaes (default oblpso).")
+    ] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Root seed (default 0).")] = None,
+    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluation budget (default 2000).")] = None,
+    robot: RobotOpt = None,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
+) -> None:
+    """Optimise the gait and write result.json, front.npz and the Pareto-front and convergence figures to OUT."""
+    from ..workflow import load_optimize_config, optimize_gait, write_optimization
+
+    cfg = load_optimize_config(config, {"algorithm": algorithm, "seed": seed, "max_nfc": max_nfc,
+                                        "robot": str(robot) if robot else None})
+    run = _run_with_bar(cfg, progress, optimize_gait)
+    paths = write_optimization(run, out)
+    b = run.best
+    status = "feasible" if b.feasible[0] else "INFEASIBLE (no feasible gait found; nominal gait reported)"
+    typer.echo(f"{cfg.algorithm} seed {cfg.seed}: {run.result.nfc} evaluations, front of {len(run.front_x)}, "
+               f"best compromise {status}")
+    typer.echo("  objectives: " + ", ".join(f"{n} = {v:.5g}" for n, v in
+                                            zip(b.objective_names, b.objectives[0], strict=True)))
+    for p in paths:
+        typer.echo(f"wrote {p}")
+
+
+def _run_with_bar(cfg, show, fn):  # type: ignore[no-untyped-def]
+    from tqdm import tqdm
+
+    bar = tqdm(total=cfg.max_nfc, unit="eval", desc=cfg.algorithm, disable=not show, dynamic_ncols=True)
+
+    def update(p):  # type: ignore[no-untyped-def]
+        bar.update(p.nfc - bar.n)
+        bar.set_postfix(best=f"{p.best_scalar:.4g}", archive=p.archive_size, refresh=False)
+
+    try:
+        return fn(cfg, update)
+    finally:
+        bar.close()
+
+
+def register(app: typer.Typer) -> None:
+    app.command("optimize")(optimize)
