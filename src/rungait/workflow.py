@@ -71,8 +71,8 @@ class OptimizeConfig(_Strict):
     seed: int = Field(0, ge=0)
     max_nfc: int = Field(2000, ge=1)
     robot: str | None = None
-    problem: ProblemSection = ProblemSection()
-    fitness: FitnessSection = FitnessSection()
+    problem: ProblemSection = Field(default_factory=ProblemSection)
+    fitness: FitnessSection = Field(default_factory=FitnessSection)
     settings: dict[str, Any] = {}
 
     @field_validator("algorithm")
