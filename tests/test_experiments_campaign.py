@@ -124,7 +124,7 @@ def test_fixed_vtr_skips_reference_runs(tmp_path):
 _KILLED_CAMPAIGN = """
 import sys
 from rungait.experiments import load_campaign_config, run_campaign
-cfg = load_campaign_config(None, dict(problem="toy", problem_options={"eval_delay": 0.004}, algorithms=%r,
+cfg = load_campaign_config(None, dict(problem="toy", problem_options={"eval_delay": 0.006}, algorithms=%r,
     trials=6, max_nfc=300, workers=2, seed=11, optimizer=%r, bootstrap=200, vtr={"value": 0.9}))
 run_campaign(cfg, sys.argv[1], progress=False)
 """
@@ -132,7 +132,7 @@ run_campaign(cfg, sys.argv[1], progress=False)
 
 def test_sigkilled_campaign_resumes_to_identical_results(tmp_path):
     ref_dir, cut_dir = tmp_path / "ref", tmp_path / "cut"
-    cfg = load_campaign_config(None, dict(problem="toy", problem_options={"eval_delay": 0.004}, algorithms=ALGS,
+    cfg = load_campaign_config(None, dict(problem="toy", problem_options={"eval_delay": 0.006}, algorithms=ALGS,
                                           trials=6, max_nfc=300, workers=2, seed=11, optimizer=OPT, bootstrap=200,
                                           vtr={"value": 0.9}))
     script = tmp_path / "camp.py"

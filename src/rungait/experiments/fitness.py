@@ -6,8 +6,8 @@ Definition (see ``docs/experiments.md``)::
                   = +inf                      otherwise
 
 - ``F_k`` are the problem's objectives (for the gait: J_e [W], J_h [m], J_v [(N m)^2 s]), all minimised;
-- ``s_k > 0`` are fixed scales, by default ``|F_k|`` of the problem's first domain-knowledge seed point (for the
-  gait: the nominal gait), so each term is "objective as a fraction of the hand-designed gait" and the nominal
+- ``s_k > 0`` are fixed scales, by default ``|F_k|`` at :func:`reference_point` (for the gait: the nominal gait
+  ``rungait.gait.nominal_params``), so each term is "objective as a fraction of the hand-designed gait" and the nominal
   gait itself scores ``sum_k w_k = 1`` when it is feasible;
 - ``w_k >= 0`` are weights normalised to sum to 1 (equal by default).
 
@@ -123,7 +123,14 @@ class Fitness:
 
 
 def reference_point(problem: Problem) -> FloatArray:
-    """The point the default scales are taken at: the first domain-knowledge seed point, else the box centre."""
+    """The point the default scales are taken at.
+
+    In order: the problem's ``reference_x`` attribute (the gait problem from the registry carries the nominal
+    gait there), its first domain-knowledge seed point, the box centre.
+    """
+    ref = getattr(problem, "reference_x", None)
+    if ref is not None:
+        return np.asarray(ref, dtype=float).reshape(problem.n_var).copy()
     seeds = problem.initial_points()
     if seeds is not None and len(seeds):
         return np.asarray(seeds, dtype=float).reshape(-1, problem.n_var)[0].copy()

@@ -3,7 +3,8 @@
 Workers receive the name and options, never a pickled problem, and build the problem once per process
 (:func:`get_problem` caches it). Built in:
 
-- ``gait``: the running-gait problem, ``rungait.problems.gait_problem(**options)`` (3 objectives J_e, J_h, J_v);
+- ``gait``: the running-gait problem, ``rungait.problems.gait_problem(**options)`` (3 objectives J_e, J_h, J_v),
+  with ``reference_x`` set to the nominal gait (where the fitness scales are taken);
 - ``toy``: :class:`ToyGaitProblem`, a cheap analytic stand-in with the same shape (6 variables, 3 objectives,
   constraints, a domain-knowledge seed point and a screening rule), for tests and smoke runs.
 
@@ -39,7 +40,18 @@ def _gait(**options: Any) -> Problem:
             [f"problem 'gait' needs rungait.problems.gait_problem, which is not importable here ({exc})"],
             source="campaign config",
         ) from None
-    return gait_problem(**options)  # type: ignore[no-any-return]
+    problem = gait_problem(**options)
+    if getattr(problem, "reference_x", None) is None:
+        # The fitness scales are taken at the nominal (hand-designed) gait, not at the first seed of the
+        # domain-knowledge design, so that "fitness 1" means "as good as the nominal gait".
+        from ..gait import nominal_params
+
+        gait_opts = getattr(problem, "gait", None)
+        step_time = getattr(gait_opts, "step_time", None)
+        robot = getattr(problem, "robot", None)
+        x0 = nominal_params(robot) if step_time is None else nominal_params(robot, step_time)
+        problem.reference_x = np.clip(x0, problem.xl, problem.xu)  # type: ignore[attr-defined]
+    return problem  # type: ignore[no-any-return]
 
 
 class ToyGaitProblem(Problem):
