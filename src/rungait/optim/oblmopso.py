@@ -41,7 +41,8 @@ class Velocity(StrEnum):
     """Preset for the velocity constants; explicit ``w``, ``c1``, ``c2`` settings override the preset.
 
     ``SMPSO`` (Nebro et al. 2009): w = 0.1, c1, c2 ~ U[1.5, 2.5] per particle and iteration, Clerc's constriction
-    chi(c1 + c2), a bouncing wall (velocity x -1) and polynomial mutation on 15 % of the particles.
+    chi(c1 + c2) and polynomial mutation on 15 % of the particles; the wall is absorbing (velocity set to 0),
+    not SMPSO's bounce (x -1), because the bounce measured worse on ZDT1-3 (docs/optim.md).
     ``CLERC_KENNEDY`` (Clerc & Kennedy 2002): the constricted constants w = 0.7298, c1 = c2 = 1.49618, an absorbing
     wall (velocity set to 0) and no mutation.
     ``AUTO``: SMPSO for several objectives, Clerc-Kennedy for one.
@@ -81,7 +82,7 @@ class OBLMOPSOSettings:
         mutation_eta: distribution index of the polynomial mutation (20, Deb).
         opposition: enable the opposition step (False gives plain PSO/MOPSO, the ablation).
         jcr: the opposition step runs when U(0, 1) > jcr (paper, line 14), i.e. with probability ``1 - jcr``.
-        n_op: number of worst particles reflected per opposition step.
+        n_op: number of worst particles reflected per opposition step (``None``: 20 % of the swarm, at least 1).
         opposition_bounds: ``static`` (problem box, as in the paper) or ``dynamic`` (the swarm's min/max, ODE).
         opposition_mode: ``replace`` (the paper) or ``select`` (best N of P U OP).
         domain_init: use the problem's ``initial_points`` and ``screen`` hooks to build the start swarm.
@@ -89,8 +90,9 @@ class OBLMOPSOSettings:
             (``None``: 5 x swarm_size). Every one of them counts toward NFC.
     """
 
-    swarm_size: int = 100
+    swarm_size: int = 40
     archive_size: int = 100
+    archive_truncation: str = "hv"
     velocity: Velocity = Velocity.AUTO
     w: float | None = None
     c1: Coef | None = None
@@ -104,9 +106,9 @@ class OBLMOPSOSettings:
     mutation_eta: float = 20.0
     opposition: bool = True
     jcr: float = 0.7
-    n_op: int = 10
-    opposition_bounds: OppositionBounds = OppositionBounds.DYNAMIC
-    opposition_mode: OppositionMode = OppositionMode.SELECT
+    n_op: int | None = None
+    opposition_bounds: OppositionBounds = OppositionBounds.STATIC
+    opposition_mode: OppositionMode = OppositionMode.REPLACE
     domain_init: bool = True
     screen_budget: int | None = None
 
@@ -122,7 +124,7 @@ class OBLMOPSOSettings:
             problems.append(f"archive_size must be >= 1, got {self.archive_size}")
         if not 0.0 <= self.jcr <= 1.0:
             problems.append(f"jcr must be in [0, 1], got {self.jcr}")
-        if not 0 <= self.n_op <= self.swarm_size:
+        if self.n_op is not None and not 0 <= self.n_op <= self.swarm_size:
             problems.append(f"n_op must be in [0, swarm_size={self.swarm_size}], got {self.n_op}")
         if not 0.0 < self.vmax_fraction <= 1.0:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
@@ -158,7 +160,7 @@ class _Resolved:
 
 
 _PRESETS = {
-    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, -1.0, 0.15),
+    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15),
     Velocity.CLERC_KENNEDY: _Resolved(0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0),
 }
 
@@ -218,10 +220,11 @@ class OBLMOPSO(Algorithm):
         s = self.settings
         self.params = self._resolve(p.n_obj)
         cap = s.archive_size if p.n_obj > 1 else 1
-        self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr)
+        self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
         self.phase = Phase.INIT
         N = s.swarm_size
         self.vmax = s.vmax_fraction * (p.xu - p.xl)
+        self.n_op = s.n_op if s.n_op is not None else max(1, round(0.2 * N))
         self._seeds = self._load_seeds() if s.domain_init else np.zeros((0, p.n_var))
         self._screening: bool | None = None  # unknown until the problem's screen hook has been called once
         self._screen_left = 5 * N if s.screen_budget is None else s.screen_budget
@@ -249,8 +252,8 @@ class OBLMOPSO(Algorithm):
         if np.any(bad):
             i, j = np.argwhere(bad)[0]
             raise ValueError(
-                f"initial_points row {i}, variable {j} = {S[i, j]!r} is outside [{p.xl[j]!r}, {p.xu[j]!r}] "
-                f"({int(bad.any(axis=1).sum())} bad row(s))"
+                f"initial_points row {i}, variable {j} = {float(S[i, j])!r} is outside "
+                f"[{float(p.xl[j])!r}, {float(p.xu[j])!r}] ({int(bad.any(axis=1).sum())} bad row(s))"
             )
         return S[: self.settings.swarm_size]
 
@@ -395,14 +398,14 @@ class OBLMOPSO(Algorithm):
         self._update_pbest(idx, F, G, cv)
         self.n_iter += 1
         s = self.settings
-        if s.opposition and s.n_op > 0 and self.rng.random() > s.jcr:
+        if s.opposition and self.n_op > 0 and self.rng.random() > s.jcr:
             self._prepare_opposition()
 
     def _prepare_opposition(self) -> None:
         p = self.problem
         assert p is not None
         s = self.settings
-        n_op = min(s.n_op, len(self.x))
+        n_op = min(self.n_op, len(self.x))
         self._opp_idx = worst_indices(self.f, self.cv, n_op)
         lo, hi = opposition_box(self.x, p.xl, p.xu, s.opposition_bounds)
         self._opp_x = opposite(self.x[self._opp_idx], lo, hi)

@@ -20,6 +20,7 @@ __all__ = [
     "crowding_distance",
     "dominance_matrix",
     "dominates",
+    "hv_contributions_2d",
     "non_dominated_mask",
     "non_dominated_sort",
     "rank_crowding_order",
@@ -115,6 +116,24 @@ def crowding_distance(F: FloatArray) -> FloatArray:
     return cd.sum(axis=1)
 
 
+def hv_contributions_2d(F: FloatArray) -> FloatArray:
+    """Exclusive hypervolume contribution of each point of a mutually non-dominated 2-objective set.
+
+    The two extreme points get ``inf`` (their contribution depends on the reference point, and they anchor the
+    spread). Interior point i, in f1 order: ``(f1[i+1] - f1[i]) * (f2[i-1] - f2[i])``.
+    """
+    n = F.shape[0]
+    if n <= 2:
+        return np.full(n, np.inf)
+    order = np.lexsort((F[:, 1], F[:, 0]))
+    Fs = F[order]
+    c = np.full(n, np.inf)
+    c[1:-1] = (Fs[2:, 0] - Fs[1:-1, 0]) * (Fs[:-2, 1] - Fs[1:-1, 1])
+    out = np.empty(n)
+    out[order] = c
+    return out
+
+
 def rank_crowding_order(F: FloatArray, cv: FloatArray) -> tuple[IntArray, IntArray, FloatArray]:
     """Order rows best first by (front ascending, crowding descending); return ``(order, rank, crowding)``.
 
@@ -126,7 +145,8 @@ def rank_crowding_order(F: FloatArray, cv: FloatArray) -> tuple[IntArray, IntArr
     cd = np.zeros(n)
     if F.shape[1] > 1:
         for r in np.unique(rank):
-            idx = np.flatnonzero(rank == r)
+            # Rows with NaN/inf (violation inf) form the last front; their distances would be NaN, so they get 0.
+            idx = np.flatnonzero((rank == r) & np.isfinite(cv))
             cd[idx] = crowding_distance(F[idx])
         order = np.lexsort((-cd, rank))
     else:
@@ -159,10 +179,15 @@ class Archive:
         crowding: crowding distance of each member (``inf`` at the extremes), used for leader selection.
     """
 
-    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int) -> None:
+    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int, truncation: str = "crowding") -> None:
         if capacity < 1:
             raise ValueError(f"archive capacity must be >= 1, got {capacity}")
+        if truncation not in ("crowding", "hv"):
+            raise ValueError(f"archive truncation must be 'crowding' or 'hv', got {truncation!r}")
         self.capacity = int(capacity)
+        # "hv" removes the smallest exclusive hypervolume contribution (exact for 2 objectives, SMS-EMOA's rule);
+        # with 3 or more objectives it falls back to crowding, whose cost does not grow with the dimension.
+        self.truncation = truncation if n_obj == 2 else "crowding"
         self.X = np.zeros((0, n_var))
         self.F = np.zeros((0, n_obj))
         self.G = np.zeros((0, n_constr))
@@ -192,7 +217,7 @@ class Archive:
         n_alive = len(keep)
         while n_alive > self.capacity:
             idx = np.flatnonzero(alive)
-            cd = crowding_distance(Fa[idx])
+            cd = hv_contributions_2d(Fa[idx]) if self.truncation == "hv" else crowding_distance(Fa[idx])
             alive[idx[int(np.argmin(cd))]] = False
             n_alive -= 1
         self.X, self.F, self.G, self.cv = Xa[alive], Fa[alive], Ga[alive], ca[alive]
