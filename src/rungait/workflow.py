@@ -71,7 +71,7 @@ class OptimizeConfig(_Strict):
     seed: int = Field(0, ge=0)
     max_nfc: int = Field(2000, ge=1)
     robot: str | None = None
-    problem: ProblemSection = Field(default_factory=ProblemSection)
+    problem: ProblemSection = Field(default_factory=lambda: ProblemSection.model_validate({}))
     fitness: FitnessSection = Field(default_factory=FitnessSection)
     settings: dict[str, Any] = {}
 
