@@ -218,3 +218,20 @@ def test_double_support_share_projects_the_zmp():
     assert double_support_share(0.1, -0.04, 0.0, 0.04, 0.1, -0.04) == pytest.approx(1.0)
     assert double_support_share(-1.0, 0.0, 0.0, 0.04, 0.1, -0.04) == 0.0
     assert double_support_share(0.0, 0.0, 0.0, 0.0, 0.0, 0.0) == 0.5
+
+
+def test_parallel_and_serial_kernels_agree(monkeypatch):
+    """The threaded path (large batches) and the serial one give bit-identical results, sample by sample."""
+    import rungait.dynamics.newton_euler as ne
+    from rungait.dynamics import inverse_dynamics
+
+    rng = np.random.default_rng(4)
+    mot = sagittal_motion(np.linspace(0, 1, 300))
+    mot.q = mot.q + rng.normal(scale=0.3, size=mot.q.shape)
+    mot.base_ang_vel = rng.normal(size=mot.base_ang_vel.shape)
+    mot.contact = rng.random(mot.contact.shape) < 0.5
+    serial = inverse_dynamics(mot, ROBOT)
+    monkeypatch.setattr(ne, "PARALLEL_MIN_SAMPLES", 16)
+    threaded = inverse_dynamics(mot, ROBOT)
+    for name in ("tau", "ground_wrench", "contact_wrench", "rotational_moment", "com", "sole_pos"):
+        np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name), err_msg=name)

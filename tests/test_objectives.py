@@ -154,3 +154,9 @@ def test_generated_gait_is_deterministic():
     a = evaluate_gaits(nominal_params(ROBOT), ROBOT)
     b = evaluate_trajectory(generate_gaits(nominal_params(ROBOT), ROBOT))
     np.testing.assert_array_equal(a.objectives, b.objectives)
+
+
+def test_single_sample_trajectory_is_scored():
+    traj = standing_trajectory(t=1)
+    ev = evaluate_trajectory(traj)
+    assert np.all(np.isfinite(ev.objectives)) and ev.feasible[0]

@@ -277,7 +277,7 @@ def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None 
     """Score already generated gaits (see :func:`evaluate_gaits`)."""
     opts = options or EvaluationOptions()
     rb = traj.robot
-    dt = traj.dt
+    dt = traj.dt if traj.t.size > 1 else 0.0  # a single sample is an instant: integrals vanish
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         dyn = analyse_motion(traj, rb, dt, friction_model=opts.friction_model, mu=opts.mu,
                              fz_min_fraction=opts.fz_min_fraction)
@@ -318,7 +318,7 @@ def _score(
     a, b = opts.zmp_weights if opts.zmp_weights is not None else (Y / (X + Y), X / (X + Y))
     t = traj.t
     duration = float(t[-1] - t[0])
-    dt = traj.dt
+    dt = dyn.dt
     valid = dyn.zmp_valid
     full = opts.model == "full"
     zmp = dyn.zmp if full else dyn.zmp_pointmass
@@ -326,7 +326,10 @@ def _score(
 
     # J_e, eq. 10: trapezoid rule over the whole procedure
     p = np.abs(dyn.power).sum(axis=-1)
-    j_e = dt * (p.sum(axis=-1) - 0.5 * (p[:, 0] + p[:, -1])) / duration
+    if duration > 0:
+        j_e = dt * (p.sum(axis=-1) - 0.5 * (p[:, 0] + p[:, -1])) / duration
+    else:  # one sample: the instantaneous power
+        j_e = p.mean(axis=-1)
     # J_h, eq. 8
     r = np.abs(zmp - dyn.support.center)
     n_valid = valid.sum(axis=-1)
