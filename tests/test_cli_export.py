@@ -26,12 +26,31 @@ def test_export_trajectory_npz_and_csv(tmp_path):
                      ("base_lin_acc", (481, 3)), ("base_ang_acc", (481, 3)), ("contact", (481, 2))):
         assert d[k].shape == shape, k
     assert d["contact"].dtype == bool
+    for k, shape in (("zmp", (481, 2)), ("zmp_pointmass", (481, 2)), ("yaw_moment", (481,)),
+                     ("yaw_moment_pointmass", (481,)), ("friction_moment_limit", (481,)), ("tau", (481, 12)),
+                     ("ground_wrench", (481, 6))):
+        assert d[k].shape == shape, k
+    flight = ~d["contact"].any(axis=1)
+    assert np.isnan(d["zmp"][flight]).all() and np.isnan(d["yaw_moment"][flight]).all()
+    assert np.isfinite(d["zmp"][d["contact"].all(axis=1)]).all()
+    # standing at t = 0: the ground carries the weight
+    from rungait.robot import default_robot
+
+    r = default_robot()
+    assert d["ground_wrench"][0, 2] == pytest.approx(r.total_mass * r.gravity, rel=0.05)
     np.testing.assert_allclose(d["params"], nominal_params(), rtol=0, atol=0)
     rows = (tmp_path / "traj.csv").read_text().splitlines()
     assert len(rows) == 482 and rows[0].startswith("t,base_x")
     first = np.array(rows[1].split(","), dtype=float)
     assert first.shape == (10 + 36,)
     np.testing.assert_allclose(first[10:22], d["q"][0], atol=1e-9)
+
+
+def test_plot_stability_cli(tmp_path):
+    res = runner.invoke(app, ["plot", "stability", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    names = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert names == ["fig10_yaw_moment.png", "fig8_zmp_x.png", "fig9_zmp_y.png", "zmp_top_view.png"]
 
 
 def test_export_urdf(tmp_path):

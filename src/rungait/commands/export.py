@@ -34,15 +34,16 @@ def export_trajectory(
     csv: Annotated[bool, typer.Option("--csv", help="Also write a controller-friendly CSV next to the NPZ.")] = False,
     sample_rate: Annotated[float, typer.Option("--sample-rate", help="Samples per second [Hz].")] = 100.0,
 ) -> None:
-    """Write one gait's joint trajectories (and dynamics, when available) as NPZ, optionally CSV."""
+    """Write one gait's joint trajectories and its dynamics (ZMP, yaw moment, friction limit, torques, ground
+    wrench) as NPZ, optionally also a CSV of the joint trajectories."""
     from ..export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
-    from ..gait import GaitOptions, generate_gaits
+    from ..objectives import evaluate_gaits
     from ..robot import load_robot
 
     r = load_robot(robot)
     x = resolve_params(params, r)
-    opts = GaitOptions(sample_rate=sample_rate)
-    arrays = trajectory_arrays(generate_gaits(x, r, opts))
+    ev = evaluate_gaits(x, r, sample_rate=sample_rate)
+    arrays = trajectory_arrays(ev.trajectory, extra=ev.export_fields(0))
     write_trajectory_npz(out, arrays)
     typer.echo(f"wrote {out} ({arrays['t'].shape[0]} samples, {len(arrays['joint_names'])} joints)")
     if csv:

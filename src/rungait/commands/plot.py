@@ -25,5 +25,18 @@ def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None)
         typer.echo(f"wrote {p}")
 
 
+@plot_app.command("stability")
+@user_errors
+def plot_stability_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
+    """Fig. 8 (x-ZMP with bounds), Fig. 9 (y-ZMP), Fig. 10 (yaw moment vs ± friction limit) and a top view."""
+    from ..objectives import evaluate_gaits
+    from ..plots.stability import plot_stability
+    from ..robot import load_robot
+
+    r = load_robot(robot)
+    for p in plot_stability(evaluate_gaits(resolve_params(params, r), r), out):
+        typer.echo(f"wrote {p}")
+
+
 def register(app: typer.Typer) -> None:
     app.add_typer(plot_app, name="plot")
