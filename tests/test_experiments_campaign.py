@@ -16,6 +16,7 @@ from rungait.experiments import (
     campaign_tasks,
     execute_task,
     load_campaign_config,
+    load_records,
     prepare_campaign,
     rebuild_run,
     run_campaign,
@@ -93,6 +94,9 @@ def test_campaign_files_manifest_vtr_cache_and_refusal_to_overwrite(tmp_path):
     assert r1.vtr.f_star is not None and r1.vtr.vtr > r1.vtr.f_star
     assert len((out / "runs.jsonl").read_text().splitlines()) == 12
     assert len((out / "reference.jsonl").read_text().splitlines()) == 3
+    recs = load_records(out)
+    assert [(r["algorithm"], r["trial"]) for r in recs[:2]] == [("ga", 0), ("ga", 1)]
+    assert len(load_records(out, "reference")) == 3
     # a second invocation without --resume refuses and writes nothing
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     with pytest.raises(ConfigError, match="--resume"):

@@ -9,6 +9,7 @@ from scipy.stats import mannwhitneyu
 from rungait.experiments import (
     RunOutcome,
     a12,
+    convergence_matrix,
     mann_whitney_p,
     quantile,
     summarize,
@@ -106,3 +107,14 @@ def test_summarize_ignores_extra_trials_and_duplicates():
     outcomes = _runs("ga", [10, 20, 30]) + [RunOutcome("ga", 0, 99, 99, 1.0)]
     (row,) = summarize(outcomes, ["ga"], trials=2, n_boot=100)
     assert row.runs == 2 and row.nfc_mean == 15
+
+
+def test_convergence_matrix_from_history_steps():
+    recs = [
+        {"history_nfc": [10, 30, 50], "history_best": [None, 2.0, 1.0]},
+        {"history_nfc": [10, 20], "history_best": [3.0, 0.5]},
+        {"history_nfc": [], "history_best": []},
+    ]
+    m = convergence_matrix(recs, [5, 10, 25, 30, 100])
+    inf = math.inf
+    np.testing.assert_array_equal(m, [[inf, inf, inf, 2.0, 1.0], [inf, 3.0, 0.5, 0.5, 0.5], [inf] * 5])

@@ -21,6 +21,7 @@ from .campaign import (
     campaign_tasks,
     execute_campaign,
     execute_task,
+    load_records,
     outcomes_from_records,
     prepare_campaign,
     rebuild_run,
@@ -31,7 +32,7 @@ from .campaign import (
 from .config import DEFAULT_ALGORITHMS, CampaignConfig, DaskConfig, FitnessConfig, VTRConfig, load_campaign_config
 from .fitness import Fitness, ScalarizedProblem, first_column_fitness, reference_point
 from .problems import ToyGaitProblem, build_problem, get_problem, problem_names, register_problem
-from .stats import AlgorithmStats, Interval, RunOutcome, a12, mann_whitney_p, quantile, summarize
+from .stats import AlgorithmStats, Interval, RunOutcome, a12, convergence_matrix, mann_whitney_p, quantile, summarize
 from .table import table_csv, table_markdown, table_rows, write_tables
 from .variants import VARIANTS, Family, Space, Variant, get_variant, variant_names
 from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
@@ -61,8 +62,10 @@ __all__ = [
     "a12",
     "build_problem",
     "campaign_tasks",
+    "convergence_matrix",
     "execute_campaign",
     "execute_task",
+    "load_records",
     "first_column_fitness",
     "get_problem",
     "get_variant",

@@ -56,6 +56,7 @@ __all__ = [
     "campaign_tasks",
     "execute_campaign",
     "execute_task",
+    "load_records",
     "outcomes_from_records",
     "prepare_campaign",
     "rebuild_run",
@@ -633,6 +634,14 @@ def _compute_vtr(plan: CampaignPlan, progress: bool) -> VTRInfo:
     for c in caches:
         save_vtr_cache(c, plan.identity_key, info, extra)
     return info
+
+
+def load_records(out: str | Path, stage: Stage | str = Stage.CAMPAIGN) -> list[dict[str, Any]]:
+    """The complete records of a campaign directory (``runs.jsonl``, or ``reference.jsonl`` for the reference
+    stage), sorted by (algorithm, trial); a torn last line is ignored, the file is not modified."""
+    name = RUNS_FILE if Stage(stage) is Stage.CAMPAIGN else REFERENCE_FILE
+    recs = RunStore(Path(out) / name).read()
+    return sorted(recs, key=lambda r: (r["algorithm"], r["trial"]))
 
 
 def outcomes_from_records(records: Iterable[dict[str, Any]]) -> list[RunOutcome]:

@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,6 +43,7 @@ __all__ = [
     "aar_mean_of_ratios",
     "aar_ratio_of_means",
     "bootstrap_aar",
+    "convergence_matrix",
     "mann_whitney_p",
     "quantile",
     "summarize",
@@ -274,3 +276,20 @@ def summarize(
             )
         )
     return rows
+
+
+def convergence_matrix(records: Iterable[Mapping[str, Any]], grid: ArrayLike) -> FloatArray:
+    """Best-so-far fitness of each run at each NFC of ``grid``: an array ``(n_runs, len(grid))``.
+
+    Built from the ``history_nfc`` / ``history_best`` step curves of ``runs.jsonl`` records (one row per record, in
+    the given order). Before a run's first feasible point the value is ``inf``; after the run stopped (VTR reached,
+    or budget spent) it keeps its last value, so a run that stopped at the VTR stays at or below it.
+    """
+    g = np.asarray(grid, dtype=float).reshape(-1)
+    rows = []
+    for r in records:
+        nfc = np.asarray(r.get("history_nfc") or [], dtype=float)
+        best = np.array([np.inf if v is None else float(v) for v in (r.get("history_best") or [])], dtype=float)
+        k = np.searchsorted(nfc, g, side="right") - 1
+        rows.append(np.where(k >= 0, best[np.clip(k, 0, None)] if best.size else np.inf, np.inf))
+    return np.array(rows, dtype=float).reshape(len(rows), g.size)
