@@ -4,9 +4,10 @@ Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--repeats 5]``. Not a test
 
 * ``evaluate_gaits`` of the default 4.8 s procedure at the default sample rate for batches of 1, 40 and 400,
   timed whole and split into gait generation and dynamics + objectives (best of ``--repeats``).
-* The reference: one gait's torques, ground wrench, ZMP, M_z and joint power from a Python loop over its samples
-  calling Pinocchio (``rnea`` + ``computeCentroidalMomentumTimeVariation``); the q, v, a arrays are prepared
-  outside the timed loop, so the loop is charged for the dynamics only.
+* The reference: one gait's torques (contact wrench mapped through the stance foot's Jacobian), ground wrench,
+  ZMP, M_z and joint power from a Python loop over its samples calling Pinocchio (``rnea``,
+  ``computeJointJacobians``, ``computeCentroidalMomentumTimeVariation``); the q, v, a arrays are prepared outside
+  the timed loop, so the loop is charged for the dynamics only.
 * A flop floor: an operation count of the Newton–Euler kernel and the post-processing per sample, divided by
   this machine's measured dense matrix-multiply rate on all cores (the best it can do), gives the lowest time
   any implementation of the same arithmetic could reach.
@@ -62,8 +63,10 @@ def best_of(fn, repeats: int) -> float:
     return best
 
 
-def pinocchio_loop(traj, robot):
-    """Per-sample Python loop: torques, world ground wrench, ZMP, M_z and power with Pinocchio."""
+def pinocchio_loop(traj, robot, split_wrench):
+    """Per-sample Python loop: torques with the contact wrench mapped through the stance foot's Jacobian, world
+    ground wrench, centroidal momentum rate, ZMP, M_z and power, with Pinocchio. ``split_wrench`` (T, 2, 6) gives
+    the double-support split (rungait's rule), so that the loop computes the same torques."""
     import pinocchio as pin
 
     model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
@@ -78,8 +81,11 @@ def pinocchio_loop(traj, robot):
     vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
     as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
     qd = traj.qd[0]
+    contact = traj.contact[0]
+    feet = (model.getJointId("l_ankle_roll"), model.getJointId("r_ankle_roll"))
     t_n = qs.shape[0]
     out = np.empty((t_n, 4))
+    tau_out = np.empty((t_n, 12))
 
     def run():
         for k in range(t_n):
@@ -88,12 +94,21 @@ def pinocchio_loop(traj, robot):
             w = pin.XYZQUATToSE3(q[:7]).act(pin.Force(tau[:6]))
             pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
             f, n = w.linear, w.angular
+            c = contact[k]
+            if c[0] or c[1]:
+                pin.computeJointJacobians(model, data, q)
+                wv = np.concatenate([f, n])
+                for s in (0, 1):
+                    if c[s]:
+                        jac = pin.getJointJacobian(model, data, feet[s], pin.WORLD)
+                        tau -= jac.T @ (split_wrench[k, s] if c[0] and c[1] else wv)
+            tau_out[k] = tau[6:]
             px, py = -n[1] / f[2], n[0] / f[2]
             out[k, 0], out[k, 1] = px, py
             out[k, 2] = n[2] - px * f[1] + py * f[0]
             out[k, 3] = float(np.abs(tau[6:] * qd[k]).sum())
 
-    return run, out
+    return run, out, tau_out
 
 
 def main() -> None:
@@ -121,13 +136,15 @@ def main() -> None:
 
     try:
         traj = generate_gaits(nominal_params(robot), robot)
-        run, out = pinocchio_loop(traj, robot)
+        ev = evaluate_trajectory(traj)
+        run, out, tau = pinocchio_loop(traj, robot, ev.dynamics.inverse.contact_wrench[0])
         t_pin = best_of(run, args.repeats)
-        ev = evaluate_gaits(nominal_params(robot), robot)
         ok = ev.dynamics.zmp_valid[0]
         err = float(np.max(np.abs(out[ok, 2] - ev.yaw_moment[0, ok])))
-        print(f"\nPinocchio per-sample loop (rnea + centroidal + ZMP + M_z + power): {t_pin * 1e3:.3f} ms/gait "
-              f"({t_pin / t_n * 1e6:.2f} µs/sample); max |ΔM_z| vs rungait = {err:.1e} N·m")
+        err_tau = float(np.max(np.abs(tau - ev.tau[0])) / np.max(np.abs(ev.tau[0])))
+        print(f"\nPinocchio per-sample loop (rnea + contact Jacobians + centroidal + ZMP + M_z + power): "
+              f"{t_pin * 1e3:.3f} ms/gait ({t_pin / t_n * 1e6:.2f} µs/sample); vs rungait: max |ΔM_z| = "
+              f"{err:.1e} N·m, max relative Δτ = {err_tau:.1e}")
         t_all40, _, t_dyn40, _ = per_gait[40]
         print(f"speed-up at batch 40: full evaluation {t_pin / t_all40:.1f}x, dynamics + objectives alone "
               f"{t_pin / t_dyn40:.1f}x (target >= 10x)")
