@@ -71,6 +71,9 @@ def test_variants_registry_defines_the_ablations():
     assert not noobl.opposition and noobl.domain_init and noobl.swarm_size == 12
     assert nodk.opposition and not nodk.domain_init
     assert paper.opposition_mode is OppositionMode.REPLACE and paper.opposition_bounds is OppositionBounds.STATIC
+    combos = {(get_variant(n).build({}).settings.opposition_mode, get_variant(n).build({}).settings.opposition_bounds)
+              for n in ("oblpso-paper", "oblpso-select", "oblpso-dynamic", "oblpso-ode")}
+    assert len(combos) == 4
     # a variant's defining setting wins over the family settings from the config
     assert not get_variant("pso").build({"opposition": True}).settings.opposition
     with pytest.raises(KeyError, match="unknown algorithm"):

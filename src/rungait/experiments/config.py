@@ -64,6 +64,7 @@ DEFAULT_ALGORITHMS = (
     "oblpso-paper",
     "oblpso-select",
     "oblpso-dynamic",
+    "oblpso-ode",
     "pso",
     "ga",
     "pymoo-ga",

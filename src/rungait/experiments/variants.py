@@ -105,8 +105,8 @@ class Variant:
 _S, _P = Space.SCALAR, Space.PARETO
 _O = Family.OBLMOPSO
 _ALL = [
-    Variant("oblpso", "OBL-PSO", _O, _S, {}, "the paper's method: domain-knowledge start + opposition (library "
-            "defaults of OBLMOPSO: select mode, dynamic bounds)"),
+    Variant("oblpso", "OBL-PSO", _O, _S, {}, "the paper's method: domain-knowledge start + opposition, with the "
+            "OBLMOPSOSettings defaults (so it equals one of the four explicit opposition variants below)"),
     Variant("oblpso-noobl", "OBL-PSO w/o OBL", _O, _S, {"opposition": False},
             "ablation: no opposition step (domain-knowledge start kept)"),
     Variant("oblpso-nodk", "OBL-PSO w/o DK init", _O, _S, {"domain_init": False},
@@ -120,6 +120,9 @@ _ALL = [
     Variant("oblpso-dynamic", "OBL-PSO (replace, dynamic)", _O, _S,
             {"opposition_mode": "replace", "opposition_bounds": "dynamic"},
             "opposition mode variant: worst particles replaced, opposites in the swarm's min/max box (ODE)"),
+    Variant("oblpso-ode", "OBL-PSO (select, dynamic)", _O, _S,
+            {"opposition_mode": "select", "opposition_bounds": "dynamic"},
+            "opposition mode variant: ODE-style, best N of swarm and opposites survive, opposites in the swarm's box"),
     Variant("pso", "PSO", _O, _S, {"opposition": False, "domain_init": False},
             "plain PSO: no opposition, uniform random start"),
     Variant("oblmopso", "OBL-MOPSO (Pareto)", _O, _P, {},
