@@ -7,6 +7,8 @@ import types
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
@@ -235,3 +237,30 @@ def test_parallel_and_serial_kernels_agree(monkeypatch):
     threaded = inverse_dynamics(mot, ROBOT)
     for name in ("tau", "ground_wrench", "contact_wrench", "rotational_moment", "com", "sole_pos"):
         np.testing.assert_array_equal(getattr(threaded, name), getattr(serial, name), err_msg=name)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    psi=st.floats(-np.pi, np.pi),
+    dx=st.floats(-3.0, 3.0),
+    dy=st.floats(-3.0, 3.0),
+)
+def test_moving_the_whole_motion_on_the_floor_changes_nothing_physical(psi, dx, dy):
+    """Yawing and sliding the whole motion over the floor leaves torques and M_z unchanged and carries the ZMP."""
+    mot = sagittal_motion(np.linspace(0, 1, 20))
+    mot.base_ang_vel[..., 2] = 0.3  # make it 3D
+    base = analyse_motion(mot, ROBOT, dt=0.05)
+    rz = Rotation.from_euler("z", psi).as_matrix()
+    moved = types.SimpleNamespace(**vars(mot))
+    moved.base_pos = mot.base_pos @ rz.T + [dx, dy, 0.0]
+    moved.base_rot = rz @ mot.base_rot
+    for k in ("base_lin_vel", "base_ang_vel", "base_lin_acc", "base_ang_acc"):
+        setattr(moved, k, getattr(mot, k) @ rz.T)
+    dyn = analyse_motion(moved, ROBOT, dt=0.05)
+    scale = np.max(np.abs(base.tau))
+    np.testing.assert_allclose(dyn.tau, base.tau, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(dyn.ground_wrench[..., :3], base.ground_wrench[..., :3] @ rz.T, atol=1e-11)
+    np.testing.assert_allclose(dyn.zmp, base.zmp @ rz[:2, :2].T + [dx, dy], atol=1e-12)
+    np.testing.assert_allclose(dyn.yaw_moment, base.yaw_moment, atol=1e-11)
+    np.testing.assert_allclose(dyn.friction.limit, base.friction.limit, atol=1e-11)
+    np.testing.assert_allclose(dyn.zmp_margin, base.zmp_margin, atol=1e-11)
