@@ -28,6 +28,9 @@ from .problems import GaitProblem, gait_problem
 
 __all__ = [
     "ALGORITHMS",
+    "MainJobOutcome",
+    "friction_exceedances",
+    "run_main_job",
     "OptimizationRun",
     "OptimizeConfig",
     "load_optimize_config",
@@ -233,3 +236,112 @@ def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool 
             paths.append(plot_convergence({run.config.algorithm: [(hist[finite, 1], hist[finite, 2])]},
                                           out / "convergence.png"))
     return paths
+
+
+def friction_exceedances(ev: GaitEvaluation, i: int = 0) -> list[float]:
+    """Start times [s] of the intervals where the yaw moment leaves the friction bounds (the paper's list of
+    "t = 1.33 s, 1.82 s, …")."""
+    fr = ev.dynamics.friction
+    yaw = ev.yaw_moment[i]
+    with np.errstate(invalid="ignore"):
+        out = (yaw > fr.upper[i]) | (yaw < fr.lower[i])
+    out &= np.isfinite(yaw)
+    starts = np.flatnonzero(out & ~np.concatenate([[False], out[:-1]]))
+    return [round(float(ev.trajectory.t[k]), 4) for k in starts]
+
+
+@dataclass(frozen=True)
+class MainJobOutcome:
+    """Paths and headline numbers of :func:`run_main_job`."""
+
+    out_dir: Path
+    report: Path
+    feasible: bool
+    exceed_without: list[float]
+    exceed_with: list[float]
+    files: list[Path]
+
+
+def run_main_job(
+    out_dir: str | Path,
+    cfg: OptimizeConfig,
+    progress: Callable[[Progress], None] | None = None,
+    figure_rate: float = 100.0,
+) -> MainJobOutcome:
+    """The laptop-sized main job: one optimisation, then every figure, the GIF, exports and ``report.html``.
+
+    The optimisation samples the gait at ``cfg.problem.sample_rate``; the chosen gait and the nominal gait are
+    re-evaluated at ``figure_rate`` for the figures and exports, and their feasibility is reported at that rate.
+    """
+    from .export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
+    from .io import write_text
+    from .plots.animation import write_gait_gif
+    from .plots.compare import plot_yaw_with_without
+    from .plots.gait import plot_gait
+    from .plots.stability import plot_stability
+    from .report import ReportFigure, ReportSection, ReportTable, write_report
+
+    out = Path(out_dir)
+    run = optimize_gait(cfg, progress)
+    files = write_optimization(run, out / "optimization")
+    robot = run.best.trajectory.robot
+    rate_kw = {"sample_rate": figure_rate}
+    options = run.best.options
+    best = evaluate_gaits(run.best.trajectory.params, robot, options, **rate_kw)
+    nominal = evaluate_gaits(run.nominal.trajectory.params, robot, options, **rate_kw)
+    figs = out / "figures"
+    files += plot_gait(best.trajectory, figs)
+    files += plot_stability(best, figs)
+    ex_without, ex_with = friction_exceedances(nominal), friction_exceedances(best)
+    files.append(plot_yaw_with_without(nominal, best, figs / "fig10_with_without.png", ex_without))
+    files.append(write_gait_gif(best.trajectory, out / "gait.gif", zmp=best.zmp[0]))
+    arrays = trajectory_arrays(best.trajectory, extra=best.export_fields(0))
+    files.append(write_trajectory_npz(out / "trajectory.npz", arrays))
+    files.append(write_trajectory_csv(out / "trajectory.csv", arrays))
+    files.append(write_text(out / "robot.urdf", robot.to_urdf()))
+
+    def summary_rows(ev: GaitEvaluation) -> list[list[Any]]:
+        rows: list[list[Any]] = [[n, f"{v:.6g}"] for n, v in zip(PARAM_NAMES, ev.trajectory.params[0], strict=True)]
+        rows += [[n, f"{v:.6g}"] for n, v in zip(OBJECTIVE_NAMES, ev.objectives[0], strict=True)]
+        rows += [["feasible", bool(ev.feasible[0])], ["violated", ", ".join(ev.violated(0)) or "none"],
+                 ["min ZMP margin [m]", f"{ev.min_zmp_margin[0]:.4g}"],
+                 ["max |M_z| [N·m]", f"{ev.max_abs_yaw_moment[0]:.4g}"],
+                 ["min friction margin [N·m]", f"{ev.min_friction_margin[0]:.4g}"]]
+        return rows
+
+    res = run.result
+    fig_dir = figs
+    sections = [
+        ReportSection(
+            "Summary",
+            text=(f"{cfg.algorithm} on the gait problem, seed {cfg.seed}, {res.nfc} evaluations at "
+                  f"{cfg.problem.sample_rate:g} Hz ({res.n_nonfinite} non-finite). The best compromise is the "
+                  "feasible Pareto-front member with the lowest scalar fitness (objectives normalised by the "
+                  f"nominal gait, weights {list(run.fitness.weights)}). Figures and exports use {figure_rate:g} Hz. "
+                  f"Yaw moment beyond the friction limit: without optimisation at t = {ex_without or 'never'}; "
+                  f"optimised at t = {ex_with or 'never'}."),
+            tables=(ReportTable(summary_rows(best), ["optimised gait", "value"]),
+                    ReportTable(summary_rows(nominal), ["nominal (domain-knowledge) gait", "value"])),
+        ),
+        ReportSection("Gait (Fig. 5-7)", figures=[ReportFigure(fig_dir / n, c) for n, c in (
+            ("fig5_gait_3d.png", "Fig. 5: 3D stick figure"), ("fig6_sagittal.png", "Fig. 6: sagittal view"),
+            ("fig7_joint_angles.png", "Fig. 7: hip and ankle angles"))] + [ReportFigure(out / "gait.gif",
+                                                                                       "sagittal animation, ZMP")]),
+        ReportSection("Stability (Fig. 8-10)", figures=[ReportFigure(fig_dir / n, c) for n, c in (
+            ("fig8_zmp_x.png", "Fig. 8: x-ZMP and bounds"), ("fig9_zmp_y.png", "Fig. 9: y-ZMP and bounds"),
+            ("fig10_yaw_moment.png", "Fig. 10: yaw moment and friction limit"),
+            ("fig10_with_without.png", "Fig. 10: with and without optimisation"),
+            ("zmp_top_view.png", "footprints and ZMP path"))]),
+        ReportSection("Optimisation", figures=[ReportFigure(p) for p in (
+            out / "optimization" / "pareto_front.png", out / "optimization" / "convergence.png") if p.exists()]),
+    ]
+    report = write_report(
+        out / "report.html",
+        title="rungait: optimised running gait",
+        sections=sections,
+        settings=cfg.model_dump() | {"figure_sample_rate": figure_rate, "algorithm_settings": res.settings},
+        versions=_versions(),
+        seeds={"optimisation seed": cfg.seed},
+    )
+    files.append(report)
+    return MainJobOutcome(out, report, bool(best.feasible[0]), ex_without, ex_with, files)
