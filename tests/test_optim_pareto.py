@@ -15,6 +15,8 @@ from rungait.optim.pareto import (
     dominates,
     non_dominated_mask,
     non_dominated_sort,
+    truncate,
+    truncate_reference,
 )
 
 small = st.floats(min_value=-10, max_value=10, allow_nan=False, allow_infinity=False)
@@ -140,3 +142,24 @@ def test_archive_prefers_feasible_and_least_violation() -> None:
     arch.update(np.ones((1, 1)), np.array([[9.0, 9.0]]), np.array([[-1.0]]))
     np.testing.assert_array_equal(arch.F, [[9.0, 9.0]])
     assert np.all(arch.cv == 0)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    st.integers(1, 30),
+    st.sampled_from(["crowding", "hv"]),
+    st.integers(2, 3),
+    st.integers(0, 2**16),
+    st.booleans(),
+)
+def test_fast_truncation_equals_reference(capacity: int, mode: str, m: int, seed: int, on_front: bool) -> None:
+    rng = np.random.default_rng(seed)
+    n = 40
+    if on_front:
+        # Mutually non-dominated points (the archive's case), with some exactly tied coordinates.
+        W = rng.random((n, m))
+        F = W / W.sum(axis=1, keepdims=True)
+        F[: n // 4, 0] = np.round(F[: n // 4, 0], 1)
+    else:
+        F = np.round(rng.random((n, m)), 2)
+    np.testing.assert_array_equal(truncate(F, capacity, mode), truncate_reference(F, capacity, mode))

@@ -18,6 +18,7 @@ __all__ = [
     "Archive",
     "constraint_violation",
     "crowding_distance",
+    "dominance_cross",
     "dominance_matrix",
     "dominates",
     "hv_contributions_2d",
@@ -25,6 +26,8 @@ __all__ = [
     "non_dominated_sort",
     "rank_crowding_order",
     "scalar_better",
+    "truncate",
+    "truncate_reference",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -68,6 +71,19 @@ def dominance_matrix(F: FloatArray, cv: FloatArray) -> BoolArray:
     d = both & le & lt
     d |= feas[:, None] & ~feas[None, :]
     d |= ~feas[:, None] & ~feas[None, :] & (cv[:, None] < cv[None, :])
+    return d
+
+
+def dominance_cross(Fa: FloatArray, cva: FloatArray, Fb: FloatArray, cvb: FloatArray) -> BoolArray:
+    """``D[i, j]`` is True when row ``i`` of set a constraint-dominates row ``j`` of set b; ``(Na, Nb)``."""
+    fa = cva == 0
+    fb = cvb == 0
+    with np.errstate(invalid="ignore"):
+        le = np.all(Fa[:, None, :] <= Fb[None, :, :], axis=2)
+        lt = np.any(Fa[:, None, :] < Fb[None, :, :], axis=2)
+    d = fa[:, None] & fb[None, :] & le & lt
+    d |= fa[:, None] & ~fb[None, :]
+    d |= ~fa[:, None] & ~fb[None, :] & (cva[:, None] < cvb[None, :])
     return d
 
 
@@ -132,6 +148,82 @@ def hv_contributions_2d(F: FloatArray) -> FloatArray:
     out = np.empty(n)
     out[order] = c
     return out
+
+
+def truncate_reference(F: FloatArray, capacity: int, mode: str = "crowding") -> BoolArray:
+    """Mask of the points kept when removing, one at a time, the smallest crowding distance (or 2-D HV
+    contribution), recomputed from scratch after each removal; ties go to the lowest index. The specification of
+    :func:`truncate`, which gives the same result faster."""
+    alive = np.ones(len(F), dtype=bool)
+    while alive.sum() > capacity:
+        idx = np.flatnonzero(alive)
+        key = hv_contributions_2d(F[idx]) if mode == "hv" and F.shape[1] == 2 else crowding_distance(F[idx])
+        alive[idx[int(np.argmin(key))]] = False
+    return alive
+
+
+def truncate(F: FloatArray, capacity: int, mode: str = "crowding") -> BoolArray:
+    """Same result as :func:`truncate_reference`, updating only the removed point's neighbours (linked lists)."""
+    n, m = F.shape
+    alive = np.ones(n, dtype=bool)
+    if n <= capacity:
+        return alive
+    if m == 1 or n <= 3:
+        return truncate_reference(F, capacity, mode)
+    hv = mode == "hv" and m == 2
+    orders = [np.lexsort((F[:, 1], F[:, 0]))] if hv else [np.argsort(F[:, k], kind="stable") for k in range(m)]
+    prev = np.full((len(orders), n), -1, dtype=np.intp)
+    nxt = np.full((len(orders), n), -1, dtype=np.intp)
+    for k, o in enumerate(orders):
+        prev[k, o[1:]] = o[:-1]
+        nxt[k, o[:-1]] = o[1:]
+    span = np.array([F[o[-1], k] - F[o[0], k] for k, o in enumerate(orders)]) if not hv else np.ones(1)
+    span = np.where(span > 0, span, 1.0)
+
+    def value(i: int) -> float:
+        if hv:
+            p, q = prev[0, i], nxt[0, i]
+            if p < 0 or q < 0:
+                return np.inf
+            return float((F[q, 0] - F[i, 0]) * (F[p, 1] - F[i, 1]))
+        total = 0.0
+        for k in range(m):
+            p, q = prev[k, i], nxt[k, i]
+            if p < 0 or q < 0:
+                return np.inf
+            total += (F[q, k] - F[p, k]) / span[k]
+        return total
+
+    key = np.array([value(i) for i in range(n)])
+    # Removed points get +inf; alive boundary points (inf) get the largest float so that argmin never picks a
+    # removed point while an alive one exists, and ties still resolve to the lowest index.
+    big = np.finfo(float).max
+    sort_key = np.where(np.isinf(key), big, key)
+    n_alive = n
+    while n_alive > capacity:
+        j = int(np.argmin(sort_key))
+        if sort_key[j] == big:
+            # Only boundary points are left: removing one changes spans and boundaries, so redo it from scratch.
+            idx = np.flatnonzero(alive)
+            sub = truncate_reference(F[idx], capacity, mode)
+            alive[idx[~sub]] = False
+            return alive
+        alive[j] = False
+        sort_key[j] = np.inf
+        n_alive -= 1
+        touched = []
+        for k in range(len(orders)):
+            p, q = prev[k, j], nxt[k, j]
+            if p >= 0:
+                nxt[k, p] = q
+                touched.append(p)
+            if q >= 0:
+                prev[k, q] = p
+                touched.append(q)
+        for i in touched:
+            v = value(i)
+            sort_key[i] = big if np.isinf(v) else v
+    return alive
 
 
 def rank_crowding_order(F: FloatArray, cv: FloatArray) -> tuple[IntArray, IntArray, FloatArray]:
@@ -204,22 +296,19 @@ class Archive:
         ok = np.isfinite(cv)
         if not np.any(ok):
             return
-        Xa = np.concatenate([self.X, X[ok]])
-        Fa = np.concatenate([self.F, F[ok]])
-        Ga = np.concatenate([self.G, G[ok]])
-        ca = np.concatenate([self.cv, cv[ok]])
-        keep = np.flatnonzero(non_dominated_mask(Fa, ca))
+        Fb, cb = F[ok], cv[ok]
+        # The archive is already mutually non-dominated, so only archive-vs-new and new-vs-new pairs are needed.
+        new_ok = ~np.any(dominance_cross(self.F, self.cv, Fb, cb), axis=0) & ~np.any(dominance_matrix(Fb, cb), axis=0)
+        old_ok = ~np.any(dominance_cross(Fb, cb, self.F, self.cv), axis=0)
+        Xa = np.concatenate([self.X[old_ok], X[ok][new_ok]])
+        Fa = np.concatenate([self.F[old_ok], Fb[new_ok]])
+        Ga = np.concatenate([self.G[old_ok], G[ok][new_ok]])
+        ca = np.concatenate([self.cv[old_ok], cb[new_ok]])
         # Duplicates in objective space add no information and would crowd out real diversity.
-        _, first = np.unique(np.column_stack([Fa[keep], ca[keep]]), axis=0, return_index=True)
-        keep = keep[np.sort(first)]
+        _, first = np.unique(np.column_stack([Fa, ca]), axis=0, return_index=True)
+        keep = np.sort(first)
         Xa, Fa, Ga, ca = Xa[keep], Fa[keep], Ga[keep], ca[keep]
-        alive = np.ones(len(keep), dtype=bool)
-        n_alive = len(keep)
-        while n_alive > self.capacity:
-            idx = np.flatnonzero(alive)
-            cd = hv_contributions_2d(Fa[idx]) if self.truncation == "hv" else crowding_distance(Fa[idx])
-            alive[idx[int(np.argmin(cd))]] = False
-            n_alive -= 1
+        alive = truncate(Fa, self.capacity, self.truncation)
         self.X, self.F, self.G, self.cv = Xa[alive], Fa[alive], Ga[alive], ca[alive]
         self.crowding = crowding_distance(self.F) if self.F.shape[1] > 1 else np.full(len(self), np.inf)
 
