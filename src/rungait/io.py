@@ -12,6 +12,15 @@ from typing import IO, Any
 
 import numpy as np
 
+def _read_umask() -> int:
+    # os.umask can only be read by setting it; do it once, at import, before any worker thread exists
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _read_umask()
+
 __all__ = ["atomic_write", "write_json", "write_npz", "write_text", "to_jsonable"]
 
 
@@ -26,9 +35,7 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], object]) -> Path
             fh.flush()
             os.fsync(fh.fileno())
         # mkstemp creates 0600; results are meant to be shared, so use the usual 0666 & ~umask
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, p)
     except BaseException:
         try:
