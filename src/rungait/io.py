@@ -12,6 +12,7 @@ from typing import IO, Any
 
 import numpy as np
 
+
 def _read_umask() -> int:
     # os.umask can only be read by setting it; do it once, at import, before any worker thread exists
     mask = os.umask(0o022)
