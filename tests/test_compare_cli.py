@@ -95,15 +95,16 @@ def test_every_problem_is_named_at_once(tmp_path, conf):
     assert not (tmp_path / "x").exists()
 
 
-def test_unreachable_dask_scheduler_exits_2_before_touching_dir(tmp_path, conf, monkeypatch):
+@pytest.mark.parametrize("address, needle", [("tcp://127.0.0.1:1", "unreachable"), ("127.0.0.1", "malformed")])
+def test_unreachable_dask_scheduler_exits_2_before_touching_dir(tmp_path, conf, monkeypatch, address, needle):
     pytest.importorskip("distributed")
     out = tmp_path / "camp"
     assert _compare(conf, out).exit_code == 0
     before = _snapshot(out)
-    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://127.0.0.1:1")
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", address)
     res = _compare(conf, out, "--resume", "--backend", "dask")
     assert res.exit_code == 2, res.output
-    assert "unreachable" in res.output and "127.0.0.1:1" in res.output
+    assert needle in res.output and address in res.output
     assert _snapshot(out) == before
 
 

@@ -339,6 +339,16 @@ def _open_backend(cfg: CampaignConfig, stack: contextlib.ExitStack) -> _Backend:
         ) from None
     address = cfg.dask.address or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
     if address:
+        from distributed.comm.addressing import get_address_host_port, parse_address
+        from distributed.comm.registry import get_backend
+
+        try:
+            # A malformed address is refused before a Client exists: a half-built Client hangs at exit.
+            get_backend(parse_address(address)[0])
+            get_address_host_port(address)
+        except ValueError as exc:
+            raise ConfigError([f"dask scheduler address {address!r} is malformed: {exc} (use tcp://host:port)"],
+                              source="campaign config") from None
         try:
             client = Client(address, timeout=cfg.dask.timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
