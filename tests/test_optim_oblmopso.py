@@ -218,3 +218,23 @@ def test_nonfinite_evaluations_never_become_pbest_gbest_or_archive(
     else:
         assert len(r.F) >= 1
         assert np.isfinite(r.best_scalar)
+
+
+def test_pickled_state_resumes_identically() -> None:
+    import pickle
+
+    p = ZDT1(10)
+
+    def run(alg: OBLMOPSO, n_rounds: int) -> None:
+        for _ in range(n_rounds):
+            X = alg.ask()
+            alg.tell(*p.evaluate(X))
+
+    a = OBLMOPSO(swarm_size=20)
+    a.setup(p, seed=5)
+    run(a, 10)
+    b = pickle.loads(pickle.dumps(a))
+    run(a, 15)
+    run(b, 15)
+    np.testing.assert_array_equal(a.archive.F, b.archive.F)
+    np.testing.assert_array_equal(a.x, b.x)

@@ -233,9 +233,9 @@ def rank_crowding_order(F: FloatArray, cv: FloatArray) -> tuple[IntArray, IntArr
     by violation ascending.
     """
     n = F.shape[0]
-    rank = non_dominated_sort(F, cv)
     cd = np.zeros(n)
     if F.shape[1] > 1:
+        rank = non_dominated_sort(F, cv)
         for r in np.unique(rank):
             # Rows with NaN/inf (violation inf) form the last front; their distances would be NaN, so they get 0.
             idx = np.flatnonzero((rank == r) & np.isfinite(cv))
