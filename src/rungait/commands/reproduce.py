@@ -1,0 +1,48 @@
+"""``rungait reproduce``: the campaign, every figure and the report."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import user_errors
+
+__all__ = ["register"]
+
+
+@user_errors
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results/reproduce"),
+    config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML (as for compare).")] = None,
+    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
+    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Budget per run (default 1500).")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default: all cores).")] = None,
+    backend: Annotated[str | None, typer.Option("--backend", help="loky | dask")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Root seed.")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Reuse finished runs in OUT/campaign.")] = False,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
+) -> None:
+    """Rerun the paper's experiment: Table 2 over seeded runs with baselines and ablations, Fig. 5-10 with and
+    without optimisation, convergence curves, box plots, the Pareto front, the GIF and report.html."""
+    from ..experiments import load_campaign_config
+    from ..reproduce import REPRODUCE_ALGORITHMS
+    from ..reproduce import reproduce as run_reproduce
+
+    overrides: dict[str, object] = {"trials": trials, "max_nfc": max_nfc, "workers": workers, "backend": backend, "seed": seed}
+    if config is None:
+        defaults: dict[str, object] = {"algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
+                    "workers": os.cpu_count() or 1, "problem": "gait", "problem_options": {"sample_rate": 50.0}}
+        overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
+    cfg = load_campaign_config(config, overrides)
+    res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
+    typer.echo(res.table_markdown)
+    for name, times in res.exceedances.items():
+        typer.echo(f"|M_z| beyond the friction limit ({name}): {', '.join(f'{t:.2f}' for t in times) or 'never'}")
+    typer.echo(f"wall time {res.wall_s:.0f} s; report: {res.report}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("reproduce")(reproduce)

@@ -1,0 +1,200 @@
+"""``rungait reproduce``: the paper's whole experiment in one command.
+
+1. The Table 2 campaign (:func:`rungait.experiments.run_campaign`): every algorithm and ablation, ``trials`` seeded
+   runs each, stopped at the VTR or at MAX_NFC; resumable.
+2. The optimised gait: the lowest-fitness point found by any OBL-PSO run of the campaign.
+3. One OBL-MOPSO run on the three objectives, for the Pareto front.
+4. Two gaits "without optimisation" for Fig. 10: the domain-knowledge nominal gait (the start of OBL-PSO), and
+   the best gait of a uniform random start (``swarm_size`` seeded samples, the start of plain PSO): the feasible one
+   of lowest fitness or, if none is feasible, the one of smallest total constraint violation.
+5. Fig. 5–10 of the optimised gait, Fig. 10 with and without optimisation (with the instants the yaw moment
+   leaves the friction bounds), convergence curves (median and IQR over the runs), final-fitness box plots, the
+   Pareto front, the GIF, and ``report.html``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .experiments import CampaignConfig, get_variant, load_records, run_campaign
+from .experiments.fitness import Fitness
+from .gait import PARAM_NAMES
+from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
+from .optim import constraint_violation
+from .problems import gait_problem
+from .workflow import OptimizeConfig, _versions, friction_exceedances, optimize_gait, write_optimization
+
+__all__ = ["ReproduceOutcome", "random_start_gait", "reproduce"]
+
+#: The rows of the reproduced Table 2: the paper's two methods, the ablations and the third-party baselines.
+REPRODUCE_ALGORITHMS = (
+    "oblpso", "oblpso-noobl", "oblpso-nodk", "oblpso-paper", "pso", "ga", "pymoo-ga", "cmaes",
+)
+
+
+@dataclass(frozen=True)
+class ReproduceOutcome:
+    out_dir: Path
+    report: Path
+    table_markdown: str
+    wall_s: float
+    exceedances: dict[str, list[float]]
+
+
+def random_start_gait(problem: Any, fitness: Fitness, n: int, seed: int) -> np.ndarray:
+    """The best of ``n`` uniform random gaits (seeded): lowest fitness if any is feasible, else least violation."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(999_999,)))
+    X = problem.xl + rng.random((n, problem.n_var)) * (problem.xu - problem.xl)
+    F, G = problem.evaluate(X)
+    score = fitness(F, G)
+    if np.isfinite(score).any():
+        return np.asarray(X[int(np.argmin(score))])
+    return np.asarray(X[int(np.argmin(constraint_violation(F, G)))])
+
+
+def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, ...]) -> np.ndarray | None:
+    best, best_x = np.inf, None
+    for r in records:
+        if r["algorithm"] in algorithms and r.get("best_x") is not None and r.get("best_fitness") is not None:
+            if r["best_fitness"] < best:
+                best, best_x = r["best_fitness"], np.asarray(r["best_x"], dtype=float)
+    return best_x
+
+
+def reproduce(
+    out_dir: str | Path,
+    campaign: CampaignConfig,
+    *,
+    resume: bool = False,
+    front_nfc: int = 3000,
+    figure_rate: float = 100.0,
+    progress: bool = True,
+    log: Callable[[str], None] = print,
+) -> ReproduceOutcome:
+    """Run the campaign and write every figure, table and the report into ``out_dir``."""
+    from .export import trajectory_arrays, write_trajectory_npz
+    from .io import write_text
+    from .plots.animation import write_gait_gif
+    from .plots.compare import plot_yaw_with_without
+    from .plots.gait import plot_gait
+    from .plots.results import plot_convergence, plot_final_boxplots
+    from .plots.stability import plot_stability
+    from .report import ReportFigure, ReportSection, ReportTable, write_report
+
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    log(f"campaign: {len(campaign.algorithms)} algorithms x {campaign.trials} trials, MAX_NFC {campaign.max_nfc}, "
+        f"{campaign.workers} worker(s) on {campaign.backend}")
+    outcome = run_campaign(campaign, out / "campaign", resume=resume, progress=progress)
+    records = load_records(out / "campaign")
+    vtr = outcome.vtr.vtr
+    manifest = json.loads((out / "campaign" / "manifest.json").read_text())
+    fitness = Fitness.from_dict(manifest["fitness"]) if "fitness" in manifest else None
+
+    opts = dict(campaign.problem_options)
+    problem = gait_problem(**opts)
+    if fitness is None:
+        fitness = Fitness.for_problem(problem, names=OBJECTIVE_NAMES)
+    figs = out / "figures"
+    files: list[Path] = []
+
+    # convergence and box plots over the campaign's runs
+    hist: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    finals: dict[str, np.ndarray] = {}
+    for a in campaign.algorithms:
+        runs = [r for r in records if r["algorithm"] == a]
+        label = get_variant(a).label
+        hist[label] = [(np.asarray(r["history_nfc"], dtype=float),
+                        np.array([np.inf if v is None else v for v in r["history_best"]], dtype=float))
+                       for r in runs if r["history_nfc"]]
+        finals[label] = np.array([np.inf if r["best_fitness"] is None else r["best_fitness"] for r in runs])
+    files.append(plot_convergence(hist, figs / "convergence.png", vtr=vtr))
+    files.append(plot_final_boxplots(finals, figs / "final_fitness.png", vtr=vtr))
+
+    # one OBL-MOPSO run for the Pareto front
+    log("OBL-MOPSO run for the Pareto front")
+    front_cfg = OptimizeConfig.model_validate({
+        "algorithm": "oblpso", "seed": campaign.seed, "max_nfc": front_nfc,
+        "problem": {k: v for k, v in opts.items() if k in ("sample_rate", "model", "friction_model")},
+    })
+    front = optimize_gait(front_cfg)
+    files += write_optimization(front, out / "pareto")
+
+    # the optimised gait and the two "without" gaits, re-evaluated at the figure rate
+    oblpso_names = tuple(a for a in campaign.algorithms if a.startswith("oblpso"))
+    best_x = _best_campaign_point(records, oblpso_names or tuple(campaign.algorithms))
+    if best_x is None:
+        best_x = front.best.trajectory.params[0]
+    rate = {"sample_rate": figure_rate}
+    ev_opts = problem.evaluation
+    best = evaluate_gaits(best_x, problem.robot, ev_opts, **rate)
+    nominal = evaluate_gaits(problem.reference_x, problem.robot, ev_opts, **rate)
+    x_rand = random_start_gait(problem, fitness, 100, campaign.seed)
+    random_best = evaluate_gaits(x_rand, problem.robot, ev_opts, **rate)
+    exceed = {"optimised": friction_exceedances(best), "nominal": friction_exceedances(nominal),
+              "random start": friction_exceedances(random_best)}
+    files += plot_gait(best.trajectory, figs)
+    files += plot_stability(best, figs)
+    files.append(plot_yaw_with_without(nominal, best, figs / "fig10_with_without_nominal.png", exceed["nominal"]))
+    files.append(plot_yaw_with_without(random_best, best, figs / "fig10_with_without_random.png",
+                                       exceed["random start"]))
+    files.append(write_gait_gif(best.trajectory, out / "gait.gif", zmp=best.zmp[0]))
+    files.append(write_trajectory_npz(out / "trajectory.npz",
+                                      trajectory_arrays(best.trajectory, extra=best.export_fields(0))))
+    files.append(write_text(out / "robot.urdf", problem.robot.to_urdf()))
+
+    def gait_rows(evs: dict[str, GaitEvaluation]) -> list[list[Any]]:
+        rows: list[list[Any]] = []
+        for i, name in enumerate(PARAM_NAMES):
+            rows.append([name] + [f"{ev.trajectory.params[0, i]:.5g}" for ev in evs.values()])
+        for i, name in enumerate(OBJECTIVE_NAMES):
+            rows.append([name] + [f"{ev.objectives[0, i]:.5g}" for ev in evs.values()])
+        rows.append(["fitness"] + [f"{fitness(ev.objectives, ev.constraints)[0]:.5g}" for ev in evs.values()])
+        rows.append(["feasible"] + [str(bool(ev.feasible[0])) for ev in evs.values()])
+        rows.append(["violated"] + [", ".join(ev.violated(0)) or "none" for ev in evs.values()])
+        rows.append(["max |M_z| [N·m]"] + [f"{ev.max_abs_yaw_moment[0]:.4g}" for ev in evs.values()])
+        rows.append(["min friction margin [N·m]"] + [f"{ev.min_friction_margin[0]:.4g}" for ev in evs.values()])
+        rows.append(["|M_z| > limit at t [s]"] + [", ".join(f"{t:.2f}" for t in v) or "never"
+                                                   for v in exceed.values()])
+        return rows
+
+    evs = {"optimised": best, "nominal (DK start)": nominal, "best of random start": random_best}
+    wall = time.perf_counter() - t0
+    table_md = (out / "campaign" / "table2.md").read_text()
+    sections = [
+        ReportSection("Table 2", text=(
+            f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
+            f"(f* {outcome.vtr.f_star:.6g} from pooled reference runs, plus the stated tolerance). A run is "
+            "stuck when it has not reached the VTR by MAX_NFC. AAR is against the GA, as the mean of per-run "
+            "ratios and as the ratio of means, with bootstrap 95 % CIs. See docs/experiments.md."),
+            tables=(table_md,)),
+        ReportSection("Convergence", figures=[ReportFigure(figs / "convergence.png"),
+                                              ReportFigure(figs / "final_fitness.png")]),
+        ReportSection("Gaits with and without optimisation", text=(
+            "'nominal' is the domain-knowledge start gait; 'best of random start' is the best of 100 uniform "
+            "random gaits (the start of plain PSO)."), tables=(ReportTable(gait_rows(evs), ["", *evs]),),
+            figures=[ReportFigure(figs / "fig10_with_without_nominal.png", "Fig. 10 vs the nominal gait"),
+                     ReportFigure(figs / "fig10_with_without_random.png", "Fig. 10 vs the best random gait")]),
+        ReportSection("Optimised gait (Fig. 5-10)", figures=[ReportFigure(figs / n) for n in (
+            "fig5_gait_3d.png", "fig6_sagittal.png", "fig7_joint_angles.png", "fig8_zmp_x.png", "fig9_zmp_y.png",
+            "fig10_yaw_moment.png", "zmp_top_view.png")] + [ReportFigure(out / "gait.gif", "animation with ZMP")]),
+        ReportSection("Pareto front of one OBL-MOPSO run", figures=[
+            ReportFigure(p) for p in (out / "pareto" / "pareto_front.png", out / "pareto" / "convergence.png")
+            if p.exists()]),
+    ]
+    report = write_report(
+        out / "report.html", title="rungait: reproduction of the OBL-PSO running-gait paper", sections=sections,
+        settings={"campaign": campaign.model_dump(), "front_nfc": front_nfc, "figure_sample_rate": figure_rate,
+                  "wall_time_s": round(wall, 1)},
+        versions=_versions(),
+        seeds={"root seed": campaign.seed, "run i": "SeedSequence(root, spawn_key=(i,))",
+               "Pareto run": campaign.seed, "random start": f"SeedSequence({campaign.seed}, spawn_key=(999999,))"},
+    )
+    return ReproduceOutcome(out, report, table_md, time.perf_counter() - t0, exceed)
