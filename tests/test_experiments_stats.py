@@ -87,6 +87,8 @@ def test_summarize_row_values():
     assert o.ert == pytest.approx((250 + 1000) / 3)
     assert o.aar_mean_of_ratios.estimate == pytest.approx(3.0) and o.aar_mean_of_ratios.n == 2
     assert o.aar_ratio_of_means.estimate == pytest.approx(2.8)
+    # censored: trials 0, 2, 3 (OBL-PSO succeeded); the stuck GA run of trial 2 counts its 1000 evaluations
+    assert o.aar_lower_bound == pytest.approx((100 / 50 + 1000 / 100 + 400 / 100) / 3) and o.aar_lower_bound_n == 3
     assert o.fitness_median == pytest.approx(0.55)
     assert o.mwu_p_nfc is None and o.a12_nfc is None  # the reference row itself
     g = rows["ga"]
@@ -94,6 +96,7 @@ def test_summarize_row_values():
     p = rows["pso"]
     assert p.stuck == 4 and p.success_rate == 0.0 and p.nfc_mean is None and p.ert is None
     assert p.aar_mean_of_ratios.estimate is None and p.aar_ratio_of_means.estimate is None
+    assert p.aar_lower_bound is None and p.aar_lower_bound_n == 0
     assert p.a12_nfc > 0.5  # never reaching the VTR ranks worse than OBL-PSO
     assert p.fitness_median == 2.5 and p.fitness_q75 == math.inf  # a never-feasible run counts as inf
     assert p.a12_fitness == 1.0

@@ -13,9 +13,11 @@ reference R (OBL-PSO); trial ``i`` of every algorithm shares one seed, so runs p
   rest).
 - **AAR, ratio of means**: ``mean NFC_B / mean NFC_A``, each mean over that algorithm's own successful runs (the
   ratio of the two "average NFC" columns, which is what the paper's 13.16 / 6.8 = 1.93 is).
-- **Bootstrap 95 % CIs** for both: trial indices are resampled with replacement (the same resamples for every row,
-  from the root seed), both statistics recomputed per resample, percentile interval; resamples where the statistic
-  is undefined (no successful pair) are dropped and counted.
+- **AAR lower bound (censored)**: ``mean_i NFC_B^i / NFC_A^i`` over the trials where A succeeded, a stuck B run
+  counting with the evaluations it spent (less than its unobserved NFC to VTR); defined even when B never succeeds.
+- **Bootstrap 95 % CIs** for the first two AARs: trial indices are resampled with replacement (the same resamples
+  for every row, from the root seed), both statistics recomputed per resample, percentile interval; resamples where
+  the statistic is undefined (no successful pair) are dropped and counted.
 - **final fitness**: each run's best feasible fitness (``inf`` if it never found a feasible point); median, 25th and
   75th percentile over all runs.
 - **Mann-Whitney U** (two-sided, scipy) and **Vargha-Delaney A12** of A against R, on NFC to VTR (stuck runs rank
@@ -40,6 +42,7 @@ __all__ = [
     "Interval",
     "RunOutcome",
     "a12",
+    "aar_lower_bound",
     "aar_mean_of_ratios",
     "aar_ratio_of_means",
     "bootstrap_aar",
@@ -106,6 +109,8 @@ class AlgorithmStats:
     ert: float | None
     aar_mean_of_ratios: Interval | None
     aar_ratio_of_means: Interval | None
+    aar_lower_bound: float | None
+    aar_lower_bound_n: int
     fitness_median: float | None
     fitness_q25: float | None
     fitness_q75: float | None
@@ -171,6 +176,18 @@ def aar_ratio_of_means(base: ArrayLike, alg: ArrayLike) -> float | None:
     if not np.isfinite(b).any() or not np.isfinite(a).any():
         return None
     return float(np.mean(b[np.isfinite(b)]) / np.mean(a[np.isfinite(a)]))
+
+
+def aar_lower_bound(base: ArrayLike, base_spent: ArrayLike, alg: ArrayLike) -> tuple[float | None, int]:
+    """Censored AAR: ``mean_i NFC_B^i / NFC_A^i`` over the trials where A succeeded, a stuck baseline run counting
+    with the evaluations it spent (a lower bound of its unobserved NFC to VTR); so a lower bound of the AAR over
+    those trials. Defined even when the baseline never succeeds. Returns (value or None, trials used)."""
+    b, s, a = (np.asarray(v, dtype=float) for v in (base, base_spent, alg))
+    ok = np.isfinite(a)
+    if not ok.any():
+        return None, 0
+    num = np.where(np.isfinite(b), b, s)
+    return float(np.mean(num[ok] / a[ok])), int(ok.sum())
 
 
 def bootstrap_aar(base: ArrayLike, alg: ArrayLike, n_boot: int, seed: int) -> tuple[Interval, Interval]:
@@ -241,12 +258,15 @@ def summarize(
         stuck = n - succ.size
         spent = succ.sum() + sum(o.nfc for o in vals if o.nfc_to_vtr is None)
         fit = np.array([o.best_fitness for o in vals], dtype=float)
-        aar_m = aar_r = None
+        aar_m = aar_r = aar_lb = None
+        aar_lb_n = 0
         if baseline is not None and baseline in by and n:
             common = sorted(set(runs) & set(by[baseline]))
             if common:
-                aar_m, aar_r = bootstrap_aar(_nfc_vector(by[baseline], common), _nfc_vector(runs, common), n_boot,
-                                             seed)
+                base_v, alg_v = _nfc_vector(by[baseline], common), _nfc_vector(runs, common)
+                aar_m, aar_r = bootstrap_aar(base_v, alg_v, n_boot, seed)
+                base_spent = np.array([float(by[baseline][i].nfc) for i in common])
+                aar_lb, aar_lb_n = aar_lower_bound(base_v, base_spent, alg_v)
         p_n = a_n = p_f = a_f = None
         if reference is not None and reference in by and name != reference and n:
             ref = [by[reference][i] for i in sorted(by[reference])]
@@ -266,6 +286,8 @@ def summarize(
                 ert=float(spent / succ.size) if succ.size else None,
                 aar_mean_of_ratios=aar_m,
                 aar_ratio_of_means=aar_r,
+                aar_lower_bound=aar_lb,
+                aar_lower_bound_n=aar_lb_n,
                 fitness_median=quantile(fit, 0.5),
                 fitness_q25=quantile(fit, 0.25),
                 fitness_q75=quantile(fit, 0.75),

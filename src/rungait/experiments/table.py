@@ -29,6 +29,8 @@ CSV_COLUMNS = (
     "aar_ratio_of_means",
     "aar_ratio_of_means_ci_lo",
     "aar_ratio_of_means_ci_hi",
+    "aar_lower_bound",
+    "aar_lower_bound_trials",
     "fitness_median",
     "fitness_q25",
     "fitness_q75",
@@ -68,6 +70,8 @@ def table_rows(stats: Sequence[AlgorithmStats], labels: Mapping[str, str] | None
                 "aar_ratio_of_means": r,
                 "aar_ratio_of_means_ci_lo": rlo,
                 "aar_ratio_of_means_ci_hi": rhi,
+                "aar_lower_bound": s.aar_lower_bound,
+                "aar_lower_bound_trials": s.aar_lower_bound_n,
                 "fitness_median": s.fitness_median,
                 "fitness_q25": s.fitness_q25,
                 "fitness_q75": s.fitness_q75,
@@ -147,13 +151,15 @@ def table_markdown(
         lines += ["Table 2 — " + ", ".join(parts) + ".", ""]
         lines += [
             f"Stuck: VTR not reached within MAX_NFC. NFC over successful runs. AAR = NFC_{base} / NFC_algorithm "
-            "(mean of per-trial ratios over trials where both succeeded; ratio of mean NFCs), bootstrap 95 % CI. "
+            "(mean of per-trial ratios over trials where both succeeded; ratio of mean NFCs), bootstrap 95 % CI; "
+            f"AAR ≥: over trials where the algorithm succeeded, a stuck {base} run counted with the NFC it spent. "
             f"Fitness: best feasible scalar fitness, median [IQR]. p and A12 vs `{ref}` (Mann–Whitney U, two-sided; "
             "A12 < 0.5: fewer evaluations / lower fitness than it).",
             "",
         ]
     head = ["algorithm", "stuck", "success", "mean NFC", "median NFC", "ERT", "AAR (mean of ratios)", "pairs",
-            "AAR (ratio of means)", "final fitness", "p (NFC)", "A12 (NFC)", "p (fitness)", "A12 (fitness)"]
+            "AAR (ratio of means)", "AAR ≥ (censored)", "final fitness", "p (NFC)", "A12 (NFC)", "p (fitness)",
+            "A12 (fitness)"]
     lines.append("| " + " | ".join(head) + " |")
     lines.append("|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|")
     for row in table_rows(stats, labels):
@@ -167,6 +173,7 @@ def table_markdown(
             _ci(row["aar_mean_of_ratios"], row["aar_mean_of_ratios_ci_lo"], row["aar_mean_of_ratios_ci_hi"]),
             _g(row["aar_pairs"]),
             _ci(row["aar_ratio_of_means"], row["aar_ratio_of_means_ci_lo"], row["aar_ratio_of_means_ci_hi"]),
+            _g(row["aar_lower_bound"]),
             "—" if row["fitness_median"] is None
             else f"{_g(row['fitness_median'], 4)} [{_g(row['fitness_q25'], 4)}, {_g(row['fitness_q75'], 4)}]",
             _p(row["mwu_p_nfc"]),
