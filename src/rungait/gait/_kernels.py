@@ -1,0 +1,330 @@
+"""Compiled leg IK and joint rates: :func:`~rungait.gait.ik.leg_ik` followed by :func:`~rungait.gait.ik.leg_rates`
+in one numba pass.
+
+The numpy reference builds many small ``(…, 3)`` / ``(…, 3, 3)`` temporaries and calls the batched LAPACK solve
+twice; at a few hundred thousand leg-samples per generation that is most of ``generate_gaits``. Here one sample is
+one loop iteration that touches only scalars and a few scratch arrays allocated once per thread chunk, and the
+6×6 Jacobian is factorised once (LU with partial pivoting) and used for both q̇ and q̈.
+
+Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero pivot gives inf and is
+reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time.
+
+The arithmetic follows the reference line by line (same clipping to the reachable shell ``_REACH``, same
+ankle-roll wrapping, same chain of elementary rotations), without ``fastmath``, so results agree to rounding:
+the angles to ~1e-15 rad, the rates to about cond(J)·ε relative to their size. Samples are independent, so
+the parallel and the serial paths give bit-identical results for any thread count.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from .ik import _REACH
+
+__all__ = ["leg_ik_rates", "PARALLEL_MIN_SAMPLES"]
+
+#: below this many leg-samples per thread the serial loop is used: waking the thread pool costs more than it saves
+#: (the same threshold as the Newton–Euler kernel)
+PARALLEL_MIN_SAMPLES = 4096
+
+
+@njit(cache=True, error_model="numpy")
+def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+                q, qd, qdd, viol, singular, ax, pt, lu, piv, y):  # pragma: no cover - numba
+    """One leg-sample: q, q̇, q̈ and the reach violation into row ``i`` of the outputs.
+
+    ``ax``, ``pt`` (6, 3), ``lu`` (6, 6), ``piv`` (6,) int and ``y`` (6,) are scratch owned by the caller.
+    """
+    # ---- inverse kinematics (leg_ik) ----
+    # r = foot_rotᵀ (−ankle): the hip seen from the ankle, in the foot frame. Negate before the products, as numpy
+    # does, so that even the signed zeros of a target exactly at the hip match.
+    x0, x1, x2 = -ankle[i, 0], -ankle[i, 1], -ankle[i, 2]
+    r0 = foot_rot[i, 0, 0] * x0 + foot_rot[i, 1, 0] * x1 + foot_rot[i, 2, 0] * x2
+    r1 = foot_rot[i, 0, 1] * x0 + foot_rot[i, 1, 1] * x1 + foot_rot[i, 2, 1] * x2
+    r2 = foot_rot[i, 0, 2] * x0 + foot_rot[i, 1, 2] * x1 + foot_rot[i, 2, 2] * x2
+    c_raw = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    viol[i] = max(c_raw - c_max, 0.0) + max(c_min - c_raw, 0.0)
+    c = min(max(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
+    scale = c / max(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
+    r0 *= scale
+    r1 *= scale
+    r2 *= scale
+    knee = math.pi - math.acos(min(max((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0))
+    alpha = math.asin(min(max(a * math.sin(math.pi - knee) / c, -1.0), 1.0))
+    ankle_roll = math.atan2(r1, r2)
+    # the foot may face either way along the shank; keep the roll in [−π/2, π/2] (two sequential wraps as in numpy)
+    if ankle_roll > math.pi / 2:
+        ankle_roll = ankle_roll - math.pi
+    if ankle_roll < -math.pi / 2:
+        ankle_roll = ankle_roll + math.pi
+    sgn = 1.0 if r2 > 0.0 else (-1.0 if r2 < 0.0 else 0.0)  # np.sign, including sign(0) = 0
+    ankle_pitch = -math.atan2(r0, sgn * math.hypot(r1, r2)) - alpha
+    # rr = foot_rot · Rx(−roll) · Ry(−pitch − knee): only the five entries the hip angles need
+    tx = -ankle_roll
+    cx, sx = math.cos(tx), math.sin(tx)
+    ty = -ankle_pitch - knee
+    cy, sy = math.cos(ty), math.sin(ty)
+    rr01 = foot_rot[i, 0, 1] * cx + foot_rot[i, 0, 2] * sx
+    rr11 = foot_rot[i, 1, 1] * cx + foot_rot[i, 1, 2] * sx
+    rr21 = foot_rot[i, 2, 1] * cx + foot_rot[i, 2, 2] * sx
+    m20 = foot_rot[i, 2, 0]
+    m22 = foot_rot[i, 2, 1] * (-sx) + foot_rot[i, 2, 2] * cx
+    rr20 = m20 * cy + m22 * (-sy)
+    rr22 = m20 * sy + m22 * cy
+    hip_yaw = math.atan2(-rr01, rr11)
+    cz, sz = math.cos(hip_yaw), math.sin(hip_yaw)
+    hip_roll = math.atan2(rr21, -rr01 * sz + rr11 * cz)
+    hip_pitch = math.atan2(-rr20, rr22)
+    q[i, 0] = hip_yaw
+    q[i, 1] = hip_roll
+    q[i, 2] = hip_pitch
+    q[i, 3] = knee
+    q[i, 4] = ankle_pitch
+    q[i, 5] = ankle_roll
+
+    # ---- chain (ik._chain): joint axes and points relative to the hip, base frame ----
+    # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
+    c0, s0 = cz, sz  # cos/sin(q0), already computed for the IK
+    # R1 columns: (c0, s0, 0), (−s0, c0, 0), (0, 0, 1)
+    ax[0, 0], ax[0, 1], ax[0, 2] = 0.0, 0.0, 1.0
+    ax[1, 0], ax[1, 1], ax[1, 2] = c0, s0, 0.0
+    c1, s1 = math.cos(hip_roll), math.sin(hip_roll)
+    # R2 = R1 Rx: col0 = R1 col0; col1 = c1 col1 + s1 col2; col2 = −s1 col1 + c1 col2
+    a0x, a0y, a0z = c0, s0, 0.0
+    a1x, a1y, a1z = -s0 * c1, c0 * c1, s1
+    a2x, a2y, a2z = -s0 * (-s1), c0 * (-s1), c1
+    ax[2, 0], ax[2, 1], ax[2, 2] = a1x, a1y, a1z  # every pitch axis is R2's y column
+    ax[3, 0], ax[3, 1], ax[3, 2] = a1x, a1y, a1z
+    ax[4, 0], ax[4, 1], ax[4, 2] = a1x, a1y, a1z
+    # R3 = R2 Ry(q2): col0 = c col0 − s col2; col2 = s col0 + c col2 (col1 unchanged)
+    c2, s2 = math.cos(hip_pitch), math.sin(hip_pitch)
+    b0x, b0y, b0z = a0x * c2 + a2x * (-s2), a0y * c2 + a2y * (-s2), a0z * c2 + a2z * (-s2)
+    b2x, b2y, b2z = a0x * s2 + a2x * c2, a0y * s2 + a2y * c2, a0z * s2 + a2z * c2
+    c3, s3 = math.cos(knee), math.sin(knee)
+    d0x, d0y, d0z = b0x * c3 + b2x * (-s3), b0y * c3 + b2y * (-s3), b0z * c3 + b2z * (-s3)
+    d2x, d2y, d2z = b0x * s3 + b2x * c3, b0y * s3 + b2y * c3, b0z * s3 + b2z * c3
+    c4, s4 = math.cos(ankle_pitch), math.sin(ankle_pitch)
+    ax[5, 0] = d0x * c4 + d2x * (-s4)  # ankle-roll axis: R5's x column
+    ax[5, 1] = d0y * c4 + d2y * (-s4)
+    ax[5, 2] = d0z * c4 + d2z * (-s4)
+    kx, ky, kz = -a * b2x, -a * b2y, -a * b2z  # knee point
+    px, py, pz = kx - b * d2x, ky - b * d2y, kz - b * d2z  # ankle point
+    for j in range(3):
+        pt[j, 0], pt[j, 1], pt[j, 2] = 0.0, 0.0, 0.0
+    pt[3, 0], pt[3, 1], pt[3, 2] = kx, ky, kz
+    pt[4, 0], pt[4, 1], pt[4, 2] = px, py, pz
+    pt[5, 0], pt[5, 1], pt[5, 2] = px, py, pz
+
+    # ---- geometric Jacobian: column j = [z_j × (p − p_j); z_j] ----
+    for j in range(6):
+        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
+        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
+        lu[0, j] = zy * dz - zz * dy
+        lu[1, j] = zz * dx - zx * dz
+        lu[2, j] = zx * dy - zy * dx
+        lu[3, j] = zx
+        lu[4, j] = zy
+        lu[5, j] = zz
+    # LU with partial pivoting (first largest |pivot|, as LAPACK's idamax), in place; L has a unit diagonal
+    for k in range(6):
+        p = k
+        best = abs(lu[k, k])
+        for r in range(k + 1, 6):
+            v = abs(lu[r, k])
+            if v > best:
+                best = v
+                p = r
+        piv[k] = p
+        if p != k:
+            for col in range(6):
+                tmp = lu[k, col]
+                lu[k, col] = lu[p, col]
+                lu[p, col] = tmp
+        if lu[k, k] == 0.0:
+            singular[i] = True  # numpy.linalg.solve would raise; the wrapper does
+        inv = 1.0 / lu[k, k]  # scale the column by the reciprocal pivot, as LAPACK's getrf does
+        for r in range(k + 1, 6):
+            f = lu[r, k] * inv
+            lu[r, k] = f
+            for col in range(k + 1, 6):
+                lu[r, col] -= f * lu[k, col]
+
+    # ---- q̇ = J⁻¹ ξ ----
+    for r in range(6):
+        y[r] = twist[i, r]
+    _lu_solve(lu, piv, y)
+    for r in range(6):
+        qd[i, r] = y[r]
+
+    # ---- J̇ q̇ (leg_rates): axis j turns with the links before it, points move with the earlier joints ----
+    pdx, pdy, pdz = 0.0, 0.0, 0.0  # ankle velocity ṗ = Σ z_j × (p − p_j) q̇_j
+    for j in range(6):
+        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
+        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
+        w = qd[i, j]
+        pdx += (zy * dz - zz * dy) * w
+        pdy += (zz * dx - zx * dz) * w
+        pdz += (zx * dy - zy * dx) * w
+    wx, wy, wz = 0.0, 0.0, 0.0  # angular velocity of link j's parent
+    blx, bly, blz = 0.0, 0.0, 0.0
+    bax, bay, baz = 0.0, 0.0, 0.0
+    for j in range(6):
+        vx, vy, vz = 0.0, 0.0, 0.0  # velocity of joint point j from the joints before it
+        for k in range(j):
+            ex, ey, ez = pt[j, 0] - pt[k, 0], pt[j, 1] - pt[k, 1], pt[j, 2] - pt[k, 2]
+            w = qd[i, k]
+            vx += (ax[k, 1] * ez - ax[k, 2] * ey) * w
+            vy += (ax[k, 2] * ex - ax[k, 0] * ez) * w
+            vz += (ax[k, 0] * ey - ax[k, 1] * ex) * w
+        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
+        # ż_j = ω × z_j
+        tx, ty, tz = wy * zz - wz * zy, wz * zx - wx * zz, wx * zy - wy * zx
+        w = qd[i, j]
+        bax += tx * w
+        bay += ty * w
+        baz += tz * w
+        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
+        ux, uy, uz = pdx - vx, pdy - vy, pdz - vz
+        blx += ((ty * dz - tz * dy) + (zy * uz - zz * uy)) * w
+        bly += ((tz * dx - tx * dz) + (zz * ux - zx * uz)) * w
+        blz += ((tx * dy - ty * dx) + (zx * uy - zy * ux)) * w
+        wx += zx * w
+        wy += zy * w
+        wz += zz * w
+
+    # ---- q̈ = J⁻¹ (ξ̇ − J̇ q̇), with the same factorisation ----
+    y[0] = twist_rate[i, 0] - blx
+    y[1] = twist_rate[i, 1] - bly
+    y[2] = twist_rate[i, 2] - blz
+    y[3] = twist_rate[i, 3] - bax
+    y[4] = twist_rate[i, 4] - bay
+    y[5] = twist_rate[i, 5] - baz
+    _lu_solve(lu, piv, y)
+    for r in range(6):
+        qdd[i, r] = y[r]
+
+
+@njit(cache=True, error_model="numpy")
+def _lu_solve(lu, piv, y):  # pragma: no cover - numba
+    """Solve (P L U) x = y in place for the 6×6 factorisation of :func:`_leg_sample`."""
+    for k in range(6):  # the row swaps, in the order they were made
+        p = piv[k]
+        if p != k:
+            tmp = y[k]
+            y[k] = y[p]
+            y[p] = tmp
+    for r in range(1, 6):  # L, unit diagonal
+        s = y[r]
+        for col in range(r):
+            s -= lu[r, col] * y[col]
+        y[r] = s
+    for r in range(5, -1, -1):  # U
+        s = y[r]
+        for col in range(r + 1, 6):
+            s -= lu[r, col] * y[col]
+        y[r] = s / lu[r, r]
+
+
+@njit(cache=True, error_model="numpy")
+def _serial(ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+            q, qd, qdd, viol, singular):  # pragma: no cover - numba
+    # scratch, once per call: the per-sample loop allocates nothing
+    ax = np.empty((6, 3))
+    pt = np.empty((6, 3))
+    lu = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    y = np.empty(6)
+    for i in range(ankle.shape[0]):
+        _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+                    q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _parallel(ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min, n_chunks,
+              q, qd, qdd, viol, singular):  # pragma: no cover - numba
+    m = ankle.shape[0]
+    step = (m + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):
+        # scratch, once per chunk; each sample writes only its own output rows, so the split cannot change results
+        ax = np.empty((6, 3))
+        pt = np.empty((6, 3))
+        lu = np.empty((6, 6))
+        piv = np.empty(6, dtype=np.int64)
+        y = np.empty(6)
+        for i in range(ch * step, min(m, (ch + 1) * step)):
+            _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+                        q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+
+
+def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarray:
+    """Broadcast to ``shape + tail``, then a contiguous float64 ``(m, *tail)`` array (copies only when needed).
+
+    Always returned read-only: numba types read-only and writable arrays differently, and ``broadcast_to`` yields
+    either depending on whether a copy was needed, so without this one call could compile up to 16 variants.
+    """
+    out = np.ascontiguousarray(np.broadcast_to(x, shape + tail), dtype=np.float64).reshape(m, *tail).view()
+    out.flags.writeable = False
+    return out
+
+
+def leg_ik_rates(
+    ankle: np.ndarray,
+    foot_rot: np.ndarray,
+    twist: np.ndarray,
+    twist_rate: np.ndarray,
+    thigh: float,
+    shank: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Joint angles, velocities, accelerations and reach violation of a 6-DoF leg, compiled.
+
+    The same as ``ik = leg_ik(ankle, foot_rot, thigh, shank)`` followed by
+    ``leg_rates(ik.q, twist, twist_rate, thigh, shank)`` (see :mod:`rungait.gait.ik` for the conventions), to
+    rounding. Leading dimensions ``...`` are arbitrary and broadcast against each other.
+
+    Args:
+        ankle: (..., 3) ankle target relative to the hip joint, base frame [m].
+        foot_rot: (..., 3, 3) foot orientation in the base frame.
+        twist: (..., 6) relative twist ξ = [v; ω] of the ankle point and the foot w.r.t. the base, base
+            coordinates [m/s, rad/s].
+        twist_rate: (..., 6) its time derivative in the same coordinates [m/s², rad/s²].
+        thigh, shank: link lengths A and B [m].
+
+    Returns:
+        ``(q, qd, qdd, reach_violation)``: (..., 6) joint angles [rad] (hip yaw, hip roll, hip pitch, knee, ankle
+        pitch, ankle roll), velocities [rad/s], accelerations [rad/s²], and (...) the distance the target lies
+        outside the reachable shell [m], 0 when reachable. Unreachable targets are projected onto the shell, so
+        all outputs stay finite.
+
+    Raises:
+        numpy.linalg.LinAlgError: if the Jacobian of some sample is exactly singular, as ``numpy.linalg.solve``.
+    """
+    ankle, foot_rot = np.asarray(ankle), np.asarray(foot_rot)
+    twist, twist_rate = np.asarray(twist), np.asarray(twist_rate)
+    if ankle.shape[-1:] != (3,) or foot_rot.shape[-2:] != (3, 3):
+        raise ValueError(f"ankle must be (..., 3) and foot_rot (..., 3, 3), got {ankle.shape} and {foot_rot.shape}")
+    if twist.shape[-1:] != (6,) or twist_rate.shape[-1:] != (6,):
+        raise ValueError(f"twist and twist_rate must be (..., 6), got {twist.shape} and {twist_rate.shape}")
+    shape = np.broadcast_shapes(ankle.shape[:-1], foot_rot.shape[:-2], twist.shape[:-1], twist_rate.shape[:-1])
+    m = math.prod(shape)
+    ins = (_flat(ankle, shape, m, 3), _flat(foot_rot, shape, m, 3, 3), _flat(twist, shape, m, 6),
+           _flat(twist_rate, shape, m, 6))
+    a, b = float(thigh), float(shank)
+    # the same shell as leg_ik, computed the same way
+    c_max, c_min = (a + b) * _REACH, abs(a - b) + 1e-9 * (a + b)
+    q, qd, qdd = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
+    viol = np.empty(m)
+    singular = np.zeros(m, dtype=np.bool_)
+    outs = (q, qd, qdd, viol, singular)
+    # one chunk per thread; below PARALLEL_MIN_SAMPLES the serial loop is faster
+    n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
+    if n_chunks >= 2:
+        _parallel(*ins, a, b, c_max, c_min, n_chunks, *outs)
+    else:
+        _serial(*ins, a, b, c_max, c_min, *outs)
+    if singular.any():
+        raise np.linalg.LinAlgError("Singular matrix")
+    return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
