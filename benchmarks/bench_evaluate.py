@@ -21,7 +21,7 @@ import time
 import numba
 import numpy as np
 
-from rungait.dynamics import analyse_motion
+from rungait.dynamics import analyse_motion, inverse_dynamics
 from rungait.gait import generate_gaits, nominal_params, param_bounds
 from rungait.objectives import evaluate_gaits, evaluate_trajectory
 from rungait.robot import default_robot
@@ -153,10 +153,20 @@ def main() -> None:
 
     flops = kernel_flops_per_sample()
     peak = measured_peak_flops()
+    cores = max(1, numba.get_num_threads())
     floor = flops * t_n / peak
     t_dyn400 = per_gait[400][2]
     print(f"\nflop floor: {flops} flop/sample x {t_n} samples = {flops * t_n / 1e6:.2f} Mflop/gait; "
-          f"machine DGEMM rate {peak / 1e9:.1f} Gflop/s -> floor {floor * 1e3:.3f} ms/gait")
+          f"machine DGEMM rate {peak / 1e9:.1f} Gflop/s on {cores} core(s) -> floor {floor * 1e3:.3f} ms/gait "
+          f"({floor * cores * 1e3:.3f} ms/gait on one core)")
+    x = np.vstack([nominal_params(robot), lo + (hi - lo) * rng.random((399, 6))])
+    traj = generate_gaits(x, robot)
+    for nt in sorted({1, cores}):
+        numba.set_num_threads(nt)
+        t_k = best_of(lambda traj=traj: inverse_dynamics(traj, robot), args.repeats) / 400
+        print(f"Newton-Euler kernel alone, {nt} thread(s): {t_k * 1e3:.3f} ms/gait "
+              f"({t_k / t_n * 1e6:.2f} µs/sample) = {t_k / (floor * cores / nt):.1f}x the {nt}-core floor")
+    numba.set_num_threads(cores)
     print(f"dynamics + objectives at batch 400: {t_dyn400 / floor:.1f}x the floor; "
           f"full evaluation: {per_gait[400][0] / floor:.1f}x (gait generation not in the flop count)")
 

@@ -325,7 +325,7 @@ def _score(
     yaw = dyn.yaw_moment if full else dyn.yaw_moment_pointmass
 
     # J_e, eq. 10: trapezoid rule over the whole procedure
-    p = np.abs(dyn.power).sum(axis=-1)
+    p = dyn.abs_power
     if duration > 0:
         j_e = dt * (p.sum(axis=-1) - 0.5 * (p[:, 0] + p[:, -1])) / duration
     else:  # one sample: the instantaneous power
@@ -349,7 +349,9 @@ def _score(
     fz = dyn.ground_wrench[..., 2]
     g_fz = np.where(in_contact, opts.fz_min_fraction * weight - fz, -np.inf).max(axis=-1) / weight
     lo, hi = rb.joint_limits()
-    g_joint = (np.maximum(traj.q - hi, lo - traj.q) / (hi - lo)).max(axis=(1, 2))
+    # max(q − hi, lo − q) = |q − mid| − half: reduce over time first, on the small (N, 12) array after
+    mid, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
+    g_joint = ((np.abs(traj.q - mid).max(axis=1) - half) / (hi - lo)).max(axis=-1)
     g_reach = np.asarray(traj.reach_violation).reshape(traj.n, -1).max(axis=-1) / Y
     swing = ~np.asarray(traj.contact)
     z = np.asarray(traj.sole_pos)[..., 2]

@@ -32,8 +32,8 @@ class GaitDynamics:
             [N·m].
         friction: bounds on the full M_z [N·m]. support: the support polygons.
         zmp_margin: (N, T) signed distance of the full ZMP to the support-polygon edge, > 0 inside [m].
-        power: (N, T, 12) joint power τ θ̇ [W]. flight: the flight residual.
-        dt: sample period [s].
+        qd: (N, T, 12) the motion's joint velocities [rad/s] (a reference, not a copy).
+        flight: the flight residual. dt: sample period [s].
     """
 
     inverse: InverseDynamics
@@ -45,7 +45,7 @@ class GaitDynamics:
     friction: FrictionBounds
     support: SupportPolygon
     zmp_margin: np.ndarray
-    power: np.ndarray
+    qd: np.ndarray
     flight: FlightResidual
     dt: float
 
@@ -56,6 +56,16 @@ class GaitDynamics:
     @property
     def ground_wrench(self) -> np.ndarray:
         return self.inverse.ground_wrench
+
+    @property
+    def power(self) -> np.ndarray:
+        """(N, T, 12) joint power τ θ̇ [W] (computed on demand)."""
+        return self.inverse.tau * self.qd
+
+    @property
+    def abs_power(self) -> np.ndarray:
+        """(N, T) Σ_j |τ_j θ̇_j| [W]."""
+        return self.inverse.abs_power
 
 
 def analyse_motion(
@@ -91,7 +101,6 @@ def analyse_motion(
     )
     poly = support_polygon(inv.sole_pos, inv.sole_rot, contact, robot.sole_rectangle, inv.sole_center)
     margin = signed_distance(poly, zmp)
-    power = inv.tau * np.asarray(motion.qd)
     in_flight = np.logical_not(contact.any(axis=-1))
     fl = flight_residual(inv.ground_wrench, inv.com, in_flight, dt, weight)
-    return GaitDynamics(inv, valid, zmp, zmp_pm, yaw, yaw_pm, fric, poly, margin, power, fl, float(dt))
+    return GaitDynamics(inv, valid, zmp, zmp_pm, yaw, yaw_pm, fric, poly, margin, np.asarray(motion.qd), fl, float(dt))

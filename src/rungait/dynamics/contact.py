@@ -77,10 +77,14 @@ def flight_residual(
         ground_wrench: (N, T, 6) required wrench [f, n_O], world frame about the origin [N, N·m].
         com: (N, T, 3) whole-body CoM [m]. flight: (N, T) bool. dt: sample period [s]. weight: m·g [N].
     """
-    f = ground_wrench[..., :3]
-    n_g = ground_wrench[..., 3:] - np.cross(com, f)  # moment about the CoM = L̇_G
-    force = np.where(flight, np.linalg.norm(f, axis=-1), 0.0)
-    moment = np.where(flight, np.linalg.norm(n_g, axis=-1), 0.0)
+    fx, fy, fz = ground_wrench[..., 0], ground_wrench[..., 1], ground_wrench[..., 2]
+    cx, cy, cz = com[..., 0], com[..., 1], com[..., 2]
+    # moment about the CoM, n_O − c × f = L̇_G (written out: np.cross and norm are slow on (N, T, 3))
+    gx = ground_wrench[..., 3] - (cy * fz - cz * fy)
+    gy = ground_wrench[..., 4] - (cz * fx - cx * fz)
+    gz = ground_wrench[..., 5] - (cx * fy - cy * fx)
+    force = np.where(flight, np.sqrt(fx * fx + fy * fy + fz * fz), 0.0)
+    moment = np.where(flight, np.sqrt(gx * gx + gy * gy + gz * gz), 0.0)
     fi = masked_integral(force, flight, dt)
     dur = flight.sum(axis=-1) * dt
     rel = np.divide(fi, weight * dur, out=np.zeros_like(fi), where=dur > 0)

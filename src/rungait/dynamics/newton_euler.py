@@ -85,6 +85,7 @@ class InverseDynamics:
         com, com_acc: (N, T, 3) whole-body CoM [m] and its acceleration [m/s²].
         sole_pos: (N, T, 2, 3) ``*_sole`` frame origins from forward kinematics [m].
         sole_rot: (N, T, 2, 3, 3) their rotations. sole_center: (N, T, 2, 3) sole centres [m].
+        abs_power: (N, T) Σ_j |τ_j q̇_j|, the total absolute joint power [W].
         total_mass: m [kg]. gravity: g [m/s²].
     """
 
@@ -97,6 +98,7 @@ class InverseDynamics:
     sole_pos: np.ndarray
     sole_rot: np.ndarray
     sole_center: np.ndarray
+    abs_power: np.ndarray
     total_mass: float
     gravity: float
 
@@ -112,7 +114,7 @@ class InverseDynamics:
 def _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                R, P, W, DW, A, Z, F,
-               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec):  # pragma: no cover - numba
+               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
     nb = parent.shape[0]
     rx = 0.0
     ry = 0.0
@@ -314,12 +316,17 @@ def _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_of
                         Z[b, 0] * (cwrench[i, s, 3] - (P[b, 1] * cwrench[i, s, 2] - P[b, 2] * cwrench[i, s, 1]))
                         + Z[b, 1] * (cwrench[i, s, 4] - (P[b, 2] * cwrench[i, s, 0] - P[b, 0] * cwrench[i, s, 2]))
                         + Z[b, 2] * (cwrench[i, s, 5] - (P[b, 0] * cwrench[i, s, 1] - P[b, 1] * cwrench[i, s, 0])))
+    # Σ_j |τ_j q̇_j|, the integrand of J_e (eq. 10)
+    pw = 0.0
+    for j in range(nb - 1):
+        pw += abs(tau[i, j] * qd[i, j])
+    apow[i] = pw
 
 
 @njit(cache=True)
 def _ne_serial(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec):  # pragma: no cover - numba
+               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
     nb = parent.shape[0]
     # scratch, once per call: the per-sample loop allocates nothing
     R = np.empty((nb, 3, 3))
@@ -333,13 +340,13 @@ def _ne_serial(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, 
         _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                    base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                    R, P, W, DW, A, Z, F,
-                   tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+                   tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
 
 
 @njit(cache=True, parallel=True)
 def _ne_parallel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                  base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact, n_chunks,
-                 tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec):  # pragma: no cover - numba
+                 tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
     m_samples = q.shape[0]
     nb = parent.shape[0]
     step = (m_samples + n_chunks - 1) // n_chunks
@@ -358,7 +365,7 @@ def _ne_parallel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off
             _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                        base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                        R, P, W, DW, A, Z, F,
-                       tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+                       tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
 
 
 def _flat(x: np.ndarray, m: int, *tail: int) -> np.ndarray:
@@ -390,12 +397,13 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     solep = np.empty((m, 2, 3))
     soler = np.empty((m, 2, 3, 3))
     solec = np.empty((m, 2, 3))
+    apow = np.empty(m)
     ins = (tr.parent, tr.axis, tr.origin, tr.mass, tr.com, tr.inertia, tr.chain, tr.foot, tr.sole_offset,
            tr.sole_center, tr.gravity,
            _flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
            _flat(motion.base_lin_acc, m, 3), _flat(motion.base_ang_acc, m, 3),
            _flat(motion.q, m, nj), _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact)
-    outs = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec)
+    outs = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
     # one chunk per thread; below PARALLEL_MIN_SAMPLES waking the thread pool costs more than it saves
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
@@ -412,6 +420,7 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
         sole_pos=solep.reshape(*shape, 2, 3),
         sole_rot=soler.reshape(*shape, 2, 3, 3),
         sole_center=solec.reshape(*shape, 2, 3),
+        abs_power=apow.reshape(shape),
         total_mass=tr.total_mass,
         gravity=tr.gravity,
     )
