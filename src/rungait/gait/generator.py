@@ -18,8 +18,9 @@ from typing import Any
 import numpy as np
 
 from ..robot import Robot, default_robot
+from ._kernels import leg_ik_rates
 from .com import com_offset
-from .ik import leg_ik, leg_rates, rot_y
+from .ik import leg_ik, rot_y
 from .params import as_param_batch
 from .spline import ClampedCubicSpline
 from .timeline import ContactInterval, GaitOptions, Timeline, plan_timeline
@@ -174,11 +175,11 @@ def generate_gaits(
     u_dd = np.einsum("ntkij,ntkj->ntki", rt, rel_dd) - np.cross(w_b, u_d_world) - np.cross(wd_b, u) - np.cross(w_b, u_d)
     hips = np.stack([rb.hip_offset("l"), rb.hip_offset("r")])
     foot_rot = np.broadcast_to(rt, u.shape + (3,))
-    ik = leg_ik(u - hips, foot_rot, rb.thigh_length, rb.shank_length)
     w_b2 = np.broadcast_to(w_b, u.shape)
     twist = np.concatenate([u_d, -w_b2], axis=-1)
     twist_rate = np.concatenate([u_dd, np.broadcast_to(-wd_b, u.shape)], axis=-1)
-    qd, qdd = leg_rates(ik.q, twist, twist_rate, rb.thigh_length, rb.shank_length)
+    # compiled kernel, identical to leg_ik + leg_rates (tests/test_gait_kernels.py) and ~7x cheaper
+    q, qd, qdd, reach = leg_ik_rates(u - hips, foot_rot, twist, twist_rate, rb.thigh_length, rb.shank_length)
 
     def joints(a: np.ndarray) -> np.ndarray:
         return a.reshape(n, t.shape[0], 12)
@@ -194,14 +195,14 @@ def generate_gaits(
         base_ang_vel=ang_vel,
         base_lin_acc=base_acc,
         base_ang_acc=ang_acc,
-        q=joints(ik.q),
+        q=joints(q),
         qd=joints(qd),
         qdd=joints(qdd),
         contact=contact,
         sole_pos=sole_pos,
         sole_vel=sole_vel,
         sole_acc=sole_acc,
-        reach_violation=ik.reach_violation,
+        reach_violation=reach,
         knot_times=tl.knot_times,
         flight_time=tl.flight_time,
     )
