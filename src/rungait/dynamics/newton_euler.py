@@ -111,216 +111,218 @@ class InverseDynamics:
 
 
 @njit(cache=True, fastmath={"contract", "nsz", "arcp"})
-def _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+def _ne_range(lo, hi, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
                base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
                R, P, W, DW, A, Z, F,
                tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
+    """Samples lo..hi-1. One call per chunk: a call per sample, passing ~40 arrays, cost as much as the sample."""
     nb = parent.shape[0]
-    rx = 0.0
-    ry = 0.0
-    rz = 0.0
-    cx = 0.0
-    cy = 0.0
-    cz = 0.0
-    ax_ = 0.0
-    ay_ = 0.0
-    az_ = 0.0
-    for b in range(nb):
-        if b == 0:
-            for r in range(3):
-                P[0, r] = base_pos[i, r]
-                W[0, r] = base_w[i, r]
-                DW[0, r] = base_dw[i, r]
-                A[0, r] = base_a[i, r]
-                for c in range(3):
-                    R[0, r, c] = base_rot[i, r, c]
-        else:
-            pp = parent[b]
-            k = axis[b]
-            ci = (k + 1) % 3
-            cj = (k + 2) % 3
-            qb = q[i, b - 1]
-            vb = qd[i, b - 1]
-            ab = qdd[i, b - 1]
-            sq = np.sin(qb)
-            cq = np.cos(qb)
-            # r = R_p o_b, the joint offset in world axes
-            ox = R[pp, 0, 0] * origin[b, 0] + R[pp, 0, 1] * origin[b, 1] + R[pp, 0, 2] * origin[b, 2]
-            oy = R[pp, 1, 0] * origin[b, 0] + R[pp, 1, 1] * origin[b, 1] + R[pp, 1, 2] * origin[b, 2]
-            oz = R[pp, 2, 0] * origin[b, 0] + R[pp, 2, 1] * origin[b, 1] + R[pp, 2, 2] * origin[b, 2]
-            P[b, 0] = P[pp, 0] + ox
-            P[b, 1] = P[pp, 1] + oy
-            P[b, 2] = P[pp, 2] + oz
-            for r in range(3):
-                ri = R[pp, r, ci]
-                rj = R[pp, r, cj]
-                R[b, r, k] = R[pp, r, k]
-                R[b, r, ci] = cq * ri + sq * rj
-                R[b, r, cj] = -sq * ri + cq * rj
-            zx = R[pp, 0, k]
-            zy = R[pp, 1, k]
-            zz = R[pp, 2, k]
-            Z[b, 0] = zx
-            Z[b, 1] = zy
-            Z[b, 2] = zz
-            wx = W[pp, 0]
-            wy = W[pp, 1]
-            wz = W[pp, 2]
-            dwx = DW[pp, 0]
-            dwy = DW[pp, 1]
-            dwz = DW[pp, 2]
-            W[b, 0] = wx + vb * zx
-            W[b, 1] = wy + vb * zy
-            W[b, 2] = wz + vb * zz
-            DW[b, 0] = dwx + ab * zx + vb * (wy * zz - wz * zy)
-            DW[b, 1] = dwy + ab * zy + vb * (wz * zx - wx * zz)
-            DW[b, 2] = dwz + ab * zz + vb * (wx * zy - wy * zx)
-            # w × r and w × (w × r)
-            tx = wy * oz - wz * oy
-            ty = wz * ox - wx * oz
-            tz = wx * oy - wy * ox
-            A[b, 0] = A[pp, 0] + (dwy * oz - dwz * oy) + (wy * tz - wz * ty)
-            A[b, 1] = A[pp, 1] + (dwz * ox - dwx * oz) + (wz * tx - wx * tz)
-            A[b, 2] = A[pp, 2] + (dwx * oy - dwy * ox) + (wx * ty - wy * tx)
-        # body CoM and its acceleration
-        sx = R[b, 0, 0] * com[b, 0] + R[b, 0, 1] * com[b, 1] + R[b, 0, 2] * com[b, 2]
-        sy = R[b, 1, 0] * com[b, 0] + R[b, 1, 1] * com[b, 1] + R[b, 1, 2] * com[b, 2]
-        sz = R[b, 2, 0] * com[b, 0] + R[b, 2, 1] * com[b, 1] + R[b, 2, 2] * com[b, 2]
-        wx = W[b, 0]
-        wy = W[b, 1]
-        wz = W[b, 2]
-        dwx = DW[b, 0]
-        dwy = DW[b, 1]
-        dwz = DW[b, 2]
-        tx = wy * sz - wz * sy
-        ty = wz * sx - wx * sz
-        tz = wx * sy - wy * sx
-        acx = A[b, 0] + (dwy * sz - dwz * sy) + (wy * tz - wz * ty)
-        acy = A[b, 1] + (dwz * sx - dwx * sz) + (wz * tx - wx * tz)
-        acz = A[b, 2] + (dwx * sy - dwy * sx) + (wx * ty - wy * tx)
-        px = P[b, 0] + sx
-        py = P[b, 1] + sy
-        pz = P[b, 2] + sz
-        m = mass[b]
-        fx = m * acx
-        fy = m * acy
-        fz = m * (acz + g)
-        # rotational term in body axes: I ω̇' + ω' × I ω'
-        bwx = R[b, 0, 0] * wx + R[b, 1, 0] * wy + R[b, 2, 0] * wz
-        bwy = R[b, 0, 1] * wx + R[b, 1, 1] * wy + R[b, 2, 1] * wz
-        bwz = R[b, 0, 2] * wx + R[b, 1, 2] * wy + R[b, 2, 2] * wz
-        bdx = R[b, 0, 0] * dwx + R[b, 1, 0] * dwy + R[b, 2, 0] * dwz
-        bdy = R[b, 0, 1] * dwx + R[b, 1, 1] * dwy + R[b, 2, 1] * dwz
-        bdz = R[b, 0, 2] * dwx + R[b, 1, 2] * dwy + R[b, 2, 2] * dwz
-        lx = inertia[b, 0, 0] * bwx + inertia[b, 0, 1] * bwy + inertia[b, 0, 2] * bwz
-        ly = inertia[b, 1, 0] * bwx + inertia[b, 1, 1] * bwy + inertia[b, 1, 2] * bwz
-        lz = inertia[b, 2, 0] * bwx + inertia[b, 2, 1] * bwy + inertia[b, 2, 2] * bwz
-        nbx = inertia[b, 0, 0] * bdx + inertia[b, 0, 1] * bdy + inertia[b, 0, 2] * bdz + (bwy * lz - bwz * ly)
-        nby = inertia[b, 1, 0] * bdx + inertia[b, 1, 1] * bdy + inertia[b, 1, 2] * bdz + (bwz * lx - bwx * lz)
-        nbz = inertia[b, 2, 0] * bdx + inertia[b, 2, 1] * bdy + inertia[b, 2, 2] * bdz + (bwx * ly - bwy * lx)
-        nx = R[b, 0, 0] * nbx + R[b, 0, 1] * nby + R[b, 0, 2] * nbz
-        ny = R[b, 1, 0] * nbx + R[b, 1, 1] * nby + R[b, 1, 2] * nbz
-        nz = R[b, 2, 0] * nbx + R[b, 2, 1] * nby + R[b, 2, 2] * nbz
-        rx += nx
-        ry += ny
-        rz += nz
-        cx += m * px
-        cy += m * py
-        cz += m * pz
-        ax_ += m * acx
-        ay_ += m * acy
-        az_ += m * acz
-        F[b, 0] = fx
-        F[b, 1] = fy
-        F[b, 2] = fz
-        F[b, 3] = py * fz - pz * fy + nx
-        F[b, 4] = pz * fx - px * fz + ny
-        F[b, 5] = px * fy - py * fx + nz
-    # backward pass: subtree wrenches
-    for b in range(nb - 1, 0, -1):
-        pp = parent[b]
-        for r in range(6):
-            F[pp, r] += F[b, r]
-    for b in range(1, nb):
-        tau[i, b - 1] = (Z[b, 0] * (F[b, 3] - (P[b, 1] * F[b, 2] - P[b, 2] * F[b, 1]))
-                         + Z[b, 1] * (F[b, 4] - (P[b, 2] * F[b, 0] - P[b, 0] * F[b, 2]))
-                         + Z[b, 2] * (F[b, 5] - (P[b, 0] * F[b, 1] - P[b, 1] * F[b, 0])))
     mt = 0.0
     for b in range(nb):
         mt += mass[b]
-    for r in range(6):
-        wrench[i, r] = F[0, r]
-    rotm[i, 0] = rx
-    rotm[i, 1] = ry
-    rotm[i, 2] = rz
-    comp[i, 0] = cx / mt
-    comp[i, 1] = cy / mt
-    comp[i, 2] = cz / mt
-    coma[i, 0] = ax_ / mt
-    coma[i, 1] = ay_ / mt
-    coma[i, 2] = az_ / mt
-    # sole frames
-    for s in range(2):
-        fb = foot[s]
-        for r in range(3):
-            solep[i, s, r] = (P[fb, r] + R[fb, r, 0] * sole_off[0] + R[fb, r, 1] * sole_off[1]
-                              + R[fb, r, 2] * sole_off[2])
-            for c in range(3):
-                soler[i, s, r, c] = R[fb, r, c]
-        for r in range(3):
-            solec[i, s, r] = (solep[i, s, r] + R[fb, r, 0] * sole_c[0] + R[fb, r, 1] * sole_c[1]
-                              + R[fb, r, 2] * sole_c[2])
-    # contact wrenches
-    for s in range(2):
+    for i in range(lo, hi):
+        rx = 0.0
+        ry = 0.0
+        rz = 0.0
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        ax_ = 0.0
+        ay_ = 0.0
+        az_ = 0.0
+        for b in range(nb):
+            if b == 0:
+                for r in range(3):
+                    P[0, r] = base_pos[i, r]
+                    W[0, r] = base_w[i, r]
+                    DW[0, r] = base_dw[i, r]
+                    A[0, r] = base_a[i, r]
+                    for c in range(3):
+                        R[0, r, c] = base_rot[i, r, c]
+            else:
+                pp = parent[b]
+                k = axis[b]
+                ci = (k + 1) % 3
+                cj = (k + 2) % 3
+                qb = q[i, b - 1]
+                vb = qd[i, b - 1]
+                ab = qdd[i, b - 1]
+                sq = np.sin(qb)
+                cq = np.cos(qb)
+                # r = R_p o_b, the joint offset in world axes
+                ox = R[pp, 0, 0] * origin[b, 0] + R[pp, 0, 1] * origin[b, 1] + R[pp, 0, 2] * origin[b, 2]
+                oy = R[pp, 1, 0] * origin[b, 0] + R[pp, 1, 1] * origin[b, 1] + R[pp, 1, 2] * origin[b, 2]
+                oz = R[pp, 2, 0] * origin[b, 0] + R[pp, 2, 1] * origin[b, 1] + R[pp, 2, 2] * origin[b, 2]
+                P[b, 0] = P[pp, 0] + ox
+                P[b, 1] = P[pp, 1] + oy
+                P[b, 2] = P[pp, 2] + oz
+                for r in range(3):
+                    ri = R[pp, r, ci]
+                    rj = R[pp, r, cj]
+                    R[b, r, k] = R[pp, r, k]
+                    R[b, r, ci] = cq * ri + sq * rj
+                    R[b, r, cj] = -sq * ri + cq * rj
+                zx = R[pp, 0, k]
+                zy = R[pp, 1, k]
+                zz = R[pp, 2, k]
+                Z[b, 0] = zx
+                Z[b, 1] = zy
+                Z[b, 2] = zz
+                wx = W[pp, 0]
+                wy = W[pp, 1]
+                wz = W[pp, 2]
+                dwx = DW[pp, 0]
+                dwy = DW[pp, 1]
+                dwz = DW[pp, 2]
+                W[b, 0] = wx + vb * zx
+                W[b, 1] = wy + vb * zy
+                W[b, 2] = wz + vb * zz
+                DW[b, 0] = dwx + ab * zx + vb * (wy * zz - wz * zy)
+                DW[b, 1] = dwy + ab * zy + vb * (wz * zx - wx * zz)
+                DW[b, 2] = dwz + ab * zz + vb * (wx * zy - wy * zx)
+                # w × r and w × (w × r)
+                tx = wy * oz - wz * oy
+                ty = wz * ox - wx * oz
+                tz = wx * oy - wy * ox
+                A[b, 0] = A[pp, 0] + (dwy * oz - dwz * oy) + (wy * tz - wz * ty)
+                A[b, 1] = A[pp, 1] + (dwz * ox - dwx * oz) + (wz * tx - wx * tz)
+                A[b, 2] = A[pp, 2] + (dwx * oy - dwy * ox) + (wx * ty - wy * tx)
+            # body CoM and its acceleration
+            sx = R[b, 0, 0] * com[b, 0] + R[b, 0, 1] * com[b, 1] + R[b, 0, 2] * com[b, 2]
+            sy = R[b, 1, 0] * com[b, 0] + R[b, 1, 1] * com[b, 1] + R[b, 1, 2] * com[b, 2]
+            sz = R[b, 2, 0] * com[b, 0] + R[b, 2, 1] * com[b, 1] + R[b, 2, 2] * com[b, 2]
+            wx = W[b, 0]
+            wy = W[b, 1]
+            wz = W[b, 2]
+            dwx = DW[b, 0]
+            dwy = DW[b, 1]
+            dwz = DW[b, 2]
+            tx = wy * sz - wz * sy
+            ty = wz * sx - wx * sz
+            tz = wx * sy - wy * sx
+            acx = A[b, 0] + (dwy * sz - dwz * sy) + (wy * tz - wz * ty)
+            acy = A[b, 1] + (dwz * sx - dwx * sz) + (wz * tx - wx * tz)
+            acz = A[b, 2] + (dwx * sy - dwy * sx) + (wx * ty - wy * tx)
+            px = P[b, 0] + sx
+            py = P[b, 1] + sy
+            pz = P[b, 2] + sz
+            m = mass[b]
+            fx = m * acx
+            fy = m * acy
+            fz = m * (acz + g)
+            # rotational term in body axes: I ω̇' + ω' × I ω'
+            bwx = R[b, 0, 0] * wx + R[b, 1, 0] * wy + R[b, 2, 0] * wz
+            bwy = R[b, 0, 1] * wx + R[b, 1, 1] * wy + R[b, 2, 1] * wz
+            bwz = R[b, 0, 2] * wx + R[b, 1, 2] * wy + R[b, 2, 2] * wz
+            bdx = R[b, 0, 0] * dwx + R[b, 1, 0] * dwy + R[b, 2, 0] * dwz
+            bdy = R[b, 0, 1] * dwx + R[b, 1, 1] * dwy + R[b, 2, 1] * dwz
+            bdz = R[b, 0, 2] * dwx + R[b, 1, 2] * dwy + R[b, 2, 2] * dwz
+            lx = inertia[b, 0, 0] * bwx + inertia[b, 0, 1] * bwy + inertia[b, 0, 2] * bwz
+            ly = inertia[b, 1, 0] * bwx + inertia[b, 1, 1] * bwy + inertia[b, 1, 2] * bwz
+            lz = inertia[b, 2, 0] * bwx + inertia[b, 2, 1] * bwy + inertia[b, 2, 2] * bwz
+            nbx = inertia[b, 0, 0] * bdx + inertia[b, 0, 1] * bdy + inertia[b, 0, 2] * bdz + (bwy * lz - bwz * ly)
+            nby = inertia[b, 1, 0] * bdx + inertia[b, 1, 1] * bdy + inertia[b, 1, 2] * bdz + (bwz * lx - bwx * lz)
+            nbz = inertia[b, 2, 0] * bdx + inertia[b, 2, 1] * bdy + inertia[b, 2, 2] * bdz + (bwx * ly - bwy * lx)
+            nx = R[b, 0, 0] * nbx + R[b, 0, 1] * nby + R[b, 0, 2] * nbz
+            ny = R[b, 1, 0] * nbx + R[b, 1, 1] * nby + R[b, 1, 2] * nbz
+            nz = R[b, 2, 0] * nbx + R[b, 2, 1] * nby + R[b, 2, 2] * nbz
+            rx += nx
+            ry += ny
+            rz += nz
+            cx += m * px
+            cy += m * py
+            cz += m * pz
+            ax_ += m * acx
+            ay_ += m * acy
+            az_ += m * acz
+            F[b, 0] = fx
+            F[b, 1] = fy
+            F[b, 2] = fz
+            F[b, 3] = py * fz - pz * fy + nx
+            F[b, 4] = pz * fx - px * fz + ny
+            F[b, 5] = px * fy - py * fx + nz
+        # backward pass: subtree wrenches
+        for b in range(nb - 1, 0, -1):
+            pp = parent[b]
+            for r in range(6):
+                F[pp, r] += F[b, r]
+        for b in range(1, nb):
+            tau[i, b - 1] = (Z[b, 0] * (F[b, 3] - (P[b, 1] * F[b, 2] - P[b, 2] * F[b, 1]))
+                             + Z[b, 1] * (F[b, 4] - (P[b, 2] * F[b, 0] - P[b, 0] * F[b, 2]))
+                             + Z[b, 2] * (F[b, 5] - (P[b, 0] * F[b, 1] - P[b, 1] * F[b, 0])))
         for r in range(6):
-            cwrench[i, s, r] = 0.0
-    cl = contact[i, 0]
-    cr = contact[i, 1]
-    if cl and not cr:
-        for r in range(6):
-            cwrench[i, 0, r] = F[0, r]
-    elif cr and not cl:
-        for r in range(6):
-            cwrench[i, 1, r] = F[0, r]
-    elif cl and cr:
-        fx = F[0, 0]
-        fy = F[0, 1]
-        fz = F[0, 2]
-        if fz > FZ_EPS:
-            zx = -F[0, 4] / fz
-            zy = F[0, 3] / fz
-            mz = F[0, 5] - zx * fy + zy * fx
-            ar = double_support_share(zx, zy, solec[i, 0, 0], solec[i, 0, 1], solec[i, 1, 0], solec[i, 1, 1])
-            al = 1.0 - ar
-            dx = zx - (al * solec[i, 0, 0] + ar * solec[i, 1, 0])
-            dy = zy - (al * solec[i, 0, 1] + ar * solec[i, 1, 1])
-            for s in range(2):
-                a = al if s == 0 else ar
-                qx = solec[i, s, 0] + dx
-                qy = solec[i, s, 1] + dy
-                cwrench[i, s, 0] = a * fx
-                cwrench[i, s, 1] = a * fy
-                cwrench[i, s, 2] = a * fz
-                cwrench[i, s, 3] = a * (qy * fz)
-                cwrench[i, s, 4] = a * (-qx * fz)
-                cwrench[i, s, 5] = a * (qx * fy - qy * fx + mz)
-        else:
-            for s in range(2):
-                for r in range(6):
-                    cwrench[i, s, r] = 0.5 * F[0, r]
-    for s in range(2):
-        if (s == 0 and cl) or (s == 1 and cr):
-            for b in range(1, nb):
-                if chain[s, b]:
-                    tau[i, b - 1] -= (
-                        Z[b, 0] * (cwrench[i, s, 3] - (P[b, 1] * cwrench[i, s, 2] - P[b, 2] * cwrench[i, s, 1]))
-                        + Z[b, 1] * (cwrench[i, s, 4] - (P[b, 2] * cwrench[i, s, 0] - P[b, 0] * cwrench[i, s, 2]))
-                        + Z[b, 2] * (cwrench[i, s, 5] - (P[b, 0] * cwrench[i, s, 1] - P[b, 1] * cwrench[i, s, 0])))
-    # Σ_j |τ_j q̇_j|, the integrand of J_e (eq. 10)
-    pw = 0.0
-    for j in range(nb - 1):
-        pw += abs(tau[i, j] * qd[i, j])
-    apow[i] = pw
+            wrench[i, r] = F[0, r]
+        rotm[i, 0] = rx
+        rotm[i, 1] = ry
+        rotm[i, 2] = rz
+        comp[i, 0] = cx / mt
+        comp[i, 1] = cy / mt
+        comp[i, 2] = cz / mt
+        coma[i, 0] = ax_ / mt
+        coma[i, 1] = ay_ / mt
+        coma[i, 2] = az_ / mt
+        # sole frames
+        for s in range(2):
+            fb = foot[s]
+            for r in range(3):
+                solep[i, s, r] = (P[fb, r] + R[fb, r, 0] * sole_off[0] + R[fb, r, 1] * sole_off[1]
+                                  + R[fb, r, 2] * sole_off[2])
+                for c in range(3):
+                    soler[i, s, r, c] = R[fb, r, c]
+            for r in range(3):
+                solec[i, s, r] = (solep[i, s, r] + R[fb, r, 0] * sole_c[0] + R[fb, r, 1] * sole_c[1]
+                                  + R[fb, r, 2] * sole_c[2])
+        # contact wrenches
+        for s in range(2):
+            for r in range(6):
+                cwrench[i, s, r] = 0.0
+        cl = contact[i, 0]
+        cr = contact[i, 1]
+        if cl and not cr:
+            for r in range(6):
+                cwrench[i, 0, r] = F[0, r]
+        elif cr and not cl:
+            for r in range(6):
+                cwrench[i, 1, r] = F[0, r]
+        elif cl and cr:
+            fx = F[0, 0]
+            fy = F[0, 1]
+            fz = F[0, 2]
+            if fz > FZ_EPS:
+                zx = -F[0, 4] / fz
+                zy = F[0, 3] / fz
+                mz = F[0, 5] - zx * fy + zy * fx
+                ar = double_support_share(zx, zy, solec[i, 0, 0], solec[i, 0, 1], solec[i, 1, 0], solec[i, 1, 1])
+                al = 1.0 - ar
+                dx = zx - (al * solec[i, 0, 0] + ar * solec[i, 1, 0])
+                dy = zy - (al * solec[i, 0, 1] + ar * solec[i, 1, 1])
+                for s in range(2):
+                    a = al if s == 0 else ar
+                    qx = solec[i, s, 0] + dx
+                    qy = solec[i, s, 1] + dy
+                    cwrench[i, s, 0] = a * fx
+                    cwrench[i, s, 1] = a * fy
+                    cwrench[i, s, 2] = a * fz
+                    cwrench[i, s, 3] = a * (qy * fz)
+                    cwrench[i, s, 4] = a * (-qx * fz)
+                    cwrench[i, s, 5] = a * (qx * fy - qy * fx + mz)
+            else:
+                for s in range(2):
+                    for r in range(6):
+                        cwrench[i, s, r] = 0.5 * F[0, r]
+        for s in range(2):
+            if (s == 0 and cl) or (s == 1 and cr):
+                for b in range(1, nb):
+                    if chain[s, b]:
+                        tau[i, b - 1] -= (
+                            Z[b, 0] * (cwrench[i, s, 3] - (P[b, 1] * cwrench[i, s, 2] - P[b, 2] * cwrench[i, s, 1]))
+                            + Z[b, 1] * (cwrench[i, s, 4] - (P[b, 2] * cwrench[i, s, 0] - P[b, 0] * cwrench[i, s, 2]))
+                            + Z[b, 2] * (cwrench[i, s, 5] - (P[b, 0] * cwrench[i, s, 1] - P[b, 1] * cwrench[i, s, 0])))
+        # Σ_j |τ_j q̇_j|, the integrand of J_e (eq. 10)
+        pw = 0.0
+        for j in range(nb - 1):
+            pw += abs(tau[i, j] * qd[i, j])
+        apow[i] = pw
 
 
 @njit(cache=True)
@@ -336,11 +338,10 @@ def _ne_serial(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, 
     A = np.empty((nb, 3))
     Z = np.zeros((nb, 3))
     F = np.empty((nb, 6))
-    for i in range(q.shape[0]):
-        _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-                   base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-                   R, P, W, DW, A, Z, F,
-                   tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
+    _ne_range(0, q.shape[0], parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+              base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
+              R, P, W, DW, A, Z, F,
+              tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
 
 
 @njit(cache=True, parallel=True)
@@ -361,11 +362,10 @@ def _ne_parallel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off
         F = np.empty((nb, 6))
         lo = ch * step
         hi = min(m_samples, lo + step)
-        for i in range(lo, hi):
-            _ne_sample(i, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-                       base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-                       R, P, W, DW, A, Z, F,
-                       tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
+        _ne_range(lo, hi, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
+                  base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
+                  R, P, W, DW, A, Z, F,
+                  tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
 
 
 def _flat(x: np.ndarray, m: int, *tail: int) -> np.ndarray:
