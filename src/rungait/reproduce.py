@@ -115,8 +115,9 @@ def reproduce(
                         np.array([np.inf if v is None else v for v in r["history_best"]], dtype=float))
                        for r in runs if r["history_nfc"]]
         finals[label] = np.array([np.inf if r["best_fitness"] is None else r["best_fitness"] for r in runs])
-    files.append(plot_convergence(hist, figs / "convergence.png", vtr=vtr))
-    files.append(plot_final_boxplots(finals, figs / "final_fitness.png", vtr=vtr))
+    with np.errstate(invalid="ignore"):  # quantiles over runs still at +inf (nothing feasible yet) are inf
+        files.append(plot_convergence(hist, figs / "convergence.png", vtr=vtr))
+        files.append(plot_final_boxplots(finals, figs / "final_fitness.png", vtr=vtr))
 
     # one OBL-MOPSO run for the Pareto front
     log("OBL-MOPSO run for the Pareto front")
@@ -171,7 +172,9 @@ def reproduce(
     sections = [
         ReportSection("Table 2", text=(
             f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
-            f"(f* {outcome.vtr.f_star:.6g} from pooled reference runs, plus the stated tolerance). A run is "
+            + (f"(f* {outcome.vtr.f_star:.6g} from pooled reference runs, plus the stated tolerance). "
+               if outcome.vtr.f_star is not None else "(fixed in the config). ")
+            + "A run is "
             "stuck when it has not reached the VTR by MAX_NFC. AAR is against the GA, as the mean of per-run "
             "ratios and as the ratio of means, with bootstrap 95 % CIs. See docs/experiments.md."),
             tables=(table_md,)),

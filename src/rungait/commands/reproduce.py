@@ -31,10 +31,13 @@ def reproduce(
     from ..reproduce import REPRODUCE_ALGORITHMS
     from ..reproduce import reproduce as run_reproduce
 
-    overrides: dict[str, object] = {"trials": trials, "max_nfc": max_nfc, "workers": workers, "backend": backend, "seed": seed}
+    overrides: dict[str, object] = {"trials": trials, "max_nfc": max_nfc, "workers": workers, "backend": backend,
+                                    "seed": seed}
     if config is None:
-        defaults: dict[str, object] = {"algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
-                    "workers": os.cpu_count() or 1, "problem": "gait", "problem_options": {"sample_rate": 50.0}}
+        defaults: dict[str, object] = {
+            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500, "workers": os.cpu_count() or 1,
+            "problem": "gait", "problem_options": {"sample_rate": 50.0},
+        }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
     cfg = load_campaign_config(config, overrides)
     res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)

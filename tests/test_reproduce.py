@@ -1,0 +1,53 @@
+from html.parser import HTMLParser
+
+from typer.testing import CliRunner
+
+from rungait.cli import app
+
+runner = CliRunner()
+
+CONFIG = """
+algorithms = ["oblpso", "ga"]
+trials = 2
+max_nfc = 40
+workers = 1
+problem = "gait"
+problem_options = { sample_rate = 25.0 }
+[vtr]
+value = 0.95
+[optimizer.oblmopso]
+swarm_size = 12
+archive_size = 12
+[optimizer.ga]
+pop_size = 12
+"""
+
+
+class _Tags(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.images = 0
+        self.tables = 0
+
+    def handle_starttag(self, tag, attrs):
+        self.images += tag == "img" and dict(attrs).get("src", "").startswith("data:image/")
+        self.tables += tag == "table"
+
+
+def test_reproduce_end_to_end(tmp_path):
+    cfg = tmp_path / "campaign.toml"
+    cfg.write_text(CONFIG)
+    out = tmp_path / "repro"
+    res = runner.invoke(app, ["reproduce", "--out", str(out), "--config", str(cfg), "--no-progress"])
+    assert res.exit_code == 0, res.output
+    assert "| OBL-PSO (`oblpso`) |" in res.output and "| GA (`ga`) |" in res.output
+    for name in ("campaign/table2.csv", "campaign/table2.md", "campaign/runs.jsonl", "campaign/manifest.json",
+                 "pareto/result.json", "gait.gif", "trajectory.npz", "report.html",
+                 "figures/convergence.png", "figures/final_fitness.png", "figures/fig10_with_without_random.png"):
+        assert (out / name).exists(), name
+    assert len((out / "campaign" / "runs.jsonl").read_text().splitlines()) == 4
+    tags = _Tags()
+    tags.feed((out / "report.html").read_text())
+    # convergence, box plot, 2 x Fig. 10 with/without, 7 gait/stability figures, GIF, front, front convergence
+    assert tags.images == 14
+    assert tags.tables >= 3
