@@ -104,19 +104,11 @@ def leg_link_frames(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.
 
 def _chain(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
     """Joint axes (6 × (…, 3)), joint points (6 × (…, 3)) and the foot rotation, relative to the hip, base frame."""
-    r1 = rot_z(q[..., 0])
-    r2 = r1 @ rot_x(q[..., 1])
-    r3 = r2 @ rot_y(q[..., 2])
-    r4 = r3 @ rot_y(q[..., 3])
-    r5 = r4 @ rot_y(q[..., 4])
-    r6 = r5 @ rot_x(q[..., 5])
-    zero = np.zeros(q.shape[:-1] + (3,))
-    ez = zero.copy()
+    (r1, r2, r3, r4, r5, r6), points = leg_link_frames(q, thigh, shank)
+    ez = np.zeros(q.shape[:-1] + (3,))
     ez[..., 2] = 1.0
+    # the axis of joint i is fixed in the link before it: yaw about z of the base, roll about x of link 1, …
     axes = [ez, r1[..., :, 0], r2[..., :, 1], r3[..., :, 1], r4[..., :, 1], r5[..., :, 0]]
-    knee = -thigh * r3[..., :, 2]
-    ankle = knee - shank * r4[..., :, 2]
-    points = [zero, zero, zero, knee, ankle, ankle]
     return axes, points, r6
 
 
