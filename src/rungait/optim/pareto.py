@@ -194,12 +194,14 @@ def truncate(F: FloatArray, capacity: int, mode: str = "crowding") -> BoolArray:
             total += (F[q, k] - F[p, k]) / span[k]
         return total
 
-    key = np.array([value(i) for i in range(n)])
+    key = hv_contributions_2d(F) if hv else crowding_distance(F)
     # Removed points get +inf; alive boundary points (inf) get the largest float so that argmin never picks a
     # removed point while an alive one exists, and ties still resolve to the lowest index.
     big = np.finfo(float).max
     sort_key = np.where(np.isinf(key), big, key)
     n_alive = n
+    # Greedy removal is inherently sequential (each removal changes its neighbours' values), so this loop runs
+    # once per excess point, with O(n_obj) work each; everything per-point above is vectorised.
     while n_alive > capacity:
         j = int(np.argmin(sort_key))
         if sort_key[j] == big:
