@@ -264,3 +264,36 @@ def test_moving_the_whole_motion_on_the_floor_changes_nothing_physical(psi, dx, 
     np.testing.assert_allclose(dyn.yaw_moment, base.yaw_moment, atol=1e-11)
     np.testing.assert_allclose(dyn.friction.limit, base.friction.limit, atol=1e-11)
     np.testing.assert_allclose(dyn.zmp_margin, base.zmp_margin, atol=1e-11)
+
+
+def test_cwc_bounds_equal_the_four_corner_linear_program():
+    """Caron et al.'s closed form is exact for four corner contacts with friction pyramids: the extreme yaw
+    moments of that LP, for random admissible (f, τ_x, τ_y), equal τ_min and τ_max."""
+    from scipy.optimize import linprog
+
+    mu, fz = ROBOT.mu, 30.0
+    X, Y = ROBOT.sole_half_sizes
+    corners = np.array([[X, Y], [X, -Y], [-X, -Y], [-X, Y]])
+    a_eq = np.zeros((5, 12))  # 4 corners x (f_x, f_y, f_z): total force and the x, y moments about the centre
+    a_ub, yaw = [], np.zeros(12)
+    for i, (x, y) in enumerate(corners):
+        a_eq[0, 3 * i], a_eq[1, 3 * i + 1], a_eq[2, 3 * i + 2] = 1, 1, 1
+        a_eq[3, 3 * i + 2], a_eq[4, 3 * i + 2] = y, -x
+        yaw[3 * i], yaw[3 * i + 1] = -y, x
+        for j in (0, 1):
+            for sgn in (1, -1):
+                row = np.zeros(12)
+                row[3 * i + j], row[3 * i + 2] = sgn, -mu
+                a_ub.append(row)
+    bounds = [(None, None), (None, None), (0, None)] * 4
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        f = np.array([*(rng.uniform(-0.5, 0.5, 2) * mu * fz), fz])
+        tau = np.array([rng.uniform(-0.5, 0.5) * Y * fz, rng.uniform(-0.5, 0.5) * X * fz, 0.0])
+        b_eq = np.array([*f, tau[0], tau[1]])
+        lo = linprog(yaw, a_ub, np.zeros(len(a_ub)), a_eq, b_eq, bounds=bounds)
+        hi = linprog(-yaw, a_ub, np.zeros(len(a_ub)), a_eq, b_eq, bounds=bounds)
+        assert lo.success and hi.success
+        tmin, tmax = cwc_yaw_bounds(f, tau, mu, X, Y)
+        assert tmin == pytest.approx(lo.fun, abs=1e-9)
+        assert tmax == pytest.approx(-hi.fun, abs=1e-9)
