@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -16,6 +17,7 @@ from rungait.optim.pareto import (
     non_dominated_mask,
     non_dominated_sort,
     truncate,
+    truncate_nearest,
     truncate_reference,
 )
 
@@ -121,15 +123,22 @@ def test_archive_is_non_dominated_bounded_and_finite(capacity: int, batches: lis
         np.testing.assert_array_equal(np.unique(bounded.F, axis=0), expected)
 
 
-def test_archive_truncation_keeps_extremes_and_spreads() -> None:
+@pytest.mark.parametrize(
+    ("mode", "expected"),
+    [("crowding", [0.0, 0.25, 0.45, 0.65, 1.0]), ("hv", [0.0, 0.35, 0.55, 0.8, 1.0]), ("nearest", None)],
+)
+def test_archive_truncation_keeps_extremes_and_spreads(mode: str, expected: list[float] | None) -> None:
     f1 = np.linspace(0, 1, 21)
     F = np.column_stack([f1, 1 - f1])
-    arch = Archive(5, n_var=2, n_obj=2, n_constr=0)
+    arch = Archive(5, n_var=2, n_obj=2, n_constr=0, truncation=mode)
     arch.update(F.copy(), F, np.zeros((21, 0)))
     assert len(arch) == 5
     got = np.sort(arch.F[:, 0])
-    # One-at-a-time crowding removal (ties go to the lowest index) keeps both extremes and an even spread.
-    np.testing.assert_allclose(got, [0.0, 0.25, 0.45, 0.65, 1.0], rtol=0, atol=1e-12)
+    # One-at-a-time removal (ties go to the lowest index) keeps both extremes and spreads the rest.
+    if expected is not None:
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    else:
+        assert got[0] == 0.0 and got[-1] == 1.0 and np.max(np.diff(got)) <= 0.35 + 1e-12
 
 
 def test_archive_prefers_feasible_and_least_violation() -> None:
@@ -163,3 +172,27 @@ def test_fast_truncation_equals_reference(capacity: int, mode: str, m: int, seed
     else:
         F = np.round(rng.random((n, m)), 2)
     np.testing.assert_array_equal(truncate(F, capacity, mode), truncate_reference(F, capacity, mode))
+
+
+def _nearest_naive(F: np.ndarray, capacity: int) -> np.ndarray:
+    alive = np.ones(len(F), dtype=bool)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    Z = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    while alive.sum() > capacity:
+        idx = np.flatnonzero(alive)
+        D = np.sqrt(((Z[idx, None, :] - Z[None, idx, :]) ** 2).sum(axis=2))
+        np.fill_diagonal(D, np.inf)
+        Ds = np.sort(D, axis=1)
+        # Lexicographic on (nearest, second nearest), lowest index first.
+        j = np.lexsort((np.arange(len(idx)), Ds[:, 1], Ds[:, 0]))[0]
+        alive[idx[j]] = False
+    return alive
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 35), st.integers(2, 4), st.integers(0, 2**16))
+def test_nearest_truncation_equals_naive(capacity: int, m: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    W = rng.random((40, m))
+    F = np.round(W / W.sum(axis=1, keepdims=True), 3)
+    np.testing.assert_array_equal(truncate_nearest(F, capacity), _nearest_naive(F, capacity))

@@ -71,6 +71,9 @@ class OBLMOPSOSettings:
     Attributes:
         swarm_size: number of particles N.
         archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest).
+        archive_truncation: how an overfull archive is thinned, one point at a time: ``hv`` (smallest exact 2-D
+            hypervolume contribution), ``nearest`` (closest to its nearest neighbour, SPEA2-style), ``crowding``
+            (smallest crowding distance), or ``auto`` (``hv`` for 2 objectives, ``nearest`` for more).
         velocity: preset of the constants below, see :class:`Velocity`.
         w: inertia weight.
         c1, c2: cognitive and social coefficients, a float or a range ``(lo, hi)`` drawn per particle per iteration.
@@ -92,7 +95,7 @@ class OBLMOPSOSettings:
 
     swarm_size: int = 40
     archive_size: int = 100
-    archive_truncation: str = "hv"
+    archive_truncation: str = "auto"
     velocity: Velocity = Velocity.AUTO
     w: float | None = None
     c1: Coef | None = None

@@ -27,6 +27,7 @@ __all__ = [
     "rank_crowding_order",
     "scalar_better",
     "truncate",
+    "truncate_nearest",
     "truncate_reference",
 ]
 
@@ -162,12 +163,42 @@ def truncate_reference(F: FloatArray, capacity: int, mode: str = "crowding") -> 
     return alive
 
 
+def truncate_nearest(F: FloatArray, capacity: int) -> BoolArray:
+    """SPEA2-style truncation (Zitzler, Laumanns & Thiele 2001), two-neighbour form: repeatedly remove the point
+    closest to its nearest neighbour (ties: to its second nearest), in objectives scaled to [0, 1]."""
+    n = F.shape[0]
+    alive = np.ones(n, dtype=bool)
+    if n <= capacity:
+        return alive
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    Z = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    D = np.sqrt(((Z[:, None, :] - Z[None, :, :]) ** 2).sum(axis=2))
+    np.fill_diagonal(D, np.inf)
+    part = np.partition(D, 1, axis=1)[:, :2]
+    n_alive = n
+    while n_alive > capacity:
+        d1 = np.where(alive, part[:, 0], np.inf)
+        cand = np.flatnonzero(d1 == d1.min())
+        j = int(cand[np.argmin(part[cand, 1])])
+        alive[j] = False
+        # Only rows that had j among their two nearest neighbours change.
+        hit = np.flatnonzero(alive & (D[:, j] <= part[:, 1]))
+        D[j, :] = np.inf
+        D[:, j] = np.inf
+        if hit.size:
+            part[hit] = np.partition(D[hit], 1, axis=1)[:, :2]
+        n_alive -= 1
+    return alive
+
+
 def truncate(F: FloatArray, capacity: int, mode: str = "crowding") -> BoolArray:
     """Same result as :func:`truncate_reference`, updating only the removed point's neighbours (linked lists)."""
     n, m = F.shape
     alive = np.ones(n, dtype=bool)
     if n <= capacity:
         return alive
+    if mode == "nearest":
+        return truncate_nearest(F, capacity)
     if m == 1 or n <= 3:
         return truncate_reference(F, capacity, mode)
     hv = mode == "hv" and m == 2
@@ -262,10 +293,13 @@ def scalar_better(fa: FloatArray, cva: FloatArray, fb: FloatArray, cvb: FloatArr
 class Archive:
     """Bounded external archive of mutually non-dominated points (constraint domination).
 
-    When more than ``capacity`` points are non-dominated, the point with the smallest crowding distance is removed
-    one at a time, recomputing the distances after each removal; removing all excess points at once would empty whole
-    crowded regions (Deb 2002, NSGA-II; SMPSO, Nebro et al. 2009, uses the same crowding archive). Rows with NaN or
-    inf anywhere are never admitted. Points with identical objective vectors are kept once (the earliest).
+    When more than ``capacity`` points are non-dominated, the most redundant point is removed one at a time and the
+    measure is updated after each removal; removing all excess points at once would empty whole crowded regions.
+    The measure (``truncation``) is the exact 2-D hypervolume contribution (``hv``, SMS-EMOA), the distance to the
+    nearest neighbour (``nearest``, SPEA2) or the crowding distance (``crowding``, NSGA-II and SMPSO's archive);
+    ``auto`` is ``hv`` for 2 objectives and ``nearest`` for more. Leaders are still chosen on crowding distance.
+    Rows with NaN or inf anywhere are never admitted. Points with identical objective vectors are kept once (the
+    earliest).
 
     Attributes:
         capacity: the maximum number of members.
@@ -273,15 +307,20 @@ class Archive:
         crowding: crowding distance of each member (``inf`` at the extremes), used for leader selection.
     """
 
-    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int, truncation: str = "crowding") -> None:
+    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int, truncation: str = "auto") -> None:
         if capacity < 1:
             raise ValueError(f"archive capacity must be >= 1, got {capacity}")
-        if truncation not in ("crowding", "hv"):
-            raise ValueError(f"archive truncation must be 'crowding' or 'hv', got {truncation!r}")
+        if truncation not in ("auto", "crowding", "hv", "nearest"):
+            raise ValueError(f"archive truncation must be 'auto', 'crowding', 'hv' or 'nearest', got {truncation!r}")
         self.capacity = int(capacity)
         # "hv" removes the smallest exclusive hypervolume contribution (exact for 2 objectives, SMS-EMOA's rule);
-        # with 3 or more objectives it falls back to crowding, whose cost does not grow with the dimension.
-        self.truncation = truncation if n_obj == 2 else "crowding"
+        # with 3 or more objectives exact contributions are too costly, so it falls back to "nearest" (SPEA2-style),
+        # which measured better than crowding there. "auto" is "hv" for 2 objectives and "nearest" for more.
+        if n_obj == 1:
+            truncation = "crowding"  # capacity 1 holds the single best point; any rule gives the same
+        elif truncation == "auto" or (truncation == "hv" and n_obj != 2):
+            truncation = "hv" if n_obj == 2 else "nearest"
+        self.truncation = truncation
         self.X = np.zeros((0, n_var))
         self.F = np.zeros((0, n_obj))
         self.G = np.zeros((0, n_constr))
