@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
+
 __all__ = [
     "DEFAULT_FRICTION_MODEL",
     "FRICTION_MODELS",
@@ -115,7 +117,7 @@ def friction_moment_limit(
         model: ``"pivot"`` (default) or ``"cwc"``.
     """
     if model not in FRICTION_MODELS:
-        raise ValueError(f"friction model {model!r}: use one of {', '.join(FRICTION_MODELS)}")
+        raise ConfigError([f"friction model {model!r}: use one of {', '.join(FRICTION_MODELS)}"], source="friction")
     X, Y = half_sizes
     valid = np.isfinite(zmp[..., 0])
     f = contact_wrench[..., :3]

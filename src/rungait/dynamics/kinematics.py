@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ..errors import ConfigError
 from ..robot import Robot
 
 __all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "forward_kinematics", "SOLE_SIDES"]
@@ -58,7 +59,8 @@ def tree_arrays(robot: Robot) -> TreeArrays:
     t = robot.tree
     parent = np.ascontiguousarray(t.parent, dtype=np.int64)
     if np.any(parent[1:] >= np.arange(1, parent.size)) or parent[0] != -1:
-        raise ValueError("kinematic tree must list every parent before its children, with the root first")
+        raise ConfigError(["kinematic tree: every parent must come before its children, with the root first"],
+                          source=robot.source)
     names = robot.body_names
     foot = np.array([names.index(f"{s}_foot") for s in SOLE_SIDES], dtype=np.int64)
     chain = np.zeros((2, parent.size), dtype=np.bool_)

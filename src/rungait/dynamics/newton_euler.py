@@ -28,6 +28,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..errors import ConfigError
 from ..robot import Robot
 from .contact import double_support_share
 from .kinematics import TreeArrays, tree_arrays
@@ -386,7 +387,7 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     m = int(np.prod(shape))
     nj = int(np.shape(motion.q)[-1])
     if nj != tr.parent.size - 1:
-        raise ValueError(f"q has {nj} joints, the robot {tr.parent.size - 1}")
+        raise ConfigError([f"q has {nj} joints but the robot has {tr.parent.size - 1}"], source="motion")
     contact = np.ascontiguousarray(np.asarray(motion.contact, dtype=np.bool_).reshape(m, 2))
     tau = np.empty((m, nj))
     wrench = np.empty((m, 6))
