@@ -35,7 +35,7 @@ __all__ = ["ReproduceOutcome", "random_start_gait", "reproduce"]
 
 #: The rows of the reproduced Table 2: the paper's two methods, the ablations and the third-party baselines.
 REPRODUCE_ALGORITHMS = (
-    "oblpso", "oblpso-noobl", "oblpso-nodk", "oblpso-paper", "pso", "ga", "pymoo-ga", "cmaes",
+    "oblpso", "oblpso-noobl", "oblpso-nodk", "oblpso-select", "oblpso-dynamic", "pso", "ga", "pymoo-ga", "cmaes",
 )
 
 

@@ -37,6 +37,8 @@ def reproduce(
         defaults: dict[str, object] = {
             "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500, "workers": os.cpu_count() or 1,
             "problem": "gait", "problem_options": {"sample_rate": 50.0},
+            # f* from 2 long runs (3000 evaluations) of every algorithm, VTR 10 % above it: see docs/experiments.md
+            "vtr": {"rel_tol": 0.10, "reference_trials": 2, "reference_max_nfc": 3000},
         }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
     cfg = load_campaign_config(config, overrides)
