@@ -1,6 +1,6 @@
 """Dynamics of the planned motion: batched Newton–Euler, contact split, ZMP, yaw moment, friction limit,
 support polygon and flight residual. Data flows robot → gait → dynamics → objectives; nothing here imports
-objectives, optim, experiments, plots or the CLI. See ``docs/dynamics.md`` for the physics."""
+objectives, optim, experiments, plots or the CLI. See ``docs/model.md`` (part II) for the physics."""
 
 from .analysis import GaitDynamics, analyse_motion
 from .contact import FlightResidual, double_support_share, flight_residual, masked_integral
