@@ -53,11 +53,15 @@ def test_plot_stability_cli(tmp_path):
     assert names == ["fig10_yaw_moment.png", "fig8_zmp_x.png", "fig9_zmp_y.png", "zmp_top_view.png"]
 
 
-def test_export_urdf(tmp_path):
+def test_export_urdf_and_mjcf(tmp_path):
     out = tmp_path / "robot.urdf"
     res = runner.invoke(app, ["export", "urdf", "--out", str(out)])
     assert res.exit_code == 0, res.output
     assert "<robot" in out.read_text() and "r_sole" in out.read_text()
+    out = tmp_path / "robot.xml"
+    res = runner.invoke(app, ["export", "mjcf", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "<mujoco" in out.read_text() and 'site name="l_sole"' in out.read_text()
 
 
 @pytest.mark.parametrize(

@@ -25,6 +25,18 @@ def export_urdf(out: OutOpt, robot: RobotOpt = None) -> None:
     typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
 
 
+@export_app.command("mjcf")
+@user_errors
+def export_mjcf(out: OutOpt, robot: RobotOpt = None) -> None:
+    """Write the robot as MJCF (free joint on the trunk, hinge ranges, box soles, *_sole sites)."""
+    from ..io import write_text
+    from ..robot import load_robot
+
+    r = load_robot(robot)
+    write_text(out, r.to_mjcf())
+    typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
+
+
 @export_app.command("trajectory")
 @user_errors
 def export_trajectory(

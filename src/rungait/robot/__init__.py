@@ -1,5 +1,6 @@
-"""Robot model: the frozen :class:`Robot`, its TOML loader and its URDF writer."""
+"""Robot model: the frozen :class:`Robot`, its TOML loader and its URDF and MJCF writers."""
 
+from .mjcf import robot_to_mjcf
 from .model import JOINT_TYPES, SIDES, KinematicTree, Robot, RobotSpec, default_robot, load_robot
 from .urdf import robot_to_urdf
 
@@ -11,5 +12,6 @@ __all__ = [
     "RobotSpec",
     "default_robot",
     "load_robot",
+    "robot_to_mjcf",
     "robot_to_urdf",
 ]

@@ -330,6 +330,11 @@ class Robot:
 
         return robot_to_urdf(self)
 
+    def to_mjcf(self) -> str:
+        from .mjcf import robot_to_mjcf
+
+        return robot_to_mjcf(self)
+
 
 def _shift(inertia_c: np.ndarray, m: float, d: np.ndarray) -> np.ndarray:
     """Parallel-axis theorem: inertia about a point at ``-d`` from the CoM."""
