@@ -15,8 +15,16 @@ def problem():
 
 def test_problem_shape_and_bounds(problem):
     lo, hi = param_bounds()
-    np.testing.assert_array_equal(problem.xl, lo)
-    np.testing.assert_array_equal(problem.xu, hi)
+    keep = [0, 1, 3, 4, 5]
+    np.testing.assert_array_equal(problem.xl[keep], lo[keep])
+    np.testing.assert_array_equal(problem.xu[keep], hi[keep])
+    # the paper's experiment sets the step to 0.1 m: D_s stays within ±10 % of it
+    np.testing.assert_allclose([problem.xl[2], problem.xu[2]], [0.09, 0.11], rtol=1e-15)
+    free = gait_problem(step_length=None)
+    np.testing.assert_array_equal(free.xl, lo)
+    np.testing.assert_array_equal(free.xu, hi)
+    with pytest.raises(ConfigError, match="step_length"):
+        gait_problem(step_length=1.0)
     assert (problem.n_var, problem.n_obj, problem.n_constr) == (6, 3, len(problem.constraint_names))
 
 
@@ -38,7 +46,7 @@ def test_domain_knowledge_seeds(problem):
     s = problem.initial_points()
     assert s.shape == (60, 6)
     assert np.all((s >= problem.xl) & (s <= problem.xu))
-    np.testing.assert_array_equal(s, domain_knowledge_params())  # deterministic design, no RNG
+    np.testing.assert_array_equal(s, domain_knowledge_params(bounds=(problem.xl, problem.xu)))  # no RNG
     np.testing.assert_array_equal(s[0], nominal_params())  # the reference gait of the scalar fitness
     assert len(np.unique(s.round(12), axis=0)) == 60
     F, G = problem.evaluate(s)

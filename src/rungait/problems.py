@@ -4,8 +4,9 @@ of eq. 11 (J_e, J_h, J_v) and the constraints of :mod:`rungait.objectives` out.
 The paper's domain knowledge (Fig. 3, "DP(n) … which satisfy the ZMP criteria") enters through two hooks:
 
 * :meth:`GaitProblem.initial_points` — a deterministic design of seed gaits: the nominal gait first, then the rest
-  of its constant-speed family over D_s × H_f × θ_trunk (26 more gaits), then a Halton design of 33 gaits within
-  ±15 % of the parameter ranges around the nominal one. No randomness: the same 60 seeds every run.
+  of its constant-speed family over D_s (×0.95, 1, 1.05) × H_f (×2/3, 1, 4/3) × θ_trunk (×0.5, 1, 1.5), 26 more
+  gaits, then a Halton design of 33 gaits within ±15 % of the problem's ranges around the nominal one. No
+  randomness: the same 60 seeds every run.
 * :meth:`GaitProblem.screen` — the ZMP criterion: the ZMP stays inside the support polygon (``zmp_support <= 0``)
   and the evaluation is finite.
 """
@@ -18,6 +19,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
+from .errors import ConfigError
 from .gait import GaitOptions, nominal_params, param_bounds
 from .objectives import EvaluationOptions, constraint_names, evaluate_gaits
 from .optim import Problem
@@ -26,14 +28,19 @@ from .robot import Robot, default_robot
 __all__ = ["GaitProblem", "domain_knowledge_params", "gait_problem"]
 
 
-def domain_knowledge_params(robot: Robot | None = None, options: GaitOptions | None = None) -> np.ndarray:
-    """Seed gaits (60, 6): the constant-speed family around the nominal gait and a Halton design near it."""
+def domain_knowledge_params(
+    robot: Robot | None = None,
+    options: GaitOptions | None = None,
+    bounds: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """Seed gaits (60, 6): the constant-speed family around the nominal gait and a Halton design near it, inside
+    ``bounds`` (default: :func:`rungait.gait.param_bounds`)."""
     rb = default_robot() if robot is None else robot
     opts = options or GaitOptions()
-    lo, hi = param_bounds(rb)
+    lo, hi = param_bounds(rb) if bounds is None else bounds
     x0 = nominal_params(rb, opts.step_time)
     rows = []
-    for d_s in x0[2] * np.array([0.8, 1.0, 1.2]):
+    for d_s in x0[2] * np.array([0.95, 1.0, 1.05]):
         for h_f in x0[4] * np.array([2.0 / 3.0, 1.0, 4.0 / 3.0]):
             for theta in x0[3] * np.array([0.5, 1.0, 1.5]):
                 flight = 2.0 * math.sqrt(2.0 * h_f / rb.gravity)
@@ -51,20 +58,39 @@ def domain_knowledge_params(robot: Robot | None = None, options: GaitOptions | N
 class GaitProblem(Problem):
     """Minimise (J_e [W], J_h [m], J_v [N²·m²·s]) over the six gait parameters, subject to g(x) <= 0.
 
+    The paper's experiment sets the step length to 0.1 m while keeping D_s among the parameters. Left free within
+    its physical bounds, D_s runs to its lower bound (shorter steps at the fixed cycle time are a slower run,
+    which costs less energy and yaw moment), so by default the step length is held within ±10 % of the requested
+    one; ``step_length=None`` frees it.
+
     Args:
         robot: the robot (default: the paper's Table 1 robot).
         evaluation: objective and constraint options (:class:`~rungait.objectives.EvaluationOptions`).
         gait: procedure options (:class:`~rungait.gait.GaitOptions`).
+        step_length: requested step length [m] (default: the nominal gait's, 0.1 m), or None.
+        step_tolerance: relative band around ``step_length`` that D_s may take [-].
     """
 
     def __init__(
-        self, robot: Robot | None = None, evaluation: EvaluationOptions | None = None, gait: GaitOptions | None = None
+        self,
+        robot: Robot | None = None,
+        evaluation: EvaluationOptions | None = None,
+        gait: GaitOptions | None = None,
+        step_length: float | None = 0.10,
+        step_tolerance: float = 0.10,
     ) -> None:
         self.robot = default_robot() if robot is None else robot
         self.evaluation = evaluation or EvaluationOptions()
         self.gait = gait or GaitOptions()
         self.constraint_names = constraint_names(self.evaluation)
         lo, hi = param_bounds(self.robot)
+        if step_length is not None:
+            if not (np.isfinite(step_length) and lo[2] <= step_length <= hi[2] and 0 < step_tolerance < 1):
+                raise ConfigError(
+                    [f"step_length = {step_length!r}, step_tolerance = {step_tolerance!r}: need a step within "
+                     f"[{lo[2]:.3g}, {hi[2]:.3g}] m and a tolerance in (0, 1)"], source="gait problem")
+            lo[2] = max(lo[2], step_length * (1 - step_tolerance))
+            hi[2] = min(hi[2], step_length * (1 + step_tolerance))
         super().__init__(lo, hi, n_obj=3, n_constr=len(self.constraint_names), name="running-gait")
         self._zmp = self.constraint_names.index("zmp_support")
         # the scalar fitness normalises each objective by its value on the nominal gait
@@ -75,7 +101,7 @@ class GaitProblem(Problem):
         return ev.objectives, ev.constraints
 
     def initial_points(self) -> np.ndarray:
-        return domain_knowledge_params(self.robot, self.gait)
+        return domain_knowledge_params(self.robot, self.gait, (self.xl, self.xu))
 
     def screen(self, F: np.ndarray, G: np.ndarray) -> np.ndarray:
         ok = np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1)
@@ -90,11 +116,10 @@ def gait_problem(robot: Robot | str | None = None, **options: Any) -> GaitProble
     rb = load_robot(robot) if isinstance(robot, str) else robot
     ev_fields = set(EvaluationOptions.__dataclass_fields__)
     gait_fields = set(GaitOptions.__dataclass_fields__)
-    unknown = sorted(set(options) - ev_fields - gait_fields)
+    own = {"step_length", "step_tolerance"}
+    unknown = sorted(set(options) - ev_fields - gait_fields - own)
     if unknown:
-        from .errors import ConfigError
-
         raise ConfigError([f"{k}: unknown gait-problem option" for k in unknown], source="gait problem")
     ev = EvaluationOptions(**{k: v for k, v in options.items() if k in ev_fields})
     gait = GaitOptions(**{k: v for k, v in options.items() if k in gait_fields})
-    return GaitProblem(rb, ev, gait)
+    return GaitProblem(rb, ev, gait, **{k: v for k, v in options.items() if k in own})
