@@ -39,7 +39,14 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
 
     ``ax``, ``pt`` (6, 3), ``lu`` (6, 6), ``piv`` (6,) int and ``y`` (6,) are scratch owned by the caller.
     """
-    # ---- inverse kinematics (leg_ik) ----
+    _leg_sample_io(i, i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+                   q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+
+
+@njit(cache=True, error_model="numpy")
+def _leg_angles(i, ankle, foot_rot, a, b, c_max, c_min):  # pragma: no cover - numba
+    """Inverse kinematics (leg_ik) of row ``i``: the six joint angles [rad], the reach violation [m] and
+    cos/sin of the hip yaw (the Jacobian reuses them)."""
     # r = foot_rotᵀ (−ankle): the hip seen from the ankle, in the foot frame. Negate before the products, as numpy
     # does, so that even the signed zeros of a target exactly at the hip match.
     x0, x1, x2 = -ankle[i, 0], -ankle[i, 1], -ankle[i, 2]
@@ -47,7 +54,7 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
     r1 = foot_rot[i, 0, 1] * x0 + foot_rot[i, 1, 1] * x1 + foot_rot[i, 2, 1] * x2
     r2 = foot_rot[i, 0, 2] * x0 + foot_rot[i, 1, 2] * x1 + foot_rot[i, 2, 2] * x2
     c_raw = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    viol[i] = max(c_raw - c_max, 0.0) + max(c_min - c_raw, 0.0)
+    violation = max(c_raw - c_max, 0.0) + max(c_min - c_raw, 0.0)
     c = min(max(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
     scale = c / max(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
     r0 *= scale
@@ -79,12 +86,23 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
     cz, sz = math.cos(hip_yaw), math.sin(hip_yaw)
     hip_roll = math.atan2(rr21, -rr01 * sz + rr11 * cz)
     hip_pitch = math.atan2(-rr20, rr22)
-    q[i, 0] = hip_yaw
-    q[i, 1] = hip_roll
-    q[i, 2] = hip_pitch
-    q[i, 3] = knee
-    q[i, 4] = ankle_pitch
-    q[i, 5] = ankle_roll
+    return hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz
+
+
+@njit(cache=True, error_model="numpy")
+def _leg_sample_io(i, o, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
+                   q, qd, qdd, viol, singular, ax, pt, lu, piv, y):  # pragma: no cover - numba
+    """:func:`_leg_sample` reading row ``i`` of the inputs and writing row ``o`` of the outputs, so that a fused
+    caller can pass one-row scratch inputs and write straight into its (N·T·2, …) outputs."""
+    hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz = _leg_angles(
+        i, ankle, foot_rot, a, b, c_max, c_min)
+    viol[o] = violation
+    q[o, 0] = hip_yaw
+    q[o, 1] = hip_roll
+    q[o, 2] = hip_pitch
+    q[o, 3] = knee
+    q[o, 4] = ankle_pitch
+    q[o, 5] = ankle_roll
 
     # ---- chain (ik._chain): joint axes and points relative to the hip, base frame ----
     # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
@@ -145,7 +163,7 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
                 lu[k, col] = lu[p, col]
                 lu[p, col] = tmp
         if lu[k, k] == 0.0:
-            singular[i] = True  # numpy.linalg.solve would raise; the wrapper does
+            singular[o] = True  # numpy.linalg.solve would raise; the wrapper does
         inv = 1.0 / lu[k, k]  # scale the column by the reciprocal pivot, as LAPACK's getrf does
         for r in range(k + 1, 6):
             f = lu[r, k] * inv
@@ -158,14 +176,14 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
         y[r] = twist[i, r]
     _lu_solve(lu, piv, y)
     for r in range(6):
-        qd[i, r] = y[r]
+        qd[o, r] = y[r]
 
     # ---- J̇ q̇ (leg_rates): axis j turns with the links before it, points move with the earlier joints ----
     pdx, pdy, pdz = 0.0, 0.0, 0.0  # ankle velocity ṗ = Σ z_j × (p − p_j) q̇_j
     for j in range(6):
         zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
         dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
-        w = qd[i, j]
+        w = qd[o, j]
         pdx += (zy * dz - zz * dy) * w
         pdy += (zz * dx - zx * dz) * w
         pdz += (zx * dy - zy * dx) * w
@@ -176,14 +194,14 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
         vx, vy, vz = 0.0, 0.0, 0.0  # velocity of joint point j from the joints before it
         for k in range(j):
             ex, ey, ez = pt[j, 0] - pt[k, 0], pt[j, 1] - pt[k, 1], pt[j, 2] - pt[k, 2]
-            w = qd[i, k]
+            w = qd[o, k]
             vx += (ax[k, 1] * ez - ax[k, 2] * ey) * w
             vy += (ax[k, 2] * ex - ax[k, 0] * ez) * w
             vz += (ax[k, 0] * ey - ax[k, 1] * ex) * w
         zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
         # ż_j = ω × z_j
         tx, ty, tz = wy * zz - wz * zy, wz * zx - wx * zz, wx * zy - wy * zx
-        w = qd[i, j]
+        w = qd[o, j]
         bax += tx * w
         bay += ty * w
         baz += tz * w
@@ -205,7 +223,7 @@ def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
     y[5] = twist_rate[i, 5] - baz
     _lu_solve(lu, piv, y)
     for r in range(6):
-        qdd[i, r] = y[r]
+        qdd[o, r] = y[r]
 
 
 @njit(cache=True, error_model="numpy")

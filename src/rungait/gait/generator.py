@@ -9,6 +9,10 @@ Pipeline (all vectorised over N particles and T samples):
    smoothstep (w′ = w″ = 0 at both ends, so the sole meets stance with zero velocity and acceleration: C²) and h
    a clamped cubic spline through (0, 0), (½, swing_height), (1, 0). During stance a foot is exactly still.
 4. Leg IK (analytic) gives q; the leg Jacobian gives q̇ and q̈ from the analytic twists.
+
+Steps 2–4 and the CoM correction of the knots run in the compiled kernels of :mod:`rungait.gait._fast`; the numpy
+pipeline they replace is kept here as :func:`_reference_generate_gaits` (tests/test_gait_fast.py holds the two to
+1e-12).
 """
 
 from __future__ import annotations
@@ -18,22 +22,31 @@ from typing import Any
 import numpy as np
 
 from ..robot import Robot, default_robot
+from . import _fast
 from ._kernels import leg_ik_rates
 from .com import com_offset
-from .ik import leg_ik, rot_y
+from .ik import _REACH, leg_ik, rot_y
 from .params import as_param_batch
-from .spline import ClampedCubicSpline
+from .spline import _reference_evaluate, _reference_fit
 from .timeline import ContactInterval, GaitOptions, Timeline, plan_timeline
 from .trajectory import GaitTrajectory
 
 __all__ = ["generate_gaits", "swing_profile"]
 
-_SWING = ClampedCubicSpline.fit(np.array([[0.0, 0.5, 1.0]]), np.array([[[0.0], [1.0], [0.0]]]))
+# numpy fit at import: the same bits as the compiled one, without compiling it when the module loads
+_SWING = _reference_fit(np.array([[0.0, 0.5, 1.0]]), np.array([[[0.0], [1.0], [0.0]]]))
 
 
 def swing_profile(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Normalised swing height h(s) and its first two derivatives in s, for s in [0, 1] (any shape)."""
     y, dy, ddy = _SWING.evaluate(np.reshape(s, (1, -1)))
+    shape = np.shape(s)
+    return y.reshape(shape), dy.reshape(shape), ddy.reshape(shape)
+
+
+def _reference_swing_profile(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`swing_profile` through the numpy spline evaluation."""
+    y, dy, ddy = _reference_evaluate(_SWING, np.reshape(s, (1, -1)))
     shape = np.shape(s)
     return y.reshape(shape), dy.reshape(shape), ddy.reshape(shape)
 
@@ -47,7 +60,7 @@ def _smoothstep(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     )
 
 
-def _sole_motion(
+def _reference_sole_motion(
     t: np.ndarray, contacts: tuple[ContactInterval, ...], lateral: float, swing_height: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration (N, T, 3) and contact flag (N, T) of one sole."""
@@ -69,7 +82,7 @@ def _sole_motion(
         uc = np.clip(u, 0.0, 1.0)
         w, dw, ddw = _smoothstep(uc)
         dx = (nxt.x - prev.x)[:, None]
-        h, dh, ddh = swing_profile(w)
+        h, dh, ddh = _reference_swing_profile(w)
         wd, wdd = dw / dur, ddw / dur**2
         pos[..., 0] = np.where(after, nxt.x[:, None], np.where(swing, prev.x[:, None] + dx * w, pos[..., 0]))
         vel[..., 0] = np.where(swing, dx * wd, vel[..., 0])
@@ -80,12 +93,14 @@ def _sole_motion(
     return pos, vel, acc, on
 
 
-def _soles(
+def _reference_soles(
     t: np.ndarray, tl: Timeline, rb: Robot, opts: GaitOptions
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Both soles: position, velocity, acceleration (N, T, 2, 3) and contact (N, T, 2)."""
     half_w = 0.5 * rb.spec.hip_width
-    sole = [_sole_motion(t, tl.contacts[k], lat, opts.swing_height) for k, lat in enumerate((half_w, -half_w))]
+    sole = [
+        _reference_sole_motion(t, tl.contacts[k], lat, opts.swing_height) for k, lat in enumerate((half_w, -half_w))
+    ]
     return (
         np.stack([s[0] for s in sole], axis=2),
         np.stack([s[1] for s in sole], axis=2),
@@ -94,7 +109,7 @@ def _soles(
     )
 
 
-def _joint_angles(rb: Robot, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray) -> np.ndarray:
+def _reference_joint_angles(rb: Robot, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray) -> np.ndarray:
     """Leg IK for both legs: q (N, T, 12) from base poses and (flat) sole positions."""
     rt = np.swapaxes(base_rot, -1, -2)[:, :, None]
     ankle = sole_pos + np.array([0.0, 0.0, rb.ankle_height])
@@ -104,7 +119,7 @@ def _joint_angles(rb: Robot, base_pos: np.ndarray, base_rot: np.ndarray, sole_po
     return ik.q.reshape(base_pos.shape[:2] + (12,))
 
 
-def _com_corrected_knots(tl: Timeline, rb: Robot, opts: GaitOptions) -> np.ndarray:
+def _reference_com_corrected_knots(tl: Timeline, rb: Robot, opts: GaitOptions) -> np.ndarray:
     """Base knots that make the whole-body CoM, not the hip centre, pass through the key states.
 
     The key states place the hip centre; the legs (2.4 of the robot's 3.75 kg) and the trunk lean move the CoM away
@@ -114,11 +129,11 @@ def _com_corrected_knots(tl: Timeline, rb: Robot, opts: GaitOptions) -> np.ndarr
     """
     knots = tl.base_knots.copy()
     kt = tl.knot_times
-    soles = _soles(kt, tl, rb, opts)[0]
+    soles = _reference_soles(kt, tl, rb, opts)[0]
     reference = None
     for _ in range(opts.com_iterations):
         rot = rot_y(knots[..., 3])
-        offset = com_offset(rb, rot, _joint_angles(rb, knots[..., :3], rot, soles))
+        offset = com_offset(rb, rot, _reference_joint_angles(rb, knots[..., :3], rot, soles))
         if reference is None:
             reference = offset[:, :1]
         knots[..., :2] = tl.base_knots[..., :2] + (reference - offset)[..., :2]
@@ -139,6 +154,66 @@ def generate_gaits(
         A :class:`GaitTrajectory` of arrays (N, T, …). Unreachable leg targets never raise: the IK projects them
         onto the reachable shell and reports the distance in ``reach_violation``.
     """
+    rb, opts = _resolve(robot, options, kwargs)
+    x = as_param_batch(params)
+    tl = plan_timeline(x, rb, opts)
+    t = np.ascontiguousarray(opts.sample_times())
+    kt = np.ascontiguousarray(tl.knot_times, dtype=float)
+    feet = _contact_arrays(tl)
+    consts = _constants(rb, opts)
+    knots, m = _fast.plan_base(kt, np.ascontiguousarray(tl.base_knots, dtype=float), feet, consts,
+                               opts.com_iterations)
+    out = _fast.sample_gaits(t, kt, knots, m, feet, consts)
+    return GaitTrajectory(robot=rb, params=x, t=t, **out, knot_times=tl.knot_times, flight_time=tl.flight_time)
+
+
+def _resolve(robot: Robot | None, options: GaitOptions | None, kwargs: dict[str, Any]) -> tuple[Robot, GaitOptions]:
+    rb = default_robot() if robot is None else robot
+    opts = options or GaitOptions()
+    if kwargs:
+        opts = GaitOptions(**{**opts.__dict__, **kwargs})
+    return rb, opts
+
+
+def _contact_arrays(tl: Timeline) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Contact starts, ends [s] and positions [m] as (2, N, C) arrays (padded) and the count per foot (2,)."""
+    n = tl.knot_times.shape[0]
+    width = max(len(c) for c in tl.contacts)
+    arrays = np.zeros((3, 2, n, width))
+    for f, foot in enumerate(tl.contacts):
+        for c, ci in enumerate(foot):
+            arrays[0, f, :, c], arrays[1, f, :, c], arrays[2, f, :, c] = ci.start, ci.end, ci.x
+    return arrays[0], arrays[1], arrays[2], np.array([len(c) for c in tl.contacts], dtype=np.int64)
+
+
+def _constants(rb: Robot, opts: GaitOptions) -> dict[str, object]:
+    """Robot and option constants of the kernels, computed as the reference computes them."""
+    half_w = 0.5 * rb.spec.hip_width
+    a, b = float(rb.thigh_length), float(rb.shank_length)
+    tree = rb.tree
+    return {
+        "lateral": np.array([half_w, -half_w]),
+        "swing_height": float(opts.swing_height),
+        "sk": np.ascontiguousarray(_SWING.knots[0]),
+        "sv": np.ascontiguousarray(_SWING.values[0, :, 0]),
+        "sm": np.ascontiguousarray(_SWING.second_derivatives[0, :, 0]),
+        "ankle_height": float(rb.ankle_height),
+        "hips": np.stack([rb.hip_offset("l"), rb.hip_offset("r")]).astype(float),
+        "thigh": a,
+        "shank": b,
+        "c_max": (a + b) * _REACH,  # the shell of leg_ik, computed the same way
+        "c_min": abs(a - b) + 1e-9 * (a + b),
+        "base_mc": np.ascontiguousarray(tree.mass[0] * tree.com[0], dtype=float),
+        "mass": np.ascontiguousarray(tree.mass, dtype=float),
+        "com": np.ascontiguousarray(tree.com, dtype=float),
+        "total_mass": float(tree.mass.sum()),
+    }
+
+
+def _reference_generate_gaits(
+    params: np.ndarray | list[float], robot: Robot | None = None, options: GaitOptions | None = None, **kwargs: Any
+) -> GaitTrajectory:
+    """The numpy pipeline :func:`generate_gaits` replaced: (N, T, …) temporaries, the numpy spline and IK."""
     rb = default_robot() if robot is None else robot
     opts = options or GaitOptions()
     if kwargs:
@@ -147,10 +222,10 @@ def generate_gaits(
     tl = plan_timeline(x, rb, opts)
     t = opts.sample_times()
     n = x.shape[0]
-    knots = _com_corrected_knots(tl, rb, opts)
+    knots = _reference_com_corrected_knots(tl, rb, opts)
 
-    spline = ClampedCubicSpline.fit(tl.knot_times, knots)
-    b, bd, bdd = spline.evaluate(t)
+    spline = _reference_fit(tl.knot_times, knots)
+    b, bd, bdd = _reference_evaluate(spline, t)
     base_pos, base_vel, base_acc = b[..., :3], bd[..., :3], bdd[..., :3]
     pitch, pitch_d, pitch_dd = b[..., 3], bd[..., 3], bdd[..., 3]
     base_rot = rot_y(pitch)
@@ -159,7 +234,7 @@ def generate_gaits(
     ang_acc = np.stack([zeros, pitch_dd, zeros], axis=-1)
     quat = np.stack([zeros, np.sin(0.5 * pitch), zeros, np.cos(0.5 * pitch)], axis=-1)
 
-    sole_pos, sole_vel, sole_acc, contact = _soles(t, tl, rb, opts)
+    sole_pos, sole_vel, sole_acc, contact = _reference_soles(t, tl, rb, opts)
 
     # Relative targets in the base frame; the soles stay flat, so the foot rotation is the identity.
     rt = np.swapaxes(base_rot, -1, -2)[:, :, None]  # (N, T, 1, 3, 3) base-from-world
