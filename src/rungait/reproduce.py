@@ -29,7 +29,14 @@ from .gait import PARAM_NAMES
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
 from .optim import constraint_violation
 from .problems import gait_problem
-from .workflow import OptimizeConfig, _versions, friction_exceedances, optimize_gait, write_optimization
+from .workflow import (
+    OptimizeConfig,
+    _versions,
+    critical_friction_coefficient,
+    friction_exceedances,
+    optimize_gait,
+    write_optimization,
+)
 
 __all__ = ["ReproduceOutcome", "random_start_gait", "reproduce"]
 
@@ -46,6 +53,8 @@ class ReproduceOutcome:
     table_markdown: str
     wall_s: float
     exceedances: dict[str, list[float]]
+    critical_mu: dict[str, float]
+    floor_mu: float
 
 
 def random_start_gait(problem: Any, fitness: Fitness, n: int, seed: int) -> np.ndarray:
@@ -162,6 +171,8 @@ def reproduce(
         rows.append(["violated"] + [", ".join(ev.violated(0)) or "none" for ev in evs.values()])
         rows.append(["max |M_z| [N·m]"] + [f"{ev.max_abs_yaw_moment[0]:.4g}" for ev in evs.values()])
         rows.append(["min friction margin [N·m]"] + [f"{ev.min_friction_margin[0]:.4g}" for ev in evs.values()])
+        rows.append(["critical floor friction μ* [-]"] + [f"{critical_friction_coefficient(ev):.3g}"
+                                                           for ev in evs.values()])
         rows.append(["|M_z| > limit at t [s]"] + [", ".join(f"{t:.2f}" for t in v) or "never"
                                                    for v in exceed.values()])
         return rows
@@ -200,4 +211,6 @@ def reproduce(
         seeds={"root seed": campaign.seed, "run i": "SeedSequence(root, spawn_key=(i,))",
                "Pareto run": campaign.seed, "random start": f"SeedSequence({campaign.seed}, spawn_key=(999999,))"},
     )
-    return ReproduceOutcome(out, report, table_md, time.perf_counter() - t0, exceed)
+    mu_star = {name: critical_friction_coefficient(ev) for name, ev in evs.items()}
+    floor_mu = ev_opts.mu if ev_opts.mu is not None else problem.robot.mu
+    return ReproduceOutcome(out, report, table_md, time.perf_counter() - t0, exceed, mu_star, floor_mu)

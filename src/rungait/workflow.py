@@ -29,6 +29,7 @@ from .problems import GaitProblem, gait_problem
 __all__ = [
     "ALGORITHMS",
     "MainJobOutcome",
+    "critical_friction_coefficient",
     "friction_exceedances",
     "run_main_job",
     "OptimizationRun",
@@ -250,6 +251,16 @@ def friction_exceedances(ev: GaitEvaluation, i: int = 0) -> list[float]:
     return [round(float(ev.trajectory.t[k]), 4) for k in starts]
 
 
+def critical_friction_coefficient(ev: GaitEvaluation, i: int = 0) -> float:
+    """The smallest floor friction coefficient μ* at which gait ``i`` never spins: with the pivot model the limit is
+    proportional to μ, so μ* = μ · max_t |M_z| / limit [-]. (With the CWC model this is an estimate.)"""
+    mu = ev.options.mu if ev.options.mu is not None else ev.trajectory.robot.mu
+    fr = ev.dynamics.friction
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.abs(ev.yaw_moment[i]) / fr.limit[i]
+    return float(mu * np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")
+
+
 @dataclass(frozen=True)
 class MainJobOutcome:
     """Paths and headline numbers of :func:`run_main_job`."""
@@ -306,7 +317,8 @@ def run_main_job(
         rows += [["feasible", bool(ev.feasible[0])], ["violated", ", ".join(ev.violated(0)) or "none"],
                  ["min ZMP margin [m]", f"{ev.min_zmp_margin[0]:.4g}"],
                  ["max |M_z| [N·m]", f"{ev.max_abs_yaw_moment[0]:.4g}"],
-                 ["min friction margin [N·m]", f"{ev.min_friction_margin[0]:.4g}"]]
+                 ["min friction margin [N·m]", f"{ev.min_friction_margin[0]:.4g}"],
+                 ["critical floor friction μ* [-]", f"{critical_friction_coefficient(ev):.3g}"]]
         return rows
 
     res = run.result

@@ -18,7 +18,7 @@ def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results/reproduce"),
     config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML (as for compare).")] = None,
     trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Budget per run (default 1500).")] = None,
+    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Budget per run (default 3000).")] = None,
     workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default: all cores).")] = None,
     backend: Annotated[str | None, typer.Option("--backend", help="loky | dask")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed.")] = None,
@@ -35,10 +35,10 @@ def reproduce(
                                     "seed": seed}
     if config is None:
         defaults: dict[str, object] = {
-            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500, "workers": os.cpu_count() or 1,
+            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000, "workers": os.cpu_count() or 1,
             "problem": "gait", "problem_options": {"sample_rate": 50.0},
-            # f* from 2 long runs (3000 evaluations) of every algorithm, VTR 10 % above it: see docs/experiments.md
-            "vtr": {"rel_tol": 0.10, "reference_trials": 2, "reference_max_nfc": 3000},
+            # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
+            "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
         }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
     cfg = load_campaign_config(config, overrides)
@@ -46,7 +46,10 @@ def reproduce(
     typer.echo(res.table_markdown)
     for name, times in res.exceedances.items():
         typer.echo(f"|M_z| beyond the friction limit ({name}): {', '.join(f'{t:.2f}' for t in times) or 'never'}")
+    for name, mu in res.critical_mu.items():
+        typer.echo(f"critical floor friction μ* ({name}): {mu:.3g} (the floor's μ = {res.floor_mu:g})")
     typer.echo(f"wall time {res.wall_s:.0f} s; report: {res.report}")
+
 
 
 def register(app: typer.Typer) -> None:
