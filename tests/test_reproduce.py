@@ -48,6 +48,8 @@ def test_reproduce_end_to_end(tmp_path):
     assert len((out / "campaign" / "runs.jsonl").read_text().splitlines()) == 4
     tags = _Tags()
     tags.feed((out / "report.html").read_text())
-    # convergence, box plot, 2 x Fig. 10 with/without, 7 gait/stability figures, GIF, front, front convergence
-    assert tags.images == 14
+    # convergence, box plot, 2 x Fig. 10 with/without, 7 gait/stability figures, GIF, front, front convergence,
+    # and Fig. 10 on a slippery floor when the optimised gait tolerates less friction than the nominal one
+    slippery = (out / "figures" / "fig10_slippery_floor.png").exists()
+    assert tags.images == 14 + slippery
     assert tags.tables >= 3

@@ -8,12 +8,14 @@
    the best gait of a uniform random start (``swarm_size`` seeded samples, the start of plain PSO): the feasible one
    of lowest fitness or, if none is feasible, the one of smallest total constraint violation.
 5. Fig. 5–10 of the optimised gait, Fig. 10 with and without optimisation (with the instants the yaw moment
-   leaves the friction bounds), convergence curves (median and IQR over the runs), final-fitness box plots, the
-   Pareto front, the GIF, and ``report.html``.
+   leaves the friction bounds), the same on a floor slippery enough that the nominal gait spins (μ halfway between
+   the two gaits' critical friction coefficients), convergence curves (median and IQR over the runs),
+   final-fitness box plots, the Pareto front, the GIF, and ``report.html``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Callable
@@ -55,6 +57,7 @@ class ReproduceOutcome:
     exceedances: dict[str, list[float]]
     critical_mu: dict[str, float]
     floor_mu: float
+    slippery: dict[str, Any]
 
 
 def random_start_gait(problem: Any, fitness: Fitness, n: int, seed: int) -> np.ndarray:
@@ -178,6 +181,20 @@ def reproduce(
         return rows
 
     evs = {"optimised": best, "nominal (DK start)": nominal, "best of random start": random_best}
+    mu_star = {name: critical_friction_coefficient(ev) for name, ev in evs.items()}
+    floor_mu = ev_opts.mu if ev_opts.mu is not None else problem.robot.mu
+    # Fig. 10 as the paper shows it needs a floor on which the unoptimised gait spins: halfway between the two
+    # gaits' critical friction coefficients, the nominal gait slips and the optimised one does not.
+    slippery: dict[str, Any] = {}
+    if mu_star["optimised"] < mu_star["nominal (DK start)"]:
+        mu_demo = round(0.5 * (mu_star["optimised"] + mu_star["nominal (DK start)"]), 3)
+        slip_opts = dataclasses.replace(ev_opts, mu=mu_demo)
+        nom_s = evaluate_gaits(problem.reference_x, problem.robot, slip_opts, **rate)
+        best_s = evaluate_gaits(best_x, problem.robot, slip_opts, **rate)
+        slippery = {"mu": mu_demo, "nominal": friction_exceedances(nom_s), "optimised": friction_exceedances(best_s)}
+        files.append(plot_yaw_with_without(
+            nom_s, best_s, figs / "fig10_slippery_floor.png", slippery["nominal"],
+            title=f"Fig. 10: yaw moment with and without optimisation, floor μ = {mu_demo:g}"))
     wall = time.perf_counter() - t0
     table_md = (out / "campaign" / "table2.md").read_text()
     sections = [
@@ -196,6 +213,14 @@ def reproduce(
             "random gaits (the start of plain PSO)."), tables=(ReportTable(gait_rows(evs), ["", *evs]),),
             figures=[ReportFigure(figs / "fig10_with_without_nominal.png", "Fig. 10 vs the nominal gait"),
                      ReportFigure(figs / "fig10_with_without_random.png", "Fig. 10 vs the best random gait")]),
+        ReportSection("Fig. 10 on a slippery floor", text=(
+            f"On the assumed floor (μ = {floor_mu:g}) no gait spins. The critical friction coefficient μ* (the "
+            "smallest μ at which a gait never spins) is " + ", ".join(f"{k}: {v:.3g}" for k, v in mu_star.items())
+            + (f". On a floor of μ = {slippery['mu']:g} the nominal gait spins at t = "
+               f"{', '.join(f'{t:.2f}' for t in slippery['nominal']) or 'never'} s and the optimised gait at "
+               f"{', '.join(f'{t:.2f}' for t in slippery['optimised']) or 'no time'}." if slippery else ".")),
+            figures=[ReportFigure(figs / "fig10_slippery_floor.png", "Fig. 10 on the slippery floor")]
+            if slippery else []),
         ReportSection("Optimised gait (Fig. 5-10)", figures=[ReportFigure(figs / n) for n in (
             "fig5_gait_3d.png", "fig6_sagittal.png", "fig7_joint_angles.png", "fig8_zmp_x.png", "fig9_zmp_y.png",
             "fig10_yaw_moment.png", "zmp_top_view.png")] + [ReportFigure(out / "gait.gif", "animation with ZMP")]),
@@ -211,6 +236,4 @@ def reproduce(
         seeds={"root seed": campaign.seed, "run i": "SeedSequence(root, spawn_key=(i,))",
                "Pareto run": campaign.seed, "random start": f"SeedSequence({campaign.seed}, spawn_key=(999999,))"},
     )
-    mu_star = {name: critical_friction_coefficient(ev) for name, ev in evs.items()}
-    floor_mu = ev_opts.mu if ev_opts.mu is not None else problem.robot.mu
-    return ReproduceOutcome(out, report, table_md, time.perf_counter() - t0, exceed, mu_star, floor_mu)
+    return ReproduceOutcome(out, report, table_md, time.perf_counter() - t0, exceed, mu_star, floor_mu, slippery)

@@ -48,6 +48,10 @@ def reproduce(
         typer.echo(f"|M_z| beyond the friction limit ({name}): {', '.join(f'{t:.2f}' for t in times) or 'never'}")
     for name, mu in res.critical_mu.items():
         typer.echo(f"critical floor friction μ* ({name}): {mu:.3g} (the floor's μ = {res.floor_mu:g})")
+    if res.slippery:
+        typer.echo(f"on a floor of μ = {res.slippery['mu']:g}: nominal gait spins at t = "
+                   f"{', '.join(f'{t:.2f}' for t in res.slippery['nominal']) or 'never'}; optimised at t = "
+                   f"{', '.join(f'{t:.2f}' for t in res.slippery['optimised']) or 'never'}")
     typer.echo(f"wall time {res.wall_s:.0f} s; report: {res.report}")
 
 

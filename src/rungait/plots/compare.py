@@ -14,7 +14,8 @@ __all__ = ["plot_yaw_with_without"]
 
 
 def plot_yaw_with_without(without: GaitEvaluation, with_: GaitEvaluation, path: Path,
-                          exceed_without: list[float] | None = None) -> Path:
+                          exceed_without: list[float] | None = None,
+                          title: str = "Fig. 10: yaw moment with and without optimisation") -> Path:
     """Yaw moment about the ZMP of ``without`` (grey dotted) and ``with_`` (blue) with each gait's friction
     bounds (dashed); the instants where ``without`` exceeds its bound are marked."""
     plt = pyplot()
@@ -31,7 +32,7 @@ def plot_yaw_with_without(without: GaitEvaluation, with_: GaitEvaluation, path: 
         ax.plot(t[k], without.yaw_moment[0][k], "x", color="tab:red", label="exceeds (without)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("yaw moment [N·m]")
-    ax.set_title("Fig. 10: yaw moment with and without optimisation")
+    ax.set_title(title)
     ax.legend(loc="upper right", fontsize=7, ncol=2)
     fig.tight_layout()
     fig.savefig(path)
