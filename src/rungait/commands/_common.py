@@ -5,11 +5,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from functools import wraps
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
 from ..errors import ConfigError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..robot import Robot
 
 __all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "resolve_params", "user_errors"]
 
@@ -43,7 +48,7 @@ def user_errors(fn: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def resolve_params(text: str | None, robot: Any = None) -> Any:
+def resolve_params(text: str | None, robot: Robot | None = None) -> np.ndarray:
     """The (6,) parameters from ``--params``, or the documented nominal gait when it is absent."""
     from ..gait import nominal_params, parse_params
 

@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import typer
 
 from ._common import OutOpt, RobotOpt, user_errors
 
+if TYPE_CHECKING:
+    from ..optim import Progress
+    from ..workflow import OptimizeConfig
+
 __all__ = ["register"]
+
+T = TypeVar("T")
 
 
 @user_errors
@@ -41,12 +48,13 @@ def optimize(
         typer.echo(f"wrote {p}")
 
 
-def _run_with_bar(cfg, show, fn):  # type: ignore[no-untyped-def]
+def _run_with_bar(cfg: OptimizeConfig, show: bool, fn: Callable[[OptimizeConfig, Callable[[Progress], None]], T]) -> T:
+    """Run ``fn(cfg, on_progress)`` with a tqdm bar over the evaluation budget."""
     from tqdm import tqdm
 
     bar = tqdm(total=cfg.max_nfc, unit="eval", desc=cfg.algorithm, disable=not show, dynamic_ncols=True)
 
-    def update(p):  # type: ignore[no-untyped-def]
+    def update(p: Progress) -> None:
         bar.update(p.nfc - bar.n)
         bar.set_postfix(best=f"{p.best_scalar:.4g}", archive=p.archive_size, refresh=False)
 
