@@ -33,10 +33,10 @@ from .optim import constraint_violation
 from .problems import gait_problem
 from .workflow import (
     OptimizeConfig,
-    _versions,
     critical_friction_coefficient,
     friction_exceedances,
     optimize_gait,
+    package_versions,
     write_optimization,
 )
 
@@ -232,7 +232,7 @@ def reproduce(
         out / "report.html", title="rungait: reproduction of the OBL-PSO running-gait paper", sections=sections,
         settings={"campaign": campaign.model_dump(), "front_nfc": front_nfc, "figure_sample_rate": figure_rate,
                   "wall_time_s": round(wall, 1)},
-        versions=_versions(),
+        versions=package_versions(),
         seeds={"root seed": campaign.seed, "run i": "SeedSequence(root, spawn_key=(i,))",
                "Pareto run": campaign.seed, "random start": f"SeedSequence({campaign.seed}, spawn_key=(999999,))"},
     )

@@ -36,6 +36,7 @@ __all__ = [
     "OptimizeConfig",
     "load_optimize_config",
     "optimize_gait",
+    "package_versions",
     "write_optimization",
 ]
 
@@ -169,7 +170,8 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
     return OptimizationRun(cfg, res, fitness, front_x, np.asarray(front_f, dtype=float), best_index, best, nominal)
 
 
-def _versions() -> dict[str, str]:
+def package_versions() -> dict[str, str]:
+    """Versions of Python and the packages a result depends on, for result files and reports."""
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"python": platform.python_version()}
@@ -220,7 +222,7 @@ def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool 
                     "archive_size": hist[:, 3].astype(int).tolist()},
         "fitness": run.fitness.as_dict(),
         "settings": run.config.model_dump() | {"algorithm_settings": res.settings},
-        "versions": _versions(),
+        "versions": package_versions(),
     }
     paths = [write_json(out / "result.json", doc)]
     paths.append(write_npz(out / "front.npz", params=run.front_x, objectives=run.front_f,
@@ -352,7 +354,7 @@ def run_main_job(
         title="rungait: optimised running gait",
         sections=sections,
         settings=cfg.model_dump() | {"figure_sample_rate": figure_rate, "algorithm_settings": res.settings},
-        versions=_versions(),
+        versions=package_versions(),
         seeds={"optimisation seed": cfg.seed},
     )
     files.append(report)
