@@ -7,6 +7,8 @@ import types
 import numpy as np
 import pytest
 
+from _pinocchio import pin_state
+
 pin = pytest.importorskip("pinocchio")
 
 from scipy.spatial.transform import Rotation  # noqa: E402
@@ -41,17 +43,6 @@ def random_motion(n: int, t: int, seed: int, contact: str = "mixed") -> types.Si
         base_ang_acc=rng.normal(size=(n, t, 3)) * 3, q=rng.uniform(-1.5, 1.5, size=(n, t, 12)),
         qd=rng.normal(size=(n, t, 12)) * 2, qdd=rng.normal(size=(n, t, 12)) * 10, contact=c,
     )
-
-
-def pin_state(mot, n, t):
-    rb = mot.base_rot[n, t]
-    q = np.concatenate([mot.base_pos[n, t], Rotation.from_matrix(rb).as_quat(), mot.q[n, t]])
-    vl = rb.T @ mot.base_lin_vel[n, t]
-    wl = rb.T @ mot.base_ang_vel[n, t]
-    v = np.concatenate([vl, wl, mot.qd[n, t]])
-    a = np.concatenate([rb.T @ mot.base_lin_acc[n, t] - np.cross(wl, vl), rb.T @ mot.base_ang_acc[n, t],
-                        mot.qdd[n, t]])
-    return q, v, a
 
 
 def pin_reference(model, data, mot):

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 import rungait
+from _pinocchio import pin_state
 from rungait.gait import GaitOptions, generate_gaits, nominal_params, param_bounds
 from rungait.robot import default_robot
 
@@ -26,17 +27,6 @@ def pin_model():
     return m, m.createData(), [m.getFrameId("l_sole"), m.getFrameId("r_sole")]
 
 
-def _pin_state(traj, i, k):
-    rot = traj.base_rot[i, k]
-    q = np.concatenate([traj.base_pos[i, k], traj.base_quat[i, k], traj.q[i, k]])
-    w_l = rot.T @ traj.base_ang_vel[i, k]
-    v_l = rot.T @ traj.base_lin_vel[i, k]
-    v = np.concatenate([v_l, w_l, traj.qd[i, k]])
-    a = np.concatenate([rot.T @ traj.base_lin_acc[i, k] - np.cross(w_l, v_l), rot.T @ traj.base_ang_acc[i, k],
-                        traj.qdd[i, k]])
-    return q, v, a
-
-
 def test_shapes_and_api(batch):
     n, t = batch.q.shape[:2]
     assert (n, batch.q.shape[2]) == (6, 12)
@@ -54,7 +44,7 @@ def test_planned_soles_match_pinocchio_fk(batch, pin_model):
     worst = np.zeros(3)
     for i in range(batch.n):
         for k in range(0, batch.t.shape[0], 7):
-            q, v, a = _pin_state(batch, i, k)
+            q, v, a = pin_state(batch, i, k)
             pin.forwardKinematics(m, d, q, v, a)
             pin.updateFramePlacements(m, d)
             for s, fid in enumerate(fids):
