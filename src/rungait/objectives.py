@@ -40,15 +40,16 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from .dynamics import (
     DEFAULT_FRICTION_MODEL,
     FRICTION_MODELS,
     GaitDynamics,
     analyse_motion,
-    masked_integral,
     signed_distance,
 )
+from .dynamics._post import pairwise_sum
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
@@ -309,6 +310,78 @@ def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None 
     )
 
 
+@njit(cache=True)
+def _nan_max_update(m, v):  # pragma: no cover - numba
+    """One step of ndarray.max: NaN is sticky."""
+    return v if (v > m or v != v) else m
+
+
+@njit(cache=True)
+def _score_sums(p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach, sole_z,
+                fz_c, clear_c, buf, out):  # pragma: no cover - numba
+    """Per gait (row of p, (N, T)): the time reductions of :func:`_score`, as numpy computes them (pairwise sums,
+    NaN-propagating maxima). out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z²,
+    nanmin margin, nanmax yaw excess, max normal-force term, max joint term, max reach, max clearance term."""
+    n, n_t = p.shape
+    nj = q.shape[2]
+    for g in range(n):
+        out[g, 0] = pairwise_sum(p[g], 0, n_t)
+        out[g, 1] = p[g, 0] + p[g, n_t - 1]
+        nv = 0
+        for j in range(n_t):
+            buf[j] = abs(zmp[g, j, 0] - center[g, j, 0]) if valid[g, j] else 0.0
+        out[g, 2] = pairwise_sum(buf, 0, n_t)
+        for j in range(n_t):
+            buf[j] = abs(zmp[g, j, 1] - center[g, j, 1]) if valid[g, j] else 0.0
+        out[g, 3] = pairwise_sum(buf, 0, n_t)
+        for j in range(n_t):
+            if valid[g, j]:
+                nv += 1
+                y = yaw[g, j]
+                buf[j] = y * y
+            else:
+                buf[j] = 0.0
+        out[g, 4] = nv
+        out[g, 5] = pairwise_sum(buf, 0, n_t)
+        m_min, m_any = np.inf, False
+        y_max, y_any = -np.inf, False
+        f_max = -np.inf
+        c_max = -np.inf
+        r_max = -np.inf
+        for j in range(n_t):
+            v = margin[g, j]
+            if np.isfinite(v):
+                m_any = True
+                if v < m_min:
+                    m_min = v
+            a = yaw[g, j] - upper[g, j]
+            b = lower[g, j] - yaw[g, j]
+            e = np.nan if (a != a or b != b) else max(a, b)  # np.maximum
+            if np.isfinite(e):
+                y_any = True
+                if e > y_max:
+                    y_max = e
+            if contact[g, j, 0] or contact[g, j, 1]:
+                f_max = _nan_max_update(f_max, fz_c - fz[g, j])
+            for f in range(2):
+                if not contact[g, j, f]:
+                    c_max = _nan_max_update(c_max, clear_c - sole_z[g, j, f])
+        out[g, 6] = m_min if m_any else np.nan
+        out[g, 7] = y_max if y_any else np.nan
+        out[g, 8] = f_max
+        jm = -np.inf
+        for k in range(nj):
+            qm = -np.inf
+            for j in range(n_t):
+                qm = _nan_max_update(qm, abs(q[g, j, k] - mid[k]))
+            jm = _nan_max_update(jm, (qm - half[k]) / span[k])
+        out[g, 9] = jm
+        for k in range(reach.shape[1]):
+            r_max = _nan_max_update(r_max, reach[g, k])
+        out[g, 10] = r_max
+        out[g, 11] = c_max
+
+
 def _score(
     traj: GaitTrajectory, dyn: GaitDynamics, margin: np.ndarray, rb: Robot, opts: EvaluationOptions
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -319,43 +392,49 @@ def _score(
     t = traj.t
     duration = float(t[-1] - t[0])
     dt = dyn.dt
-    valid = dyn.zmp_valid
     full = opts.model == "full"
     zmp = dyn.zmp if full else dyn.zmp_pointmass
     yaw = dyn.yaw_moment if full else dyn.yaw_moment_pointmass
+    fr = dyn.friction
+    lo, hi = rb.joint_limits()
+    # max(q − hi, lo − q) = |q − mid| − half: reduce over time first, on the small (N, 12) array after
+    mid, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
+    n, n_t = dyn.zmp_valid.shape
+    nq = np.shape(traj.q)[-1]
+
+    def c(x: np.ndarray, *shape: int, dtype: type = np.float64) -> np.ndarray:
+        return np.ascontiguousarray(x, dtype=dtype).reshape(*shape)
+
+    # one compiled pass for every reduction over time (the same bits as the numpy expressions it replaces)
+    r = np.empty((n, 12))
+    _score_sums(c(dyn.abs_power, n, n_t), c(zmp, n, n_t, 2), c(dyn.support.center, n, n_t, 2),
+                c(dyn.zmp_valid, n, n_t, dtype=np.bool_), c(yaw, n, n_t), c(margin, n, n_t), c(fr.upper, n, n_t),
+                c(fr.lower, n, n_t), c(traj.contact, n, n_t, 2, dtype=np.bool_), c(dyn.ground_wrench[..., 2], n, n_t),
+                c(traj.q, n, n_t, nq), c(mid, nq), c(half, nq), c(hi - lo, nq), c(traj.reach_violation, n, -1),
+                c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), opts.fz_min_fraction * weight,
+                opts.min_clearance - _FLOOR_TOL, np.empty(n_t), r)
 
     # J_e, eq. 10: trapezoid rule over the whole procedure
-    p = dyn.abs_power
     if duration > 0:
-        j_e = dt * (p.sum(axis=-1) - 0.5 * (p[:, 0] + p[:, -1])) / duration
+        j_e = dt * (r[:, 0] - 0.5 * r[:, 1]) / duration
     else:  # one sample: the instantaneous power
-        j_e = p.mean(axis=-1)
+        j_e = r[:, 0] / n_t
     # J_h, eq. 8
-    r = np.abs(zmp - dyn.support.center)
-    n_valid = valid.sum(axis=-1)
+    n_valid = r[:, 4]
     denom = np.where(n_valid > 0, n_valid, np.nan)
-    j_h = (a * np.where(valid, r[..., 0], 0.0).sum(axis=-1) + b * np.where(valid, r[..., 1], 0.0).sum(axis=-1)) / denom
+    j_h = (a * r[:, 2] + b * r[:, 3]) / denom
     # J_v, eq. 9
-    j_v = masked_integral(np.where(valid, yaw, 0.0) ** 2, valid, dt)
+    j_v = r[:, 5] * dt
     objectives = np.stack([j_e, j_h, j_v], axis=-1)
 
     # constraints: worst sample, normalised
     moment_scale = mu * pivot_radius(X, Y) * weight
-    g_zmp = -_nanmin(margin) / Y
-    fr = dyn.friction
-    yaw_excess = np.maximum(yaw - fr.upper, fr.lower - yaw)
-    g_yaw = _nanmax(yaw_excess) / moment_scale
-    in_contact = np.asarray(traj.contact).any(axis=-1)
-    fz = dyn.ground_wrench[..., 2]
-    g_fz = np.where(in_contact, opts.fz_min_fraction * weight - fz, -np.inf).max(axis=-1) / weight
-    lo, hi = rb.joint_limits()
-    # max(q − hi, lo − q) = |q − mid| − half: reduce over time first, on the small (N, 12) array after
-    mid, half = 0.5 * (hi + lo), 0.5 * (hi - lo)
-    g_joint = ((np.abs(traj.q - mid).max(axis=1) - half) / (hi - lo)).max(axis=-1)
-    g_reach = np.asarray(traj.reach_violation).reshape(traj.n, -1).max(axis=-1) / Y
-    swing = ~np.asarray(traj.contact)
-    z = np.asarray(traj.sole_pos)[..., 2]
-    g_clear = np.where(swing, opts.min_clearance - _FLOOR_TOL - z, -np.inf).reshape(traj.n, -1).max(axis=-1) / Y
+    g_zmp = -r[:, 6] / Y
+    g_yaw = r[:, 7] / moment_scale
+    g_fz = r[:, 8] / weight
+    g_joint = r[:, 9]
+    g_reach = r[:, 10] / Y
+    g_clear = r[:, 11] / Y
     # a gait without contact samples has no ZMP / yaw value at all: that is a violation, not a pass
     g_zmp = np.where(n_valid > 0, g_zmp, np.nan)
     g_yaw = np.where(n_valid > 0, g_yaw, np.nan)

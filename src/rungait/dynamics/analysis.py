@@ -8,13 +8,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot import Robot
-from .contact import FlightResidual, flight_residual
-from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit
+from ._post import postprocess
+from .contact import FlightResidual
+from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit, pivot_radius
 from .kinematics import TreeArrays
 from .newton_euler import InverseDynamics, MotionLike, inverse_dynamics
-from .support import SupportPolygon, signed_distance, support_polygon
-from .yaw import yaw_moment
-from .zmp import FZ_MIN_FRACTION, zmp_from_wrench, zmp_mask
+from .support import SupportPolygon
+from .zmp import FZ_MIN_FRACTION
 
 __all__ = ["GaitDynamics", "analyse_motion"]
 
@@ -89,18 +89,23 @@ def analyse_motion(
     inv = inverse_dynamics(motion, robot, tree)
     contact = np.asarray(motion.contact, dtype=bool)
     weight = inv.total_mass * inv.gravity
-    valid = zmp_mask(inv.ground_wrench, contact, fz_min_fraction * weight)
-    zmp = zmp_from_wrench(inv.ground_wrench, valid)
-    pm = inv.pointmass_wrench
-    zmp_pm = zmp_from_wrench(pm, valid)
-    yaw = yaw_moment(inv.ground_wrench, zmp)
-    yaw_pm = yaw_moment(pm, zmp_pm)
-    fric = friction_moment_limit(
-        inv.contact_wrench, inv.sole_center, inv.sole_rot, zmp, robot.mu if mu is None else mu,
-        robot.sole_half_sizes, friction_model,
-    )
-    poly = support_polygon(inv.sole_pos, inv.sole_rot, contact, robot.sole_rectangle, inv.sole_center)
-    margin = signed_distance(poly, zmp)
-    in_flight = np.logical_not(contact.any(axis=-1))
-    fl = flight_residual(inv.ground_wrench, inv.com, in_flight, dt, weight)
-    return GaitDynamics(inv, valid, zmp, zmp_pm, yaw, yaw_pm, fric, poly, margin, np.asarray(motion.qd), fl, float(dt))
+    mu_ = robot.mu if mu is None else mu
+    X, Y = robot.sole_half_sizes
+    pivot = friction_model == "pivot"
+    # one compiled pass (rungait.dynamics._post) computes what zmp_mask, zmp_from_wrench, yaw_moment, the pivot
+    # friction_moment_limit, support_polygon, signed_distance and flight_residual would, with the same bits
+    o = postprocess(inv.ground_wrench, inv.rotational_moment, inv.contact_wrench, inv.com, inv.sole_pos, inv.sole_rot,
+                    inv.sole_center, contact, robot.sole_rectangle, fz_min_fraction * weight,
+                    mu_ * pivot_radius(X, Y) if pivot else None, dt, weight)
+    zmp = o["zmp"]
+    if pivot:
+        upper = o["upper"]
+        fric = FrictionBounds(lower=o["lower"], upper=upper, limit=np.minimum(upper, -o["lower"]), model="pivot")
+    else:
+        fric = friction_moment_limit(inv.contact_wrench, inv.sole_center, inv.sole_rot, zmp, mu_,
+                                     robot.sole_half_sizes, friction_model)
+    poly = SupportPolygon(o["vertices"], o["count"], o["center"])
+    fl = FlightResidual(o["force"], o["moment"], o["force_integral"], o["moment_integral"], o["flight_duration"],
+                        o["relative"])
+    return GaitDynamics(inv, o["valid"], zmp, o["zmp_pm"], o["yaw"], o["yaw_pm"], fric, poly, o["margin"],
+                        np.asarray(motion.qd), fl, float(dt))

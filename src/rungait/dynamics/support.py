@@ -38,91 +38,98 @@ class SupportPolygon:
 
 
 @njit(cache=True)
+def _hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # pragma: no cover - numba
+    """Support polygon of sample ``i`` into ``verts[i]``, ``count[i]``; ``pts`` (8, 2), ``hull`` (17, 2) scratch."""
+    n = 0
+    for s in range(2):
+        if use[i, s]:
+            for c in range(4):  # corner = sole origin + R · local corner, projected on the floor
+                for r in range(2):
+                    pts[n, r] = (sole_pos[i, s, r] + sole_rot[i, s, r, 0] * local[c, 0]
+                                 + sole_rot[i, s, r, 1] * local[c, 1] + sole_rot[i, s, r, 2] * local[c, 2])
+                n += 1
+    for v in range(8):
+        verts[i, v, 0] = np.nan
+        verts[i, v, 1] = np.nan
+    if n == 0:
+        count[i] = 0
+        return
+    # insertion sort by (x, y)
+    for a in range(1, n):
+        x = pts[a, 0]
+        y = pts[a, 1]
+        b = a - 1
+        while b >= 0 and (pts[b, 0] > x or (pts[b, 0] == x and pts[b, 1] > y)):
+            pts[b + 1, 0] = pts[b, 0]
+            pts[b + 1, 1] = pts[b, 1]
+            b -= 1
+        pts[b + 1, 0] = x
+        pts[b + 1, 1] = y
+    k = 0
+    for a in range(n):  # lower hull
+        while k >= 2 and ((hull[k - 1, 0] - hull[k - 2, 0]) * (pts[a, 1] - hull[k - 2, 1])
+                          - (hull[k - 1, 1] - hull[k - 2, 1]) * (pts[a, 0] - hull[k - 2, 0])) <= 0:
+            k -= 1
+        hull[k, 0] = pts[a, 0]
+        hull[k, 1] = pts[a, 1]
+        k += 1
+    lo = k + 1
+    for a in range(n - 2, -1, -1):  # upper hull
+        while k >= lo and ((hull[k - 1, 0] - hull[k - 2, 0]) * (pts[a, 1] - hull[k - 2, 1])
+                           - (hull[k - 1, 1] - hull[k - 2, 1]) * (pts[a, 0] - hull[k - 2, 0])) <= 0:
+            k -= 1
+        hull[k, 0] = pts[a, 0]
+        hull[k, 1] = pts[a, 1]
+        k += 1
+    k -= 1  # the last point repeats the first
+    for v in range(k):
+        verts[i, v, 0] = hull[v, 0]
+        verts[i, v, 1] = hull[v, 1]
+    count[i] = k
+
+
+@njit(cache=True)
 def _hull_kernel(sole_pos, sole_rot, local, use, verts, count):  # pragma: no cover - numba
-    m = sole_pos.shape[0]
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
-    for i in range(m):
-        n = 0
-        for s in range(2):
-            if use[i, s]:
-                for c in range(4):  # corner = sole origin + R · local corner, projected on the floor
-                    for r in range(2):
-                        pts[n, r] = (sole_pos[i, s, r] + sole_rot[i, s, r, 0] * local[c, 0]
-                                     + sole_rot[i, s, r, 1] * local[c, 1] + sole_rot[i, s, r, 2] * local[c, 2])
-                    n += 1
-        for v in range(8):
-            verts[i, v, 0] = np.nan
-            verts[i, v, 1] = np.nan
-        if n == 0:
-            count[i] = 0
+    for i in range(sole_pos.shape[0]):
+        _hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull)
+
+
+@njit(cache=True)
+def _distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
+    """Signed distance of (px, py) to the polygon of sample ``i`` (NaN if either is undefined)."""
+    n = count[i]
+    if n < 3 or not (np.isfinite(px) and np.isfinite(py)):
+        return np.nan
+    inside = True
+    d_line = np.inf
+    d_seg = np.inf
+    for v in range(n):
+        ax = verts[i, v, 0]
+        ay = verts[i, v, 1]
+        w = (v + 1) % n
+        ex = verts[i, w, 0] - ax
+        ey = verts[i, w, 1] - ay
+        ll = np.sqrt(ex * ex + ey * ey)
+        if ll <= 0.0:
             continue
-        # insertion sort by (x, y)
-        for a in range(1, n):
-            x = pts[a, 0]
-            y = pts[a, 1]
-            b = a - 1
-            while b >= 0 and (pts[b, 0] > x or (pts[b, 0] == x and pts[b, 1] > y)):
-                pts[b + 1, 0] = pts[b, 0]
-                pts[b + 1, 1] = pts[b, 1]
-                b -= 1
-            pts[b + 1, 0] = x
-            pts[b + 1, 1] = y
-        k = 0
-        for a in range(n):  # lower hull
-            while k >= 2 and ((hull[k - 1, 0] - hull[k - 2, 0]) * (pts[a, 1] - hull[k - 2, 1])
-                              - (hull[k - 1, 1] - hull[k - 2, 1]) * (pts[a, 0] - hull[k - 2, 0])) <= 0:
-                k -= 1
-            hull[k, 0] = pts[a, 0]
-            hull[k, 1] = pts[a, 1]
-            k += 1
-        lo = k + 1
-        for a in range(n - 2, -1, -1):  # upper hull
-            while k >= lo and ((hull[k - 1, 0] - hull[k - 2, 0]) * (pts[a, 1] - hull[k - 2, 1])
-                               - (hull[k - 1, 1] - hull[k - 2, 1]) * (pts[a, 0] - hull[k - 2, 0])) <= 0:
-                k -= 1
-            hull[k, 0] = pts[a, 0]
-            hull[k, 1] = pts[a, 1]
-            k += 1
-        k -= 1  # the last point repeats the first
-        for v in range(k):
-            verts[i, v, 0] = hull[v, 0]
-            verts[i, v, 1] = hull[v, 1]
-        count[i] = k
+        cr = (ex * (py - ay) - ey * (px - ax)) / ll  # > 0: left of a CCW edge, i.e. inside
+        if cr < 0.0:
+            inside = False
+        d_line = min(d_line, cr)
+        t = ((px - ax) * ex + (py - ay) * ey) / (ll * ll)
+        t = min(1.0, max(0.0, t))
+        dx = px - (ax + t * ex)
+        dy = py - (ay + t * ey)
+        d_seg = min(d_seg, np.sqrt(dx * dx + dy * dy))
+    return d_line if inside else -d_seg
 
 
 @njit(cache=True)
 def _distance_kernel(verts, count, point, out):  # pragma: no cover - numba
-    m = verts.shape[0]
-    for i in range(m):
-        n = count[i]
-        px = point[i, 0]
-        py = point[i, 1]
-        if n < 3 or not (np.isfinite(px) and np.isfinite(py)):
-            out[i] = np.nan
-            continue
-        inside = True
-        d_line = np.inf
-        d_seg = np.inf
-        for v in range(n):
-            ax = verts[i, v, 0]
-            ay = verts[i, v, 1]
-            w = (v + 1) % n
-            ex = verts[i, w, 0] - ax
-            ey = verts[i, w, 1] - ay
-            ll = np.sqrt(ex * ex + ey * ey)
-            if ll <= 0.0:
-                continue
-            cr = (ex * (py - ay) - ey * (px - ax)) / ll  # > 0: left of a CCW edge, i.e. inside
-            if cr < 0.0:
-                inside = False
-            d_line = min(d_line, cr)
-            t = ((px - ax) * ex + (py - ay) * ey) / (ll * ll)
-            t = min(1.0, max(0.0, t))
-            dx = px - (ax + t * ex)
-            dy = py - (ay + t * ey)
-            d_seg = min(d_seg, np.sqrt(dx * dx + dy * dy))
-        out[i] = d_line if inside else -d_seg
+    for i in range(verts.shape[0]):
+        out[i] = _distance_sample(verts, count, i, point[i, 0], point[i, 1])
 
 
 def support_polygon(

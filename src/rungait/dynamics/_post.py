@@ -1,0 +1,252 @@
+"""Compiled post-processing of the Newton–Euler results: the work of :func:`~rungait.dynamics.analyse_motion`
+after the kernel, in one loop over the flattened samples.
+
+The numpy path (``zmp_mask``, ``zmp_from_wrench``, ``yaw_moment``, ``friction_moment_limit``, ``support_polygon``,
+``signed_distance``, ``flight_residual``) builds a few dozen (N, T[, …]) temporaries; at batch 40 that cost about as
+much as the Newton–Euler kernel. Here every sample is one loop iteration over scalars, writing each output once.
+
+Every expression is the numpy path's, in its order and without ``fastmath``, so the results are its bits. Sums
+over time use :func:`pairwise_sum`, numpy's own pairwise summation, so they match ``ndarray.sum`` bit for bit too.
+Samples are independent, so the chunked parallel loop gives the same bits for any thread count.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from .support import _distance_sample, _hull_sample
+
+__all__ = ["PARALLEL_MIN_SAMPLES", "pairwise_sum", "postprocess"]
+
+#: batches smaller than this many samples per thread run on one thread
+PARALLEL_MIN_SAMPLES = 4096
+
+
+@njit(cache=True)
+def _block_sum(a, s, n):  # pragma: no cover - numba
+    """numpy's pairwise_sum for n ≤ 128: a plain loop below 8 terms, else 8 lanes combined as a tree."""
+    if n < 8:
+        r = 0.0
+        for i in range(s, s + n):
+            r += a[i]
+        return r
+    r0, r1, r2, r3 = a[s], a[s + 1], a[s + 2], a[s + 3]
+    r4, r5, r6, r7 = a[s + 4], a[s + 5], a[s + 6], a[s + 7]
+    i = 8
+    m8 = n - n % 8
+    while i < m8:
+        j = s + i
+        r0 += a[j]
+        r1 += a[j + 1]
+        r2 += a[j + 2]
+        r3 += a[j + 3]
+        r4 += a[j + 4]
+        r5 += a[j + 5]
+        r6 += a[j + 6]
+        r7 += a[j + 7]
+        i += 8
+    r = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        r += a[s + i]
+        i += 1
+    return r
+
+
+@njit(cache=True)
+def pairwise_sum(a, s, n):  # pragma: no cover - numba
+    """Σ a[s : s + n] with numpy's pairwise summation, so ``a[s:s+n].sum()``'s bits: above 128 terms the range
+    splits at n2 = ⌊n/2⌋ rounded down to a multiple of 8 and the halves add. Written with an explicit stack (a
+    recursive njit function cannot be called from another module's cached kernel)."""
+    if n <= 128:
+        return _block_sum(a, s, n)
+    st = np.empty((64, 3), dtype=np.int64)  # start, length, state (0: new, 1: left pushed, 2: both pushed)
+    vals = np.empty(64)
+    top = 0
+    nv = 0
+    st[0, 0], st[0, 1], st[0, 2] = s, n, 0
+    while top >= 0:
+        ln = st[top, 1]
+        if ln <= 128:
+            vals[nv] = _block_sum(a, st[top, 0], ln)
+            nv += 1
+            top -= 1
+            continue
+        n2 = ln // 2
+        n2 -= n2 % 8
+        state = st[top, 2]
+        if state == 0:
+            st[top, 2] = 1
+            top += 1
+            st[top, 0], st[top, 1], st[top, 2] = st[top - 1, 0], n2, 0
+        elif state == 1:
+            st[top, 2] = 2
+            top += 1
+            st[top, 0], st[top, 1], st[top, 2] = st[top - 1, 0] + n2, ln - n2, 0
+        else:
+            vals[nv - 2] = vals[nv - 2] + vals[nv - 1]
+            nv -= 1
+            top -= 1
+    return vals[0]
+
+
+@njit(cache=True)
+def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min, fric_scale,
+                pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force, moment,
+                pts, hull):  # pragma: no cover - numba
+    nan = np.nan
+    for i in range(lo, hi):
+        cl = contact[i, 0]
+        cr = contact[i, 1]
+        fx = wrench[i, 0]
+        fy = wrench[i, 1]
+        fz = wrench[i, 2]
+        # zmp_mask, zmp_from_wrench (full and point-mass), yaw_moment
+        ok = (cl or cr) and fz > fz_min
+        valid[i] = ok
+        if ok:
+            zx = -wrench[i, 4] / fz
+            zy = wrench[i, 3] / fz
+            px = -(wrench[i, 4] - rotm[i, 1]) / fz
+            py = (wrench[i, 3] - rotm[i, 0]) / fz
+        else:
+            zx = nan
+            zy = nan
+            px = nan
+            py = nan
+        zmp[i, 0] = zx
+        zmp[i, 1] = zy
+        zmp_pm[i, 0] = px
+        zmp_pm[i, 1] = py
+        yaw[i] = wrench[i, 5] - zx * fy + zy * fx
+        yaw_pm[i] = (wrench[i, 5] - rotm[i, 2]) - px * fy + py * fx
+        # friction_moment_limit, pivot model (clip of each foot's f_z at 0, summed over the feet)
+        if pivot:
+            if ok:
+                fl = cwrench[i, 0, 2]
+                if fl < 0.0:
+                    fl = 0.0
+                fr = cwrench[i, 1, 2]
+                if fr < 0.0:
+                    fr = 0.0
+                u = fric_scale * ((0.0 + fl) + fr)
+                upper[i] = u
+                lower[i] = -u
+            else:
+                upper[i] = nan
+                lower[i] = nan
+        # support_polygon (hull and J_h centre) and signed_distance of the full ZMP
+        _hull_sample(i, sole_pos, sole_rot, local, contact, verts, count, pts, hull)
+        wl = 1.0 if cl else 0.0
+        wr = 1.0 if cr else 0.0
+        nc = wl + wr
+        if nc == 0:
+            center[i, 0] = nan
+            center[i, 1] = nan
+        else:
+            center[i, 0] = (wl * solec[i, 0, 0] + wr * solec[i, 1, 0]) / nc
+            center[i, 1] = (wl * solec[i, 0, 1] + wr * solec[i, 1, 1]) / nc
+        margin[i] = _distance_sample(verts, count, i, zx, zy)
+        # flight_residual: ‖m(c̈ − g)‖ and ‖n_O − c × f‖ on flight samples
+        if cl or cr:
+            force[i] = 0.0
+            moment[i] = 0.0
+        else:
+            cx = com[i, 0]
+            cy = com[i, 1]
+            cz = com[i, 2]
+            gx = wrench[i, 3] - (cy * fz - cz * fy)
+            gy = wrench[i, 4] - (cz * fx - cx * fz)
+            gz = wrench[i, 5] - (cx * fy - cy * fx)
+            force[i] = np.sqrt(fx * fx + fy * fy + fz * fz)
+            moment[i] = np.sqrt(gx * gx + gy * gy + gz * gz)
+
+
+@njit(cache=True)
+def _post_serial(wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min, fric_scale, pivot,
+                 valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force,
+                 moment):  # pragma: no cover - numba
+    pts = np.empty((8, 2))
+    hull = np.empty((17, 2))
+    _post_range(0, wrench.shape[0], wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min,
+                fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force,
+                moment, pts, hull)
+
+
+@njit(cache=True, parallel=True)
+def _post_parallel(n_chunks, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min,
+                   fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin,
+                   force, moment):  # pragma: no cover - numba
+    m = wrench.shape[0]
+    step = (m + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):
+        # scratch, once per chunk; each sample writes only its own output rows
+        pts = np.empty((8, 2))
+        hull = np.empty((17, 2))
+        _post_range(ch * step, min(m, (ch + 1) * step), wrench, rotm, cwrench, com, sole_pos, sole_rot, solec,
+                    contact, local, fz_min, fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts,
+                    count, center, margin, force, moment, pts, hull)
+
+
+@njit(cache=True)
+def _flight_sums(force, moment, contact, n_t, dt, weight, fi, mi, dur, rel):  # pragma: no cover - numba
+    """Per gait (rows of ``n_t`` samples): masked_integral of force and moment, flight duration, relative residual."""
+    for p in range(fi.shape[0]):
+        s = p * n_t
+        nf = 0
+        for j in range(s, s + n_t):
+            if not (contact[j, 0] or contact[j, 1]):
+                nf += 1
+        fi[p] = pairwise_sum(force, s, n_t) * dt
+        mi[p] = pairwise_sum(moment, s, n_t) * dt
+        d = nf * dt
+        dur[p] = d
+        rel[p] = fi[p] / (weight * d) if d > 0 else 0.0
+
+
+def postprocess(
+    wrench: np.ndarray, rotm: np.ndarray, cwrench: np.ndarray, com: np.ndarray, sole_pos: np.ndarray,
+    sole_rot: np.ndarray, sole_center: np.ndarray, contact: np.ndarray, rectangle: tuple[float, float, float, float],
+    fz_min: float, fric_scale: float | None, dt: float, weight: float,
+) -> dict[str, np.ndarray]:
+    """Every per-sample quantity of ``analyse_motion`` after the kernel, for samples of shape ``contact.shape[:-1]``.
+
+    ``fric_scale`` = μ k of the pivot model, or None (the friction bounds are then left to the caller: ``upper`` and
+    ``lower`` are not returned). Time is the last sample axis (the flight sums reduce over it).
+    """
+    shape = contact.shape[:-1]
+    m = int(np.prod(shape))
+    n_t = int(shape[-1])
+    x0, x1, y0, y1 = rectangle
+    local = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]])
+    o = {
+        "valid": np.empty(m, dtype=np.bool_), "zmp": np.empty((m, 2)), "zmp_pm": np.empty((m, 2)),
+        "yaw": np.empty(m), "yaw_pm": np.empty(m), "upper": np.empty(m if fric_scale is not None else 0),
+        "lower": np.empty(m if fric_scale is not None else 0), "vertices": np.empty((m, 8, 2)),
+        "count": np.empty(m, dtype=np.int64), "center": np.empty((m, 2)), "margin": np.empty(m),
+        "force": np.empty(m), "moment": np.empty(m),
+    }
+
+    def flat(x: np.ndarray, *tail: int) -> np.ndarray:
+        return np.ascontiguousarray(x, dtype=np.float64).reshape(m, *tail)
+
+    use = np.ascontiguousarray(contact, dtype=np.bool_).reshape(m, 2)
+    ins = (flat(wrench, 6), flat(rotm, 3), flat(cwrench, 2, 6), flat(com, 3), flat(sole_pos, 2, 3),
+           flat(sole_rot, 2, 3, 3), flat(sole_center, 2, 3), use, local, float(fz_min),
+           0.0 if fric_scale is None else float(fric_scale), fric_scale is not None)
+    outs = tuple(o[k] for k in ("valid", "zmp", "zmp_pm", "yaw", "yaw_pm", "upper", "lower", "vertices", "count",
+                                "center", "margin", "force", "moment"))
+    n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
+    if n_chunks >= 2:
+        _post_parallel(n_chunks, *ins, *outs)
+    else:
+        _post_serial(*ins, *outs)
+    g = m // n_t
+    sums = {k: np.empty(g) for k in ("force_integral", "moment_integral", "flight_duration", "relative")}
+    _flight_sums(o["force"], o["moment"], use, n_t, float(dt), float(weight), sums["force_integral"],
+                 sums["moment_integral"], sums["flight_duration"], sums["relative"])
+    tails = {"zmp": (2,), "zmp_pm": (2,), "vertices": (8, 2), "center": (2,)}
+    res = {k: v.reshape(*shape, *tails.get(k, ())) for k, v in o.items() if v.size or m == 0}
+    res.update({k: v.reshape(shape[:-1]) for k, v in sums.items()})
+    return res
