@@ -39,8 +39,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .dynamics import (
     DEFAULT_FRICTION_MODEL,
@@ -49,7 +50,7 @@ from .dynamics import (
     analyse_motion,
     signed_distance,
 )
-from .dynamics._post import pairwise_sum
+from .dynamics._post import PARALLEL_MIN_SAMPLES, pairwise_sum
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
@@ -318,13 +319,30 @@ def _nan_max_update(m, v):  # pragma: no cover - numba
 
 @njit(cache=True)
 def _score_sums(p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach, sole_z,
-                fz_c, clear_c, buf, out):  # pragma: no cover - numba
+                fz_c, clear_c, out):  # pragma: no cover - numba
+    _score_range(0, p.shape[0], p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span,
+                 reach, sole_z, fz_c, clear_c, np.empty(p.shape[1]), out)
+
+
+@njit(cache=True, parallel=True)
+def _score_sums_parallel(n_chunks, p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span,
+                         reach, sole_z, fz_c, clear_c, out):  # pragma: no cover - numba
+    n = p.shape[0]
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each gait's reductions are its own: the split cannot change a bit
+        _score_range(ch * step, min(n, (ch + 1) * step), p, zmp, center, valid, yaw, margin, upper, lower, contact,
+                     fz, q, mid, half, span, reach, sole_z, fz_c, clear_c, np.empty(p.shape[1]), out)
+
+
+@njit(cache=True)
+def _score_range(lo, hi, p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach,
+                 sole_z, fz_c, clear_c, buf, out):  # pragma: no cover - numba
     """Per gait (row of p, (N, T)): the time reductions of :func:`_score`, as numpy computes them (pairwise sums,
     NaN-propagating maxima). out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z²,
     nanmin margin, nanmax yaw excess, max normal-force term, max joint term, max reach, max clearance term."""
-    n, n_t = p.shape
+    n_t = p.shape[1]
     nj = q.shape[2]
-    for g in range(n):
+    for g in range(lo, hi):
         out[g, 0] = pairwise_sum(p[g], 0, n_t)
         out[g, 1] = p[g, 0] + p[g, n_t - 1]
         nv = 0
@@ -407,12 +425,17 @@ def _score(
 
     # one compiled pass for every reduction over time (the same bits as the numpy expressions it replaces)
     r = np.empty((n, 12))
-    _score_sums(c(dyn.abs_power, n, n_t), c(zmp, n, n_t, 2), c(dyn.support.center, n, n_t, 2),
-                c(dyn.zmp_valid, n, n_t, dtype=np.bool_), c(yaw, n, n_t), c(margin, n, n_t), c(fr.upper, n, n_t),
-                c(fr.lower, n, n_t), c(traj.contact, n, n_t, 2, dtype=np.bool_), c(dyn.ground_wrench[..., 2], n, n_t),
-                c(traj.q, n, n_t, nq), c(mid, nq), c(half, nq), c(hi - lo, nq), c(traj.reach_violation, n, -1),
-                c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), opts.fz_min_fraction * weight,
-                opts.min_clearance - _FLOOR_TOL, np.empty(n_t), r)
+    n_chunks = min(numba.get_num_threads(), (n * n_t) // PARALLEL_MIN_SAMPLES, n)
+    args = (c(dyn.abs_power, n, n_t), c(zmp, n, n_t, 2), c(dyn.support.center, n, n_t, 2),
+            c(dyn.zmp_valid, n, n_t, dtype=np.bool_), c(yaw, n, n_t), c(margin, n, n_t), c(fr.upper, n, n_t),
+            c(fr.lower, n, n_t), c(traj.contact, n, n_t, 2, dtype=np.bool_), c(dyn.ground_wrench[..., 2], n, n_t),
+            c(traj.q, n, n_t, nq), c(mid, nq), c(half, nq), c(hi - lo, nq), c(traj.reach_violation, n, -1),
+            c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), opts.fz_min_fraction * weight,
+            opts.min_clearance - _FLOOR_TOL, r)
+    if n_chunks >= 2:
+        _score_sums_parallel(n_chunks, *args)
+    else:
+        _score_sums(*args)
 
     # J_e, eq. 10: trapezoid rule over the whole procedure
     if duration > 0:

@@ -42,6 +42,8 @@ __all__ = ["PARALLEL_MIN_SAMPLES", "plan_base", "sample_gaits"]
 
 #: below this many samples per thread the serial loop is used: waking the thread pool costs more than it saves
 PARALLEL_MIN_SAMPLES = 1024
+#: below this many knots per thread the CoM pass of :func:`plan_base` runs on one thread
+_COM_MIN_KNOTS = 128
 
 
 @intrinsic
@@ -282,12 +284,29 @@ def _ik_roll_arg(yaw, rr, arg):  # pragma: no cover - numba
 @njit(cache=True, error_model="numpy")
 def _com_update(it, knots, bk, q, hips, thigh, shank, base_mc, mass, com, total_mass, ref):  # pragma: no cover
     """com.com_offset at every knot and the fixed-point update of the x, y knots (ref: the first knot's offset)."""
-    n, n_k = knots.shape[0], knots.shape[1]
+    _com_update_range(0, knots.shape[0], it, knots, bk, q, hips, thigh, shank, base_mc, mass, com, total_mass, ref)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _com_update_parallel(n_chunks, it, knots, bk, q, hips, thigh, shank, base_mc, mass, com, total_mass,
+                         ref):  # pragma: no cover - numba
+    """:func:`_com_update` in chunks of gaits (each gait writes only its own rows: the same bits)."""
+    n = knots.shape[0]
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):
+        _com_update_range(ch * step, min(n, (ch + 1) * step), it, knots, bk, q, hips, thigh, shank, base_mc, mass,
+                          com, total_mass, ref)
+
+
+@njit(cache=True, error_model="numpy")
+def _com_update_range(lo, hi, it, knots, bk, q, hips, thigh, shank, base_mc, mass, com, total_mass,
+                      ref):  # pragma: no cover - numba
+    n_k = knots.shape[1]
     axes = (2, 0, 1, 1, 1, 0)  # hip yaw z, hip roll x, hip pitch y, knee y, ankle pitch y, ankle roll x
     rot = np.empty((3, 3))
     el = np.empty((3, 3))
     nxt = np.empty((3, 3))
-    for p in range(n):
+    for p in range(lo, hi):
         for k in range(n_k):
             acc0, acc1, acc2 = base_mc[0] * 1.0, base_mc[1] * 1.0, base_mc[2] * 1.0
             for f in range(2):
@@ -375,6 +394,8 @@ def plan_base(kt: np.ndarray, bk: np.ndarray, feet: tuple[np.ndarray, ...], cons
         knee, y, z = np.empty((n, n_k, 2)), np.empty((n, n_k, 2)), np.empty((n, n_k, 2))
         q, rr, arg = np.empty((n, n_k, 2, 6)), np.empty((n, n_k, 2, 3, 3)), np.empty((n, n_k, 2))
         ref = np.empty((n, 2))
+        # the CoM pass costs ~12 rotations and products per leg and knot: split the gaits over the threads
+        n_chunks = min(numba.get_num_threads(), (n * n_k) // _COM_MIN_KNOTS, n)
         for it in range(iterations):
             _ik_reach(knots, ank, g["hips"], a, b, g["c_max"], g["c_min"], r, c, x)
             _ik_knee(np.arccos(x), c, r, a, knee, y, z)
@@ -383,8 +404,12 @@ def plan_base(kt: np.ndarray, bk: np.ndarray, feet: tuple[np.ndarray, ...], cons
             _ik_roll_arg(q[..., 0], rr, arg)
             q[..., 1] = np.arctan2(rr[..., 2, 1], arg)
             q[..., 2] = np.arctan2(-rr[..., 2, 0], rr[..., 2, 2])
-            _com_update(it, knots, bk, q, g["hips"], g["thigh"], g["shank"], g["base_mc"], g["mass"], g["com"],
+            com_args = (it, knots, bk, q, g["hips"], g["thigh"], g["shank"], g["base_mc"], g["mass"], g["com"],
                         g["total_mass"], ref)
+            if n_chunks >= 2:
+                _com_update_parallel(n_chunks, *com_args)
+            else:
+                _com_update(*com_args)
     m = np.empty_like(knots)
     _fit_zero_slopes(kt, knots, m)
     return knots, m
