@@ -42,7 +42,7 @@ __all__ = ["PARALLEL_MIN_SAMPLES", "plan_base", "sample_gaits"]
 
 #: below this many samples per thread the serial loop is used: waking the thread pool costs more than it saves
 PARALLEL_MIN_SAMPLES = 1024
-#: below this many knots per thread the CoM pass of :func:`plan_base` runs on one thread
+#: below this many knots per thread the per-knot passes of :func:`plan_base` run on one thread
 _COM_MIN_KNOTS = 128
 
 
@@ -189,8 +189,25 @@ def _cubed_bases(t2: np.ndarray, kt: np.ndarray, feet: tuple[np.ndarray, ...], s
 def _soles_at_knots(kt, cs, ce, cx, nc, lateral, swing_height, sk, svals, sm, sw, us, w, su3, sv3, ankle_height,
                     ank):  # pragma: no cover - numba
     """Ankle points (N, K, 2, 3) over the soles at the knot times [m]."""
-    n, n_k = kt.shape
-    for p in range(n):
+    _soles_at_knots_range(0, kt.shape[0], kt, cs, ce, cx, nc, lateral, swing_height, sk, svals, sm, sw, us, w, su3,
+                          sv3, ankle_height, ank)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _soles_at_knots_parallel(n_chunks, kt, cs, ce, cx, nc, lateral, swing_height, sk, svals, sm, sw, us, w, su3,
+                             sv3, ankle_height, ank):  # pragma: no cover - numba
+    n = kt.shape[0]
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each gait writes only its own rows: the same bits for any split
+        _soles_at_knots_range(ch * step, min(n, (ch + 1) * step), kt, cs, ce, cx, nc, lateral, swing_height, sk,
+                              svals, sm, sw, us, w, su3, sv3, ankle_height, ank)
+
+
+@njit(cache=True, error_model="numpy")
+def _soles_at_knots_range(lo, hi, kt, cs, ce, cx, nc, lateral, swing_height, sk, svals, sm, sw, us, w, su3, sv3,
+                          ankle_height, ank):  # pragma: no cover - numba
+    n_k = kt.shape[1]
+    for p in range(lo, hi):
         for k in range(n_k):
             for f in range(2):
                 sx, sy, sz, _, _, _, _, _ = _sole(p, k, f, kt[p, k], cs, ce, cx, nc, lateral, swing_height, sk,
@@ -242,13 +259,26 @@ def _ik_knee(acos_x, c, r, a, knee, y, z):  # pragma: no cover - numba
 @njit(cache=True, error_model="numpy")
 def _ik_hip(knots, roll, pitch_raw, alpha, knee, q, rr):  # pragma: no cover - numba
     """Ankle roll and pitch into q[..., 5], q[..., 4], and rr = Rf · rot_x(−roll) · rot_y(−pitch − knee)."""
-    n, n_k = knots.shape[0], knots.shape[1]
+    _ik_hip_range(0, knots.shape[0], knots, roll, pitch_raw, alpha, knee, q, rr)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _ik_hip_parallel(n_chunks, knots, roll, pitch_raw, alpha, knee, q, rr):  # pragma: no cover - numba
+    n = knots.shape[0]
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each gait writes only its own rows: the same bits for any split
+        _ik_hip_range(ch * step, min(n, (ch + 1) * step), knots, roll, pitch_raw, alpha, knee, q, rr)
+
+
+@njit(cache=True, error_model="numpy")
+def _ik_hip_range(lo, hi, knots, roll, pitch_raw, alpha, knee, q, rr):  # pragma: no cover - numba
+    n_k = knots.shape[1]
     fr = np.empty((3, 3))
     rx = np.empty((3, 3))
     ry = np.empty((3, 3))
     tmp = np.empty((3, 3))
     out = np.empty((3, 3))
-    for p in range(n):
+    for p in range(lo, hi):
         for k in range(n_k):
             co, si = math.cos(knots[p, k, 3]), math.sin(knots[p, k, 3])
             _rot(1, co, -si, fr)  # rot_y(pitch)ᵀ: the foot rotation of flat soles, base frame
@@ -388,18 +418,26 @@ def plan_base(kt: np.ndarray, bk: np.ndarray, feet: tuple[np.ndarray, ...], cons
         sb = _cubed_bases(kt, kt, feet, g["sk"])  # type: ignore[arg-type]
         n, n_k = kt.shape
         ank = np.empty((n, n_k, 2, 3))
-        _soles_at_knots(kt, cs, ce, cx, nc, g["lateral"], g["swing_height"], g["sk"], g["sv"], g["sm"], sb["sw"],
-                        sb["us"], sb["w"], sb["su3"], sb["sv3"], g["ankle_height"], ank)
+        # the per-knot passes below cost ~1 µs per knot: split the gaits over the threads when there are enough
+        n_chunks = min(numba.get_num_threads(), (n * n_k) // _COM_MIN_KNOTS, n)
+        sole_args = (kt, cs, ce, cx, nc, g["lateral"], g["swing_height"], g["sk"], g["sv"], g["sm"], sb["sw"],
+                     sb["us"], sb["w"], sb["su3"], sb["sv3"], g["ankle_height"], ank)
+        if n_chunks >= 2:
+            _soles_at_knots_parallel(n_chunks, *sole_args)
+        else:
+            _soles_at_knots(*sole_args)
         r, c, x = np.empty((n, n_k, 2, 3)), np.empty((n, n_k, 2)), np.empty((n, n_k, 2))
         knee, y, z = np.empty((n, n_k, 2)), np.empty((n, n_k, 2)), np.empty((n, n_k, 2))
         q, rr, arg = np.empty((n, n_k, 2, 6)), np.empty((n, n_k, 2, 3, 3)), np.empty((n, n_k, 2))
         ref = np.empty((n, 2))
-        # the CoM pass costs ~12 rotations and products per leg and knot: split the gaits over the threads
-        n_chunks = min(numba.get_num_threads(), (n * n_k) // _COM_MIN_KNOTS, n)
         for it in range(iterations):
             _ik_reach(knots, ank, g["hips"], a, b, g["c_max"], g["c_min"], r, c, x)
             _ik_knee(np.arccos(x), c, r, a, knee, y, z)
-            _ik_hip(knots, np.arctan2(r[..., 1], r[..., 2]), np.arctan2(r[..., 0], z), np.arcsin(y), knee, q, rr)
+            hip_args = (knots, np.arctan2(r[..., 1], r[..., 2]), np.arctan2(r[..., 0], z), np.arcsin(y), knee, q, rr)
+            if n_chunks >= 2:
+                _ik_hip_parallel(n_chunks, *hip_args)
+            else:
+                _ik_hip(*hip_args)
             q[..., 0] = np.arctan2(-rr[..., 0, 1], rr[..., 1, 1])
             _ik_roll_arg(q[..., 0], rr, arg)
             q[..., 1] = np.arctan2(rr[..., 2, 1], arg)
