@@ -36,7 +36,7 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from ._kernels import _leg_sample_io
-from .spline import _interval, _piece_cubed
+from .spline import _fit_rows, _interval, _piece_cubed
 
 __all__ = ["PARALLEL_MIN_SAMPLES", "plan_base", "sample_gaits"]
 
@@ -375,38 +375,6 @@ def _com_update_range(lo, hi, it, knots, bk, q, hips, thigh, shank, base_mc, mas
             knots[p, k, 1] = bk[p, k, 1] + (ref[p, 1] - off1)
 
 
-@njit(cache=True, error_model="numpy")
-def _fit_zero_slopes(kt, knots, m):  # pragma: no cover - numba
-    """spline._fit_rows with zero end slopes (ClampedCubicSpline.fit's default)."""
-    n, n_k, d = knots.shape
-    cp = np.empty(n_k)
-    dp = np.empty(n_k)
-    for p in range(n):
-        for j in range(d):
-            h0 = kt[p, 1] - kt[p, 0]
-            s_prev = (knots[p, 1, j] - knots[p, 0, j]) / h0
-            cp[0] = 1.0 / 2.0
-            dp[0] = 6.0 / h0 * (s_prev - 0.0) / 2.0
-            h_prev = h0
-            for i in range(1, n_k - 1):
-                h_i = kt[p, i + 1] - kt[p, i]
-                s_i = (knots[p, i + 1, j] - knots[p, i, j]) / h_i
-                hsum = h_prev + h_i
-                a_i = h_prev / hsum
-                c_i = h_i / hsum
-                rhs = 6.0 / hsum * (s_i - s_prev)
-                denom = 2.0 - a_i * cp[i - 1]
-                cp[i] = c_i / denom
-                dp[i] = (rhs - a_i * dp[i - 1]) / denom
-                h_prev, s_prev = h_i, s_i
-            rhs = 6.0 / h_prev * (0.0 - s_prev)
-            denom = 2.0 - 1.0 * cp[n_k - 2]
-            dp[n_k - 1] = (rhs - 1.0 * dp[n_k - 2]) / denom
-            m[p, n_k - 1, j] = dp[n_k - 1]
-            for i in range(n_k - 2, -1, -1):
-                m[p, i, j] = dp[i] - cp[i] * m[p, i + 1, j]
-
-
 def plan_base(kt: np.ndarray, bk: np.ndarray, feet: tuple[np.ndarray, ...], consts: dict[str, object],
               iterations: int) -> tuple[np.ndarray, np.ndarray]:
     """CoM-corrected knots (N, K, 4) [m, rad] and the second derivatives (N, K, 4) of their clamped spline."""
@@ -449,7 +417,8 @@ def plan_base(kt: np.ndarray, bk: np.ndarray, feet: tuple[np.ndarray, ...], cons
             else:
                 _com_update(*com_args)
     m = np.empty_like(knots)
-    _fit_zero_slopes(kt, knots, m)
+    zero = np.zeros((knots.shape[0], knots.shape[2]))  # the base starts and ends at rest
+    _fit_rows(kt, knots, zero, zero, m)
     return knots, m
 
 
