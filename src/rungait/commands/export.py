@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -17,23 +18,22 @@ export_app = typer.Typer(help="Export the robot or a gait trajectory.", no_args_
 @user_errors
 def export_urdf(out: OutOpt, robot: RobotOpt = None) -> None:
     """Write the robot as URDF (trunk root link for a floating base, fixed *_sole frames)."""
-    from ..io import write_text
-    from ..robot import load_robot
-
-    r = load_robot(robot)
-    write_text(out, r.to_urdf())
-    typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
+    _write_robot(out, robot, "urdf")
 
 
 @export_app.command("mjcf")
 @user_errors
 def export_mjcf(out: OutOpt, robot: RobotOpt = None) -> None:
     """Write the robot as MJCF (free joint on the trunk, hinge ranges, box soles, *_sole sites)."""
+    _write_robot(out, robot, "mjcf")
+
+
+def _write_robot(out: Path, robot: Path | None, fmt: str) -> None:
     from ..io import write_text
     from ..robot import load_robot
 
     r = load_robot(robot)
-    write_text(out, r.to_mjcf())
+    write_text(out, r.to_urdf() if fmt == "urdf" else r.to_mjcf())
     typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
 
 
