@@ -78,3 +78,21 @@ def test_short_oblmopso_run_finds_feasible_gaits(problem):
     assert len(res.X) >= 1
     assert np.all(res.G <= 0)
     assert np.all(np.isfinite(res.F))
+
+
+def _short_run(seed):
+    res = minimize(gait_problem(sample_rate=25.0), OBLMOPSO(swarm_size=10, archive_size=10), max_nfc=40, seed=seed)
+    return res.X, res.F, res.nfc_to_vtr, [h.best_scalar for h in res.history]
+
+
+def test_same_seed_same_gait_result_in_a_spawned_process():
+    import multiprocessing as mp
+
+    here = _short_run(11)
+    with mp.get_context("spawn").Pool(1) as pool:
+        there = pool.apply(_short_run, (11,))
+    np.testing.assert_array_equal(here[0], there[0])
+    np.testing.assert_array_equal(here[1], there[1])
+    assert here[2:] == there[2:]
+    other = _short_run(12)
+    assert not np.array_equal(here[1], other[1])
