@@ -50,19 +50,9 @@ class ClampedCubicSpline:
         end_slope: np.ndarray | float = 0.0,
     ) -> ClampedCubicSpline:
         """Fit splines through ``values`` at ``knots`` with the given end slopes, (N, D) or scalars."""
-        t = np.asarray(knots, dtype=float)
-        f = np.asarray(values, dtype=float)
-        if t.ndim != 2 or f.ndim != 3 or f.shape[:2] != t.shape:
-            raise ValueError(f"need knots (N, K) and values (N, K, D); got {t.shape} and {f.shape}")
+        t, f, m0, mn = _checked_inputs(knots, values, start_slope, end_slope)
+        m0, mn = np.ascontiguousarray(m0), np.ascontiguousarray(mn)
         n_batch, k, d = f.shape
-        if k < 2:
-            raise ValueError("a spline needs at least two knots")
-        h = np.diff(t, axis=1)
-        if not np.all(h > 0):
-            bad = np.argwhere(~(h > 0))[0]
-            raise ValueError(f"knot times must increase strictly: particle {bad[0]}, knots {bad[1]} and {bad[1] + 1}")
-        m0 = np.ascontiguousarray(np.broadcast_to(np.asarray(start_slope, dtype=float), (n_batch, d)))
-        mn = np.ascontiguousarray(np.broadcast_to(np.asarray(end_slope, dtype=float), (n_batch, d)))
         t, f = np.ascontiguousarray(t), np.ascontiguousarray(f)
         m = np.empty((n_batch, k, d))
         _fit_rows(t, f, m0, mn, m)
@@ -102,12 +92,14 @@ class ClampedCubicSpline:
         return y, dy, ddy
 
 
-def _reference_fit(
-    knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray | float = 0.0, end_slope: np.ndarray | float = 0.0
-) -> ClampedCubicSpline:
-    """numpy version of :meth:`ClampedCubicSpline.fit`, vectorised over N and D (the loop runs over the K knots)."""
+def _checked_inputs(
+    knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray | float, end_slope: np.ndarray | float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Knots (N, K), values (N, K, D) and end slopes broadcast to (N, D), or a ValueError naming the problem."""
     t = np.asarray(knots, dtype=float)
     f = np.asarray(values, dtype=float)
+    if t.ndim != 2 or f.ndim != 3 or f.shape[:2] != t.shape:
+        raise ValueError(f"need knots (N, K) and values (N, K, D); got {t.shape} and {f.shape}")
     n_batch, k, d = f.shape
     if k < 2:
         raise ValueError("a spline needs at least two knots")
@@ -117,6 +109,16 @@ def _reference_fit(
         raise ValueError(f"knot times must increase strictly: particle {bad[0]}, knots {bad[1]} and {bad[1] + 1}")
     m0 = np.broadcast_to(np.asarray(start_slope, dtype=float), (n_batch, d))
     mn = np.broadcast_to(np.asarray(end_slope, dtype=float), (n_batch, d))
+    return t, f, m0, mn
+
+
+def _reference_fit(
+    knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray | float = 0.0, end_slope: np.ndarray | float = 0.0
+) -> ClampedCubicSpline:
+    """numpy version of :meth:`ClampedCubicSpline.fit`, vectorised over N and D (the loop runs over the K knots)."""
+    t, f, m0, mn = _checked_inputs(knots, values, start_slope, end_slope)
+    n_batch, k, d = f.shape
+    h = np.diff(t, axis=1)
     h3 = h[:, :, None]
     slope = np.diff(f, axis=1) / h3  # (N, K-1, D)
     # Rows of the tridiagonal system: sub a, diag 2, super c, right-hand side rhs.
