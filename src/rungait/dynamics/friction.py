@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError
+from ..robot.model import rectangle_mean_distance
 
 __all__ = [
     "DEFAULT_FRICTION_MODEL",
@@ -56,9 +57,7 @@ DEFAULT_FRICTION_MODEL = "pivot"
 
 def pivot_radius(half_x: float, half_y: float) -> float:
     """Mean distance k [m] of the points of a 2X × 2Y rectangle from its centre (closed form)."""
-    a, b = float(half_x), float(half_y)
-    d = np.hypot(a, b)
-    return float((d + a * a / (2 * b) * np.log((b + d) / a) + b * b / (2 * a) * np.log((a + d) / b)) / 3.0)
+    return rectangle_mean_distance(half_x, half_y)
 
 
 def cwc_yaw_bounds(

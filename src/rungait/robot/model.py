@@ -16,6 +16,7 @@ the thigh forward, knee > 0 flexes the knee, ankle pitch > 0 points the toes dow
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -35,6 +36,7 @@ __all__ = [
     "default_robot",
     "default_robot_path",
     "load_robot",
+    "rectangle_mean_distance",
 ]
 
 SIDES = ("l", "r")
@@ -150,6 +152,14 @@ class KinematicTree:
     @property
     def n_bodies(self) -> int:
         return int(self.parent.shape[0])
+
+
+def rectangle_mean_distance(half_x: float, half_y: float) -> float:
+    """Mean distance k [m] of the points of a 2X × 2Y rectangle from its centre:
+    k = (1/3)[d + X²/(2Y)·ln((Y + d)/X) + Y²/(2X)·ln((X + d)/Y)], d = √(X² + Y²)."""
+    a, b = float(half_x), float(half_y)
+    d = math.hypot(a, b)
+    return (d + a * a / (2 * b) * math.log((b + d) / a) + b * b / (2 * a) * math.log((a + d) / b)) / 3.0
 
 
 def _box_inertia(m: float, sx: float, sy: float, sz: float) -> np.ndarray:
@@ -330,10 +340,11 @@ class Robot:
 
         return robot_to_urdf(self)
 
-    def to_mjcf(self) -> str:
+    def to_mjcf(self, **options: Any) -> str:
+        """MJCF text; ``options`` go to :func:`rungait.robot.mjcf.robot_to_mjcf` (sole contact, gains, limits)."""
         from .mjcf import robot_to_mjcf
 
-        return robot_to_mjcf(self)
+        return robot_to_mjcf(self, **options)
 
 
 def _shift(inertia_c: np.ndarray, m: float, d: np.ndarray) -> np.ndarray:

@@ -1,0 +1,185 @@
+"""``rungait simulate``: replay a planned gait in MuJoCo and measure falls, slip, CoP and yaw (extra ``[sim]``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from ..errors import ConfigError
+from ._common import ParamsOpt, RobotOpt, resolve_params, user_errors
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..robot import Robot
+    from ..sim.run import Simulation
+
+__all__ = ["register"]
+
+
+def _grid(text: str, problems: list[str]) -> tuple[int, int] | None:
+    if text.strip().lower() == "box":
+        return None
+    try:
+        nx, ny = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        problems.append(f"--sole-grid = {text!r}: write NXxNY (e.g. 8x5) or 'box'")
+        return None
+    if nx < 1 or ny < 1:
+        problems.append(f"--sole-grid = {text!r}: needs at least one point per side")
+    return nx, ny
+
+
+def _optimised_params(result: Path | None, robot: Robot, seed: int) -> np.ndarray:
+    """The best-compromise gait of ``result.json``, or of a fresh default optimisation."""
+    import numpy as np
+
+    from ..gait import PARAM_NAMES
+
+    if result is not None:
+        try:
+            doc = json.loads(Path(result).read_text())
+            params = doc["best_compromise"]["params"]
+            return np.array([float(params[n]) for n in PARAM_NAMES])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise ConfigError([f"--result = {str(result)!r}: not a result.json of 'rungait optimize' or 'rungait run' "
+                               f"({type(exc).__name__}: {exc}); pass the file that command wrote"],
+                              source="simulate") from None
+    from ..workflow import load_optimize_config, optimize_gait
+
+    typer.echo(f"optimising the gait first (oblpso, seed {seed}); pass --result FILE to reuse one")
+    cfg = load_optimize_config(None, {"seed": seed, "robot": robot.source if robot.source != "<memory>" else None})
+    return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
+
+
+def _table(header: list[str], rows: list[list[Any]]) -> str:
+    def cell(v: Any) -> str:
+        if v is None:
+            return "-"
+        if isinstance(v, bool):
+            return "yes" if v else "no"
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v)
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _print_summary(sim: Simulation) -> None:
+    s = sim.summary
+    fall = f"fell at {s['fall_time_s']:.3f} s" if s["fell"] else "did not fall"
+    typer.echo(f"{fall}; {s['simulated_s']:.3f} s simulated, {s['distance_m']:.3f} m covered "
+               f"(plan: {s['planned_distance_to_end_of_sim_m']:.3f} m by then)")
+    typer.echo(f"  foot yaw slip: total {s['total_abs_foot_yaw_deg']:.3g} deg over {len(s['stance_phases'])} stance "
+               f"phases, peak |M_z|/limit {s['peak_moment_over_limit'] or float('nan'):.3g}")
+    if s["cop_error_rms_mm"] is not None:
+        typer.echo(f"  CoP vs planned ZMP: RMS {s['cop_error_rms_mm']:.3g} mm, max {s['cop_error_max_mm']:.3g} mm")
+    typer.echo(f"  tracking max {s['tracking_max_deg']:.3g} deg; real-time factor {s['real_time_factor']:.3g} "
+               f"at a {1e3 * s['timestep_s']:g} ms step")
+
+
+@user_errors
+def simulate(
+    out: Annotated[Path, typer.Option("--out", help="Output directory.")],
+    params: ParamsOpt = None,
+    robot: RobotOpt = None,
+    controller: Annotated[str, typer.Option("--controller", help="'pd' (planned torques + PD) or "
+                                                               "'computed-torque' (inverse dynamics + PD).")] = "pd",
+    mu: Annotated[float | None, typer.Option("--mu", help="Floor friction coefficient (default: the robot's).")] = None,
+    timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step [s].")] = 1e-3,
+    kp: Annotated[float, typer.Option("--kp", help="Servo stiffness [N·m/rad].")] = 20.0,
+    kv: Annotated[float, typer.Option("--kv", help="Servo damping [N·m·s/rad].")] = 0.5,
+    torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit [N·m]; 0 = none.")] = 8.0,
+    sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points NXxNY, or 'box'.")] = "8x5",
+    compare: Annotated[bool, typer.Option(
+        "--compare", help="Replay the nominal and the optimised gait side by side on the robot's floor and on a "
+        "slippery test floor.")] = False,
+    result: Annotated[Path | None, typer.Option(
+        "--result", help="With --compare: result.json of 'rungait optimize' or 'run' holding the optimised gait.")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="With --compare and no gait given: optimisation seed.")] = 0,
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the figures and the GIF.")] = True,
+) -> None:
+    """Replay the planned gait in MuJoCo from its initial state and write sim.json, sim.npz and figures to OUT."""
+    from ..sim.replay import load_mujoco
+
+    load_mujoco()  # fail fast, with the install command, before any work
+    from ..robot import load_robot
+    from ..sim import Controller, SimOptions
+
+    problems: list[str] = []
+    grid = _grid(sole_grid, problems)
+    if controller not in {c.value for c in Controller}:
+        problems.append(f"--controller = {controller!r}: use one of {', '.join(c.value for c in Controller)}")
+    if mu is not None and not mu > 0:
+        problems.append(f"--mu = {mu}: must be > 0")
+    if torque_limit < 0:
+        problems.append(f"--torque-limit = {torque_limit}: must be >= 0 (0 = no limit)")
+    if result is not None and not compare:
+        problems.append("--result is only used with --compare: add --compare or drop --result")
+    if problems:
+        raise ConfigError(problems, source="simulate")
+    r = load_robot(robot)
+    options = SimOptions(timestep=timestep, controller=controller, kp=kp, kv=kv, friction=mu,  # type: ignore[arg-type]
+                         torque_limit=torque_limit or None, sole_grid=grid)
+    if not compare:
+        from ..sim.run import simulate_gait, write_simulation
+
+        sim = simulate_gait(resolve_params(params, r), r, options)
+        paths = write_simulation(sim, out, figures=figures)
+        _print_summary(sim)
+        for p in paths:
+            typer.echo(f"wrote {p}")
+        return
+    _compare(out, r, options, params, result, seed, figures)
+
+
+def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: Path | None, seed: int,
+             figures: bool) -> None:
+    import dataclasses
+
+    from ..gait import nominal_params, parse_params
+    from ..io import write_json, write_text
+    from ..objectives import evaluate_gaits
+    from ..sim.run import compare_rows, simulate_gait, write_simulation
+    from ..workflow import critical_friction_coefficient
+
+    gaits = {
+        "nominal": nominal_params(robot),
+        "optimised": parse_params(params, robot) if params is not None else _optimised_params(result, robot, seed),
+    }
+    mu0 = robot.mu if options.friction is None else options.friction
+    critical = {name: critical_friction_coefficient(evaluate_gaits(x, robot, mu=mu0)) for name, x in gaits.items()}
+    floors = [mu0]
+    # The slippery floor sits halfway between the two gaits' critical friction: the plan says that on it the
+    # nominal gait spins and the optimised one does not (the Fig. 10 claim).
+    lo, hi = sorted(critical.values())
+    if lo < hi:
+        floors.append(round(0.5 * (lo + hi), 4))
+    sims = {}
+    for floor in floors:
+        opts = dataclasses.replace(options, friction=floor)
+        for name, x in gaits.items():
+            label = f"{name} mu={floor:g}"
+            sim = simulate_gait(x, robot, opts)
+            write_simulation(sim, out / f"{name}_mu{floor:g}", figures=figures)
+            sims[label] = sim
+    header, rows = compare_rows(sims)
+    table = _table(header, rows)
+    doc = {"floors": floors, "critical_friction_planned": critical,
+           "gaits": {k: v.tolist() for k, v in gaits.items()},
+           "rows": [dict(zip(header, row, strict=True)) for row in rows]}
+    write_json(out / "compare.json", doc)
+    write_text(out / "compare.md", table + "\n")
+    typer.echo("planned critical floor friction: " + ", ".join(f"{k} {v:.3g}" for k, v in critical.items()))
+    typer.echo(table)
+    typer.echo(f"wrote {out / 'compare.json'} and {out / 'compare.md'}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("simulate")(simulate)

@@ -1,0 +1,149 @@
+"""What a replay measured: falls, stance-foot yaw and slip, CoP against the planned ZMP, yaw moment against the
+friction limit, joint tracking and distance. All arrays in, one JSON-ready summary out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..robot import Robot, rectangle_mean_distance
+from .options import SimOptions
+from .replay import Reference, SimRecord
+
+__all__ = ["Measurements", "measure", "stance_phases"]
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Half-open index ranges [a, b) where ``mask`` is True."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def stance_phases(contact: np.ndarray, dt: float, min_duration: float) -> list[tuple[int, int, int]]:
+    """Stance phases ``(foot, start, stop)`` (half-open sample ranges) of a (S, 2) contact mask, in time order;
+    runs shorter than ``min_duration`` [s] are bounces, not stances."""
+    out = []
+    for foot in range(contact.shape[1]):
+        out += [(foot, a, b) for a, b in _runs(contact[:, foot]) if (b - a) * dt >= min_duration - 1e-12]
+    return sorted(out, key=lambda p: (p[1], p[0]))
+
+
+@dataclass(frozen=True, eq=False)
+class Measurements:
+    """Per-sample quantities derived from a :class:`SimRecord` (S samples) and the summary of the run.
+
+    Attributes:
+        contact: (S, 2) foot in contact. cop: (S, 2) measured centre of pressure of the whole ground wrench, NaN
+            when nothing touches [m]. planned_zmp: (S, 2) [m].
+        foot_yaw: (S, 2) sole yaw angle, unwrapped [rad]. sole_center: (S, 2, 3) [m].
+        foot_moment: (S, 2) each foot's ground yaw moment about its own CoP [N·m], NaN in the air.
+        foot_limit: (S, 2) its uniform-pressure limit μ f_z k [N·m], NaN in the air.
+        yaw_moment: (S,) whole ground wrench's M_z about the measured CoP [N·m]. planned_yaw_moment: (S,) [N·m].
+        q_error: (S, 12) q − q_ref [rad].
+        summary: the JSON-ready numbers (see ``docs/simulation.md``).
+    """
+
+    contact: np.ndarray
+    cop: np.ndarray
+    planned_zmp: np.ndarray
+    foot_yaw: np.ndarray
+    sole_center: np.ndarray
+    foot_moment: np.ndarray
+    foot_limit: np.ndarray
+    yaw_moment: np.ndarray
+    planned_yaw_moment: np.ndarray
+    q_error: np.ndarray
+    summary: dict[str, Any]
+
+
+def _cop_and_yaw(wrench: np.ndarray, fz_min: float) -> tuple[np.ndarray, np.ndarray]:
+    """CoP on the floor (z = 0) and M_z about it of wrenches ``[f, n_O]`` (…, 6); NaN where f_z ≤ fz_min."""
+    f, n = wrench[..., :3], wrench[..., 3:]
+    ok = f[..., 2] > fz_min
+    fz = np.where(ok, f[..., 2], np.nan)
+    px, py = -n[..., 1] / fz, n[..., 0] / fz
+    mz = n[..., 2] - (px * f[..., 1] - py * f[..., 0])
+    return np.stack([px, py], axis=-1), mz
+
+
+def _nan_stat(fn: Any, a: np.ndarray) -> float | None:
+    a = a[np.isfinite(a)]
+    return float(fn(a)) if a.size else None
+
+
+def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimOptions) -> Measurements:
+    """Everything ``sim.json`` reports, from a replay of ``reference`` with ``options``."""
+    mu = robot.mu if options.friction is None else options.friction
+    min_stance, contact_threshold = options.min_stance, options.contact_threshold
+    k = record.t.shape[0]
+    dt = record.timestep
+    weight = robot.total_mass * robot.gravity
+    fz_min = contact_threshold * weight
+    w = record.foot_wrench
+    contact = w[..., 2] > fz_min
+    cop, yaw_moment = _cop_and_yaw(w.sum(axis=1), fz_min)
+    _, foot_moment = _cop_and_yaw(w, fz_min)
+    x0, x1, y0, y1 = robot.sole_rectangle
+    k_pivot = rectangle_mean_distance(0.5 * (x1 - x0), 0.5 * (y1 - y0))
+    foot_limit = np.where(contact, mu * k_pivot * w[..., 2], np.nan)
+    foot_moment = np.where(contact, foot_moment, np.nan)
+    rot = record.sole_rot
+    foot_yaw = np.unwrap(np.arctan2(rot[..., 1, 0], rot[..., 0, 0]), axis=0)
+    sole_center = record.sole_pos + np.einsum("sfij,j->sfi", rot, robot.sole_center)
+    planned_zmp = reference.zmp[:k]
+    planned_yaw = reference.yaw_moment[:k]
+    q_err = record.qpos[:, 7:] - reference.q[:k]
+
+    phases: list[dict[str, Any]] = []
+    for foot, a, b in stance_phases(contact, dt, min_stance):
+        yaw = foot_yaw[a:b, foot] - foot_yaw[a, foot]
+        xy = np.linalg.norm(sole_center[a:b, foot, :2] - sole_center[a, foot, :2], axis=-1)
+        ratio = np.abs(foot_moment[a:b, foot]) / foot_limit[a:b, foot]
+        phases.append({
+            "foot": "lr"[foot], "start_s": float(record.t[a]), "end_s": float(record.t[b - 1]),
+            "yaw_change_deg": float(np.degrees(yaw[-1])), "max_abs_yaw_deg": float(np.degrees(np.abs(yaw).max())),
+            "slip_mm": float(1e3 * xy[-1]), "max_slip_mm": float(1e3 * xy.max()),
+            "peak_moment_over_limit": _nan_stat(np.max, ratio),
+        })
+    both = np.isfinite(cop[:, 0]) & np.isfinite(planned_zmp[:, 0])
+    d_cop = np.linalg.norm(cop[both] - planned_zmp[both], axis=-1)
+    ratio = np.abs(foot_moment) / foot_limit
+    peak = int(np.nanargmax(np.where(np.isfinite(ratio), ratio, -1.0).max(axis=1))) if np.isfinite(ratio).any() \
+        else None
+    planned_stop = int(min(k, reference.base_pos.shape[0])) - 1
+    summary = {
+        "fell": record.fell,
+        "fall_time_s": record.fall_time if record.fell else None,
+        "simulated_s": float(record.t[-1]),
+        "planned_s": float(reference.t[-1]),
+        "distance_m": float(record.qpos[-1, 0] - record.qpos[0, 0]),
+        "planned_distance_m": float(reference.base_pos[-1, 0] - reference.base_pos[0, 0]),
+        "planned_distance_to_end_of_sim_m": float(reference.base_pos[planned_stop, 0] - reference.base_pos[0, 0]),
+        "stance_phases": phases,
+        "total_abs_foot_yaw_deg": float(sum(abs(p["yaw_change_deg"]) for p in phases)),
+        "max_abs_foot_yaw_deg": max((p["max_abs_yaw_deg"] for p in phases), default=0.0),
+        "total_slip_mm": float(sum(p["slip_mm"] for p in phases)),
+        "cop_error_rms_mm": float(1e3 * np.sqrt(np.mean(d_cop**2))) if d_cop.size else None,
+        "cop_error_max_mm": float(1e3 * d_cop.max()) if d_cop.size else None,
+        "peak_moment_over_limit": _nan_stat(np.max, ratio),
+        "peak_moment_time_s": float(record.t[peak]) if peak is not None else None,
+        "friction_limit_model": "uniform pressure mu*f_z*k per foot",
+        "mu": mu,
+        "tracking_rms_deg": dict(zip(robot.joint_names, np.degrees(np.sqrt(np.mean(q_err**2, axis=0))).tolist(),
+                                     strict=True)),
+        "tracking_max_deg": float(np.degrees(np.abs(q_err).max())),
+        "torque_limit_Nm": options.torque_limit,
+        "torque_saturated_fraction": (float(np.mean(np.abs(record.tau) >= 0.999 * options.torque_limit))
+                                      if options.torque_limit is not None else 0.0),
+        "controller": options.controller.value,
+        "sole_grid": list(options.sole_grid) if options.sole_grid is not None else "box",
+        "real_time_factor": record.real_time_factor,
+        "timestep_s": dt,
+        "wall_time_s": record.wall_time,
+    }
+    return Measurements(contact=contact, cop=cop, planned_zmp=planned_zmp, foot_yaw=foot_yaw, sole_center=sole_center,
+                        foot_moment=foot_moment, foot_limit=foot_limit, yaw_moment=yaw_moment,
+                        planned_yaw_moment=planned_yaw, q_error=q_err, summary=summary)

@@ -1,0 +1,97 @@
+"""Options of the MuJoCo replay: time step, controller and gains, torque limit, floor contact, fall rule."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+from ..errors import ConfigError
+from ..robot.mjcf import DEFAULT_SOLE_GRID
+
+__all__ = ["Controller", "SimOptions"]
+
+
+class Controller(StrEnum):
+    """How the joints follow the plan.
+
+    * ``PD``: servo ``τ = τ_ff + k_p (q_ref − q) + k_v (q̇_ref − q̇)``, with τ_ff the planned torques; the servo
+      lives in the MuJoCo actuator so that its damping is integrated implicitly.
+    * ``COMPUTED_TORQUE``: the same servo, but the feedforward is recomputed at every step: inverse dynamics
+      (MuJoCo's ``mj_inverse``, contacts off) at the *measured* state for the acceleration
+      ``q̈_ref + ω²(q_ref − q) + 2ζω(q̇_ref − q̇)`` and the planned base acceleration, minus the planned contact
+      wrenches mapped through the feet's Jacobians. Without the servo it cannot stand: its stiffness at a joint
+      is ω² times that joint's small effective inertia, far too weak against the difference between the planned
+      and the actual contact forces.
+    """
+
+    PD = "pd"
+    COMPUTED_TORQUE = "computed-torque"
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Replay settings. Defaults are the ones documented in ``docs/simulation.md``.
+
+    Attributes:
+        timestep: MuJoCo time step [s]; the plan is sampled at 1/timestep, so it must divide the cycle.
+        controller: :class:`Controller`.
+        kp, kv: PD servo gains [N·m/rad], [N·m·s/rad].
+        ct_frequency, ct_damping: computed-torque error dynamics ω [rad/s] and ζ [-].
+        torque_limit: |τ| bound of every joint [N·m]; None for unlimited.
+        friction: floor friction μ [-]; None for the robot's.
+        sole_grid: contact points per sole ``(nx, ny)``, or None for MuJoCo's plain box contact.
+        fall_height: fall when the trunk origin drops below this fraction of its initial height [-].
+        fall_tilt: fall when the trunk's z axis tilts more than this from vertical [rad].
+        contact_threshold: a foot is in contact when its normal force exceeds this fraction of the weight [-].
+        min_stance: shorter contact runs (touch-down bounces) are not stance phases [s].
+    """
+
+    timestep: float = 1e-3
+    controller: Controller = Controller.PD
+    kp: float = 20.0
+    kv: float = 0.5
+    ct_frequency: float = 40.0
+    ct_damping: float = 1.0
+    torque_limit: float | None = 8.0
+    friction: float | None = None
+    sole_grid: tuple[int, int] | None = DEFAULT_SOLE_GRID
+    fall_height: float = 0.5
+    fall_tilt: float = math.radians(45.0)
+    contact_threshold: float = 0.01
+    min_stance: float = 0.02
+
+    def __post_init__(self) -> None:
+        problems = []
+        try:
+            object.__setattr__(self, "controller", Controller(self.controller))
+        except ValueError:
+            choices = ", ".join(c.value for c in Controller)
+            problems.append(f"controller = {self.controller!r}: use one of {choices}")
+        positive = ["timestep", "fall_tilt", "min_stance"]
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                problems.append(f"{name} = {v!r}: must be a finite number > 0")
+        for name in ("kp", "kv", "ct_frequency", "ct_damping"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                problems.append(f"{name} = {v!r}: must be a finite number >= 0")
+        for name in ("torque_limit", "friction"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                problems.append(f"{name} = {v!r}: must be a finite number > 0, or None")
+        for name in ("fall_height", "contact_threshold"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and 0 < v < 1):
+                problems.append(f"{name} = {v!r}: must lie strictly between 0 and 1")
+        g = self.sole_grid
+        if g is not None and not (len(g) == 2 and all(isinstance(n, int) and n >= 1 for n in g)):
+            problems.append(f"sole_grid = {g!r}: needs two integers >= 1, e.g. (8, 5), or None for the box")
+        if problems:
+            raise ConfigError(problems, source="simulation options")
+
+    @property
+    def sample_rate(self) -> float:
+        """Plan samples per second, one per step [Hz]."""
+        return 1.0 / self.timestep

@@ -1,0 +1,103 @@
+"""One call from gait parameters to a measured replay, its files, and the unoptimised-vs-optimised comparison."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import write_json, write_npz
+from ..objectives import GaitEvaluation, evaluate_gaits
+from ..robot import Robot, default_robot
+from .metrics import Measurements, measure
+from .options import SimOptions
+from .replay import Reference, SimRecord, reference_from_plan, replay
+
+__all__ = ["Simulation", "compare_rows", "simulate_gait", "write_simulation"]
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A planned gait, its replay and what was measured.
+
+    Attributes:
+        plan: the gait's evaluation, sampled once per simulation step. reference: what the controller followed.
+        record: the replay. measurements: derived arrays and ``summary`` (the content of ``sim.json``).
+        options: the simulation options. robot: the robot.
+    """
+
+    plan: GaitEvaluation
+    reference: Reference
+    record: SimRecord
+    measurements: Measurements
+    options: SimOptions
+    robot: Robot
+
+    @property
+    def summary(self) -> dict[str, Any]:
+        return self.measurements.summary
+
+    @property
+    def mu(self) -> float:
+        return self.robot.mu if self.options.friction is None else float(self.options.friction)
+
+
+def simulate_gait(params: np.ndarray, robot: Robot | None = None, options: SimOptions | None = None) -> Simulation:
+    """Plan the gait ``params`` (6,) at one sample per step, replay it in MuJoCo and measure the run.
+
+    The plan's friction limit and the floor both use ``options.friction`` (default: the robot's μ).
+    """
+    rb = default_robot() if robot is None else robot
+    opts = options or SimOptions()
+    if opts.friction is not None:
+        rb = dataclasses.replace(rb, spec=rb.spec.model_copy(update={"friction_coefficient": float(opts.friction)}))
+    plan = evaluate_gaits(np.asarray(params, float).reshape(1, 6), rb, sample_rate=opts.sample_rate)
+    ref = reference_from_plan(plan)
+    rec = replay(ref, rb, opts)
+    meas = measure(rec, ref, rb, opts)
+    summary = dict(meas.summary)
+    summary["params"] = plan.trajectory.params[0].tolist()
+    summary["plan_feasible"] = bool(plan.feasible[0])
+    summary["plan_max_abs_yaw_moment_Nm"] = float(plan.max_abs_yaw_moment[0])
+    return Simulation(plan=plan, reference=ref, record=rec, measurements=dataclasses.replace(meas, summary=summary),
+                      options=opts, robot=rb)
+
+
+def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True) -> list[Path]:
+    """Write ``sim.json``, ``sim.npz`` and (``figures``) the replay's figures and GIF into ``out_dir``."""
+    out = Path(out_dir)
+    r, m = sim.record, sim.measurements
+    paths = [write_json(out / "sim.json", sim.summary)]
+    paths.append(write_npz(
+        out / "sim.npz", t=r.t, qpos=r.qpos, qvel=r.qvel, tau=r.tau, foot_wrench=r.foot_wrench, sole_pos=r.sole_pos,
+        sole_rot=r.sole_rot, trunk_rot=r.trunk_rot, contact=m.contact, cop=m.cop, planned_zmp=m.planned_zmp,
+        foot_yaw=m.foot_yaw, foot_moment=m.foot_moment, foot_limit=m.foot_limit, yaw_moment=m.yaw_moment,
+        planned_yaw_moment=m.planned_yaw_moment, q_error=m.q_error, q_ref=sim.reference.q[: r.t.shape[0]],
+        planned_base_pos=sim.reference.base_pos[: r.t.shape[0]], joint_names=np.array(sim.robot.joint_names),
+    ))
+    if figures:
+        from ..plots.simulation import plot_simulation
+
+        paths += plot_simulation(sim, out)
+    return paths
+
+
+_COMPARE_COLUMNS = (
+    ("fell", "fell"), ("fall_time_s", "fall time [s]"), ("simulated_s", "simulated [s]"),
+    ("distance_m", "distance [m]"), ("total_abs_foot_yaw_deg", "total foot yaw slip [deg]"),
+    ("total_slip_mm", "total foot slip [mm]"), ("peak_moment_over_limit", "peak |M_z| / limit"),
+    ("cop_error_rms_mm", "CoP error RMS [mm]"), ("cop_error_max_mm", "CoP error max [mm]"),
+)
+
+
+def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]]]:
+    """Header and rows of the comparison table, one row per labelled simulation."""
+    header = ["gait", "floor mu"] + [label for _, label in _COMPARE_COLUMNS]
+    rows = []
+    for name, sim in sims.items():
+        s = sim.summary
+        rows.append([name, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS])
+    return header, rows

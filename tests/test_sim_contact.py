@@ -1,0 +1,104 @@
+"""The MJCF sole contact: the torsional coefficient's derivation, and what MuJoCo actually does with it."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rungait.dynamics.friction import pivot_radius
+from rungait.robot import default_robot, rectangle_mean_distance
+from rungait.robot.mjcf import sole_contact
+
+mujoco = pytest.importorskip("mujoco")
+
+ROBOT = default_robot()
+MU = 0.6
+
+
+def test_rectangle_mean_distance_is_the_friction_module_pivot_radius():
+    X, Y = 0.06, 0.035
+    assert rectangle_mean_distance(X, Y) == pivot_radius(X, Y)
+    g = (np.arange(4000) + 0.5) / 4000 * 2 - 1
+    px, py = np.meshgrid(X * g, Y * g)
+    assert rectangle_mean_distance(X, Y) == pytest.approx(np.hypot(px, py).mean(), rel=1e-6)
+
+
+@pytest.mark.parametrize("grid", [(1, 1), (4, 3), (8, 5), (12, 7)])
+def test_grid_torsion_makes_the_uniform_pressure_spin_capacity_exact(grid):
+    """Each point resists up to f_n μ √(r² + k_t²) (elliptic cone); their mean is the sole's k."""
+    c = sole_contact(ROBOT, grid)
+    x0, x1, y0, y1 = ROBOT.sole_rectangle
+    k = rectangle_mean_distance(0.5 * (x1 - x0), 0.5 * (y1 - y0))
+    r = np.hypot(c.points[:, 0] - 0.5 * (x0 + x1), c.points[:, 1] - 0.5 * (y0 + y1))
+    assert c.points.shape == (grid[0] * grid[1], 2)
+    assert np.mean(np.sqrt(r**2 + c.torsion_length**2)) == pytest.approx(k, rel=1e-12)
+    assert 0 < c.torsion_length <= k
+    assert c.torsional_coefficient(MU) == pytest.approx(MU * c.torsion_length, rel=1e-15)
+    # cell centres: the contact hull is the sole inset by half a cell
+    assert c.points[:, 0].min() == pytest.approx(x0 + 0.5 * (x1 - x0) / grid[0], abs=1e-15)
+    assert c.points[:, 1].max() == pytest.approx(y1 - 0.5 * (y1 - y0) / grid[1], abs=1e-15)
+
+
+def test_a_single_point_needs_all_of_k_as_torsion():
+    assert sole_contact(ROBOT, (1, 1)).torsion_length == pytest.approx(
+        rectangle_mean_distance(*ROBOT.sole_half_sizes), rel=1e-9)
+
+
+def test_bad_grid_is_refused():
+    with pytest.raises(ValueError, match="at least one point"):
+        sole_contact(ROBOT, (0, 3))
+
+
+def _sole_block(grid):
+    """A free 1.8 kg sole on the floor, with the contact geoms the MJCF writer gives the robot's soles."""
+    xml = ROBOT.to_mjcf(sole_grid=grid)
+    spec = mujoco.MjSpec.from_string(xml)
+    m = spec.compile()
+    foot = m.body("l_foot")
+    geoms = [m.geom(i) for i in range(m.ngeom) if m.geom_bodyid[i] == foot.id and m.geom_contype[i]]
+    c = sole_contact(ROBOT, grid)
+    x0, x1, y0, y1 = ROBOT.sole_rectangle
+    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+    parts = []
+    for g in geoms:
+        size = " ".join(repr(float(v)) for v in g.size[: 1 if g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE else 3])
+        pos = [float(v) for v in np.array(g.pos) + [0.0, 0.0, ROBOT.ankle_height]]
+        kind = "sphere" if g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE else "box"
+        parts.append(f'<geom type="{kind}" size="{size}" pos="{pos[0]!r} {pos[1]!r} {pos[2]!r}" '
+                     f'friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4"/>')
+    return f"""<mujoco><option timestep="0.001" cone="elliptic" integrator="implicitfast" impratio="10"/>
+    <worldbody><geom type="plane" size="1 1 .1" friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4"/>
+    <body pos="{-cx!r} {-cy!r} 0"><freejoint/>
+    <inertial pos="{cx!r} {cy!r} 0.01" mass="1.8" diaginertia="0.01 0.01 0.01"/>{"".join(parts)}</body>
+    </worldbody></mujoco>"""
+
+
+def _breakaway(xml):
+    """Yaw moment (in units of μ F_z k) at which the block starts to spin: held torques in 2 % steps."""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    weight = 1.8 * 9.81
+    k = rectangle_mean_distance(*ROBOT.sole_half_sizes)
+    for _ in range(300):
+        mujoco.mj_step(m, d)
+    for frac in np.arange(0.5, 3.0, 0.02):
+        d.xfrc_applied[1, 5] = frac * MU * weight * k
+        yaw0 = 2 * math.atan2(d.qpos[6], d.qpos[3])
+        for _ in range(300):
+            mujoco.mj_step(m, d)
+        if abs(2 * math.atan2(d.qpos[6], d.qpos[3]) - yaw0) / 0.3 > 0.02:  # spins faster than 0.02 rad/s
+            return frac
+    return float("inf")
+
+
+def test_mujoco_spin_limit_of_the_grid_and_of_the_box():
+    """Measured, not assumed: the grid resists spinning close to the uniform-pressure limit; the plain box, at its
+    four corners, about twice as much (μ F_z √(r_c² + k²) / (μ F_z k) = 2.12 for this sole)."""
+    grid = _breakaway(_sole_block((8, 5)))
+    box = _breakaway(_sole_block(None))
+    X, Y = ROBOT.sole_half_sizes
+    k = rectangle_mean_distance(X, Y)
+    corner = math.hypot(math.hypot(X, Y), k) / k
+    assert 1.0 <= grid <= 1.3
+    assert box == pytest.approx(corner, rel=0.05)
+    assert box > 1.6 * grid

@@ -1,0 +1,160 @@
+"""MuJoCo replay: standing still, determinism, the measured wrenches, the computed-torque controller."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rungait.errors import ConfigError
+from rungait.gait import nominal_params
+from rungait.objectives import evaluate_gaits
+from rungait.robot import default_robot
+from rungait.sim import Controller, SimOptions, build_model, reference_from_plan, replay, standing_reference
+from rungait.sim.metrics import _cop_and_yaw, stance_phases
+from rungait.sim.replay import _ComputedTorque, wrench_about_origin
+from rungait.sim.run import simulate_gait, write_simulation
+
+mujoco = pytest.importorskip("mujoco")
+
+ROBOT = default_robot()
+WEIGHT = ROBOT.total_mass * ROBOT.gravity
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return evaluate_gaits(nominal_params(), ROBOT, sample_rate=SimOptions().sample_rate)
+
+
+@pytest.mark.parametrize("controller", list(Controller))
+def test_standing_robot_stays_up_for_two_seconds(plan, controller):
+    opts = SimOptions(controller=controller)
+    rec = replay(standing_reference(plan, 2.0), ROBOT, opts)
+    assert not rec.fell and rec.t[-1] == pytest.approx(2.0, abs=1e-9)
+    assert abs(rec.qpos[-1, 2] - rec.qpos[0, 2]) < 2e-3  # trunk height [m]
+    assert np.abs(rec.sole_pos[-1] - rec.sole_pos[0]).max() < 1e-3  # the feet stay put [m]
+    # static: the floor carries the weight, and nothing else
+    total = rec.foot_wrench[-200:].sum(axis=1)
+    np.testing.assert_allclose(total[:, 2], WEIGHT, rtol=2e-3)
+    assert np.abs(total[:, :2]).max() < 1e-2 * WEIGHT
+
+
+def test_two_replays_are_identical(plan, tmp_path):
+    sims = [simulate_gait(nominal_params(), ROBOT) for _ in range(2)]
+    for i, sim in enumerate(sims):
+        write_simulation(sim, tmp_path / str(i), figures=False)
+    a, b = (np.load(tmp_path / str(i) / "sim.npz", allow_pickle=False) for i in range(2))
+    assert set(a.files) == set(b.files) and len(a.files) > 10
+    for key in a.files:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert sims[0].summary["distance_m"] == sims[1].summary["distance_m"]
+
+
+def test_reference_is_the_plan(plan):
+    ref = reference_from_plan(plan)
+    tr = plan.trajectory
+    assert ref.n_steps == tr.t.shape[0] - 1
+    np.testing.assert_array_equal(ref.tau, plan.tau[0])
+    w, x, y, z = ref.qpos0[3:7]
+    np.testing.assert_array_equal([x, y, z, w], tr.base_quat[0, 0])
+    np.testing.assert_array_equal(ref.qpos0[7:], tr.q[0, 0])
+
+
+def test_reference_sampled_off_the_timestep_is_refused(plan):
+    with pytest.raises(ConfigError, match="sample the plan"):
+        replay(reference_from_plan(plan), ROBOT, SimOptions(timestep=5e-4))
+
+
+def test_foot_wrench_from_cfrc_ext_equals_the_contact_forces(plan):
+    """The recorded per-foot wrench (from cfrc_ext) is the sum of MuJoCo's own contact forces."""
+    m = build_model(ROBOT, SimOptions())
+    d = mujoco.MjData(m)
+    rec = replay(reference_from_plan(plan), ROBOT, SimOptions())
+    k = 700  # single support on the left foot, early in the run
+    d.qpos[:] = rec.qpos[k]
+    d.qvel[:] = rec.qvel[k]
+    mujoco.mj_forward(m, d)
+    mujoco.mj_rnePostConstraint(m, d)
+    feet = [m.body(f"{s}_foot").id for s in "lr"]
+    expect = np.zeros((2, 6))
+    f6 = np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        body = m.geom_bodyid[c.geom2] if m.geom_bodyid[c.geom2] in feet else m.geom_bodyid[c.geom1]
+        mujoco.mj_contactForce(m, d, i, f6)
+        frame = c.frame.reshape(3, 3)
+        sign = 1.0 if m.geom_bodyid[c.geom2] == body else -1.0  # the force acts on geom2
+        f = sign * frame.T @ f6[:3]
+        n = sign * frame.T @ f6[3:]
+        expect[feet.index(body)] += np.concatenate([f, np.cross(c.pos, f) + n])
+    got = wrench_about_origin(d.cfrc_ext[feet], d.subtree_com[m.body("trunk").id])
+    assert np.abs(expect[:, 2]).sum() > 0.5 * WEIGHT
+    np.testing.assert_allclose(got, expect, atol=1e-9)
+
+
+def test_cop_and_yaw_of_a_point_force_with_torsion():
+    p = np.array([0.3, -0.2, 0.0])
+    f = np.array([1.5, -2.0, 30.0])
+    torsion = 0.07
+    w = np.concatenate([f, np.cross(p, f) + [0.0, 0.0, torsion]])
+    cop, mz = _cop_and_yaw(w[None], fz_min=1.0)
+    np.testing.assert_allclose(cop[0], p[:2], atol=1e-14)
+    assert mz[0] == pytest.approx(torsion, abs=1e-14)
+    cop, mz = _cop_and_yaw(np.zeros((1, 6)), fz_min=1.0)
+    assert np.isnan(cop).all() and np.isnan(mz).all()
+
+
+def test_stance_phases_drop_bounces():
+    c = np.zeros((100, 2), bool)
+    c[0:40, 0] = True
+    c[45:47, 1] = True  # a 2-sample bounce
+    c[50:90, 1] = True
+    assert stance_phases(c, 0.01, 0.05) == [(0, 0, 40), (1, 50, 90)]
+
+
+def test_computed_torque_reproduces_the_planned_torques_on_the_plan(plan):
+    """At a planned state with zero tracking error, inverse dynamics minus the planned contact wrenches is the plan's
+    own joint torque (MuJoCo against rungait's Newton-Euler)."""
+    opts = SimOptions(controller=Controller.COMPUTED_TORQUE)
+    ref = reference_from_plan(plan)
+    m = build_model(ROBOT, opts)
+    d = mujoco.MjData(m)
+    ct = _ComputedTorque(mujoco, m, ROBOT, ref, opts, [m.body(f"{s}_foot").id for s in "lr"])
+    tr = plan.trajectory
+    for s in (0, 700, 1500, 3333):
+        x, y, z, w = tr.base_quat[0, s]
+        d.qpos[:] = np.concatenate([tr.base_pos[0, s], [w, x, y, z], tr.q[0, s]])
+        d.qvel[:] = np.concatenate([tr.base_lin_vel[0, s], tr.base_rot[0, s].T @ tr.base_ang_vel[0, s], tr.qd[0, s]])
+        mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(ct.torque(d, s), plan.tau[0, s], atol=1e-9)
+
+
+def test_running_replay_reports_every_field(plan):
+    sim = simulate_gait(nominal_params(), ROBOT)
+    s = sim.summary
+    assert s["timestep_s"] == 1e-3 and s["real_time_factor"] > 0
+    assert s["fell"] == (s["fall_time_s"] is not None)
+    assert s["simulated_s"] == pytest.approx(sim.record.t[-1])
+    assert len(s["stance_phases"]) >= 4  # start double support and at least one step on each foot
+    first = s["stance_phases"][0]
+    assert first["start_s"] == 0.0 and first["max_slip_mm"] < 5.0
+    assert set(s["tracking_rms_deg"]) == set(ROBOT.joint_names)
+    assert 0 <= s["torque_saturated_fraction"] <= 1
+    assert s["cop_error_rms_mm"] <= s["cop_error_max_mm"]
+
+
+def test_floor_friction_reaches_the_model_and_the_plan():
+    sim = simulate_gait(nominal_params(), ROBOT, SimOptions(friction=0.2))
+    assert sim.mu == 0.2 and sim.robot.mu == 0.2 and sim.summary["mu"] == 0.2
+    m = build_model(sim.robot, sim.options)
+    assert m.geom("floor").friction[0] == pytest.approx(0.2)
+    baseline = evaluate_gaits(nominal_params(), dataclasses.replace(ROBOT), sample_rate=1000.0)
+    np.testing.assert_allclose(sim.plan.friction_moment_limit, baseline.friction_moment_limit * 0.2 / ROBOT.mu,
+                               rtol=1e-12)
+
+
+def test_options_report_every_problem():
+    with pytest.raises(ConfigError) as exc:
+        SimOptions(timestep=0, controller="nope", kp=-1, friction=0, sole_grid=(0, 2), fall_height=1.5)
+    text = str(exc.value)
+    for field in ("timestep", "controller", "kp", "friction", "sole_grid", "fall_height"):
+        assert field in text

@@ -1,0 +1,69 @@
+"""``rungait simulate``: outputs, the comparison table, bad input and a missing [sim] extra."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from rungait.cli import app
+from rungait.gait import nominal_params
+
+pytest.importorskip("mujoco")
+runner = CliRunner()
+
+
+def test_simulate_writes_json_and_npz(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--no-figures"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "sim.json").read_text())
+    arrays = np.load(tmp_path / "sim.npz", allow_pickle=False)
+    assert doc["controller"] == "pd" and doc["timestep_s"] == 1e-3 and doc["sole_grid"] == [8, 5]
+    np.testing.assert_allclose(doc["params"], nominal_params(), rtol=1e-15)
+    n = arrays["t"].shape[0]
+    assert doc["simulated_s"] == pytest.approx(arrays["t"][-1])
+    assert arrays["qpos"].shape == (n, 19) and arrays["foot_wrench"].shape == (n, 2, 6)
+    assert "real-time factor" in res.output
+
+
+def test_simulate_compare_table(tmp_path):
+    opt = ",".join(repr(float(v)) for v in nominal_params() * np.array([1, 1, 1, 0.5, 1, 1]))
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--compare", "--params", opt, "--no-figures"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "compare.json").read_text())
+    assert doc["floors"][0] == 0.6
+    assert len(doc["rows"]) == 2 * len(doc["floors"])
+    assert {r["gait"].split()[0] for r in doc["rows"]} == {"nominal", "optimised"}
+    for row in doc["rows"]:
+        sim = json.loads((tmp_path / row["gait"].replace(" mu=", "_mu") / "sim.json").read_text())
+        assert row["total foot yaw slip [deg]"] == sim["total_abs_foot_yaw_deg"]
+        assert row["fell"] == sim["fell"]
+    if len(doc["floors"]) == 2:  # halfway between the gaits' planned critical friction
+        assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
+    assert (tmp_path / "compare.md").read_text().startswith("| gait | floor mu |")
+
+
+def test_bad_arguments_exit_2_naming_every_problem(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--mu", "-1", "--sole-grid", "3y",
+                              "--controller", "foo", "--torque-limit", "-2"])
+    assert res.exit_code == 2
+    for word in ("--mu", "--sole-grid", "--controller", "--torque-limit"):
+        assert word in res.output
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "sim.json").exists()
+
+
+def test_bad_result_file_exits_2(tmp_path):
+    bad = tmp_path / "result.json"
+    bad.write_text("{}")
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path / "o"), "--compare", "--result", str(bad)])
+    assert res.exit_code == 2 and "result.json" in res.output
+
+
+def test_without_the_sim_extra_exit_2_with_the_install_command(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # makes `import mujoco` raise ImportError
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path)])
+    assert res.exit_code == 2
+    assert "pip install 'rungait[sim]'" in res.output
+    assert not any(tmp_path.iterdir())
