@@ -1,4 +1,4 @@
-"""``rungait export urdf|trajectory``."""
+"""``rungait export urdf|mjcf|trajectory``."""
 
 from __future__ import annotations
 
@@ -24,7 +24,8 @@ def export_urdf(out: OutOpt, robot: RobotOpt = None) -> None:
 @export_app.command("mjcf")
 @user_errors
 def export_mjcf(out: OutOpt, robot: RobotOpt = None) -> None:
-    """Write the robot as MJCF (free joint on the trunk, hinge ranges, box soles, *_sole sites)."""
+    """Write the robot as MJCF (free joint on the trunk, hinge ranges, sole boxes with a grid of contact points
+    whose torsional friction gives the uniform-pressure spin limit, *_sole sites, torque motors)."""
     _write_robot(out, robot, "mjcf")
 
 

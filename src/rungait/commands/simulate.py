@@ -169,9 +169,9 @@ def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: 
             sim = simulate_gait(x, robot, opts)
             write_simulation(sim, out / f"{name}_mu{floor:g}", figures=figures)
             sims[label] = sim
-    header, rows = compare_rows(sims)
+    header, rows, window = compare_rows(sims)
     table = _table(header, rows)
-    doc = {"floors": floors, "critical_friction_planned": critical,
+    doc = {"floors": floors, "critical_friction_planned": critical, "common_window_s": window,
            "gaits": {k: v.tolist() for k, v in gaits.items()},
            "rows": [dict(zip(header, row, strict=True)) for row in rows]}
     write_json(out / "compare.json", doc)

@@ -16,7 +16,7 @@ from .metrics import Measurements, measure
 from .options import SimOptions
 from .replay import Reference, SimRecord, reference_from_plan, replay
 
-__all__ = ["Simulation", "compare_rows", "simulate_gait", "write_simulation"]
+__all__ = ["Simulation", "common_window", "compare_rows", "simulate_gait", "write_simulation"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,11 +93,30 @@ _COMPARE_COLUMNS = (
 )
 
 
-def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]]]:
-    """Header and rows of the comparison table, one row per labelled simulation."""
+def common_window(sims: dict[str, Simulation]) -> float:
+    """The time [s] all the runs reached upright: the earliest fall, or the end of the shortest run."""
+    return min(float(sim.record.t[-1]) for sim in sims.values())
+
+
+def _windowed(sim: Simulation, t_end: float) -> tuple[float, float | None]:
+    """Total |foot yaw change| of the stance phases over by ``t_end`` [deg], and the peak |M_z|/limit then."""
+    yaw = sum(abs(p["yaw_change_deg"]) for p in sim.summary["stance_phases"] if p["end_s"] <= t_end + 1e-12)
+    m = sim.measurements
+    upto = sim.record.t <= t_end + 1e-12
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.abs(m.foot_moment[upto]) / m.foot_limit[upto]
+    finite = ratio[np.isfinite(ratio)]
+    return float(yaw), (float(finite.max()) if finite.size else None)
+
+
+def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]], float]:
+    """Header and rows of the comparison table, one row per labelled simulation, and the common window [s]
+    (:func:`common_window`) over which the last two columns compare the runs like for like."""
+    t_w = common_window(sims)
     header = ["gait", "floor mu"] + [label for _, label in _COMPARE_COLUMNS]
+    header += [f"foot yaw slip to {t_w:.2f} s [deg]", f"peak |M_z| / limit to {t_w:.2f} s"]
     rows = []
     for name, sim in sims.items():
         s = sim.summary
-        rows.append([name, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS])
-    return header, rows
+        rows.append([name, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS] + list(_windowed(sim, t_w)))
+    return header, rows, t_w
