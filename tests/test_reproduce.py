@@ -1,3 +1,4 @@
+import json
 from html.parser import HTMLParser
 
 from typer.testing import CliRunner
@@ -49,7 +50,11 @@ def test_reproduce_end_to_end(tmp_path):
     tags = _Tags()
     tags.feed((out / "report.html").read_text())
     # convergence, box plot, 2 x Fig. 10 with/without, 7 gait/stability figures, GIF, front, front convergence,
-    # and Fig. 10 on a slippery floor when the optimised gait tolerates less friction than the nominal one
+    # and Fig. 10 on a slippery floor when the optimised gait tolerates less friction than the nominal one;
+    # then the MuJoCo section: foot yaw and trunk path of both gaits on each floor
     slippery = (out / "figures" / "fig10_slippery_floor.png").exists()
-    assert tags.images == 14 + slippery
+    assert tags.images == 14 + slippery + 4 * (1 + slippery)
+    physics = json.loads((out / "simulation" / "compare.json").read_text())
+    assert len(physics["rows"]) == 2 * (1 + slippery) and physics["floors"][0] == 0.6
+    assert "Physics check in MuJoCo" in (out / "report.html").read_text()
     assert tags.tables >= 3

@@ -102,3 +102,24 @@ def test_mujoco_spin_limit_of_the_grid_and_of_the_box():
     assert 1.0 <= grid <= 1.3
     assert box == pytest.approx(corner, rel=0.05)
     assert box > 1.6 * grid
+
+
+def test_exported_model_carries_the_derived_friction():
+    m = mujoco.MjModel.from_xml_string(ROBOT.to_mjcf(friction=0.3))
+    c = sole_contact(ROBOT)
+    points = [i for i in range(m.ngeom) if m.geom(i).name.startswith("l_sole_c")]
+    assert len(points) == len(c.points) == 40
+    for i in points:
+        np.testing.assert_allclose(m.geom_friction[i], [0.3, 0.3 * c.torsion_length, 0.0], rtol=1e-15)
+        assert m.geom_condim[i] == 4 and m.geom_contype[i] == 1
+    np.testing.assert_allclose(m.geom("floor").friction, [0.3, 0.3 * c.torsion_length, 0.0], rtol=1e-15)
+    # the points sit on the sole plane, 4 cm under the ankle
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    bottoms = d.geom_xpos[points, 2] - m.geom_size[points, 0]
+    np.testing.assert_allclose(bottoms - d.site("l_sole").xpos[2], 0.0, atol=1e-15)
+    # visual geoms never collide
+    contact_names = ("l_sole_c", "r_sole_c")
+    visual = [i for i in range(m.ngeom) if m.geom_bodyid[i] > 0 and not m.geom(i).name.startswith(contact_names)]
+    assert visual and all(m.geom_contype[i] == 0 and m.geom_conaffinity[i] == 0 for i in visual)
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and m.nu == 12

@@ -25,9 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
 from .experiments import CampaignConfig, get_variant, load_records, run_campaign
 from .experiments.fitness import Fitness
 from .gait import PARAM_NAMES
+from .io import write_json
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
 from .optim import constraint_violation
 from .problems import gait_problem
@@ -78,6 +80,32 @@ def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, .
             if r["best_fitness"] < best:
                 best, best_x = r["best_fitness"], np.asarray(r["best_x"], dtype=float)
     return best_x
+
+
+def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot: Any, floors: list[float],
+                     log: Callable[[str], None]) -> Any:
+    """The Fig. 10 claim in physics: both gaits replayed in MuJoCo on each floor (needs the [sim] extra)."""
+    from .report import ReportFigure, ReportSection
+
+    try:
+        from .sim.replay import load_mujoco
+        from .sim.run import compare_gaits
+
+        load_mujoco()
+    except ConfigError as exc:
+        return ReportSection("Physics check in MuJoCo", text=f"Not run: {exc.problems[0]}.")
+    log("MuJoCo replays of the nominal and the optimised gait")
+    comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out)
+    write_json(out / "compare.json", comparison.as_dict())
+    figures = [ReportFigure(out / f"{gait}_mu{floor:g}" / name, f"{gait}, floor μ = {floor:g}")
+               for floor in floors for gait in ("nominal", "optimised")
+               for name in ("sim_foot_yaw.png", "sim_trunk_path.png")]
+    return ReportSection("Physics check in MuJoCo", text=(
+        "Open-loop replay (planned torques + PD servos, 1 ms step) of both gaits on the assumed floor and on the "
+        "slippery floor of Fig. 10, measured up to a fall. Foot yaw slip is the sum of the stance feet's |yaw "
+        "change| per stance phase; the last two columns compare the runs over the time all of them survived. "
+        "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."),
+        tables=(comparison.markdown(),), figures=figures)
 
 
 def reproduce(
@@ -195,6 +223,8 @@ def reproduce(
         files.append(plot_yaw_with_without(
             nom_s, best_s, figs / "fig10_slippery_floor.png", slippery["nominal"],
             title=f"Fig. 10: yaw moment with and without optimisation, floor μ = {mu_demo:g}"))
+    physics = _physics_section(out / "simulation", problem.reference_x, best_x, problem.robot,
+                               [floor_mu] + ([slippery["mu"]] if slippery else []), log)
     wall = time.perf_counter() - t0
     table_md = (out / "campaign" / "table2.md").read_text()
     sections = [
@@ -227,6 +257,7 @@ def reproduce(
         ReportSection("Pareto front of one OBL-MOPSO run", figures=[
             ReportFigure(p) for p in (out / "pareto" / "pareto_front.png", out / "pareto" / "convergence.png")
             if p.exists()]),
+        physics,
     ]
     report = write_report(
         out / "report.html", title="rungait: reproduction of the OBL-PSO running-gait paper", sections=sections,

@@ -55,21 +55,6 @@ def _optimised_params(result: Path | None, robot: Robot, seed: int) -> np.ndarra
     return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
 
 
-def _table(header: list[str], rows: list[list[Any]]) -> str:
-    def cell(v: Any) -> str:
-        if v is None:
-            return "-"
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        if isinstance(v, float):
-            return f"{v:.4g}"
-        return str(v)
-
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
-    return "\n".join(lines)
-
-
 def _print_summary(sim: Simulation) -> None:
     s = sim.summary
     fall = f"fell at {s['fall_time_s']:.3f} s" if s["fell"] else "did not fall"
@@ -141,12 +126,10 @@ def simulate(
 
 def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: Path | None, seed: int,
              figures: bool) -> None:
-    import dataclasses
-
     from ..gait import nominal_params, parse_params
     from ..io import write_json, write_text
     from ..objectives import evaluate_gaits
-    from ..sim.run import compare_rows, simulate_gait, write_simulation
+    from ..sim.run import compare_gaits
     from ..workflow import critical_friction_coefficient
 
     gaits = {
@@ -161,23 +144,13 @@ def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: 
     lo, hi = sorted(critical.values())
     if lo < hi:
         floors.append(round(0.5 * (lo + hi), 4))
-    sims = {}
-    for floor in floors:
-        opts = dataclasses.replace(options, friction=floor)
-        for name, x in gaits.items():
-            label = f"{name} mu={floor:g}"
-            sim = simulate_gait(x, robot, opts)
-            write_simulation(sim, out / f"{name}_mu{floor:g}", figures=figures)
-            sims[label] = sim
-    header, rows, window = compare_rows(sims)
-    table = _table(header, rows)
-    doc = {"floors": floors, "critical_friction_planned": critical, "common_window_s": window,
-           "gaits": {k: v.tolist() for k, v in gaits.items()},
-           "rows": [dict(zip(header, row, strict=True)) for row in rows]}
+    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures)
+    doc = comparison.as_dict() | {"critical_friction_planned": critical,
+                                  "gaits": {k: v.tolist() for k, v in gaits.items()}}
     write_json(out / "compare.json", doc)
-    write_text(out / "compare.md", table + "\n")
+    write_text(out / "compare.md", comparison.markdown() + "\n")
     typer.echo("planned critical floor friction: " + ", ".join(f"{k} {v:.3g}" for k, v in critical.items()))
-    typer.echo(table)
+    typer.echo(comparison.markdown())
     typer.echo(f"wrote {out / 'compare.json'} and {out / 'compare.md'}")
 
 

@@ -16,7 +16,15 @@ from .metrics import Measurements, measure
 from .options import SimOptions
 from .replay import Reference, SimRecord, reference_from_plan, replay
 
-__all__ = ["Simulation", "common_window", "compare_rows", "simulate_gait", "write_simulation"]
+__all__ = [
+    "Comparison",
+    "Simulation",
+    "common_window",
+    "compare_gaits",
+    "compare_rows",
+    "simulate_gait",
+    "write_simulation",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,3 +128,56 @@ def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]
         s = sim.summary
         rows.append([name, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS] + list(_windowed(sim, t_w)))
     return header, rows, t_w
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """Several gaits replayed on several floors (see :func:`compare_gaits`).
+
+    Attributes:
+        sims: ``"<gait> mu=<μ>"`` → its :class:`Simulation`. floors: the floor friction coefficients [-].
+        header, rows: the table of :func:`compare_rows`. window: the common window [s].
+    """
+
+    sims: dict[str, Simulation]
+    floors: list[float]
+    header: list[str]
+    rows: list[list[Any]]
+    window: float
+
+    def markdown(self) -> str:
+        lines = ["| " + " | ".join(self.header) + " |", "|" + "---|" * len(self.header)]
+        lines += ["| " + " | ".join(_cell(v) for v in row) + " |" for row in self.rows]
+        return "\n".join(lines)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"floors": self.floors, "common_window_s": self.window,
+                "rows": [dict(zip(self.header, row, strict=True)) for row in self.rows]}
+
+
+def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
+                  options: SimOptions | None = None, out_dir: str | Path | None = None,
+                  figures: bool = True) -> Comparison:
+    """Replay every gait on every floor; with ``out_dir``, write each replay to ``out_dir/<gait>_mu<μ>/``."""
+    rb = default_robot() if robot is None else robot
+    opts = options or SimOptions()
+    sims = {}
+    for floor in floors:
+        floor_opts = dataclasses.replace(opts, friction=float(floor))
+        for name, x in gaits.items():
+            sim = simulate_gait(x, rb, floor_opts)
+            if out_dir is not None:
+                write_simulation(sim, Path(out_dir) / f"{name}_mu{floor:g}", figures=figures)
+            sims[f"{name} mu={floor:g}"] = sim
+    header, rows, window = compare_rows(sims)
+    return Comparison(sims=sims, floors=[float(f) for f in floors], header=header, rows=rows, window=window)
