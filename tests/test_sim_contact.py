@@ -73,35 +73,36 @@ def _sole_block(grid):
     </worldbody></mujoco>"""
 
 
-def _breakaway(xml):
-    """Yaw moment (in units of μ F_z k) at which the block starts to spin: held torques in 2 % steps."""
+def _spin_rate(xml, torque):
+    """Mean spin rate [rad/s] of the block over 0.3 s under a yaw torque held for 0.6 s, in units of μ F_z k."""
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    weight = 1.8 * 9.81
     k = rectangle_mean_distance(*ROBOT.sole_half_sizes)
     for _ in range(300):
         mujoco.mj_step(m, d)
-    for frac in np.arange(0.5, 3.0, 0.02):
-        d.xfrc_applied[1, 5] = frac * MU * weight * k
-        yaw0 = 2 * math.atan2(d.qpos[6], d.qpos[3])
-        for _ in range(300):
-            mujoco.mj_step(m, d)
-        if abs(2 * math.atan2(d.qpos[6], d.qpos[3]) - yaw0) / 0.3 > 0.02:  # spins faster than 0.02 rad/s
-            return frac
-    return float("inf")
+    d.xfrc_applied[1, 5] = torque * MU * 1.8 * 9.81 * k
+    rates = []
+    for i in range(600):
+        mujoco.mj_step(m, d)
+        if i >= 300:
+            rates.append(d.qvel[5])
+    return float(np.mean(rates))
 
 
 def test_mujoco_spin_limit_of_the_grid_and_of_the_box():
-    """Measured, not assumed: the grid resists spinning close to the uniform-pressure limit; the plain box, at its
-    four corners, about twice as much (μ F_z √(r_c² + k²) / (μ F_z k) = 2.12 for this sole)."""
-    grid = _breakaway(_sole_block((8, 5)))
-    box = _breakaway(_sole_block(None))
+    """Measured, not assumed. The grid holds below the uniform-pressure limit μ F_z k and starts to spin just above
+    it (MuJoCo's soft friction then lets it creep faster as the torque grows). The plain box, on its four corners,
+    holds to about μ F_z √(r_c² + k²) = 2.12 μ F_z k for this sole and then spins freely."""
+    grid = _sole_block((8, 5))
+    assert _spin_rate(grid, 0.95) < 1e-3
+    assert _spin_rate(grid, 1.10) > 5 * _spin_rate(grid, 0.95)
+    assert _spin_rate(grid, 1.10) > 5e-3
     X, Y = ROBOT.sole_half_sizes
     k = rectangle_mean_distance(X, Y)
     corner = math.hypot(math.hypot(X, Y), k) / k
-    assert 1.0 <= grid <= 1.3
-    assert box == pytest.approx(corner, rel=0.05)
-    assert box > 1.6 * grid
+    box = _sole_block(None)
+    assert _spin_rate(box, 0.95 * corner) < 5e-3
+    assert _spin_rate(box, 1.05 * corner) > 0.5
 
 
 def test_exported_model_carries_the_derived_friction():

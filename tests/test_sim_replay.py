@@ -89,6 +89,18 @@ def test_foot_wrench_from_cfrc_ext_equals_the_contact_forces(plan):
     got = wrench_about_origin(d.cfrc_ext[feet], d.subtree_com[m.body("trunk").id])
     assert np.abs(expect[:, 2]).sum() > 0.5 * WEIGHT
     np.testing.assert_allclose(got, expect, atol=1e-9)
+    # and the record's row k is this state: same kinematics exactly; the same forces once the servo command of row
+    # k is applied (up to the constraint solver's warm start)
+    np.testing.assert_array_equal(rec.sole_pos[k], d.site_xpos[[m.site("l_sole").id, m.site("r_sole").id]])
+    opts = SimOptions()
+    ref = reference_from_plan(plan)
+    d.ctrl[:] = ref.tau[k] + opts.kp * ref.q[k] + opts.kv * ref.qd[k]
+    mujoco.mj_forward(m, d)
+    mujoco.mj_rnePostConstraint(m, d)
+    np.testing.assert_allclose(d.actuator_force, rec.tau[k], atol=1e-12)
+    again = wrench_about_origin(d.cfrc_ext[feet], d.subtree_com[m.body("trunk").id])
+    np.testing.assert_allclose(rec.foot_wrench[k], again, atol=1e-2)
+    assert np.abs(rec.foot_wrench[k + 1] - again).max() > 10 * np.abs(rec.foot_wrench[k] - again).max()
 
 
 def test_cop_and_yaw_of_a_point_force_with_torsion():
@@ -103,12 +115,14 @@ def test_cop_and_yaw_of_a_point_force_with_torsion():
     assert np.isnan(cop).all() and np.isnan(mz).all()
 
 
-def test_stance_phases_drop_bounces():
+def test_stance_phases_merge_flicker_and_drop_bounces():
     c = np.zeros((100, 2), bool)
     c[0:40, 0] = True
-    c[45:47, 1] = True  # a 2-sample bounce
+    c[41:60, 0] = True  # off for one sample: the same stance
+    c[20:22, 1] = True  # a 2-sample bounce, far from any stance
     c[50:90, 1] = True
-    assert stance_phases(c, 0.01, 0.05) == [(0, 0, 40), (1, 50, 90)]
+    assert stance_phases(c, 0.01, 0.05) == [(0, 0, 60), (1, 50, 90)]
+    assert stance_phases(c, 0.01, 0.05, max_gap=0.005) == [(0, 0, 40), (0, 41, 60), (1, 50, 90)]
 
 
 def test_computed_torque_reproduces_the_planned_torques_on_the_plan(plan):
@@ -136,7 +150,8 @@ def test_running_replay_reports_every_field(plan):
     assert s["simulated_s"] == pytest.approx(sim.record.t[-1])
     assert len(s["stance_phases"]) >= 4  # start double support and at least one step on each foot
     first = s["stance_phases"][0]
-    assert first["start_s"] == 0.0 and first["max_slip_mm"] < 5.0
+    assert first["start_s"] == 0.0 and first["max_slip_mm"] < 10.0 and abs(first["yaw_change_deg"]) < 2.0
+    assert 0 <= s["unplanned_contacts"] < len(s["stance_phases"])
     assert set(s["tracking_rms_deg"]) == set(ROBOT.joint_names)
     assert 0 <= s["torque_saturated_fraction"] <= 1
     assert s["cop_error_rms_mm"] <= s["cop_error_max_mm"]
@@ -154,7 +169,12 @@ def test_floor_friction_reaches_the_model_and_the_plan():
 
 def test_options_report_every_problem():
     with pytest.raises(ConfigError) as exc:
-        SimOptions(timestep=0, controller="nope", kp=-1, friction=0, sole_grid=(0, 2), fall_height=1.5)
+        SimOptions(timestep=0, controller="nope", kp=-1, kv=True, friction=0, sole_grid=(0, 2), fall_height=1.5,
+                   fall_tilt=4.0)
     text = str(exc.value)
-    for field in ("timestep", "controller", "kp", "friction", "sole_grid", "fall_height"):
-        assert field in text
+    for field in ("timestep", "controller", "kp", "kv", "friction", "sole_grid", "fall_height", "fall_tilt"):
+        assert f"{field} = " in text
+    assert len(exc.value.problems) == 8
+    with pytest.raises(ConfigError, match="whole number of steps per second"):
+        SimOptions(timestep=7e-4)
+    assert SimOptions(sole_grid=(np.int64(4), 3)).sole_grid == (4, 3)

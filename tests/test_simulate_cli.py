@@ -39,19 +39,33 @@ def test_simulate_compare_table(tmp_path):
         sim = json.loads((tmp_path / row["gait"].replace(" mu=", "_mu") / "sim.json").read_text())
         assert row["total foot yaw slip [deg]"] == sim["total_abs_foot_yaw_deg"]
         assert row["fell"] == sim["fell"]
-    if len(doc["floors"]) == 2:  # halfway between the gaits' planned critical friction
-        assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
-    assert (tmp_path / "compare.md").read_text().startswith("| gait | floor mu |")
+    # the flatter trunk tolerates less friction, so there is a slippery floor halfway between the two
+    assert len(doc["floors"]) == 2
+    assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
+    table = (tmp_path / "compare.md").read_text().splitlines()
+    assert table[0].startswith("| gait | floor mu |") and len(table) == 2 + len(doc["rows"])
+    assert len({line.count(" | ") for line in table if not line.startswith("|---")}) == 1  # same cells per row
 
 
 def test_bad_arguments_exit_2_naming_every_problem(tmp_path):
     res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--mu", "-1", "--sole-grid", "3y",
-                              "--controller", "foo", "--torque-limit", "-2"])
+                              "--controller", "foo", "--torque-limit", "-2", "--kp", "-1", "--timestep", "0.0007",
+                              "--params", "1,2,3"])
     assert res.exit_code == 2
-    for word in ("--mu", "--sole-grid", "--controller", "--torque-limit"):
-        assert word in res.output
+    for word in ("--mu", "--sole-grid", "--controller", "--torque-limit", "--kp", "--timestep", "--params"):
+        assert word in res.output, word
+    assert "7 problem(s)" in res.output
     assert "Traceback" not in res.output
     assert not (tmp_path / "sim.json").exists()
+
+
+def test_out_must_be_a_directory_and_one_optimised_gait(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("")
+    res = runner.invoke(app, ["simulate", "--out", str(f), "--compare", "--result", str(f), "--params",
+                              ",".join(repr(float(v)) for v in nominal_params())])
+    assert res.exit_code == 2
+    assert "is a file" in res.output and "give one of them" in res.output
 
 
 def test_bad_result_file_exits_2(tmp_path):
@@ -67,3 +81,18 @@ def test_without_the_sim_extra_exit_2_with_the_install_command(tmp_path, monkeyp
     assert res.exit_code == 2
     assert "pip install 'rungait[sim]'" in res.output
     assert not any(tmp_path.iterdir())
+
+
+def test_cli_defaults_are_the_simulation_defaults():
+    """The command keeps literal defaults (so `rungait --help` needs no numpy); they must not drift."""
+    import inspect
+
+    from rungait.commands.simulate import simulate
+    from rungait.sim import SimOptions
+
+    params = inspect.signature(simulate).parameters
+    opts = SimOptions()
+    for name in ("timestep", "kp", "kv", "torque_limit"):
+        assert params[name].default == getattr(opts, name), name
+    assert params["sole_grid"].default == "x".join(map(str, opts.sole_grid))
+    assert params["controller"].default == opts.controller.value

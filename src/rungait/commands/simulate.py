@@ -30,6 +30,7 @@ def _grid(text: str, problems: list[str]) -> tuple[int, int] | None:
         return None
     if nx < 1 or ny < 1:
         problems.append(f"--sole-grid = {text!r}: needs at least one point per side")
+        return None
     return nx, ny
 
 
@@ -77,8 +78,8 @@ def simulate(
                                                                "'computed-torque' (inverse dynamics + PD).")] = "pd",
     mu: Annotated[float | None, typer.Option("--mu", help="Floor friction coefficient (default: the robot's).")] = None,
     timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step [s].")] = 1e-3,
-    kp: Annotated[float, typer.Option("--kp", help="Servo stiffness [N·m/rad].")] = 20.0,
-    kv: Annotated[float, typer.Option("--kv", help="Servo damping [N·m·s/rad].")] = 0.5,
+    kp: Annotated[float, typer.Option("--kp", help="Servo stiffness [N·m/rad].")] = 30.0,
+    kv: Annotated[float, typer.Option("--kv", help="Servo damping [N·m·s/rad].")] = 0.75,
     torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit [N·m]; 0 = none.")] = 8.0,
     sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points NXxNY, or 'box'.")] = "8x5",
     compare: Annotated[bool, typer.Option(
@@ -95,38 +96,61 @@ def simulate(
 
     load_mujoco()  # fail fast, with the install command, before any work
     from ..robot import load_robot
-    from ..sim import Controller, SimOptions
+    from ..sim import SimOptions
 
     problems: list[str] = []
     grid = _grid(sole_grid, problems)
-    if controller not in {c.value for c in Controller}:
-        problems.append(f"--controller = {controller!r}: use one of {', '.join(c.value for c in Controller)}")
-    if mu is not None and not mu > 0:
-        problems.append(f"--mu = {mu}: must be > 0")
-    if torque_limit < 0:
-        problems.append(f"--torque-limit = {torque_limit}: must be >= 0 (0 = no limit)")
     if result is not None and not compare:
         problems.append("--result is only used with --compare: add --compare or drop --result")
+    if result is not None and params is not None:
+        problems.append("--result and --params both name the optimised gait: give one of them")
+    if out.exists() and not out.is_dir():
+        problems.append(f"--out = {str(out)!r}: is a file; give a directory")
+    if torque_limit < 0:
+        problems.append(f"--torque-limit = {torque_limit!r}: must be >= 0 (0 = no limit)")
+    r = x = options = None
+    try:
+        r = load_robot(robot)
+    except ConfigError as exc:
+        problems += [f"--robot: {p}" for p in exc.problems]
+    if r is not None:
+        try:
+            x = resolve_params(params, r)
+        except ConfigError as exc:
+            problems += [f"--params: {p}" for p in exc.problems]
+    try:
+        options = SimOptions(timestep=timestep, controller=controller, kp=kp, kv=kv,  # type: ignore[arg-type]
+                             friction=mu, torque_limit=torque_limit if torque_limit > 0 else None, sole_grid=grid)
+    except ConfigError as exc:
+        problems += [_as_flag(p) for p in exc.problems]
     if problems:
         raise ConfigError(problems, source="simulate")
-    r = load_robot(robot)
-    options = SimOptions(timestep=timestep, controller=controller, kp=kp, kv=kv, friction=mu,  # type: ignore[arg-type]
-                         torque_limit=torque_limit or None, sole_grid=grid)
+    assert r is not None and x is not None and options is not None
     if not compare:
         from ..sim.run import simulate_gait, write_simulation
 
-        sim = simulate_gait(resolve_params(params, r), r, options)
+        sim = simulate_gait(x, r, options)
         paths = write_simulation(sim, out, figures=figures)
         _print_summary(sim)
         for p in paths:
             typer.echo(f"wrote {p}")
         return
-    _compare(out, r, options, params, result, seed, figures)
+    _compare(out, r, options, x if params is not None else None, result, seed, figures)
 
 
-def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: Path | None, seed: int,
+_FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", "kv": "--kv", "friction": "--mu",
+          "torque_limit": "--torque-limit", "sole_grid": "--sole-grid"}
+
+
+def _as_flag(problem: str) -> str:
+    """A :class:`SimOptions` problem, named by its command-line option."""
+    field = problem.split(" ", 1)[0]
+    return (_FLAGS[field] + problem[len(field):]).replace(", or None", "") if field in _FLAGS else problem
+
+
+def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, result: Path | None, seed: int,
              figures: bool) -> None:
-    from ..gait import nominal_params, parse_params
+    from ..gait import nominal_params
     from ..io import write_json, write_text
     from ..objectives import evaluate_gaits
     from ..sim.run import compare_gaits
@@ -134,7 +158,7 @@ def _compare(out: Path, robot: Robot, options: Any, params: str | None, result: 
 
     gaits = {
         "nominal": nominal_params(robot),
-        "optimised": parse_params(params, robot) if params is not None else _optimised_params(result, robot, seed),
+        "optimised": optimised if optimised is not None else _optimised_params(result, robot, seed),
     }
     mu0 = robot.mu if options.friction is None else options.friction
     critical = {name: critical_friction_coefficient(evaluate_gaits(x, robot, mu=mu0)) for name, x in gaits.items()}

@@ -191,9 +191,8 @@ def simulated_trajectory(sim: Simulation) -> GaitTrajectory:
     ``sole_pos`` and the measured ``contact``. The accelerations, ``sole_vel``, ``sole_acc`` and
     ``reach_violation`` stay the plan's: the record does not have them.
 
-    ``base_rot`` is computed from the quaternion in ``qpos`` rather than taken from ``record.trunk_rot``: MuJoCo's
-    ``xmat`` after ``mj_step`` still holds the kinematics of the state before the step, so ``trunk_rot[k]`` is the
-    orientation of ``qpos[k − 1]`` (one time step behind ``base_pos``).
+    ``base_rot`` is computed from the quaternion in ``qpos`` (it equals ``record.trunk_rot``, which the replay takes
+    from the same state), so the figure depends on nothing but the recorded state.
     """
     tr, r = sim.plan.trajectory, sim.record
     k, n_t = int(r.t.shape[0]), int(tr.t.shape[0])

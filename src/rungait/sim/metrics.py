@@ -22,12 +22,23 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
-def stance_phases(contact: np.ndarray, dt: float, min_duration: float) -> list[tuple[int, int, int]]:
-    """Stance phases ``(foot, start, stop)`` (half-open sample ranges) of a (S, 2) contact mask, in time order;
-    runs shorter than ``min_duration`` [s] are bounces, not stances."""
+def stance_phases(contact: np.ndarray, dt: float, min_duration: float,
+                  max_gap: float | None = None) -> list[tuple[int, int, int]]:
+    """Stance phases ``(foot, start, stop)`` (half-open sample ranges) of a (S, 2) contact mask, in time order.
+
+    Contact that flickers off for less than ``max_gap`` [s] (default ``min_duration``) stays one stance, and runs
+    shorter than ``min_duration`` [s] (touch-down bounces, scuffs) are not stances.
+    """
+    gap = min_duration if max_gap is None else max_gap
     out = []
     for foot in range(contact.shape[1]):
-        out += [(foot, a, b) for a, b in _runs(contact[:, foot]) if (b - a) * dt >= min_duration - 1e-12]
+        runs: list[list[int]] = []
+        for a, b in _runs(contact[:, foot]):
+            if runs and (a - runs[-1][1]) * dt < gap - 1e-12:
+                runs[-1][1] = b
+            else:
+                runs.append([a, b])
+        out += [(foot, a, b) for a, b in runs if (b - a) * dt >= min_duration - 1e-12]
     return sorted(out, key=lambda p: (p[1], p[0]))
 
 
@@ -107,6 +118,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
             "yaw_change_deg": float(np.degrees(yaw[-1])), "max_abs_yaw_deg": float(np.degrees(np.abs(yaw).max())),
             "slip_mm": float(1e3 * xy[-1]), "max_slip_mm": float(1e3 * xy.max()),
             "peak_moment_over_limit": _nan_stat(np.max, ratio),
+            "planned_contact_fraction": float(np.mean(reference.contact[a:b, foot])),
         })
     both = np.isfinite(cop[:, 0]) & np.isfinite(planned_zmp[:, 0])
     d_cop = np.linalg.norm(cop[both] - planned_zmp[both], axis=-1)
@@ -126,6 +138,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "total_abs_foot_yaw_deg": float(sum(abs(p["yaw_change_deg"]) for p in phases)),
         "max_abs_foot_yaw_deg": max((p["max_abs_yaw_deg"] for p in phases), default=0.0),
         "total_slip_mm": float(sum(p["slip_mm"] for p in phases)),
+        "unplanned_contacts": sum(p["planned_contact_fraction"] < 0.5 for p in phases),
         "cop_error_rms_mm": float(1e3 * np.sqrt(np.mean(d_cop**2))) if d_cop.size else None,
         "cop_error_max_mm": float(1e3 * d_cop.max()) if d_cop.size else None,
         "peak_moment_over_limit": _nan_stat(np.max, ratio),

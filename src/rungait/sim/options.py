@@ -6,6 +6,8 @@ import math
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numpy as np
+
 from ..errors import ConfigError
 from ..robot.mjcf import DEFAULT_SOLE_GRID
 
@@ -49,8 +51,8 @@ class SimOptions:
 
     timestep: float = 1e-3
     controller: Controller = Controller.PD
-    kp: float = 20.0
-    kv: float = 0.5
+    kp: float = 30.0
+    kv: float = 0.75
     ct_frequency: float = 40.0
     ct_damping: float = 1.0
     torque_limit: float | None = 8.0
@@ -68,26 +70,43 @@ class SimOptions:
         except ValueError:
             choices = ", ".join(c.value for c in Controller)
             problems.append(f"controller = {self.controller!r}: use one of {choices}")
-        positive = ["timestep", "fall_tilt", "min_stance"]
-        for name in positive:
+
+        def number(name: str) -> float | None:
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                problems.append(f"{name} = {v!r}: must be a finite number > 0")
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(v):
+                return None
+            return float(v)
+
+        for name in ("timestep", "min_stance"):
+            v = number(name)
+            if v is None or v <= 0:
+                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number > 0")
+        v = number("timestep")
+        if v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
+            problems.append(f"timestep = {v!r}: 1/timestep must be a whole number of steps per second "
+                            "(e.g. 0.001, 0.0005, 0.00025)")
         for name in ("kp", "kv", "ct_frequency", "ct_damping"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                problems.append(f"{name} = {v!r}: must be a finite number >= 0")
+            v = number(name)
+            if v is None or v < 0:
+                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number >= 0")
         for name in ("torque_limit", "friction"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                problems.append(f"{name} = {v!r}: must be a finite number > 0, or None")
+            if getattr(self, name) is not None and ((v := number(name)) is None or v <= 0):
+                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number > 0, or None")
         for name in ("fall_height", "contact_threshold"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and 0 < v < 1):
-                problems.append(f"{name} = {v!r}: must lie strictly between 0 and 1")
+            v = number(name)
+            if v is None or not 0 < v < 1:
+                problems.append(f"{name} = {getattr(self, name)!r}: must lie strictly between 0 and 1")
+        v = number("fall_tilt")
+        if v is None or not 0 < v <= math.pi:
+            problems.append(f"fall_tilt = {self.fall_tilt!r}: must lie in (0, pi] [rad]")
         g = self.sole_grid
-        if g is not None and not (len(g) == 2 and all(isinstance(n, int) and n >= 1 for n in g)):
-            problems.append(f"sole_grid = {g!r}: needs two integers >= 1, e.g. (8, 5), or None for the box")
+        if g is not None:
+            ok = isinstance(g, (tuple, list)) and len(g) == 2 and all(
+                isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1 for n in g)
+            if ok:
+                object.__setattr__(self, "sole_grid", (int(g[0]), int(g[1])))
+            else:
+                problems.append(f"sole_grid = {g!r}: needs two integers >= 1, e.g. (8, 5), or None for the box")
         if problems:
             raise ConfigError(problems, source="simulation options")
 

@@ -96,7 +96,7 @@ def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True)
 _COMPARE_COLUMNS = (
     ("fell", "fell"), ("fall_time_s", "fall time [s]"), ("simulated_s", "simulated [s]"),
     ("distance_m", "distance [m]"), ("total_abs_foot_yaw_deg", "total foot yaw slip [deg]"),
-    ("total_slip_mm", "total foot slip [mm]"), ("peak_moment_over_limit", "peak |M_z| / limit"),
+    ("total_slip_mm", "total foot slip [mm]"), ("peak_moment_over_limit", "peak M_z/limit"),
     ("cop_error_rms_mm", "CoP error RMS [mm]"), ("cop_error_max_mm", "CoP error max [mm]"),
 )
 
@@ -107,14 +107,22 @@ def common_window(sims: dict[str, Simulation]) -> float:
 
 
 def _windowed(sim: Simulation, t_end: float) -> tuple[float, float | None]:
-    """Total |foot yaw change| of the stance phases over by ``t_end`` [deg], and the peak |M_z|/limit then."""
-    yaw = sum(abs(p["yaw_change_deg"]) for p in sim.summary["stance_phases"] if p["end_s"] <= t_end + 1e-12)
-    m = sim.measurements
-    upto = sim.record.t <= t_end + 1e-12
+    """Total |foot yaw change| of the stance phases up to ``t_end`` [deg] (a phase still running then is cut
+    there), and the peak M_z/limit ratio up to then."""
+    m, t = sim.measurements, sim.record.t
+    last = int(np.searchsorted(t, t_end + 1e-12)) - 1
+    yaw = 0.0
+    for p in sim.summary["stance_phases"]:
+        a = int(np.searchsorted(t, p["start_s"] - 1e-12))
+        if a > last:
+            continue
+        b = min(int(np.searchsorted(t, p["end_s"] - 1e-12)), last)
+        foot = "lr".index(p["foot"])
+        yaw += abs(float(m.foot_yaw[b, foot] - m.foot_yaw[a, foot]))
     with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.abs(m.foot_moment[upto]) / m.foot_limit[upto]
+        ratio = np.abs(m.foot_moment[: last + 1]) / m.foot_limit[: last + 1]
     finite = ratio[np.isfinite(ratio)]
-    return float(yaw), (float(finite.max()) if finite.size else None)
+    return float(np.degrees(yaw)), (float(finite.max()) if finite.size else None)
 
 
 def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]], float]:
@@ -122,7 +130,7 @@ def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]
     (:func:`common_window`) over which the last two columns compare the runs like for like."""
     t_w = common_window(sims)
     header = ["gait", "floor mu"] + [label for _, label in _COMPARE_COLUMNS]
-    header += [f"foot yaw slip to {t_w:.2f} s [deg]", f"peak |M_z| / limit to {t_w:.2f} s"]
+    header += [f"foot yaw slip to {t_w:.2f} s [deg]", f"peak M_z/limit to {t_w:.2f} s"]
     rows = []
     for name, sim in sims.items():
         s = sim.summary
@@ -137,7 +145,7 @@ def _cell(v: Any) -> str:
         return "yes" if v else "no"
     if isinstance(v, float):
         return f"{v:.4g}"
-    return str(v)
+    return str(v).replace("|", "\\|")
 
 
 @dataclass(frozen=True, eq=False)
