@@ -90,6 +90,8 @@ def simulate(
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="With --compare and no gait given: optimisation seed.")] = 0,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the figures and the GIF.")] = True,
+    render: Annotated[bool, typer.Option("--render", help="Also write sim_render.gif, MuJoCo's own offscreen "
+                                                        "rendering (EGL; a few seconds).")] = False,
 ) -> None:
     """Replay the planned gait in MuJoCo from its initial state and write sim.json, sim.npz and figures to OUT."""
     from ..sim.replay import load_mujoco
@@ -130,12 +132,12 @@ def simulate(
         from ..sim.run import simulate_gait, write_simulation
 
         sim = simulate_gait(x, r, options)
-        paths = write_simulation(sim, out, figures=figures)
+        paths = write_simulation(sim, out, figures=figures, render=render)
         _print_summary(sim)
         for p in paths:
             typer.echo(f"wrote {p}")
         return
-    _compare(out, r, options, x if params is not None else None, result, seed, figures)
+    _compare(out, r, options, x if params is not None else None, result, seed, figures, render)
 
 
 _FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", "kv": "--kv", "friction": "--mu",
@@ -149,7 +151,7 @@ def _as_flag(problem: str) -> str:
 
 
 def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, result: Path | None, seed: int,
-             figures: bool) -> None:
+             figures: bool, render: bool) -> None:
     from ..gait import nominal_params
     from ..io import write_json, write_text
     from ..objectives import evaluate_gaits
@@ -168,7 +170,7 @@ def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None
     lo, hi = sorted(critical.values())
     if lo < hi:
         floors.append(round(0.5 * (lo + hi), 4))
-    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures)
+    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render)
     doc = comparison.as_dict() | {"critical_friction_planned": critical,
                                   "gaits": {k: v.tolist() for k, v in gaits.items()}}
     write_json(out / "compare.json", doc)

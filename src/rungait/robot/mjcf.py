@@ -36,6 +36,7 @@ _AXES = ("1 0 0", "0 1 0", "0 0 1")
 DEFAULT_SOLE_GRID = (8, 5)
 _POINT_RADIUS = 1e-3  # [m] contact sphere radius: small against the sole, large against MuJoCo's mjMINVAL
 _SOLE_THICKNESS = 4e-3  # [m] the visual sole box
+_RGBA = {"trunk": "0.45 0.45 0.45 1", "l_": "0.12 0.47 0.71 1", "r_": "0.84 0.15 0.16 1"}  # house style colours
 
 
 @dataclass(frozen=True)
@@ -140,14 +141,14 @@ def robot_to_mjcf(
     def geom(b: int) -> str:
         sh = shapes[b]
         pos = _v(sh["com"])
+        look = f'contype="0" conaffinity="0" group="1" rgba="{_RGBA[names[b][:2]] if b else _RGBA["trunk"]}"'
         if sh["shape"] == "box":
             half = _v([0.5 * s for s in sh["size"]])
-            return f'<geom type="box" size="{half}" pos="{pos}" contype="0" conaffinity="0" group="1"/>'
+            return f'<geom type="box" size="{half}" pos="{pos}" {look}/>'
         if sh["shape"] == "cylinder":
             r, h = sh["size"]
-            return (f'<geom type="cylinder" size="{r!r} {0.5 * h!r}" pos="{pos}" contype="0" conaffinity="0" '
-                    'group="1"/>')
-        return f'<geom type="sphere" size="{sh["size"][0]!r}" pos="{pos}" contype="0" conaffinity="0" group="1"/>'
+            return f'<geom type="cylinder" size="{r!r} {0.5 * h!r}" pos="{pos}" {look}/>'
+        return f'<geom type="sphere" size="{sh["size"][0]!r}" pos="{pos}" {look}/>'
 
     def sole(side: str, indent: str) -> list[str]:
         z = -robot.ankle_height
@@ -159,7 +160,7 @@ def robot_to_mjcf(
             out = [box]
         else:
             out = [f'<geom name="{side}_sole_geom" type="box" size="{half}" pos="{centre}" mass="0" contype="0" '
-                   'conaffinity="0" group="1"/>']
+                   f'conaffinity="0" group="1" rgba="{_RGBA[side + "_"]}"/>']
             for i, (px, py) in enumerate(contact.points):
                 out.append(f'<geom name="{side}_sole_c{i}" type="sphere" size="{_POINT_RADIUS!r}" '
                            f'pos="{_v([px, py, z + _POINT_RADIUS])}" mass="0" {friction_attr} contype="1" '
@@ -194,8 +195,15 @@ def robot_to_mjcf(
         '  <compiler angle="radian" inertiafromgeom="false"/>\n'
         f'  <option timestep="{timestep!r}" gravity="0 0 {-robot.gravity!r}" integrator="implicitfast" '
         'cone="elliptic" impratio="10"/>\n'
+        "  <asset>\n"
+        '    <texture name="checker" type="2d" builtin="checker" rgb1="0.85 0.85 0.85" rgb2="0.65 0.65 0.65" '
+        'width="64" height="64"/>\n'
+        '    <material name="floor" texture="checker" texrepeat="100 100"/>\n'
+        "  </asset>\n"
         "  <worldbody>\n"
-        f'    <geom name="floor" type="plane" size="5 5 0.1" {friction_attr} contype="0" conaffinity="1"/>\n'
+        '    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>\n'
+        f'    <geom name="floor" type="plane" size="5 5 0.1" material="floor" {friction_attr} contype="0" '
+        'conaffinity="1"/>\n'
         f"{body(0, '    ')}\n"
         "  </worldbody>\n"
         "  <actuator>\n"

@@ -31,12 +31,23 @@ SIM_INSTALL = "pip install 'rungait[sim]'"
 
 
 def load_mujoco() -> Any:
-    """Import MuJoCo, or raise a :class:`ConfigError` that names the install command."""
+    """Import MuJoCo, or raise a :class:`ConfigError` that names the install command.
+
+    Unless ``MUJOCO_GL`` is set, it is set to ``egl`` first: the headless OpenGL backend for offscreen rendering
+    (it only matters if this is the process's first import of MuJoCo).
+    """
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
     try:
         import mujoco
     except ImportError:
         raise ConfigError([f"MuJoCo is not installed: the simulator needs the [sim] extra ({SIM_INSTALL})"],
                           source="simulate") from None
+    except Exception as exc:  # a MUJOCO_GL whose OpenGL library is missing breaks the import itself
+        backend = os.environ.get("MUJOCO_GL")
+        raise ConfigError([f"MuJoCo failed to import with MUJOCO_GL={backend} ({type(exc).__name__}: {exc}): "
+                           "set MUJOCO_GL=egl, or unset it"], source="simulate") from None
     return mujoco
 
 

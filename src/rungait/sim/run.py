@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,8 +75,12 @@ def simulate_gait(params: np.ndarray, robot: Robot | None = None, options: SimOp
                       options=opts, robot=rb)
 
 
-def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True) -> list[Path]:
-    """Write ``sim.json``, ``sim.npz`` and (``figures``) the replay's figures and GIF into ``out_dir``."""
+def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True, render: bool = False) -> list[Path]:
+    """Write ``sim.json``, ``sim.npz`` and (``figures``) the replay's figures and stick-figure GIF into ``out_dir``.
+
+    With ``render``, also ``sim_render.gif``, MuJoCo's own offscreen rendering (about 70 ms a frame with software
+    EGL here); where MuJoCo cannot render, a warning says why and the other files are still written.
+    """
     out = Path(out_dir)
     r, m = sim.record, sim.measurements
     paths = [write_json(out / "sim.json", sim.summary)]
@@ -90,6 +95,13 @@ def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True)
         from ..plots.simulation import plot_simulation
 
         paths += plot_simulation(sim, out)
+    if render:
+        from ..plots.render import RenderUnavailable, write_rendered_gif
+
+        try:
+            paths.append(write_rendered_gif(sim, out / "sim_render.gif"))
+        except RenderUnavailable as exc:
+            warnings.warn(f"sim_render.gif not written: {exc}", RuntimeWarning, stacklevel=2)
     return paths
 
 
@@ -175,7 +187,7 @@ class Comparison:
 
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
                   options: SimOptions | None = None, out_dir: str | Path | None = None,
-                  figures: bool = True) -> Comparison:
+                  figures: bool = True, render: bool = False) -> Comparison:
     """Replay every gait on every floor; with ``out_dir``, write each replay to ``out_dir/<gait>_mu<μ>/``."""
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
@@ -185,7 +197,7 @@ def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robo
         for name, x in gaits.items():
             sim = simulate_gait(x, rb, floor_opts)
             if out_dir is not None:
-                write_simulation(sim, Path(out_dir) / f"{name}_mu{floor:g}", figures=figures)
+                write_simulation(sim, Path(out_dir) / f"{name}_mu{floor:g}", figures=figures, render=render)
             sims[f"{name} mu={floor:g}"] = sim
     header, rows, window = compare_rows(sims)
     return Comparison(sims=sims, floors=[float(f) for f in floors], header=header, rows=rows, window=window)

@@ -1,0 +1,62 @@
+"""MuJoCo's offscreen rendering of a replay (EGL), run in fresh processes so that MUJOCO_GL takes effect."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from PIL import Image
+
+from rungait.plots.animation import gif_frame_indices
+
+pytest.importorskip("mujoco")
+
+PROBE = "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco/>'); mujoco.Renderer(m, 8, 8).close()"
+
+
+def _run(args, gl):
+    env = dict(os.environ, MUJOCO_GL=gl)
+    return subprocess.run([sys.executable, "-m", "rungait", *args], capture_output=True, text=True, env=env,
+                          timeout=300)
+
+
+def _egl_works():
+    env = dict(os.environ, MUJOCO_GL="egl")
+    return subprocess.run([sys.executable, "-c", PROBE], env=env, capture_output=True, timeout=120).returncode == 0
+
+
+@pytest.mark.skipif(not _egl_works(), reason="no EGL offscreen context on this machine")
+def test_render_writes_a_gif_of_the_replay(tmp_path):
+    res = _run(["simulate", "--out", str(tmp_path), "--no-figures", "--render"], "egl")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads((tmp_path / "sim.json").read_text())
+    gif = Image.open(tmp_path / "sim_render.gif")
+    n = round(doc["simulated_s"] / doc["timestep_s"]) + 1
+    assert gif.size == (400, 300)
+    assert gif.n_frames == len(gif_frame_indices(n, doc["timestep_s"]))
+    first = gif.convert("RGB").tobytes()
+    gif.seek(gif.n_frames // 2)
+    assert gif.convert("RGB").tobytes() != first  # the robot moves
+    assert not (tmp_path / "sim_run.gif").exists()  # --no-figures: only what was asked for
+
+
+def test_without_an_opengl_context_the_rest_is_still_written(tmp_path):
+    """GLFW needs a display; without one MuJoCo imports but cannot render."""
+    if os.environ.get("DISPLAY"):
+        pytest.skip("a display is available, so GLFW may render")
+    res = _run(["simulate", "--out", str(tmp_path), "--no-figures", "--render"], "glfw")
+    assert res.returncode == 0, res.stderr
+    assert "sim_render.gif not written" in res.stderr and "MUJOCO_GL=glfw" in res.stderr
+    assert (tmp_path / "sim.json").exists() and (tmp_path / "sim.npz").exists()
+    assert not (tmp_path / "sim_render.gif").exists()
+
+
+def test_a_backend_that_breaks_the_import_exits_2(tmp_path):
+    env = dict(os.environ, MUJOCO_GL="osmesa")
+    if subprocess.run([sys.executable, "-c", "import mujoco"], env=env, capture_output=True).returncode == 0:
+        pytest.skip("OSMesa is installed here")
+    res = _run(["simulate", "--out", str(tmp_path)], "osmesa")
+    assert res.returncode == 2
+    assert "MUJOCO_GL=osmesa" in res.stderr and "Traceback" not in res.stderr
+    assert not any(tmp_path.iterdir())
