@@ -35,10 +35,17 @@ def test_simulate_compare_table(tmp_path):
     assert doc["floors"][0] == 0.6
     assert len(doc["rows"]) == 2 * len(doc["floors"])
     assert {r["gait"].split()[0] for r in doc["rows"]} == {"nominal", "optimised"}
+    window = doc["common_window_s"]
     for row in doc["rows"]:
         sim = json.loads((tmp_path / row["gait"].replace(" mu=", "_mu") / "sim.json").read_text())
         assert row["total foot yaw slip [deg]"] == sim["total_abs_foot_yaw_deg"]
         assert row["fell"] == sim["fell"]
+        assert window <= sim["simulated_s"]
+        if window == sim["simulated_s"]:  # the whole run is inside the window: the windowed sums are the totals
+            assert row[f"foot yaw slip to {window:.2f} s [deg]"] == pytest.approx(sim["total_abs_foot_yaw_deg"],
+                                                                                 rel=1e-12)
+            assert row[f"peak M_z/limit to {window:.2f} s"] == pytest.approx(sim["peak_moment_over_limit"],
+                                                                            rel=1e-12)
     # the flatter trunk tolerates less friction, so there is a slippery floor halfway between the two
     assert len(doc["floors"]) == 2
     assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
