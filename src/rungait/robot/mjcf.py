@@ -67,7 +67,7 @@ def sole_contact(robot: Robot, grid: tuple[int, int] | None = DEFAULT_SOLE_GRID)
     """
     x0, x1, y0, y1 = robot.sole_rectangle
     cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    k = rectangle_mean_distance(0.5 * (x1 - x0), 0.5 * (y1 - y0))
+    k = rectangle_mean_distance(*robot.sole_half_sizes)
     if grid is None:
         return SoleContact(points=np.array([[cx, cy]]), torsion_length=k, grid=None)
     nx, ny = (int(v) for v in grid)

@@ -97,8 +97,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
     contact = w[..., 2] > fz_min
     cop, yaw_moment = _cop_and_yaw(w.sum(axis=1), fz_min)
     _, foot_moment = _cop_and_yaw(w, fz_min)
-    x0, x1, y0, y1 = robot.sole_rectangle
-    k_pivot = rectangle_mean_distance(0.5 * (x1 - x0), 0.5 * (y1 - y0))
+    k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
     foot_limit = np.where(contact, mu * k_pivot * w[..., 2], np.nan)
     foot_moment = np.where(contact, foot_moment, np.nan)
     rot = record.sole_rot
