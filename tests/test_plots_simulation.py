@@ -13,13 +13,23 @@ from rungait.plots.animation import gif_frame_indices  # noqa: E402
 from rungait.plots.simulation import (  # noqa: E402
     _cop_vs_zmp_figure,
     _foot_yaw_figure,
-    _rotation_wxyz,
     _trunk_path_figure,
     plot_simulation,
     simulated_trajectory,
     simulation_series,
 )
 from rungait.sim.run import simulate_gait  # noqa: E402
+
+
+def _rotation_wxyz(quat):
+    """Rotation matrices (…, 3, 3) of unit quaternions (…, 4) stored ``w x y z`` (MuJoCo's order)."""
+    w, x, y, z = np.moveaxis(np.asarray(quat, float), -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=-2)
+
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 NAMES = ["sim_trunk_path.png", "sim_cop_vs_zmp.png", "sim_foot_yaw.png", "sim_run.gif"]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["FlightResidual", "double_support_share", "flight_residual", "masked_integral"]
+__all__ = ["FlightResidual", "double_support_share", "flight_residual", "mask_runs", "masked_integral"]
 
 
 @njit(cache=True)
@@ -40,6 +40,12 @@ def double_support_share(px: float, py: float, clx: float, cly: float, crx: floa
         return 0.5
     a = ((px - clx) * ux + (py - cly) * uy) / uu
     return min(1.0, max(0.0, a))
+
+
+def mask_runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Half-open index ranges ``[start, stop)`` where the 1-D ``mask`` holds, in order."""
+    d = np.diff(np.concatenate([[0], np.asarray(mask, bool).astype(np.int8), [0]]))
+    return [(int(a), int(b)) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True)]
 
 
 def masked_integral(values: np.ndarray, mask: np.ndarray, dt: float) -> np.ndarray:

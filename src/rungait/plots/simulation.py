@@ -15,10 +15,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..dynamics.contact import mask_runs
 from ..io import atomic_write
 from ._mpl import pyplot
 from .animation import write_gait_gif
-from .stability import _runs, _shade_flight
+from .stability import _shade_flight
 
 if TYPE_CHECKING:
     from ..gait import GaitTrajectory
@@ -130,7 +131,7 @@ def _foot_yaw_figure(sim: Simulation) -> Any:
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
     fig, (ax_yaw, ax_ratio) = plt.subplots(2, 1, figsize=(8, 5.2), sharex=True)
     for foot, (name, colour, ls) in enumerate(_FEET):
-        for k, (a, b) in enumerate(_runs(s["contact"][:, foot])):
+        for k, (a, b) in enumerate(mask_runs(s["contact"][:, foot])):
             ax_yaw.axvspan(t[a] - 0.5 * dt, t[b - 1] + 0.5 * dt, color=colour, alpha=0.1, lw=0, zorder=0,
                            label=f"{name} foot in contact" if k == 0 else None)
         ax_yaw.plot(t, s["foot_yaw_deg"][:, foot], color=colour, ls=ls, lw=1.3, label=f"{name} foot yaw")
@@ -173,16 +174,6 @@ def plot_foot_yaw(sim: Simulation, path: str | Path) -> Path:
     return _write(_foot_yaw_figure, sim, path)
 
 
-def _rotation_wxyz(quat: np.ndarray) -> np.ndarray:
-    """Rotation matrices (…, 3, 3) of unit quaternions (…, 4) stored ``w x y z`` (MuJoCo's order)."""
-    w, x, y, z = np.moveaxis(np.asarray(quat, float), -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
-    ], axis=-2)
-
-
 def simulated_trajectory(sim: Simulation) -> GaitTrajectory:
     """The simulated run as a one-gait :class:`~rungait.gait.GaitTrajectory` of the record's K samples.
 
@@ -191,8 +182,7 @@ def simulated_trajectory(sim: Simulation) -> GaitTrajectory:
     ``sole_pos`` and the measured ``contact``. The accelerations, ``sole_vel``, ``sole_acc`` and
     ``reach_violation`` stay the plan's: the record does not have them.
 
-    ``base_rot`` is computed from the quaternion in ``qpos`` (it equals ``record.trunk_rot``, which the replay takes
-    from the same state), so the figure depends on nothing but the recorded state.
+    ``base_rot`` is the record's ``trunk_rot``, taken by the replay from the same state as ``qpos``.
     """
     tr, r = sim.plan.trajectory, sim.record
     k, n_t = int(r.t.shape[0]), int(tr.t.shape[0])
@@ -204,7 +194,7 @@ def simulated_trajectory(sim: Simulation) -> GaitTrajectory:
         if f.name not in _NOT_PER_SAMPLE and isinstance(v, np.ndarray) and v.ndim >= 2 and v.shape[1] == n_t:
             cut[f.name] = v[:, :k]
     qpos, qvel = r.qpos, r.qvel
-    rot = _rotation_wxyz(qpos[:, 3:7])
+    rot = r.trunk_rot
     cut.update(
         base_pos=qpos[None, :, :3],
         base_rot=rot[None],

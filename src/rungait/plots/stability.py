@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..dynamics.contact import mask_runs
 from ._mpl import pyplot
 
 if TYPE_CHECKING:
@@ -16,15 +17,9 @@ if TYPE_CHECKING:
 __all__ = ["plot_stability", "plot_yaw_moment", "plot_zmp_axis", "plot_zmp_top_view"]
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """[start, end) index ranges where ``mask`` holds."""
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.nonzero(d == 1)[0], np.nonzero(d == -1)[0], strict=True))
-
-
 def _shade_flight(ax: Any, t: np.ndarray, flight: np.ndarray, label: bool = True) -> None:
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
-    for k, (a, b) in enumerate(_runs(flight)):
+    for k, (a, b) in enumerate(mask_runs(flight)):
         ax.axvspan(t[a] - 0.5 * dt, t[b - 1] + 0.5 * dt, color="0.85", zorder=0,
                    label="flight" if (label and k == 0) else None)
 
@@ -86,7 +81,7 @@ def plot_zmp_top_view(ev: GaitEvaluation, path: Path, index: int = 0) -> Path:
     fig, ax = plt.subplots(figsize=(9, 3.2))
     colours = ("tab:blue", "tab:red")
     for s in range(2):
-        for a, _b in _runs(contact[:, s]):  # one rectangle per placement of foot s
+        for a, _b in mask_runs(contact[:, s]):  # one rectangle per placement of foot s
             sole_pos = ev.dynamics.inverse.sole_pos[index, a, s]
             rot = ev.dynamics.inverse.sole_rot[index, a, s]
             x0, x1, y0, y1 = ev.trajectory.robot.sole_rectangle

@@ -8,18 +8,12 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.contact import mask_runs
 from ..robot import Robot, rectangle_mean_distance
 from .options import SimOptions
 from .replay import Reference, SimRecord
 
 __all__ = ["Measurements", "measure", "stance_phases"]
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Half-open index ranges [a, b) where ``mask`` is True."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    edges = np.flatnonzero(np.diff(m.astype(np.int8)))
-    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def stance_phases(contact: np.ndarray, dt: float, min_duration: float,
@@ -33,7 +27,7 @@ def stance_phases(contact: np.ndarray, dt: float, min_duration: float,
     out = []
     for foot in range(contact.shape[1]):
         runs: list[list[int]] = []
-        for a, b in _runs(contact[:, foot]):
+        for a, b in mask_runs(contact[:, foot]):
             if runs and (a - runs[-1][1]) * dt < gap - 1e-12:
                 runs[-1][1] = b
             else:
