@@ -19,16 +19,16 @@ def test_export_trajectory_npz_and_csv(tmp_path):
     assert res.exit_code == 0, res.output
     d = np.load(out, allow_pickle=False)
     t = d["t"]
-    assert t.shape == (481,)
+    assert t.shape == (321,)
     assert d["joint_names"].dtype.kind == "U" and list(d["joint_names"][:2]) == ["l_hip_yaw", "l_hip_roll"]
-    for k, shape in (("q", (481, 12)), ("qd", (481, 12)), ("qdd", (481, 12)), ("base_pos", (481, 3)),
-                     ("base_quat", (481, 4)), ("base_lin_vel", (481, 3)), ("base_ang_vel", (481, 3)),
-                     ("base_lin_acc", (481, 3)), ("base_ang_acc", (481, 3)), ("contact", (481, 2))):
+    for k, shape in (("q", (321, 12)), ("qd", (321, 12)), ("qdd", (321, 12)), ("base_pos", (321, 3)),
+                     ("base_quat", (321, 4)), ("base_lin_vel", (321, 3)), ("base_ang_vel", (321, 3)),
+                     ("base_lin_acc", (321, 3)), ("base_ang_acc", (321, 3)), ("contact", (321, 2))):
         assert d[k].shape == shape, k
     assert d["contact"].dtype == bool
-    for k, shape in (("zmp", (481, 2)), ("zmp_pointmass", (481, 2)), ("yaw_moment", (481,)),
-                     ("yaw_moment_pointmass", (481,)), ("friction_moment_limit", (481,)), ("tau", (481, 12)),
-                     ("ground_wrench", (481, 6))):
+    for k, shape in (("zmp", (321, 2)), ("zmp_pointmass", (321, 2)), ("yaw_moment", (321,)),
+                     ("yaw_moment_pointmass", (321,)), ("friction_moment_limit", (321,)), ("tau", (321, 12)),
+                     ("ground_wrench", (321, 6))):
         assert d[k].shape == shape, k
     flight = ~d["contact"].any(axis=1)
     assert np.isnan(d["zmp"][flight]).all() and np.isnan(d["yaw_moment"][flight]).all()
@@ -40,7 +40,7 @@ def test_export_trajectory_npz_and_csv(tmp_path):
     assert d["ground_wrench"][0, 2] == pytest.approx(r.total_mass * r.gravity, rel=0.05)
     np.testing.assert_allclose(d["params"], nominal_params(), rtol=0, atol=0)
     rows = (tmp_path / "traj.csv").read_text().splitlines()
-    assert len(rows) == 482 and rows[0].startswith("t,base_x")
+    assert len(rows) == 322 and rows[0].startswith("t,base_x")
     first = np.array(rows[1].split(","), dtype=float)
     assert first.shape == (10 + 36,)
     np.testing.assert_allclose(first[10:22], d["q"][0], atol=1e-9)

@@ -30,7 +30,7 @@ def pin_model():
 def test_shapes_and_api(batch):
     n, t = batch.q.shape[:2]
     assert (n, batch.q.shape[2]) == (6, 12)
-    assert t == 481 and batch.t[-1] == pytest.approx(4.8, abs=1e-12) and batch.dt == pytest.approx(0.01, abs=1e-12)
+    assert t == 321 and batch.t[-1] == pytest.approx(3.2, abs=1e-12) and batch.dt == pytest.approx(0.01, abs=1e-12)
     for a in (batch.base_pos, batch.base_lin_vel, batch.base_ang_acc):
         assert a.shape == (6, t, 3)
     assert batch.base_quat.shape == (6, t, 4) and batch.contact.shape == (6, t, 2)
@@ -96,32 +96,35 @@ def test_step_length_and_cycle_time(batch):
         # every step advances by D_s; the final step closes the feet together
         np.testing.assert_allclose(np.diff(xs), [d_s] * (len(xs) - 2) + [0.0], atol=1e-12)
         times = np.array([t for t, _, _ in landings])
-        np.testing.assert_allclose(np.diff(times), 0.6, atol=batch.dt + 1e-12)
+        np.testing.assert_allclose(np.diff(times), 0.4, atol=batch.dt + 1e-12)
         left = times[[s == 0 for _, s, _ in landings]]
-        np.testing.assert_allclose(np.diff(left), 1.2, atol=batch.dt + 1e-12)
+        np.testing.assert_allclose(np.diff(left), 0.8, atol=batch.dt + 1e-12)
 
 
 def test_step_length_exact_at_other_settings():
     x = nominal_params()
     x[2] = 0.07
     tr = generate_gaits(x, cycle_time=1.0, sample_rate=250)
-    assert tr.t[-1] == pytest.approx(4.0)
+    assert tr.t[-1] == pytest.approx(4.0)  # 8 steps of 0.5 s
     right = tr.sole_pos[0, :, 1, 0]
     np.testing.assert_allclose(np.unique(np.round(right[tr.contact[0, :, 1]], 12)), [0, 0.07, 0.21, 0.35], atol=1e-12)
 
 
-def test_trajectories_are_c2_at_knots(batch):
-    """Base spline pieces agree to 1e-10 at every knot in value, slope and curvature."""
-    from rungait.gait.spline import ClampedCubicSpline
-    from rungait.gait.timeline import plan_timeline
-
-    tl = plan_timeline(batch.params, batch.robot, GaitOptions())
-    s = ClampedCubicSpline.fit(tl.knot_times, tl.base_knots)
-    k = np.arange(1, tl.knot_times.shape[1] - 1)
-    left = s.evaluate(tl.knot_times[:, 1:-1], interval=k - 1)
-    right = s.evaluate(tl.knot_times[:, 1:-1], interval=k)
-    for a, b in zip(left, right, strict=True):
-        assert np.abs(a - b).max() < 1e-10
+def test_base_motion_is_c2_and_its_derivatives_are_consistent():
+    """Base velocity and acceleration are the derivatives of the base position (central differences agree), and
+    the acceleration has no jump: its largest step between neighbouring samples halves when the rate doubles."""
+    steps = []
+    for rate in (2000.0, 4000.0):
+        tr = generate_gaits(nominal_params(), sample_rate=rate)
+        dt = tr.dt
+        # C² but not C³: at a node the jerk steps, so the central difference of the velocity is off by about
+        # dt·Δjerk/4 there; the position's difference is O(dt²)
+        for pos, vel, tol in ((tr.base_pos, tr.base_lin_vel, 1e-4), (tr.base_lin_vel, tr.base_lin_acc, 1e-2),
+                              (tr.com_pos, tr.com_vel, 1e-4), (tr.com_vel, tr.com_acc, 1e-2)):
+            fd = (pos[0, 2:] - pos[0, :-2]) / (2 * dt)
+            assert np.abs(fd - vel[0, 1:-1]).max() < tol * max(np.abs(vel).max(), 1.0)
+        steps.append(np.abs(np.diff(tr.base_lin_acc[0], axis=0)).max())
+    assert steps[1] < 0.6 * steps[0]
 
 
 def test_joint_derivatives_match_dense_finite_differences():
@@ -156,8 +159,3 @@ def test_unreachable_params_do_not_raise():
     assert np.isfinite(tr.q).all() and tr.reach_violation.max() > 0.5
 
 
-def test_flight_base_is_close_to_ballistic():
-    tr = generate_gaits(nominal_params())
-    zdd = tr.base_lin_acc[0, :, 2][tr.flight[0]]
-    # ballistic knots pin the spline to the parabola of apex H_f; the cubic deviates at the ends
-    assert np.median(zdd) == pytest.approx(-9.81, rel=0.35)

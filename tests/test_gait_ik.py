@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rungait.gait.ik import leg_fk, leg_ik, leg_jacobian, leg_rates
+from rungait.gait import leg_fk, leg_ik, leg_ik_rates, leg_jacobian
 
 A = B = 0.14
 
@@ -44,9 +44,11 @@ def test_joint_rates_invert_the_jacobian():
     jac_dot = (leg_jacobian(q + v * h, A, B) - leg_jacobian(q - v * h, A, B)) / (2 * h)
     twist = np.einsum("mij,mj->mi", jac, v)
     twist_rate = np.einsum("mij,mj->mi", jac, a) + np.einsum("mij,mj->mi", jac_dot, v)
-    qd, qdd = leg_rates(q, twist, twist_rate, A, B)
-    np.testing.assert_allclose(qd, v, atol=1e-11)
-    np.testing.assert_allclose(qdd, a, atol=1e-6)  # limited by the central difference of J, not by leg_rates
+    ankle, foot_rot = leg_fk(q, A, B)
+    q2, qd, qdd, _ = leg_ik_rates(ankle, foot_rot, twist, twist_rate, A, B)
+    np.testing.assert_allclose(q2, q, atol=1e-10)
+    np.testing.assert_allclose(qd, v, atol=1e-9)
+    np.testing.assert_allclose(qdd, a, atol=1e-5)  # limited by the central difference of J, not by the kernel
 
 
 def test_jacobian_matches_fk_derivative():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from rungait.dynamics import forward_kinematics
+from rungait.dynamics.zmp import FZ_MIN_FRACTION
 from rungait.errors import ConfigError
 from rungait.gait import GaitTrajectory, generate_gaits, nominal_params, param_bounds
 from rungait.objectives import (
@@ -51,8 +52,9 @@ def test_single_param_set_and_batch_agree(batch):
     x, ev = batch
     one = evaluate_gaits(x[2], ROBOT)
     assert one.objectives.shape == (1, 3)
-    np.testing.assert_allclose(one.objectives[0], ev.objectives[2], rtol=1e-12)
-    np.testing.assert_allclose(one.constraints[0], ev.constraints[2], rtol=1e-12, atol=1e-15)
+    # the same gait alone or in a batch: equal to rounding (bit-identity is promised across thread counts only)
+    np.testing.assert_allclose(one.objectives[0], ev.objectives[2], rtol=1e-9)
+    np.testing.assert_allclose(one.constraints[0], ev.constraints[2], rtol=1e-9, atol=1e-12)
 
 
 def test_nominal_gait_values_are_physical(batch):
@@ -64,7 +66,9 @@ def test_nominal_gait_values_are_physical(batch):
         assert j_e < 50  # a 3.7 kg robot running: watts, not kilowatts (an IK-projected gait can spike)
     traj = ev.trajectory
     contact = traj.contact[0].any(axis=-1)
-    assert np.all(np.isfinite(ev.zmp[0][contact])) and np.all(np.isnan(ev.zmp[0][~contact]))
+    loaded = contact & (ev.ground_wrench[0, :, 2] > FZ_MIN_FRACTION * ROBOT.total_mass * ROBOT.gravity)
+    assert loaded.sum() > 0.9 * contact.sum()  # the force ramps through the threshold within ~2 ms of each switch
+    assert np.all(np.isfinite(ev.zmp[0][loaded])) and np.all(np.isnan(ev.zmp[0][~loaded]))
     assert np.all(np.isnan(ev.yaw_moment[0][~contact]))
     # J_v is ∫ M_z² dt, J_e the trapezoid mean of Σ|τ θ̇|
     np.testing.assert_allclose(j_v, np.nansum(ev.yaw_moment[0] ** 2) * traj.dt, rtol=1e-12)
@@ -131,7 +135,7 @@ def test_options_change_models_and_columns():
     full = evaluate_gaits(x, ROBOT)
     pm = evaluate_gaits(x, ROBOT, model="pointmass", friction_model="cwc", flight_tolerance=0.1, sample_rate=50.0)
     assert pm.constraint_names[-1] == "flight_residual"
-    assert pm.trajectory.t.size == 241
+    assert pm.trajectory.t.size == 161  # 3.2 s at 50 Hz
     assert pm.objectives[0, 1] != full.objectives[0, 1]
     res = pm.dynamics.flight.relative[0]
     assert pm.constraint_dict()["flight_residual"] == pytest.approx(res - 0.1)

@@ -17,7 +17,9 @@ def test_default_robot_is_table1():
     assert s.shank.mass == 0.423
     assert s.foot.mass == 0.20
     # trunk + 2 x (thigh + shank + foot + 3 brackets)
-    assert r.total_mass == pytest.approx(1.38 + 2 * (0.533 + 0.423 + 0.20 + 3 * 0.01), abs=1e-12)
+    # Table 1 exactly: the brackets come out of the links that carry them (docs/model.md §2)
+    assert r.total_mass == pytest.approx(1.38 + 2 * (0.533 + 0.423 + 0.20), abs=1e-12)
+    assert r.total_mass == pytest.approx(3.692, abs=1e-12)
     assert len(r.joint_names) == 12 and r.joint_names[0] == "l_hip_yaw" and r.joint_names[-1] == "r_ankle_roll"
 
 

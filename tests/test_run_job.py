@@ -23,7 +23,7 @@ class _Images(HTMLParser):
 
 def test_main_job_writes_everything(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[problem]\nsample_rate = 25.0\n[settings]\nswarm_size = 12\narchive_size = 12\n")
+    cfg.write_text("[problem]\nsample_rate = 100.0\n[settings]\nswarm_size = 12\narchive_size = 12\n")
     out = tmp_path / "results"
     res = runner.invoke(app, ["run", "--out", str(out), "--config", str(cfg), "--max-nfc", "36", "--no-progress"])
     assert res.exit_code == 0, res.output
@@ -39,7 +39,7 @@ def test_main_job_writes_everything(tmp_path):
     gif = Image.open(out / "gait.gif")
     assert gif.n_frames > 50
     d = np.load(out / "trajectory.npz", allow_pickle=False)
-    assert d["q"].shape == (481, 12)  # figures and exports at 100 Hz whatever the optimisation rate
+    assert d["q"].shape == (321, 12)  # figures and exports at 100 Hz whatever the optimisation rate
     doc = json.loads((out / "optimization" / "result.json").read_text())
     assert doc["nfc"] == 36
 

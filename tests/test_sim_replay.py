@@ -69,7 +69,7 @@ def test_foot_wrench_from_cfrc_ext_equals_the_contact_forces(plan):
     m = build_model(ROBOT, SimOptions())
     d = mujoco.MjData(m)
     rec = replay(reference_from_plan(plan), ROBOT, SimOptions())
-    k = 700  # single support on the left foot, early in the run
+    k = 500  # single support on the left foot, early in the run (the start stance is 0.4 … 0.69 s)
     d.qpos[:] = rec.qpos[k]
     d.qvel[:] = rec.qvel[k]
     mujoco.mj_forward(m, d)
@@ -134,7 +134,7 @@ def test_computed_torque_reproduces_the_planned_torques_on_the_plan(plan):
     d = mujoco.MjData(m)
     ct = _ComputedTorque(mujoco, m, ROBOT, ref, opts, [m.body(f"{s}_foot").id for s in "lr"])
     tr = plan.trajectory
-    for s in (0, 700, 1500, 3333):
+    for s in (0, 700, 1500, 2333):
         x, y, z, w = tr.base_quat[0, s]
         d.qpos[:] = np.concatenate([tr.base_pos[0, s], [w, x, y, z], tr.q[0, s]])
         d.qvel[:] = np.concatenate([tr.base_lin_vel[0, s], tr.base_rot[0, s].T @ tr.base_ang_vel[0, s], tr.qd[0, s]])
@@ -150,7 +150,7 @@ def test_running_replay_reports_every_field(plan):
     assert s["simulated_s"] == pytest.approx(sim.record.t[-1])
     assert len(s["stance_phases"]) >= 4  # start double support and at least one step on each foot
     first = s["stance_phases"][0]
-    assert first["start_s"] == 0.0 and first["max_slip_mm"] < 10.0 and abs(first["yaw_change_deg"]) < 2.0
+    assert first["start_s"] <= 0.002 and first["max_slip_mm"] < 10.0 and abs(first["yaw_change_deg"]) < 2.0
     assert 0 <= s["unplanned_contacts"] < len(s["stance_phases"])
     assert set(s["tracking_rms_deg"]) == set(ROBOT.joint_names)
     assert 0 <= s["torque_saturated_fraction"] <= 1

@@ -19,8 +19,11 @@ standing friction limit μ k m g (pivot model), forces by m g, joint angles by t
 
 * ``zmp_support`` — −min signed distance of the ZMP to the support-polygon edge / Y.
 * ``yaw_friction`` — max(M_z − upper, lower − M_z) / (μ k m g), the yaw moment beyond the friction bounds.
-* ``normal_force`` — max over contact samples of (f_min − f_z) / (m g): the ground can only push
-  (f_min = the ZMP masking threshold).
+* ``normal_force`` — max over contact samples of −f_z / (m g) − 10⁻³: the ground can only push (f_z ≥ 0; the plan
+  has f_z = 0 exactly at touchdown and take-off, the tolerance absorbs rounding and spline error).
+* ``friction_cone`` — max over contact samples with f_z above the ZMP masking threshold of
+  (|f_xy| / f_z − c μ) / μ: the translational friction cone |f_xy| ≤ c μ f_z, with the safety fraction
+  c = ``cone_fraction`` (default 0.8).
 * ``joint_limits`` — max over samples and joints of max(q − q_max, q_min − q) / (q_max − q_min).
 * ``ik_reach`` — max ``traj.reach_violation`` / Y: how far the IK had to project an ankle target.
 * ``swing_clearance`` — max over swing samples of (c_min − z_sole) / Y, from the planned ``traj.sole_pos``
@@ -50,7 +53,7 @@ from .dynamics import (
     analyse_motion,
     signed_distance,
 )
-from .dynamics._post import PARALLEL_MIN_SAMPLES, pairwise_sum
+from .dynamics._post import PARALLEL_MIN_SAMPLES, series_sum
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
@@ -59,6 +62,8 @@ from .robot import Robot, default_robot
 
 __all__ = [
     "BASE_CONSTRAINT_NAMES",
+    "NORMAL_FORCE_TOL",
+    "friction_ratio",
     "OBJECTIVE_NAMES",
     "OBJECTIVE_PENALTY",
     "VIOLATION_PENALTY",
@@ -71,12 +76,15 @@ __all__ = [
 
 OBJECTIVE_NAMES = ("energy_W", "zmp_margin", "yaw_sq")
 BASE_CONSTRAINT_NAMES = (
-    "zmp_support", "yaw_friction", "normal_force", "joint_limits", "ik_reach", "swing_clearance", "finite",
+    "zmp_support", "yaw_friction", "normal_force", "friction_cone", "joint_limits", "ik_reach", "swing_clearance",
+    "finite",
 )
 #: value given to a non-finite objective [same unit as the objective]
 OBJECTIVE_PENALTY = 1e6
 #: value given to a non-finite (or otherwise unevaluable) constraint [-]
 VIOLATION_PENALTY = 1e3
+#: tolerance of the unilateral normal force, f_z ≥ −NORMAL_FORCE_TOL·m g (rounding and spline error at touchdown) [-]
+NORMAL_FORCE_TOL = 1e-3
 # the swing sole leaves and reaches the floor at z = 0 up to rounding; do not call 1e-17 m a collision
 _FLOOR_TOL = 1e-9
 
@@ -94,6 +102,7 @@ class EvaluationOptions:
         fz_min_fraction: ZMP masking threshold, fraction of m g [-].
         min_clearance: lowest allowed swing-sole height [m].
         flight_tolerance: enable the ``flight_residual`` constraint with this tolerance [body weights]; None = off.
+        cone_fraction: the ``friction_cone`` constraint allows |f_xy| ≤ cone_fraction·μ·f_z [-].
     """
 
     model: str = "full"
@@ -103,9 +112,13 @@ class EvaluationOptions:
     fz_min_fraction: float = FZ_MIN_FRACTION
     min_clearance: float = 0.0
     flight_tolerance: float | None = None
+    cone_fraction: float = 0.8
 
     def __post_init__(self) -> None:
         problems = []
+        if not (isinstance(self.cone_fraction, (int, float)) and np.isfinite(self.cone_fraction)
+                and 0 < self.cone_fraction <= 1):
+            problems.append(f"cone_fraction = {self.cone_fraction!r}: must be in (0, 1]")
         if self.model not in ("full", "pointmass"):
             problems.append(f"model = {self.model!r}: use 'full' or 'pointmass'")
         if self.friction_model not in FRICTION_MODELS:
@@ -201,6 +214,42 @@ class GaitEvaluation:
         """(N, 2) ∫‖m(c̈ − g)‖dt [N·s] and ∫‖L̇_G‖dt [N·m·s] over the flight samples."""
         f = self.dynamics.flight
         return np.stack([f.force_integral, f.moment_integral], axis=-1)
+
+    @property
+    def friction_ratio(self) -> np.ndarray:
+        """(N, T) |f_xy| / f_z where the ZMP is defined, NaN elsewhere [-]."""
+        return friction_ratio(self.dynamics, self.trajectory.contact, self.options.fz_min_fraction)
+
+    @property
+    def critical_friction(self) -> np.ndarray:
+        """(N,) the smallest floor friction coefficient at which the gait neither slides nor spins [-]: the larger of
+        max |f_xy|/f_z and μ·max |M_z|/limit (the friction-moment limit is proportional to μ; exact for the pivot
+        model, an estimate for the CWC)."""
+        mu = self.options.mu if self.options.mu is not None else self.trajectory.robot.mu
+        with np.errstate(invalid="ignore", divide="ignore"):
+            spin = mu * _nanmax(np.abs(self._yaw) / self.dynamics.friction.limit)
+        return np.fmax(spin, _nanmax(self.friction_ratio))
+
+    def flight_phases(self, i: int = 0) -> list[dict[str, Any]]:
+        """Per flight of gait ``i``: start and end [s], the force residual ‖m(c̈ − g)‖ mean and max [body weights],
+        ∫‖L̇_G‖dt [N·m·s] and the change of the angular momentum about the CoM, ΔL_G = ∫L̇_G dt (3,) [N·m·s]
+        (rectangle rule over the flight samples, as the dynamics' flight integrals)."""
+        inv = self.dynamics.inverse
+        w, c = inv.ground_wrench[i], inv.com[i]
+        weight = inv.total_mass * inv.gravity
+        l_dot = w[:, 3:] - np.cross(c, w[:, :3])
+        fl = np.asarray(self.trajectory.flight[i])
+        t = self.trajectory.t
+        dt = self.dynamics.dt
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], fl.astype(np.int8), [0]])))
+        out = []
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            f = np.linalg.norm(w[a:b, :3], axis=1) / weight
+            out.append({"start_s": float(t[a]), "end_s": float(t[b - 1]), "force_mean_body_weights": float(f.mean()),
+                        "force_max_body_weights": float(f.max()),
+                        "moment_integral_Nms": float(np.linalg.norm(l_dot[a:b], axis=1).sum() * dt),
+                        "momentum_change_Nms": (l_dot[a:b].sum(axis=0) * dt).tolist()})
+        return out
 
     @property
     def _yaw(self) -> np.ndarray:
@@ -337,21 +386,21 @@ def _score_sums_parallel(n_chunks, p, zmp, center, valid, yaw, margin, upper, lo
 @njit(cache=True)
 def _score_range(lo, hi, p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach,
                  sole_z, fz_c, clear_c, buf, out):  # pragma: no cover - numba
-    """Per gait (row of p, (N, T)): the time reductions of :func:`_score`, as numpy computes them (pairwise sums,
-    NaN-propagating maxima). out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z²,
+    """Per gait (row of p, (N, T)): the time reductions of :func:`_score` (sums in sample order, NaN-propagating
+    maxima). out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z²,
     nanmin margin, nanmax yaw excess, max normal-force term, max joint term, max reach, max clearance term."""
     n_t = p.shape[1]
     nj = q.shape[2]
     for g in range(lo, hi):
-        out[g, 0] = pairwise_sum(p[g], 0, n_t)
+        out[g, 0] = series_sum(p[g], 0, n_t)
         out[g, 1] = p[g, 0] + p[g, n_t - 1]
         nv = 0
         for j in range(n_t):
             buf[j] = abs(zmp[g, j, 0] - center[g, j, 0]) if valid[g, j] else 0.0
-        out[g, 2] = pairwise_sum(buf, 0, n_t)
+        out[g, 2] = series_sum(buf, 0, n_t)
         for j in range(n_t):
             buf[j] = abs(zmp[g, j, 1] - center[g, j, 1]) if valid[g, j] else 0.0
-        out[g, 3] = pairwise_sum(buf, 0, n_t)
+        out[g, 3] = series_sum(buf, 0, n_t)
         for j in range(n_t):
             if valid[g, j]:
                 nv += 1
@@ -360,7 +409,7 @@ def _score_range(lo, hi, p, zmp, center, valid, yaw, margin, upper, lower, conta
             else:
                 buf[j] = 0.0
         out[g, 4] = nv
-        out[g, 5] = pairwise_sum(buf, 0, n_t)
+        out[g, 5] = series_sum(buf, 0, n_t)
         m_min, m_any = np.inf, False
         y_max, y_any = -np.inf, False
         f_max = -np.inf
@@ -400,6 +449,37 @@ def _score_range(lo, hi, p, zmp, center, valid, yaw, margin, upper, lower, conta
         out[g, 11] = c_max
 
 
+def _lower_between_samples(f: np.ndarray) -> np.ndarray:
+    """(N,) a lower bound of f (N, T) between its samples, NaN-aware: on each interval the smaller end value minus
+    h²/8 · max|f″| with f″ from the second differences at its two ends (the error bound of linear interpolation).
+    A margin read at the optimiser's 100 Hz then stays close to what a 1 kHz check finds (docs/model.md §7).
+    """
+    if f.shape[1] < 3:
+        return _nanmin(f)
+    d2 = np.abs(f[:, 2:] - 2.0 * f[:, 1:-1] + f[:, :-2])  # h²·|f″| at the interior samples
+    d2 = np.concatenate([d2[:, :1], d2, d2[:, -1:]], axis=1)
+    seg = np.fmin(f[:, :-1], f[:, 1:]) - np.fmax(d2[:, :-1], d2[:, 1:]) / 8.0
+    both = np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:])
+    return _nanmin(np.where(both, seg, np.nan))
+
+
+def friction_ratio(dyn: GaitDynamics, contact: np.ndarray, fz_min_fraction: float) -> np.ndarray:
+    """(N, T) |f_xy| / f_z of the ground force on contact samples where f_z exceeds the ZMP masking threshold, NaN
+    elsewhere [-]: the friction coefficient the step needs (in double support each foot carries the same ratio,
+    since the split scales the whole force)."""
+    w = dyn.ground_wrench
+    weight = dyn.inverse.total_mass * dyn.inverse.gravity
+    on = np.asarray(contact).any(axis=-1) & (w[..., 2] > fz_min_fraction * weight)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(on, np.hypot(w[..., 0], w[..., 1]) / w[..., 2], np.nan)
+
+
+def _friction_cone(dyn: GaitDynamics, traj: GaitTrajectory, opts: EvaluationOptions, mu: float) -> np.ndarray:
+    ratio = friction_ratio(dyn, traj.contact, opts.fz_min_fraction)
+    worst = _nanmax(ratio)
+    return np.where(np.isfinite(worst), (worst - opts.cone_fraction * mu) / mu, -1.0)
+
+
 def _score(
     traj: GaitTrajectory, dyn: GaitDynamics, margin: np.ndarray, rb: Robot, opts: EvaluationOptions
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -423,14 +503,14 @@ def _score(
     def c(x: np.ndarray, *shape: int, dtype: type = np.float64) -> np.ndarray:
         return np.ascontiguousarray(x, dtype=dtype).reshape(*shape)
 
-    # one compiled pass for every reduction over time (the same bits as the numpy expressions it replaces)
+    # one compiled pass for every reduction over time
     r = np.empty((n, 12))
     n_chunks = min(numba.get_num_threads(), (n * n_t) // PARALLEL_MIN_SAMPLES, n)
     args = (c(dyn.abs_power, n, n_t), c(zmp, n, n_t, 2), c(dyn.support.center, n, n_t, 2),
             c(dyn.zmp_valid, n, n_t, dtype=np.bool_), c(yaw, n, n_t), c(margin, n, n_t), c(fr.upper, n, n_t),
             c(fr.lower, n, n_t), c(traj.contact, n, n_t, 2, dtype=np.bool_), c(dyn.ground_wrench[..., 2], n, n_t),
             c(traj.q, n, n_t, nq), c(mid, nq), c(half, nq), c(hi - lo, nq), c(traj.reach_violation, n, -1),
-            c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), opts.fz_min_fraction * weight,
+            c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), -NORMAL_FORCE_TOL * weight,
             opts.min_clearance - _FLOOR_TOL, r)
     if n_chunks >= 2:
         _score_sums_parallel(n_chunks, *args)
@@ -450,10 +530,11 @@ def _score(
     j_v = r[:, 5] * dt
     objectives = np.stack([j_e, j_h, j_v], axis=-1)
 
-    # constraints: worst sample, normalised
+    # constraints: worst sample, normalised; the ZMP and yaw margins also bound what happens between samples
     moment_scale = mu * pivot_radius(X, Y) * weight
-    g_zmp = -r[:, 6] / Y
-    g_yaw = r[:, 7] / moment_scale
+    g_zmp = -np.fmin(r[:, 6], _lower_between_samples(margin)) / Y
+    excess = np.fmax(yaw - fr.upper, fr.lower - yaw)
+    g_yaw = np.fmax(r[:, 7], -_lower_between_samples(-excess)) / moment_scale
     g_fz = r[:, 8] / weight
     g_joint = r[:, 9]
     g_reach = r[:, 10] / Y
@@ -461,7 +542,7 @@ def _score(
     # a gait without contact samples has no ZMP / yaw value at all: that is a violation, not a pass
     g_zmp = np.where(n_valid > 0, g_zmp, np.nan)
     g_yaw = np.where(n_valid > 0, g_yaw, np.nan)
-    cols = [g_zmp, g_yaw, g_fz, g_joint, g_reach, g_clear, np.zeros(traj.n)]
+    cols = [g_zmp, g_yaw, g_fz, _friction_cone(dyn, traj, opts, mu), g_joint, g_reach, g_clear, np.zeros(traj.n)]
     if opts.flight_tolerance is not None:
         cols.append(dyn.flight.relative - opts.flight_tolerance)
     # -inf (no sample of that kind, e.g. no swing phase) means nothing to violate

@@ -39,6 +39,7 @@ def domain_knowledge_params(
     opts = options or GaitOptions()
     lo, hi = param_bounds(rb) if bounds is None else bounds
     x0 = nominal_params(rb, opts.step_time)
+    shift = 0.5 * (x0[1] - x0[0])  # the nominal gait's stance interval sits this far ahead of centre [m]
     rows = []
     for d_s in x0[2] * np.array([0.95, 1.0, 1.05]):
         for h_f in x0[4] * np.array([2.0 / 3.0, 1.0, 4.0 / 3.0]):
@@ -46,7 +47,7 @@ def domain_knowledge_params(
                 flight = 2.0 * math.sqrt(2.0 * h_f / rb.gravity)
                 speed = d_s / opts.step_time
                 d_x = 0.5 * (d_s - speed * flight)
-                rows.append([d_x, d_x, d_s, theta, h_f, speed])
+                rows.append([d_x - shift, d_x + shift, d_s, theta, h_f, speed])
     halton = qmc.Halton(d=6, scramble=False).random(34)[1:]  # skip the origin
     near = x0 + (2.0 * halton - 1.0) * 0.15 * (hi - lo)
     grid = np.array(rows)

@@ -59,7 +59,7 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(50.0, gt=0, allow_inf_nan=False)
+    sample_rate: float = Field(100.0, gt=0, allow_inf_nan=False)
     model: str = "full"
     friction_model: str = "pivot"
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False)
@@ -254,13 +254,9 @@ def friction_exceedances(ev: GaitEvaluation, i: int = 0) -> list[float]:
 
 
 def critical_friction_coefficient(ev: GaitEvaluation, i: int = 0) -> float:
-    """The smallest floor friction coefficient μ* at which gait ``i`` never spins: with the pivot model the limit is
-    proportional to μ, so μ* = μ · max_t |M_z| / limit [-]. (With the CWC model this is an estimate.)"""
-    mu = ev.options.mu if ev.options.mu is not None else ev.trajectory.robot.mu
-    fr = ev.dynamics.friction
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.abs(ev.yaw_moment[i]) / fr.limit[i]
-    return float(mu * np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")
+    """The smallest floor friction coefficient μ* at which gait ``i`` neither slides nor spins [-]
+    (:attr:`GaitEvaluation.critical_friction`)."""
+    return float(ev.critical_friction[i])
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 
 from ._common import ParamsOpt, RobotOpt, resolve_params, user_errors
@@ -23,6 +24,9 @@ def evaluate_cmd(
     friction_model: Annotated[
         str, typer.Option("--friction-model", help="Yaw friction limit: 'pivot' (uniform pressure) or 'cwc'.")
     ] = "pivot",
+    sample_rate: Annotated[
+        float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz].")
+    ] = 100.0,
 ) -> None:
     """Generate the gait, run the dynamics and print J_e, J_h, J_v, the constraints and the stability summary."""
     from ..gait import PARAM_NAMES
@@ -31,7 +35,11 @@ def evaluate_cmd(
 
     r = load_robot(robot)
     x = resolve_params(params, r)
-    ev = evaluate_gaits(x, r, model=model, friction_model=friction_model)
+    if not (0 < sample_rate <= 10_000):
+        from ..errors import ConfigError
+
+        raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, 10000] Hz"], source="evaluate")
+    ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate)
     summary = _summary(ev, PARAM_NAMES)
     if as_json:
         from ..io import to_jsonable
@@ -55,12 +63,18 @@ def _summary(ev: Any, param_names: tuple[str, ...]) -> dict[str, Any]:
         "feasible": bool(ev.feasible[0]),
         "violated": ev.violated(0),
         "constraints": ev.constraint_dict(0),
+        "sample_rate_Hz": float(1.0 / ev.trajectory.dt),
+        "critical_friction": float(ev.critical_friction[0]),
+        "max_friction_ratio": float(np.nanmax(ev.friction_ratio[0])),
         "flight_residual": {
             "force_integral_Ns": float(fl.force_integral[0]),
             "moment_integral_Nms": float(fl.moment_integral[0]),
             "mean_body_weights": float(fl.relative[0]),
             "flight_time_s": float(fl.flight_duration[0]),
         },
+        "flights": ev.flight_phases(0),
+        "step_mismatch_m": float(ev.trajectory.step_mismatch[0]),
+        "stance_dip_m": float(ev.trajectory.stance_dip[0]),
     }
 
 
@@ -76,6 +90,8 @@ def _table(s: dict[str, Any]) -> str:
               f"  {'ZMP inside support':<24} {'yes' if s['zmp_inside_support'] else 'NO':>12}",
               f"  {'flight residual':<24} {s['flight_residual']['force_integral_Ns']:>12.6g} N·s"
               f" ({s['flight_residual']['mean_body_weights']:.3g} body weights)",
+              f"  {'∫|dL_G/dt| in flight':<24} {s['flight_residual']['moment_integral_Nms']:>12.6g} N·m·s",
+              f"  {'critical friction':<24} {s['critical_friction']:>12.4g} (μ the gait needs)",
               "", "constraints (g <= 0 satisfied)"]
     lines += [f"  {k:<24} {v:>12.6g}  {'VIOLATED' if v > 0 else 'ok'}" for k, v in s["constraints"].items()]
     lines += ["", f"feasible: {'yes' if s['feasible'] else 'no (' + ', '.join(s['violated']) + ')'}"]

@@ -5,9 +5,9 @@ The numpy path (``zmp_mask``, ``zmp_from_wrench``, ``yaw_moment``, ``friction_mo
 ``signed_distance``, ``flight_residual``) builds a few dozen (N, T[, …]) temporaries; at batch 40 that cost about as
 much as the Newton–Euler kernel. Here every sample is one loop iteration over scalars, writing each output once.
 
-Every expression is the numpy path's, in its order and without ``fastmath``, so the results are its bits. Sums
-over time use :func:`pairwise_sum`, numpy's own pairwise summation, so they match ``ndarray.sum`` bit for bit too.
-Samples are independent, so the chunked parallel loop gives the same bits for any thread count.
+Sums over time run in sample order. Samples are independent, so the chunked parallel loop gives the same bits for
+any thread count. The results are tested against Pinocchio (tests/test_dynamics_pinocchio.py) and against physical
+invariants (tests/test_dynamics_physics.py), not against a second implementation.
 """
 
 from __future__ import annotations
@@ -18,77 +18,19 @@ from numba import njit, prange
 
 from .support import _distance_sample, _hull_sample
 
-__all__ = ["PARALLEL_MIN_SAMPLES", "pairwise_sum", "postprocess"]
+__all__ = ["PARALLEL_MIN_SAMPLES", "postprocess", "series_sum"]
 
 #: batches smaller than this many samples per thread run on one thread
 PARALLEL_MIN_SAMPLES = 4096
 
 
 @njit(cache=True)
-def _block_sum(a, s, n):  # pragma: no cover - numba
-    """numpy's pairwise_sum for n ≤ 128: a plain loop below 8 terms, else 8 lanes combined as a tree."""
-    if n < 8:
-        r = 0.0
-        for i in range(s, s + n):
-            r += a[i]
-        return r
-    r0, r1, r2, r3 = a[s], a[s + 1], a[s + 2], a[s + 3]
-    r4, r5, r6, r7 = a[s + 4], a[s + 5], a[s + 6], a[s + 7]
-    i = 8
-    m8 = n - n % 8
-    while i < m8:
-        j = s + i
-        r0 += a[j]
-        r1 += a[j + 1]
-        r2 += a[j + 2]
-        r3 += a[j + 3]
-        r4 += a[j + 4]
-        r5 += a[j + 5]
-        r6 += a[j + 6]
-        r7 += a[j + 7]
-        i += 8
-    r = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        r += a[s + i]
-        i += 1
+def series_sum(a, s, n):  # pragma: no cover - numba
+    """Σ a[s : s + n], summed in order [same units as a]."""
+    r = 0.0
+    for i in range(s, s + n):
+        r += a[i]
     return r
-
-
-@njit(cache=True)
-def pairwise_sum(a, s, n):  # pragma: no cover - numba
-    """Σ a[s : s + n] with numpy's pairwise summation, so ``a[s:s+n].sum()``'s bits: above 128 terms the range
-    splits at n2 = ⌊n/2⌋ rounded down to a multiple of 8 and the halves add. Written with an explicit stack (a
-    recursive njit function cannot be called from another module's cached kernel)."""
-    if n <= 128:
-        return _block_sum(a, s, n)
-    st = np.empty((64, 3), dtype=np.int64)  # start, length, state (0: new, 1: left pushed, 2: both pushed)
-    vals = np.empty(64)
-    top = 0
-    nv = 0
-    st[0, 0], st[0, 1], st[0, 2] = s, n, 0
-    while top >= 0:
-        ln = st[top, 1]
-        if ln <= 128:
-            vals[nv] = _block_sum(a, st[top, 0], ln)
-            nv += 1
-            top -= 1
-            continue
-        n2 = ln // 2
-        n2 -= n2 % 8
-        state = st[top, 2]
-        if state == 0:
-            st[top, 2] = 1
-            top += 1
-            st[top, 0], st[top, 1], st[top, 2] = st[top - 1, 0], n2, 0
-        elif state == 1:
-            st[top, 2] = 2
-            top += 1
-            st[top, 0], st[top, 1], st[top, 2] = st[top - 1, 0] + n2, ln - n2, 0
-        else:
-            vals[nv - 2] = vals[nv - 2] + vals[nv - 1]
-            nv -= 1
-            top -= 1
-    return vals[0]
 
 
 @njit(cache=True)
@@ -198,8 +140,8 @@ def _flight_sums(force, moment, contact, n_t, dt, weight, fi, mi, dur, rel):  # 
         for j in range(s, s + n_t):
             if not (contact[j, 0] or contact[j, 1]):
                 nf += 1
-        fi[p] = pairwise_sum(force, s, n_t) * dt
-        mi[p] = pairwise_sum(moment, s, n_t) * dt
+        fi[p] = series_sum(force, s, n_t) * dt
+        mi[p] = series_sum(moment, s, n_t) * dt
         d = nf * dt
         dur[p] = d
         rel[p] = fi[p] / (weight * d) if d > 0 else 0.0

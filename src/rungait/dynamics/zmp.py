@@ -27,8 +27,10 @@ import numpy as np
 
 __all__ = ["FZ_MIN_FRACTION", "zmp_mask", "zmp_from_wrench", "zmp_pointmass_links"]
 
-#: f_z threshold of the masking rule, as a fraction of m·g [-]
-FZ_MIN_FRACTION = 0.01
+#: f_z threshold of the masking rule, as a fraction of m·g [-]. The plan's force is exactly zero at every touchdown
+#: and take-off and rises through 10 % of m·g within about two milliseconds: below that the CoP is the ratio of two
+#: vanishing numbers (docs/model.md §7).
+FZ_MIN_FRACTION = 0.10
 
 
 def zmp_mask(ground_wrench: np.ndarray, contact: np.ndarray, fz_min: float) -> np.ndarray:

@@ -1,7 +1,8 @@
 """Gait generation: parameters and bounds, the running timeline, batched splines, leg IK and the generator."""
 
-from .generator import generate_gaits, swing_profile
-from .ik import leg_fk, leg_ik, leg_jacobian, leg_rates
+from ._kernels import leg_ik_rates
+from .generator import generate_gaits
+from .ik import leg_fk, leg_ik, leg_jacobian
 from .params import PARAM_NAMES, PARAM_UNITS, as_param_batch, nominal_params, param_bounds, parse_params
 from .spline import ClampedCubicSpline
 from .timeline import GaitOptions, Timeline, plan_timeline
@@ -19,10 +20,9 @@ __all__ = [
     "leg_fk",
     "leg_ik",
     "leg_jacobian",
-    "leg_rates",
+    "leg_ik_rates",
     "nominal_params",
     "param_bounds",
     "parse_params",
     "plan_timeline",
-    "swing_profile",
 ]

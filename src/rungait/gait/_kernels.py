@@ -346,3 +346,94 @@ def leg_ik_rates(
     if singular.any():
         raise np.linalg.LinAlgError("Singular matrix")
     return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _com_parallel(n_chunks, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min, parent, axis, origin, com,
+                  mass, out, reach):  # pragma: no cover - numba
+    m = base_pos.shape[0]
+    step = (m + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each node writes only its own row: the same bits for any split
+        _com_range(ch * step, min(m, (ch + 1) * step), base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min,
+                   parent, axis, origin, com, mass, out, reach)
+
+
+@njit(cache=True, error_model="numpy")
+def _com_range(lo, hi, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min, parent, axis, origin, com, mass,
+               out, reach):  # pragma: no cover - numba
+    """Whole-body CoM (M, 3) of base poses with flat soles at ``sole`` (M, 2, 3), rows lo … hi − 1: leg IK, then the
+    tree's forward kinematics (the recursion of :func:`rungait.dynamics.kinematics.forward_kinematics`)."""
+    nb = parent.shape[0]
+    ank = np.empty((1, 3))
+    fr = np.empty((1, 3, 3))
+    q = np.empty(nb - 1)
+    rot = np.empty((nb, 3, 3))
+    pos = np.empty((nb, 3))
+    total = 0.0
+    for bb in range(nb):
+        total += mass[bb]
+    for i in range(lo, hi):
+        for r in range(3):
+            for c in range(3):
+                fr[0, r, c] = base_rot[i, c, r]  # Rᵀ: the flat sole's orientation in the base frame
+        worst = 0.0
+        for f in range(2):
+            d0 = sole[i, f, 0] - base_pos[i, 0]
+            d1 = sole[i, f, 1] - base_pos[i, 1]
+            d2 = sole[i, f, 2] + ankle_h - base_pos[i, 2]
+            for r in range(3):
+                ank[0, r] = fr[0, r, 0] * d0 + fr[0, r, 1] * d1 + fr[0, r, 2] * d2 - hips[f, r]
+            y, rl, p, k, ap, ar, v, _, _ = _leg_angles(0, ank, fr, a, b, c_max, c_min)
+            q[6 * f], q[6 * f + 1], q[6 * f + 2], q[6 * f + 3], q[6 * f + 4], q[6 * f + 5] = y, rl, p, k, ap, ar
+            worst = max(worst, v)
+        reach[i] = worst
+        cx, cy, cz = 0.0, 0.0, 0.0
+        for r in range(3):
+            pos[0, r] = base_pos[i, r]
+            for c in range(3):
+                rot[0, r, c] = base_rot[i, r, c]
+        for bb in range(nb):
+            if bb > 0:
+                pp = parent[bb]
+                k = axis[bb]
+                ci = (k + 1) % 3
+                cj = (k + 2) % 3
+                sq = math.sin(q[bb - 1])
+                cq = math.cos(q[bb - 1])
+                for r in range(3):
+                    pos[bb, r] = (pos[pp, r] + rot[pp, r, 0] * origin[bb, 0] + rot[pp, r, 1] * origin[bb, 1]
+                                  + rot[pp, r, 2] * origin[bb, 2])
+                    ri = rot[pp, r, ci]
+                    rj = rot[pp, r, cj]
+                    rot[bb, r, k] = rot[pp, r, k]
+                    rot[bb, r, ci] = cq * ri + sq * rj
+                    rot[bb, r, cj] = -sq * ri + cq * rj
+            mb = mass[bb]
+            k0, k1, k2 = com[bb, 0], com[bb, 1], com[bb, 2]
+            cx += mb * (pos[bb, 0] + rot[bb, 0, 0] * k0 + rot[bb, 0, 1] * k1 + rot[bb, 0, 2] * k2)
+            cy += mb * (pos[bb, 1] + rot[bb, 1, 0] * k0 + rot[bb, 1, 1] * k1 + rot[bb, 1, 2] * k2)
+            cz += mb * (pos[bb, 2] + rot[bb, 2, 0] * k0 + rot[bb, 2, 1] * k1 + rot[bb, 2, 2] * k2)
+        out[i, 0], out[i, 1], out[i, 2] = cx / total, cy / total, cz / total
+
+
+def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray, hips: np.ndarray,
+                   ankle_height: float, thigh: float, shank: float, tree: tuple[np.ndarray, ...]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-body CoM (…, 3) [m] and the worst leg's reach violation (…) [m] for base poses (…, 3), (…, 3, 3) and
+    flat soles (…, 2, 3) [m]; ``tree`` = (parent, axis, origin, com, mass) of the kinematic tree."""
+    shape = base_pos.shape[:-1]
+    m = math.prod(shape)
+    bp = np.ascontiguousarray(base_pos, dtype=np.float64).reshape(m, 3)
+    br = np.ascontiguousarray(np.broadcast_to(base_rot, shape + (3, 3)), dtype=np.float64).reshape(m, 3, 3)
+    so = np.ascontiguousarray(np.broadcast_to(sole, shape + (2, 3)), dtype=np.float64).reshape(m, 2, 3)
+    out = np.empty((m, 3))
+    reach = np.empty(m)
+    a, b = float(thigh), float(shank)
+    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * _REACH,
+            abs(a - b) + 1e-9 * (a + b), *tree, out, reach)
+    n_chunks = min(numba.get_num_threads(), m // 1024)
+    if n_chunks >= 2:
+        _com_parallel(n_chunks, *args)
+    else:
+        _com_range(0, m, *args)
+    return out.reshape(shape + (3,)), reach.reshape(shape)

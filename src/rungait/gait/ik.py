@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LegIK", "leg_fk", "leg_ik", "leg_jacobian", "leg_link_frames", "leg_rates", "rot_x", "rot_y", "rot_z"]
+__all__ = ["LegIK", "leg_chain", "leg_fk", "leg_ik", "leg_jacobian", "leg_link_frames", "rot_x", "rot_y", "rot_z"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·_REACH; farther targets are projected onto it and reported.
@@ -63,28 +63,14 @@ def leg_ik(ankle: np.ndarray, foot_rot: np.ndarray, thigh: float, shank: float) 
     """Joint angles placing the ankle at ``ankle`` (…, 3) with foot orientation ``foot_rot`` (…, 3, 3).
 
     Both are relative to the hip joint, in the base frame. Unreachable targets are projected onto the reachable
-    shell (so q stays finite) and the distance is returned in ``reach_violation``.
+    shell (so q stays finite) and the distance is returned in ``reach_violation``. The compiled kernel of
+    :func:`rungait.gait._kernels.leg_ik_rates`, without the rates.
     """
-    a, b = thigh, shank
-    r = np.einsum("...ji,...j->...i", foot_rot, -ankle)  # hip seen from the ankle, in the foot frame
-    c_raw = np.linalg.norm(r, axis=-1)
-    c_max, c_min = (a + b) * _REACH, abs(a - b) + 1e-9 * (a + b)
-    violation = np.maximum(c_raw - c_max, 0.0) + np.maximum(c_min - c_raw, 0.0)
-    c = np.clip(c_raw, c_min, c_max)
-    r = r * (c / np.maximum(c_raw, 1e-300))[..., None]
-    knee = np.pi - np.arccos(np.clip((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0))
-    alpha = np.arcsin(np.clip(a * np.sin(np.pi - knee) / c, -1.0, 1.0))
-    ankle_roll = np.arctan2(r[..., 1], r[..., 2])
-    ankle_roll = np.where(ankle_roll > np.pi / 2, ankle_roll - np.pi, ankle_roll)
-    ankle_roll = np.where(ankle_roll < -np.pi / 2, ankle_roll + np.pi, ankle_roll)
-    ankle_pitch = -np.arctan2(r[..., 0], np.sign(r[..., 2]) * np.hypot(r[..., 1], r[..., 2])) - alpha
-    rr = foot_rot @ rot_x(-ankle_roll) @ rot_y(-ankle_pitch - knee)
-    hip_yaw = np.arctan2(-rr[..., 0, 1], rr[..., 1, 1])
-    cz, sz = np.cos(hip_yaw), np.sin(hip_yaw)
-    hip_roll = np.arctan2(rr[..., 2, 1], -rr[..., 0, 1] * sz + rr[..., 1, 1] * cz)
-    hip_pitch = np.arctan2(-rr[..., 2, 0], rr[..., 2, 2])
-    q = np.stack([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll], axis=-1)
-    return LegIK(q=q, reach_violation=violation)
+    from ._kernels import leg_ik_rates
+
+    zero = np.zeros(np.shape(ankle)[:-1] + (6,))
+    q, _, _, reach = leg_ik_rates(ankle, foot_rot, zero, zero, thigh, shank)
+    return LegIK(q=q, reach_violation=reach)
 
 
 def leg_link_frames(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -102,7 +88,7 @@ def leg_link_frames(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.
     return [r1, r2, r3, r4, r5, r6], [zero, zero, zero, knee, ankle, ankle]
 
 
-def _chain(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
+def leg_chain(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray]:
     """Joint axes (6 × (…, 3)), joint points (6 × (…, 3)) and the foot rotation, relative to the hip, base frame."""
     (r1, r2, r3, r4, r5, r6), points = leg_link_frames(q, thigh, shank)
     ez = np.zeros(q.shape[:-1] + (3,))
@@ -114,48 +100,13 @@ def _chain(q: np.ndarray, thigh: float, shank: float) -> tuple[list[np.ndarray],
 
 def leg_fk(q: np.ndarray, thigh: float, shank: float) -> tuple[np.ndarray, np.ndarray]:
     """Ankle position (…, 3) and foot rotation (…, 3, 3) relative to the hip joint, in the base frame."""
-    _, points, rot = _chain(q, thigh, shank)
+    _, points, rot = leg_chain(q, thigh, shank)
     return points[4], rot
 
 
 def leg_jacobian(q: np.ndarray, thigh: float, shank: float) -> np.ndarray:
     """Geometric Jacobian (…, 6, 6): rows [ankle linear velocity; foot angular velocity], base frame."""
-    axes, points, _ = _chain(q, thigh, shank)
+    axes, points, _ = leg_chain(q, thigh, shank)
     p = points[4]
     cols = [np.concatenate([np.cross(ax, p - pt), ax], axis=-1) for ax, pt in zip(axes, points, strict=True)]
     return np.stack(cols, axis=-1)
-
-
-def leg_rates(
-    q: np.ndarray, twist: np.ndarray, twist_rate: np.ndarray, thigh: float, shank: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Joint velocities and accelerations (…, 6) from the relative twist ξ = [v; ω] (…, 6) and its derivative.
-
-    ξ is the ankle's linear and the foot's angular velocity relative to the base, in base coordinates, and
-    ``twist_rate`` its time derivative in the same (rotating) coordinates.
-    """
-    axes, points, _ = _chain(q, thigh, shank)
-    jac = np.stack(
-        [np.concatenate([np.cross(ax, points[4] - pt), ax], axis=-1) for ax, pt in zip(axes, points, strict=True)],
-        axis=-1,
-    )
-    qd = np.linalg.solve(jac, twist[..., None])[..., 0]
-    # J̇ q̇: axis i turns with the links before it; point velocities follow from the earlier joints.
-    omega = np.zeros_like(twist[..., :3])
-    p = points[4]
-    pdot = sum(np.cross(ax, p - pt) * qd[..., i, None] for i, (ax, pt) in enumerate(zip(axes, points, strict=True)))
-    bias_lin = np.zeros_like(omega)
-    bias_ang = np.zeros_like(omega)
-    point_vel = [np.zeros_like(omega) for _ in range(6)]
-    for i in range(6):
-        for k in range(i):
-            point_vel[i] = point_vel[i] + np.cross(axes[k], points[i] - points[k]) * qd[..., k, None]
-        axis_dot = np.cross(omega, axes[i])
-        bias_ang = bias_ang + axis_dot * qd[..., i, None]
-        bias_lin = bias_lin + (np.cross(axis_dot, p - points[i]) + np.cross(axes[i], pdot - point_vel[i])) * qd[
-            ..., i, None
-        ]
-        omega = omega + axes[i] * qd[..., i, None]
-    bias = np.concatenate([bias_lin, bias_ang], axis=-1)
-    qdd = np.linalg.solve(jac, (twist_rate - bias)[..., None])[..., 0]
-    return qd, qdd

@@ -57,20 +57,22 @@ def param_bounds(robot: Robot | None = None) -> tuple[np.ndarray, np.ndarray]:
     return _LOWER * s, _UPPER * s
 
 
-def nominal_params(robot: Robot | None = None, step_time: float = 0.6) -> np.ndarray:
-    """The domain-knowledge gait: constant forward speed D_s / step_time through stance and flight.
+def nominal_params(robot: Robot | None = None, step_time: float = 0.4) -> np.ndarray:
+    """The domain-knowledge gait: one constant forward speed D_s / step_time through stance and flight.
 
-    H_f = 1.5 cm, D_s = 0.10 m (the paper's step), θ_trunk = 0.10 rad; S_f is the mean speed and
-    d_xs = d_xe split the stance distance evenly about the ankle, so the body neither brakes nor surges at
-    landing or take-off. This gait satisfies the ZMP criterion on the default robot (tested).
+    D_s = 0.10 m (the paper's step), H_f = 1.2 cm, θ_trunk = 0.15 rad; S_f is the mean speed, and d_xs + d_xe =
+    D_s − S_f T_f is split with the stance interval 4 mm ahead of centre (d_xe − d_xs = 4 mm), so the body neither
+    brakes nor surges at landing or take-off. ``step_time`` is half the cycle (0.4 s at the default 0.8 s cycle).
+    This gait is feasible on the default robot at 100 Hz and at 1 kHz (tested).
     """
     scale = _size_scale(robot)
     g = 9.81 if robot is None else robot.gravity
-    d_s, h_f, theta = 0.10 * scale, 0.015 * scale, 0.10
+    d_s, h_f, theta = 0.10 * scale, 0.012 * scale, 0.15
     flight = 2.0 * math.sqrt(2.0 * h_f / g)
     speed = d_s / step_time
     d_x = 0.5 * (d_s - speed * flight)
-    return np.array([d_x, d_x, d_s, theta, h_f, speed])
+    shift = 0.002 * scale
+    return np.array([d_x - shift, d_x + shift, d_s, theta, h_f, speed])
 
 
 def as_param_batch(params: np.ndarray | list[float] | tuple[float, ...]) -> np.ndarray:

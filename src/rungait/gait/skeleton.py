@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ik import _chain
+from .ik import leg_chain
 from .trajectory import GaitTrajectory
 
 __all__ = ["skeleton_points"]
@@ -18,12 +18,12 @@ def skeleton_points(traj: GaitTrajectory) -> dict[str, np.ndarray]:
     pelvis = traj.base_pos
     out = {
         "pelvis": pelvis,
-        "head": pelvis + rot[..., :, 2] * rb.spec.trunk.length,
+        "head": pelvis + rot[..., :, 2] * rb.trunk_length,
     }
     x0, x1, _, _ = rb.sole_rectangle
     for k, side in enumerate(("l", "r")):
         q = traj.q[..., 6 * k : 6 * k + 6]
-        _, points, foot_rot = _chain(q, rb.thigh_length, rb.shank_length)
+        _, points, foot_rot = leg_chain(q, rb.thigh_length, rb.shank_length)
         hip = pelvis + np.einsum("ntij,j->nti", rot, rb.hip_offset(side))
         out[f"{side}_hip"] = hip
         out[f"{side}_knee"] = hip + np.einsum("ntij,ntj->nti", rot, points[3])

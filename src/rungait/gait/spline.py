@@ -12,9 +12,7 @@ eq. 9 swaps μ and λ, its eq. 10 runs the interior index over 0 … n−1, and 
 
 Every particle may have its own knot times: knots are (N, K), values (N, K, D). The tridiagonal systems are solved
 by a Thomas sweep. :meth:`ClampedCubicSpline.fit` and :meth:`ClampedCubicSpline.evaluate` run compiled numba loops
-(one particle, or one sample, per iteration; no temporaries); ``_reference_fit`` and ``_reference_evaluate`` are the
-numpy versions they are tested against (the fit gives the same bits, the evaluation agrees to an ulp: numpy's
-``u**3`` may use a SIMD ``pow`` that rounds differently from the C library's).
+(one particle, or one sample, per iteration; no temporaries), tested against ``scipy.interpolate.CubicSpline``.
 """
 
 from __future__ import annotations
@@ -85,7 +83,7 @@ class ClampedCubicSpline:
         else:
             iv = np.ascontiguousarray(np.broadcast_to(interval, tt.shape), dtype=np.int64)
             if iv.size and (iv.min() < 0 or iv.max() > k - 2):
-                return _reference_evaluate(self, t, interval)  # numpy's indexing decides: wrap or IndexError
+                raise ValueError(f"interval indices must lie in [0, {k - 2}]; got {iv.min()} … {iv.max()}")
         y, dy, ddy = np.empty((3, n, tt.shape[1], d))
         _evaluate_rows(np.ascontiguousarray(self.knots, dtype=float), np.ascontiguousarray(self.values, dtype=float),
                        np.ascontiguousarray(self.second_derivatives, dtype=float), tt, iv, y, dy, ddy)
@@ -112,72 +110,9 @@ def _checked_inputs(
     return t, f, m0, mn
 
 
-def _reference_fit(
-    knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray | float = 0.0, end_slope: np.ndarray | float = 0.0
-) -> ClampedCubicSpline:
-    """numpy version of :meth:`ClampedCubicSpline.fit`, vectorised over N and D (the loop runs over the K knots)."""
-    t, f, m0, mn = _checked_inputs(knots, values, start_slope, end_slope)
-    n_batch, k, d = f.shape
-    h = np.diff(t, axis=1)
-    h3 = h[:, :, None]
-    slope = np.diff(f, axis=1) / h3  # (N, K-1, D)
-    # Rows of the tridiagonal system: sub a, diag 2, super c, right-hand side rhs.
-    a = np.zeros((n_batch, k))
-    c = np.zeros((n_batch, k))
-    rhs = np.empty((n_batch, k, d))
-    c[:, 0] = 1.0
-    rhs[:, 0] = 6.0 / h3[:, 0] * (slope[:, 0] - m0)
-    a[:, -1] = 1.0
-    rhs[:, -1] = 6.0 / h3[:, -1] * (mn - slope[:, -1])
-    if k > 2:
-        hsum = h[:, :-1] + h[:, 1:]
-        a[:, 1:-1] = h[:, :-1] / hsum  # μ_i
-        c[:, 1:-1] = h[:, 1:] / hsum  # λ_i
-        rhs[:, 1:-1] = 6.0 / hsum[:, :, None] * (slope[:, 1:] - slope[:, :-1])
-    # Thomas algorithm (diagonally dominant, so no pivoting is needed).
-    cp = np.empty((n_batch, k))
-    dp = np.empty((n_batch, k, d))
-    cp[:, 0] = c[:, 0] / 2.0
-    dp[:, 0] = rhs[:, 0] / 2.0
-    for i in range(1, k):
-        denom = 2.0 - a[:, i] * cp[:, i - 1]
-        cp[:, i] = c[:, i] / denom
-        dp[:, i] = (rhs[:, i] - a[:, i, None] * dp[:, i - 1]) / denom[:, None]
-    m = np.empty((n_batch, k, d))
-    m[:, -1] = dp[:, -1]
-    for i in range(k - 2, -1, -1):
-        m[:, i] = dp[:, i] - cp[:, i, None] * m[:, i + 1]
-    return ClampedCubicSpline(knots=t, values=f, second_derivatives=m)
-
-
-def _reference_evaluate(
-    spline: ClampedCubicSpline, t: np.ndarray, interval: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """numpy version of :meth:`ClampedCubicSpline.evaluate` (interval search by a comparison sum over the knots)."""
-    self = spline
-    n = self.knots.shape[0]
-    tt = np.broadcast_to(np.asarray(t, dtype=float), (n, np.shape(t)[-1]))
-    i = self.interval(tt) if interval is None else np.broadcast_to(interval, tt.shape)
-    rows = np.arange(n)[:, None]
-    t0 = self.knots[rows, i][..., None]
-    t1 = self.knots[rows, i + 1][..., None]
-    f0, f1 = self.values[rows, i], self.values[rows, i + 1]
-    m0, m1 = self.second_derivatives[rows, i], self.second_derivatives[rows, i + 1]
-    h = t1 - t0
-    u = t1 - tt[..., None]  # t_{i+1} − t
-    v = tt[..., None] - t0  # t − t_i
-    y = (m0 * u**3 + m1 * v**3) / (6 * h) + (f0 - m0 * h**2 / 6) * u / h + (f1 - m1 * h**2 / 6) * v / h
-    dy = (-m0 * u**2 + m1 * v**2) / (2 * h) + (f1 - f0) / h - (m1 - m0) * h / 6
-    ddy = (m0 * u + m1 * v) / h
-    return y, dy, ddy
-
-
 @njit(cache=True, error_model="numpy")
 def _fit_rows(t, f, m0, mn, m):  # pragma: no cover - numba
-    """Second derivatives ``m`` (N, K, D) of the clamped splines, one particle and one dimension at a time.
-
-    The same operations in the same order as :func:`_reference_fit`, so the same bits.
-    """
+    """Second derivatives ``m`` (N, K, D) of the clamped splines, one particle and one dimension at a time."""
     n_batch, k, d = f.shape
     cp = np.empty(k)
     dp = np.empty(k)

@@ -30,8 +30,12 @@ class GaitTrajectory:
         contact: (N, T, 2) bool, ``[left, right]`` foot on the ground.
         sole_pos, sole_vel, sole_acc: (N, T, 2, 3) planned ``*_sole`` frame motion (soles stay flat) [m, m/s, m/s²].
         reach_violation: (N, T, 2) how far each ankle target lies outside the reachable shell [m]; 0 if reachable.
-        knot_times: (N, K) knot times of the base spline [s].
+        knot_times: (N, K) the planning nodes: the base spline's knots [s].
         flight_time: (N,) duration of each flight phase, 2·√(2 H_f / g) [s].
+        com_pos, com_vel, com_acc: (N, T, 3) the planned whole-body CoM [m, m/s, m/s²] (the motion's own CoM
+            agrees with it to the spline's interpolation error between nodes).
+        step_mismatch: (N,) D_s − d_xs − d_xe − S_f·T_f, absorbed by the stance [m].
+        stance_dip: (N,) depth of a periodic stance's CoM below its touchdown height [m].
     """
 
     robot: Robot
@@ -54,6 +58,11 @@ class GaitTrajectory:
     reach_violation: np.ndarray
     knot_times: np.ndarray
     flight_time: np.ndarray
+    com_pos: np.ndarray | None = None
+    com_vel: np.ndarray | None = None
+    com_acc: np.ndarray | None = None
+    step_mismatch: np.ndarray | None = None
+    stance_dip: np.ndarray | None = None
 
     @property
     def n(self) -> int:

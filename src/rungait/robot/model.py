@@ -108,6 +108,19 @@ class RobotSpec(_Strict):
     joint_limits: dict[str, tuple[Annotated[float, Field(allow_inf_nan=False)], ...]]
     assumptions: dict[str, str] = {}
 
+    @model_validator(mode="after")
+    def _brackets_fit(self) -> RobotSpec:
+        problems = []
+        if not 2.0 * self.bracket.mass < self.thigh.mass:
+            problems.append(f"bracket.mass = {self.bracket.mass}: the thigh carries two brackets and must weigh more "
+                            f"than 2 x bracket.mass (thigh.mass = {self.thigh.mass})")
+        if not self.bracket.mass < self.shank.mass:
+            problems.append(f"bracket.mass = {self.bracket.mass}: the shank carries one bracket and must weigh more "
+                            f"(shank.mass = {self.shank.mass})")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
     @field_validator("joint_limits")
     @classmethod
     def _limits(cls, v: dict[str, tuple[float, ...]]) -> dict[str, tuple[float, ...]]:
@@ -232,6 +245,21 @@ class Robot:
         """Hip joint to sole with the knee straight [m]."""
         return self.thigh_length + self.shank_length + self.ankle_height
 
+    @property
+    def trunk_length(self) -> float:
+        """Trunk length from the hip centre up [m]."""
+        return self.spec.trunk.length
+
+    @property
+    def hip_width(self) -> float:
+        """Distance between the two hip joints [m]."""
+        return self.spec.hip_width
+
+    @property
+    def sole_length(self) -> float:
+        """Sole length, heel to toe [m]."""
+        return self.spec.foot.sole_length
+
     def hip_offset(self, side: str) -> np.ndarray:
         """Hip-joint position in the trunk frame [m]; left is +y."""
         return np.array([0.0, (0.5 if side == "l" else -0.5) * self.spec.hip_width, 0.0])
@@ -284,6 +312,11 @@ class Robot:
             )
         ]
         m_box = ft.mass - ft.sole_pad_mass
+        # Table 1's link masses include the servo brackets that ride on them (docs/model.md §2): the hip-yaw and
+        # hip-roll brackets come out of the thigh, the ankle-pitch bracket out of the shank, so the total is
+        # Table 1's 3.692 kg exactly.
+        m_thigh = th.mass - 2.0 * br.mass
+        m_shank = sh.mass - br.mass
         cx = float(self.sole_center[0])
         for _side in SIDES:
             bracket = dict(shape="sphere", size=(br.radius,), com=(0.0, 0.0, 0.0), mass=br.mass,
@@ -292,9 +325,9 @@ class Robot:
                 bracket,
                 dict(bracket),
                 dict(shape="cylinder", size=(th.radius, th.length), com=(0.0, 0.0, -0.5 * th.length),
-                     mass=th.mass, inertia=_cylinder_z_inertia(th.mass, th.radius, th.length)),
+                     mass=m_thigh, inertia=_cylinder_z_inertia(m_thigh, th.radius, th.length)),
                 dict(shape="cylinder", size=(sh.radius, sh.length), com=(0.0, 0.0, -0.5 * sh.length),
-                     mass=sh.mass, inertia=_cylinder_z_inertia(sh.mass, sh.radius, sh.length)),
+                     mass=m_shank, inertia=_cylinder_z_inertia(m_shank, sh.radius, sh.length)),
                 dict(bracket),
                 dict(shape="box", size=(ft.sole_length, ft.sole_width, ft.ankle_height),
                      com=(cx, 0.0, -0.5 * ft.ankle_height), mass=m_box,
