@@ -16,22 +16,25 @@ if TYPE_CHECKING:
 
     from ..robot import Robot
 
-__all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "resolve_params", "user_errors"]
+__all__ = ["OutDirOpt", "OutFileOpt", "OutOpt", "ParamsOpt", "RobotOpt", "resolve_params", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
 RobotOpt = Annotated[
-    Path | None, typer.Option("--robot", help="Robot TOML file (default: the paper's Table 1 robot).")
+    Path | None, typer.Option("--robot", help="Robot TOML file. Default: the paper's Table 1 robot (built in).")
 ]
 ParamsOpt = Annotated[
     str | None,
     typer.Option(
         "--params",
-        help="Six comma-separated gait parameters d_xs,d_xe,D_s,theta_trunk,H_f,S_f [m,m,m,rad,m,m/s] "
-        "(default: the nominal domain-knowledge gait).",
+        help="Six comma-separated gait parameters (d_xs, d_xe, D_s, theta_trunk, H_f, S_f) in "
+        "\\[m, m, m, rad, m, m/s]. Default: the nominal domain-knowledge gait.",
     ),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", help="Output path.")]
+#: ``--out`` for commands that write several files into a directory, and for those that write one file.
+OutDirOpt = Annotated[Path, typer.Option("--out", help="Output directory (created if missing).")]
+OutFileOpt = Annotated[Path, typer.Option("--out", help="Output file (its directory is created if missing).")]
 
 
 def user_errors(fn: F) -> F:

@@ -20,20 +20,29 @@ def _split(text: str | None) -> list[str] | None:
 
 @user_errors
 def compare(
-    out: Annotated[Path, typer.Option("--out", help="Campaign directory (runs.jsonl, manifest.json, table2.*).")],
+    out: Annotated[Path, typer.Option(
+        "--out", help="Campaign directory, created if missing (runs.jsonl, manifest.json, table2.*).")],
     algorithms: Annotated[
         str | None,
-        typer.Option("--algorithms", help="Comma-separated variants, e.g. oblpso,ga,pso,pymoo-ga,cmaes "
-                     "(default: all; see docs/experiments.md)."),
+        typer.Option("--algorithms", help="Comma-separated variants, e.g. oblpso,ga,pso,pymoo-ga,cmaes. "
+                     "Default: the --config value, else all (see docs/experiments.md)."),
     ] = None,
-    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluations per run, MAX_NFC.")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default 1).")] = None,
-    backend: Annotated[str | None, typer.Option("--backend", help="loky (default) or dask.")] = None,
+    trials: Annotated[int | None, typer.Option(
+        "--trials", help="Runs per algorithm. Default: the --config value, else 60.")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluations per run, MAX_NFC \\[gait evaluations]. Default: the --config value, else "
+        "2000.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Parallel workers \\[processes]. Default: the --config value, else 1.")] = None,
+    backend: Annotated[str | None, typer.Option(
+        "--backend", help="loky or dask. Default: the --config value, else loky.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the campaign in --out.")] = False,
-    config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML file (options override it).")] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Root seed of every run.")] = None,
-    problem: Annotated[str | None, typer.Option("--problem", help="Problem (default gait; toy for smoke).")] = None,
+    config: Annotated[Path | None, typer.Option(
+        "--config", help="Campaign TOML file; options given here override it. Default: none.")] = None,
+    seed: Annotated[int | None, typer.Option(
+        "--seed", help="Root seed of every run. Default: the --config value, else 20150901.")] = None,
+    problem: Annotated[str | None, typer.Option(
+        "--problem", help="gait, or toy for a smoke test. Default: the --config value, else gait.")] = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show the progress bar.")] = True,
 ) -> None:
     """Run every algorithm TRIALS times, then write and print Table 2 (stuck count, NFC to VTR, AAR vs the GA,

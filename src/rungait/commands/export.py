@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import OutFileOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -16,14 +16,14 @@ export_app = typer.Typer(help="Export the robot or a gait trajectory.", no_args_
 
 @export_app.command("urdf")
 @user_errors
-def export_urdf(out: OutOpt, robot: RobotOpt = None) -> None:
+def export_urdf(out: OutFileOpt, robot: RobotOpt = None) -> None:
     """Write the robot as URDF (trunk root link for a floating base, fixed *_sole frames)."""
     _write_robot(out, robot, "urdf")
 
 
 @export_app.command("mjcf")
 @user_errors
-def export_mjcf(out: OutOpt, robot: RobotOpt = None) -> None:
+def export_mjcf(out: OutFileOpt, robot: RobotOpt = None) -> None:
     """Write the robot as MJCF (free joint on the trunk, hinge ranges, sole boxes with a grid of contact points
     whose torsional friction gives the uniform-pressure spin limit, *_sole sites, torque motors)."""
     _write_robot(out, robot, "mjcf")
@@ -41,11 +41,12 @@ def _write_robot(out: Path, robot: Path | None, fmt: str) -> None:
 @export_app.command("trajectory")
 @user_errors
 def export_trajectory(
-    out: OutOpt,
+    out: Annotated[Path, typer.Option(
+        "--out", help="Output file (.npz); with --csv the CSV is written next to it with the suffix .csv.")],
     params: ParamsOpt = None,
     robot: RobotOpt = None,
     csv: Annotated[bool, typer.Option("--csv", help="Also write a controller-friendly CSV next to the NPZ.")] = False,
-    sample_rate: Annotated[float, typer.Option("--sample-rate", help="Samples per second [Hz].")] = 100.0,
+    sample_rate: Annotated[float, typer.Option("--sample-rate", help="Samples per second \\[Hz].")] = 100.0,
 ) -> None:
     """Write one gait's joint trajectories and its dynamics (ZMP, yaw moment, friction limit, torques, ground
     wrench) as NPZ, optionally also a CSV of the joint trajectories."""

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import typer
 
-from ._common import OutOpt, RobotOpt, user_errors
+from ._common import OutDirOpt, RobotOpt, user_errors
 
 if TYPE_CHECKING:
     from ..optim import Progress
@@ -21,13 +21,17 @@ T = TypeVar("T")
 
 @user_errors
 def optimize(
-    out: OutOpt,
-    config: Annotated[Path | None, typer.Option("--config", help="TOML file with the optimisation settings.")] = None,
+    out: OutDirOpt,
+    config: Annotated[Path | None, typer.Option(
+        "--config", help="TOML file with the optimisation settings; options given here override it. "
+        "Default: none.")] = None,
     algorithm: Annotated[
-        str | None, typer.Option("--algorithm", help="oblpso | pso | ga | nsga2 | cmaes (default oblpso).")
+        str | None, typer.Option("--algorithm", help="oblpso | pso | ga | nsga2 | cmaes. Default: the --config "
+                                 "value, else oblpso.")
     ] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Root seed (default 0).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluation budget (default 2000).")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Root seed. Default: the --config value, else 0.")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluation budget \\[gait evaluations]. Default: the --config value, else 2000.")] = None,
     robot: RobotOpt = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
 ) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import OutDirOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -13,7 +13,7 @@ plot_app = typer.Typer(help="Draw the paper's figures for one gait.", no_args_is
 
 @plot_app.command("gait")
 @user_errors
-def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
+def plot_gait_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 5 (3D stick figure), Fig. 6 (sagittal view) and Fig. 7 (hip and ankle angles) as PNGs in OUT."""
     from ..gait import generate_gaits
     from ..plots.gait import plot_gait
@@ -27,7 +27,7 @@ def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None)
 
 @plot_app.command("stability")
 @user_errors
-def plot_stability_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
+def plot_stability_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 8 (x-ZMP with bounds), Fig. 9 (y-ZMP), Fig. 10 (yaw moment vs ± friction limit) and a top view."""
     from ..objectives import evaluate_gaits
     from ..plots.stability import plot_stability

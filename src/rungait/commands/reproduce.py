@@ -15,15 +15,20 @@ __all__ = ["register"]
 
 @user_errors
 def reproduce(
-    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results/reproduce"),
-    config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML (as for compare).")] = None,
-    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Budget per run (default 3000).")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default: all cores).")] = None,
-    backend: Annotated[str | None, typer.Option("--backend", help="loky | dask")] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Root seed.")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output directory (created if missing).")] = Path(
+        "results/reproduce"),
+    config: Annotated[Path | None, typer.Option(
+        "--config", help="Campaign TOML, as for 'rungait compare'; it replaces the defaults below, and options "
+        "given here override it.")] = None,
+    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm. Default: 60.")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Budget per run \\[gait evaluations]. Default: 3000.")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Parallel workers \\[processes]. Default: all cores.")] = None,
+    backend: Annotated[str | None, typer.Option("--backend", help="loky or dask. Default: loky.")] = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Root seed. Default: 20150901.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Reuse finished runs in OUT/campaign.")] = False,
-    progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show progress bars.")] = True,
 ) -> None:
     """Rerun the paper's experiment: Table 2 over seeded runs with baselines and ablations, Fig. 5-10 with and
     without optimisation, convergence curves, box plots, the Pareto front, the GIF and report.html."""

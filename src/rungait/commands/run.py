@@ -14,12 +14,17 @@ __all__ = ["register"]
 
 @user_errors
 def run(
-    out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results"),
-    config: Annotated[Path | None, typer.Option("--config", help="TOML optimisation settings (as optimize).")] = None,
-    seed: Annotated[int | None, typer.Option("--seed", help="Seed (default 0).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluation budget (default 3000).")] = None,
+    out: Annotated[Path, typer.Option("--out", help="Output directory (created if missing).")] = Path("results"),
+    config: Annotated[Path | None, typer.Option(
+        "--config", help="TOML optimisation settings, as for 'rungait optimize'; options given here override "
+        "it. Default: none.")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(
+        "--seed", help="Optimisation seed. Default: the --config value, else 0.")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluation budget \\[gait evaluations]. Default: the --config value, else 3000.")] = None,
     robot: RobotOpt = None,
-    progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
 ) -> None:
     """One OBL-MOPSO optimisation of the gait, then Fig. 5-10, the GIF, the exports and report.html in OUT."""
     from ..workflow import load_optimize_config, run_main_job

@@ -71,24 +71,29 @@ def _print_summary(sim: Simulation) -> None:
 
 @user_errors
 def simulate(
-    out: Annotated[Path, typer.Option("--out", help="Output directory.")],
+    out: Annotated[Path, typer.Option("--out", help="Output directory (created if missing).")],
     params: ParamsOpt = None,
     robot: RobotOpt = None,
     controller: Annotated[str, typer.Option("--controller", help="'pd' (planned torques + PD) or "
                                                                "'computed-torque' (inverse dynamics + PD).")] = "pd",
-    mu: Annotated[float | None, typer.Option("--mu", help="Floor friction coefficient (default: the robot's).")] = None,
-    timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step [s].")] = 1e-3,
-    kp: Annotated[float, typer.Option("--kp", help="Servo stiffness [N·m/rad].")] = 30.0,
-    kv: Annotated[float, typer.Option("--kv", help="Servo damping [N·m·s/rad].")] = 0.75,
-    torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit [N·m]; 0 = none.")] = 8.0,
-    sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points NXxNY, or 'box'.")] = "8x5",
+    mu: Annotated[float | None, typer.Option(
+        "--mu", help="Floor friction coefficient μ \\[-]. Default: the robot file's (0.6 for the built-in robot).")
+    ] = None,
+    timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step \\[s].")] = 1e-3,
+    kp: Annotated[float, typer.Option("--kp", help="Servo stiffness \\[N·m/rad].")] = 30.0,
+    kv: Annotated[float, typer.Option("--kv", help="Servo damping \\[N·m·s/rad].")] = 0.75,
+    torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit \\[N·m]; 0 = none.")] = 8.0,
+    sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points per foot, NXxNY "
+                                                                 "\\[points along x, along y], or 'box'.")] = "8x5",
     compare: Annotated[bool, typer.Option(
         "--compare", help="Replay the nominal and the optimised gait side by side on the robot's floor and on a "
         "slippery test floor.")] = False,
     result: Annotated[Path | None, typer.Option(
-        "--result", help="With --compare: result.json of 'rungait optimize' or 'run' holding the optimised gait.")
+        "--result", help="With --compare: result.json of 'rungait optimize' or 'run' holding the optimised "
+        "gait. Default: optimise first (see --seed).")
     ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="With --compare and no gait given: optimisation seed.")] = 0,
+    seed: Annotated[int, typer.Option(
+        "--seed", help="With --compare and neither --params nor --result: seed of the optimisation run first.")] = 0,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the figures and the GIF.")] = True,
     render: Annotated[bool, typer.Option("--render", help="Also write sim_render.gif, MuJoCo's own offscreen "
                                                         "rendering (EGL; a few seconds).")] = False,
