@@ -280,8 +280,10 @@ def run_main_job(
     cfg: OptimizeConfig,
     progress: Callable[[Progress], None] | None = None,
     figure_rate: float = 100.0,
+    log: Callable[[str], None] | None = None,
 ) -> MainJobOutcome:
     """The laptop-sized main job: one optimisation, then every figure, the GIF, exports and ``report.html``.
+    ``log``, if given, is told what is being written after the optimisation.
 
     The optimisation samples the gait at ``cfg.problem.sample_rate``; the chosen gait and the nominal gait are
     re-evaluated at ``figure_rate`` for the figures and exports, and their feasibility is reported at that rate.
@@ -295,7 +297,9 @@ def run_main_job(
     from .report import ReportFigure, ReportSection, ReportTable, write_report
 
     out = Path(out_dir)
+    say = log or (lambda _: None)
     run = optimize_gait(cfg, progress)
+    say(f"writing the results to {out}: optimisation files, Fig. 5-10, gait.gif, exports and report.html")
     files = write_optimization(run, out / "optimization")
     robot = run.best.trajectory.robot
     rate_kw = {"sample_rate": figure_rate}

@@ -47,6 +47,9 @@ def compare(
 ) -> None:
     """Run every algorithm TRIALS times, then write and print Table 2 (stuck count, NFC to VTR, AAR vs the GA,
     final fitness, Mann-Whitney U and A12 vs OBL-PSO)."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..experiments import load_campaign_config, run_campaign
 
     overrides = {

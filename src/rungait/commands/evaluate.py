@@ -26,6 +26,9 @@ def evaluate_cmd(
     ] = "pivot",
 ) -> None:
     """Generate the gait, run the dynamics and print J_e, J_h, J_v, the constraints and the stability summary."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..gait import PARAM_NAMES
     from ..objectives import evaluate_gaits
     from ..robot import load_robot

@@ -50,6 +50,9 @@ def export_trajectory(
 ) -> None:
     """Write one gait's joint trajectories and its dynamics (ZMP, yaw moment, friction limit, torques, ground
     wrench) as NPZ, optionally also a CSV of the joint trajectories."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
     from ..objectives import evaluate_gaits
     from ..robot import load_robot

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
@@ -52,20 +52,35 @@ def optimize(
         typer.echo(f"wrote {p}")
 
 
-def _run_with_bar(cfg: OptimizeConfig, show: bool, fn: Callable[[OptimizeConfig, Callable[[Progress], None]], T]) -> T:
-    """Run ``fn(cfg, on_progress)`` with a tqdm bar over the evaluation budget."""
+def _run_with_bar(cfg: OptimizeConfig, show: bool, fn: Callable[[OptimizeConfig, Callable[[Progress], None]], T],
+                  ) -> T:
+    """Run ``fn(cfg, on_progress)`` with a tqdm bar over the evaluation budget.
+
+    A cold run first compiles the numba kernels (one notice says so), so the bar is created only when the first
+    batch of evaluations has been counted: its rate and ETA measure evaluations, not the compilation.
+    """
     from tqdm import tqdm
 
-    bar = tqdm(total=cfg.max_nfc, unit="eval", desc=cfg.algorithm, disable=not show, dynamic_ncols=True)
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile(lambda m: typer.echo(m, err=True))
+    bar: list[Any] = []
 
     def update(p: Progress) -> None:
-        bar.update(p.nfc - bar.n)
-        bar.set_postfix(best=f"{p.best_scalar:.4g}", archive=p.archive_size, refresh=False)
+        if not bar:
+            bar.append(tqdm(total=cfg.max_nfc, initial=p.nfc, unit="eval", desc=cfg.algorithm, disable=not show,
+                            dynamic_ncols=True))
+        else:
+            bar[0].update(p.nfc - bar[0].n)
+        bar[0].set_postfix(best=f"{p.best_scalar:.4g}", archive=p.archive_size, refresh=p.nfc >= p.max_nfc)
+        if p.nfc >= p.max_nfc:  # the budget is spent: close the bar before the caller prints what comes next
+            bar[0].close()
 
     try:
         return fn(cfg, update)
     finally:
-        bar.close()
+        if bar:
+            bar[0].close()
 
 
 def register(app: typer.Typer) -> None:

@@ -15,6 +15,9 @@ plot_app = typer.Typer(help="Draw the paper's figures for one gait.", no_args_is
 @user_errors
 def plot_gait_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 5 (3D stick figure), Fig. 6 (sagittal view) and Fig. 7 (hip and ankle angles) as PNGs in OUT."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..gait import generate_gaits
     from ..plots.gait import plot_gait
     from ..robot import load_robot
@@ -29,6 +32,9 @@ def plot_gait_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = No
 @user_errors
 def plot_stability_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 8 (x-ZMP with bounds), Fig. 9 (y-ZMP), Fig. 10 (yaw moment vs ± friction limit) and a top view."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..objectives import evaluate_gaits
     from ..plots.stability import plot_stability
     from ..robot import load_robot

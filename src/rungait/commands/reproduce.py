@@ -32,6 +32,9 @@ def reproduce(
 ) -> None:
     """Rerun the paper's experiment: Table 2 over seeded runs with baselines and ablations, Fig. 5-10 with and
     without optimisation, convergence curves, box plots, the Pareto front, the GIF and report.html."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..experiments import load_campaign_config
     from ..reproduce import REPRODUCE_ALGORITHMS
     from ..reproduce import reproduce as run_reproduce

@@ -32,7 +32,7 @@ def run(
 
     cfg = load_optimize_config(config, {"seed": seed, "max_nfc": max_nfc if max_nfc is not None else 3000,
                                         "robot": str(robot) if robot else None})
-    outcome = _run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb))
+    outcome = _run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb, log=typer.echo))
     typer.echo(f"optimised gait feasible: {outcome.feasible}")
     typer.echo(f"|M_z| beyond the friction limit: without optimisation at t = {outcome.exceed_without or 'never'}; "
                f"optimised at t = {outcome.exceed_with or 'never'}")

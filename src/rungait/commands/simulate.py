@@ -99,6 +99,9 @@ def simulate(
                                                         "rendering (EGL; a few seconds).")] = False,
 ) -> None:
     """Replay the planned gait in MuJoCo from its initial state and write sim.json, sim.npz and figures to OUT."""
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..sim.replay import load_mujoco
 
     load_mujoco()  # fail fast, with the install command, before any work

@@ -33,12 +33,14 @@ SIM_INSTALL = "pip install 'rungait[sim]'"
 def load_mujoco() -> Any:
     """Import MuJoCo, or raise a :class:`ConfigError` that names the install command.
 
-    Unless ``MUJOCO_GL`` is set, it is set to ``egl`` first: the headless OpenGL backend for offscreen rendering
-    (it only matters if this is the process's first import of MuJoCo).
+    Unless ``MUJOCO_GL`` is set, it is set first to the headless OpenGL backend that renders here, EGL or else
+    OSMesa (:func:`rungait.plots.render.select_gl_backend`; it only matters if this is the process's first import of
+    MuJoCo, and child processes inherit the choice).
     """
     import os
 
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    if "MUJOCO_GL" not in os.environ:
+        os.environ["MUJOCO_GL"] = _offscreen_gl_backend()
     try:
         import mujoco
     except ImportError:
@@ -49,6 +51,13 @@ def load_mujoco() -> Any:
         raise ConfigError([f"MuJoCo failed to import with MUJOCO_GL={backend} ({type(exc).__name__}: {exc}): "
                            "set MUJOCO_GL=egl, or unset it"], source="simulate") from None
     return mujoco
+
+
+def _offscreen_gl_backend() -> str:
+    """EGL, else OSMesa, whichever renders here; ``egl`` (the old default) when neither does."""
+    from ..plots.render import select_gl_backend
+
+    return select_gl_backend() or "egl"
 
 
 @dataclass(frozen=True, eq=False)
