@@ -60,3 +60,54 @@ def test_a_backend_that_breaks_the_import_exits_2(tmp_path):
     assert res.returncode == 2
     assert "MUJOCO_GL=osmesa" in res.stderr and "Traceback" not in res.stderr
     assert not any(tmp_path.iterdir())
+
+
+# Without a vendor library libglvnd finds no EGL driver: EGL fails here the way it does on a machine without one.
+_NO_EGL = {"__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json"}
+
+
+def _run_auto(args, extra_env):
+    """The CLI with MUJOCO_GL unset, so that rungait chooses the backend."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")} | extra_env
+    return subprocess.run([sys.executable, "-m", "rungait", *args], capture_output=True, text=True, env=env,
+                          timeout=300)
+
+
+def test_select_tries_egl_then_osmesa():
+    from rungait.plots import render
+
+    tried = []
+
+    def probe(backend):
+        tried.append(backend)
+        return None if backend == "osmesa" else "no EGL device"
+
+    assert render.select_gl_backend(probe=probe) == "osmesa"
+    assert tried == ["egl", "osmesa"]
+    assert render.select_gl_backend(probe=lambda b: f"{b} broken") is None
+    msg = render.unavailable_message("egl", "no context")
+    assert "MUJOCO_GL=egl: no context" in msg and "MUJOCO_GL=osmesa: osmesa broken" in msg
+    assert "libosmesa6" in msg and "stick-figure GIF" in msg
+
+
+def test_osmesa_renders_when_egl_is_missing(tmp_path):
+    from rungait.plots.render import probe_gl_backend
+
+    if probe_gl_backend("osmesa") is not None:
+        pytest.skip("no OSMesa here (Debian: apt-get install libosmesa6)")
+    # rendering is on by default: no --render needed
+    res = _run_auto(["simulate", "--out", str(tmp_path), "--no-figures"], _NO_EGL)
+    assert res.returncode == 0, res.stderr
+    gif = Image.open(tmp_path / "sim_render.gif")
+    assert gif.size == (400, 300) and gif.n_frames > 50
+    assert "not written" not in res.stderr
+
+
+def test_neither_backend_says_so_and_keeps_the_stick_figure(tmp_path):
+    # PYOPENGL_PLATFORM=egl makes MuJoCo's OSMesa context refuse to load, and EGL has no driver
+    res = _run_auto(["simulate", "--out", str(tmp_path)], _NO_EGL | {"PYOPENGL_PLATFORM": "egl"})
+    assert res.returncode == 0, res.stderr
+    assert "sim_render.gif not written" in res.stderr
+    assert "MUJOCO_GL=egl" in res.stderr and "MUJOCO_GL=osmesa" in res.stderr and "libosmesa6" in res.stderr
+    assert not (tmp_path / "sim_render.gif").exists()
+    assert Image.open(tmp_path / "sim_run.gif").n_frames > 50  # the matplotlib stick figure

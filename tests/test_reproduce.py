@@ -52,9 +52,17 @@ def test_reproduce_end_to_end(tmp_path):
     # convergence, box plot, 2 x Fig. 10 with/without, 7 gait/stability figures, GIF, front, front convergence,
     # and Fig. 10 on a slippery floor when the optimised gait tolerates less friction than the nominal one;
     # then the MuJoCo section: foot yaw and trunk path of both gaits on each floor
+    # and MuJoCo's own rendering of both gaits on the last floor wherever an offscreen backend works
     slippery = (out / "figures" / "fig10_slippery_floor.png").exists()
-    assert tags.images == 14 + slippery + 4 * (1 + slippery)
     physics = json.loads((out / "simulation" / "compare.json").read_text())
+    last = physics["floors"][-1]
+    rendered = [(out / "simulation" / f"{g}_mu{last:g}" / "sim_render.gif").exists() for g in ("nominal", "optimised")]
+    assert rendered[0] == rendered[1]
+    assert tags.images == 14 + slippery + 4 * (1 + slippery) + 2 * rendered[0]
+    html = (out / "report.html").read_text()
+    assert html.index("What this means") < html.index("Table 2")
+    assert ("MuJoCo&#x27;s rendering of the optimised gait" in html) == rendered[0]
+    assert rendered[0] or "No MuJoCo rendering" in html
     assert len(physics["rows"]) == 2 * (1 + slippery) and physics["floors"][0] == 0.6
     assert "Physics check in MuJoCo" in (out / "report.html").read_text()
     assert tags.tables >= 3

@@ -83,9 +83,14 @@ def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, .
 
 
 def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot: Any, floors: list[float],
-                     log: Callable[[str], None]) -> Any:
-    """The Fig. 10 claim in physics: both gaits replayed in MuJoCo on each floor (needs the [sim] extra)."""
+                     log: Callable[[str], None]) -> tuple[Any, str]:
+    """The Fig. 10 claim in physics: both gaits replayed in MuJoCo on each floor (needs the [sim] extra), with
+    MuJoCo's own rendering of the runs on the last floor where an offscreen OpenGL backend works. Returns the
+    report section and a one-sentence verdict for the summary."""
+    import warnings
+
     from .report import ReportFigure, ReportSection
+    from .report_gaits import physics_verdict
 
     try:
         from .sim.replay import load_mujoco
@@ -93,19 +98,48 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
 
         load_mujoco()
     except ConfigError as exc:
-        return ReportSection("Physics check in MuJoCo", text=f"Not run: {exc.problems[0]}.")
-    log("MuJoCo replays of the nominal and the optimised gait")
-    comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out)
+        why = f"Not run: {exc.problems[0]}."
+        return ReportSection("Physics check in MuJoCo", text=why), f"The MuJoCo check was not run ({exc.problems[0]})."
+    log("MuJoCo replays of the nominal and the optimised gait (and MuJoCo's rendering of them)")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out,
+                                   render=True)
+    render_notes = sorted({str(w.message) for w in caught if "sim_render.gif" in str(w.message)})
+    for note in render_notes:
+        log(f"warning: {note}")
     write_json(out / "compare.json", comparison.as_dict())
     figures = [ReportFigure(out / f"{gait}_mu{floor:g}" / name, f"{gait}, floor μ = {floor:g}")
                for floor in floors for gait in ("nominal", "optimised")
                for name in ("sim_foot_yaw.png", "sim_trunk_path.png")]
-    return ReportSection("Physics check in MuJoCo", text=(
+    rendered = [ReportFigure(out / f"{gait}_mu{floors[-1]:g}" / "sim_render.gif",
+                             f"MuJoCo's rendering of the {gait} gait on the floor of μ = {floors[-1]:g}")
+                for gait in ("nominal", "optimised")]
+    rendered = [f for f in rendered if Path(f.path).exists()]
+    render_text = ("" if rendered else "\n\nNo MuJoCo rendering: " + (render_notes[0] if render_notes else
+                                                                      "no GIF was written") + ".")
+    section = ReportSection("Physics check in MuJoCo", text=(
         "Open-loop replay (planned torques + PD servos, 1 ms step) of both gaits on the assumed floor and on the "
         "slippery floor of Fig. 10, measured up to a fall. Foot yaw slip is the sum of the stance feet's |yaw "
         "change| per stance phase; the last two columns compare the runs over the time all of them survived. "
-        "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."),
-        tables=(comparison.markdown(),), figures=figures)
+        "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."
+        + render_text), tables=(comparison.markdown(),), figures=rendered + figures)
+    summaries = {name: sim.summary for name, sim in comparison.sims.items()}
+    return section, physics_verdict(summaries, floors)
+
+
+def _aar_sentence(table_md: str) -> str:
+    """"OBL-PSO reached the VTR n× faster than the GA", read from Table 2's first row (empty if it cannot be read)."""
+    rows = [ln for ln in table_md.splitlines() if ln.startswith("|") and "---" not in ln]
+    if len(rows) < 2:
+        return ""
+    header = [c.strip() for c in rows[0].strip("|").split("|")]
+    first = [c.strip() for c in rows[1].strip("|").split("|")]
+    col = next((i for i, h in enumerate(header) if h.startswith("AAR")), None)
+    if col is None or col >= len(first) or len(first) < 2:
+        return ""
+    return (f"Speed: {first[0]} reached the value to reach with an acceleration rate (AAR) of {first[col]} "
+            f"against the GA ({header[col]}; see Table 2), and was stuck in {first[1]} runs.")
 
 
 def reproduce(
@@ -127,6 +161,7 @@ def reproduce(
     from .plots.results import plot_convergence, plot_final_boxplots
     from .plots.stability import plot_stability
     from .report import ReportFigure, ReportSection, ReportTable, write_report
+    from .report_gaits import COMPARISON_HEADERS, comparison_rows, interpretation
 
     t0 = time.perf_counter()
     out = Path(out_dir)
@@ -223,11 +258,21 @@ def reproduce(
         files.append(plot_yaw_with_without(
             nom_s, best_s, figs / "fig10_slippery_floor.png", slippery["nominal"],
             title=f"Fig. 10: yaw moment with and without optimisation, floor μ = {mu_demo:g}"))
-    physics = _physics_section(out / "simulation", problem.reference_x, best_x, problem.robot,
-                               [floor_mu] + ([slippery["mu"]] if slippery else []), log)
+    physics, verdict = _physics_section(out / "simulation", problem.reference_x, best_x, problem.robot,
+                                        [floor_mu] + ([slippery["mu"]] if slippery else []), log)
     wall = time.perf_counter() - t0
     table_md = (out / "campaign" / "table2.md").read_text()
+    meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=floor_mu,
+                             critical_mu=critical_friction_coefficient, physics=verdict)
+    speedup = _aar_sentence(table_md)
     sections = [
+        ReportSection("What this means", text=meaning + (f"\n\n{speedup}" if speedup else "")),
+        ReportSection("Nominal and optimised gait", text=(
+            f"The optimised gait is the lowest-fitness point of any OBL-PSO run of the campaign, evaluated at "
+            f"{figure_rate:g} Hz like the nominal gait. Change is (optimised − nominal) / |nominal|."),
+            tables=(ReportTable(comparison_rows(nominal, best, fitness, critical_friction_coefficient,
+                                                {"nominal": exceed["nominal"], "optimised": exceed["optimised"]}),
+                                COMPARISON_HEADERS),)),
         ReportSection("Table 2", text=(
             f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
             + (f"(f* {outcome.vtr.f_star:.6g} from pooled reference runs, plus the stated tolerance). "

@@ -263,6 +263,11 @@ def critical_friction_coefficient(ev: GaitEvaluation, i: int = 0) -> float:
     return float(mu * np.nanmax(ratio)) if np.isfinite(ratio).any() else float("nan")
 
 
+def _floor_mu(ev: GaitEvaluation) -> float:
+    """The floor friction coefficient the evaluation assumed [-]."""
+    return float(ev.options.mu if ev.options.mu is not None else ev.trajectory.robot.mu)
+
+
 @dataclass(frozen=True)
 class MainJobOutcome:
     """Paths and headline numbers of :func:`run_main_job`."""
@@ -295,6 +300,7 @@ def run_main_job(
     from .plots.gait import plot_gait
     from .plots.stability import plot_stability
     from .report import ReportFigure, ReportSection, ReportTable, write_report
+    from .report_gaits import COMPARISON_HEADERS, comparison_rows, fmt, interpretation
 
     out = Path(out_dir)
     say = log or (lambda _: None)
@@ -317,29 +323,26 @@ def run_main_job(
     files.append(write_trajectory_csv(out / "trajectory.csv", arrays))
     files.append(write_text(out / "robot.urdf", robot.to_urdf()))
 
-    def summary_rows(ev: GaitEvaluation) -> list[list[Any]]:
-        rows: list[list[Any]] = [[n, f"{v:.6g}"] for n, v in zip(PARAM_NAMES, ev.trajectory.params[0], strict=True)]
-        rows += [[n, f"{v:.6g}"] for n, v in zip(OBJECTIVE_NAMES, ev.objectives[0], strict=True)]
-        rows += [["feasible", bool(ev.feasible[0])], ["violated", ", ".join(ev.violated(0)) or "none"],
-                 ["min ZMP margin [m]", f"{ev.min_zmp_margin[0]:.4g}"],
-                 ["max |M_z| [N·m]", f"{ev.max_abs_yaw_moment[0]:.4g}"],
-                 ["min friction margin [N·m]", f"{ev.min_friction_margin[0]:.4g}"],
-                 ["critical floor friction μ* [-]", f"{critical_friction_coefficient(ev):.3g}"]]
-        return rows
-
     res = run.result
     fig_dir = figs
+    weights = ", ".join(fmt(w, 3) for w in run.fitness.weights)
+    meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=_floor_mu(best),
+                             critical_mu=critical_friction_coefficient,
+                             physics="MuJoCo was not run by this command: 'rungait simulate --compare --result "
+                                     f"{out / 'optimization' / 'result.json'}' replays both gaits in the physics "
+                                     "engine (extra [sim]).")
     sections = [
+        ReportSection("What this means", text=meaning),
         ReportSection(
-            "Summary",
+            "Nominal and optimised gait",
             text=(f"{cfg.algorithm} on the gait problem, seed {cfg.seed}, {res.nfc} evaluations at "
-                  f"{cfg.problem.sample_rate:g} Hz ({res.n_nonfinite} non-finite). The best compromise is the "
+                  f"{cfg.problem.sample_rate:g} Hz ({res.n_nonfinite} non-finite). The optimised gait is the "
                   "feasible Pareto-front member with the lowest scalar fitness (objectives normalised by the "
-                  f"nominal gait, weights {list(run.fitness.weights)}). Figures and exports use {figure_rate:g} Hz. "
-                  f"Yaw moment beyond the friction limit: without optimisation at t = {ex_without or 'never'}; "
-                  f"optimised at t = {ex_with or 'never'}."),
-            tables=(ReportTable(summary_rows(best), ["optimised gait", "value"]),
-                    ReportTable(summary_rows(nominal), ["nominal (domain-knowledge) gait", "value"])),
+                  f"nominal gait, weights {weights}). The table, the figures and the exports use {figure_rate:g} Hz. "
+                  "Change is (optimised − nominal) / |nominal|."),
+            tables=(ReportTable(comparison_rows(nominal, best, run.fitness, critical_friction_coefficient,
+                                                {"nominal": ex_without, "optimised": ex_with}),
+                                COMPARISON_HEADERS),),
         ),
         ReportSection("Gait (Fig. 5-7)", figures=[ReportFigure(fig_dir / n, c) for n, c in (
             ("fig5_gait_3d.png", "Fig. 5: 3D stick figure"), ("fig6_sagittal.png", "Fig. 6: sagittal view"),

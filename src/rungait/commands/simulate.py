@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -56,6 +59,22 @@ def _optimised_params(result: Path | None, robot: Robot, seed: int) -> np.ndarra
     return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
 
 
+@contextmanager
+def _render_warnings() -> Iterator[None]:
+    """Print "sim_render.gif not written: why" once, as a plain line on stderr, instead of a Python warning."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        yield
+    seen: set[str] = set()
+    for w in caught:
+        msg = str(w.message)
+        if "sim_render.gif" not in msg:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        elif msg not in seen:
+            seen.add(msg)
+            typer.echo(f"warning: {msg}", err=True)
+
+
 def _print_summary(sim: Simulation) -> None:
     s = sim.summary
     fall = f"fell at {s['fall_time_s']:.3f} s" if s["fell"] else "did not fall"
@@ -95,8 +114,9 @@ def simulate(
     seed: Annotated[int, typer.Option(
         "--seed", help="With --compare and neither --params nor --result: seed of the optimisation run first.")] = 0,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="Write the figures and the GIF.")] = True,
-    render: Annotated[bool, typer.Option("--render", help="Also write sim_render.gif, MuJoCo's own offscreen "
-                                                        "rendering (EGL; a few seconds).")] = False,
+    render: Annotated[bool, typer.Option(
+        "--render/--no-render", help="Also write sim_render.gif, MuJoCo's own offscreen rendering of the run (EGL, "
+        "else OSMesa; about 4 s). Where neither works a warning says so and the stick-figure GIF remains.")] = True,
 ) -> None:
     """Replay the planned gait in MuJoCo from its initial state and write sim.json, sim.npz and figures to OUT."""
     from ..compile_notice import announce_first_compile
@@ -140,7 +160,8 @@ def simulate(
         from ..sim.run import simulate_gait, write_simulation
 
         sim = simulate_gait(x, r, options)
-        paths = write_simulation(sim, out, figures=figures, render=render)
+        with _render_warnings():
+            paths = write_simulation(sim, out, figures=figures, render=render)
         _print_summary(sim)
         for p in paths:
             typer.echo(f"wrote {p}")
@@ -178,7 +199,8 @@ def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None
     lo, hi = sorted(critical.values())
     if lo < hi:
         floors.append(round(0.5 * (lo + hi), 4))
-    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render)
+    with _render_warnings():
+        comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render)
     doc = comparison.as_dict() | {"critical_friction_planned": critical,
                                   "gaits": {k: v.tolist() for k, v in gaits.items()}}
     write_json(out / "compare.json", doc)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..gait import GaitTrajectory
 from ..gait.skeleton import skeleton_points
-from ._mpl import pyplot
+from ._mpl import legend_outside, pyplot, save
 
 __all__ = ["plot_gait", "plot_joint_angles", "plot_sagittal", "plot_stick_3d"]
 
@@ -24,6 +24,8 @@ def _frames(traj: GaitTrajectory, every: float) -> np.ndarray:
 def plot_stick_3d(traj: GaitTrajectory, path: Path, index: int = 0, every: float = 0.1) -> Path:
     """Fig. 5: the whole run as 3D stick figures every ``every`` seconds."""
     plt = pyplot()
+    from matplotlib.ticker import MaxNLocator
+
     pts = {k: v[index] for k, v in skeleton_points(traj).items()}
     fig = plt.figure(figsize=(8, 4.5))
     ax = fig.add_subplot(projection="3d")
@@ -37,13 +39,19 @@ def plot_stick_3d(traj: GaitTrajectory, path: Path, index: int = 0, every: float
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     span = float(np.ptp(pts["pelvis"][:, 0])) + 0.2
-    ax.set_box_aspect((span, 0.25, 0.4))
+    top = max(0.4, float(np.nanmax(pts["head"][:, 2])) + 0.02)
+    ax.set_box_aspect((span, 0.25, top))
     ax.set_ylim(-0.125, 0.125)
-    ax.set_zlim(0, 0.4)
+    ax.set_zlim(0, top)
+    # Few, short tick labels: the default ones collide on the short y and z axes.
+    ax.set_yticks([-0.1, 0.0, 0.1])
+    ax.set_zticks(np.arange(0.0, top + 1e-9, 0.2 if top > 0.5 else 0.1))
+    ax.tick_params(labelsize=7, pad=0)
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=6))
     ax.view_init(elev=18, azim=-65)
     ax.set_title("Fig. 5: running gait, 3D (left leg blue dashed, right leg red)")
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 
@@ -65,11 +73,11 @@ def plot_sagittal(traj: GaitTrajectory, path: Path, index: int = 0, every: float
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m]")
-    ax.legend(loc="upper right")
+    legend_outside(ax)
     theta = traj.params[index, 3]
     ax.set_title(f"Fig. 6: sagittal view, trunk lean {np.degrees(theta):.1f}° (flight frames darker)")
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 
@@ -95,11 +103,11 @@ def plot_joint_angles(traj: GaitTrajectory, path: Path, index: int = 0) -> Path:
             j = names.index(f"{side}_{joint}")
             ax.plot(traj.t, np.degrees(traj.q[index, :, j]), color=col, ls=ls, label=f"θ {joint.replace('_', ' ')}")
         ax.set_ylabel(f"{'left' if side == 'l' else 'right'} leg [deg]")
-        ax.legend(loc="lower left", ncol=3, fontsize=7)
+        legend_outside(ax)
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title("Fig. 7: hip and ankle angles (flight shaded)")
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 

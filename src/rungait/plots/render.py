@@ -85,7 +85,7 @@ def select_gl_backend(candidates: Sequence[str] = GL_BACKENDS,
 def unavailable_message(backend: str, error: str) -> str:
     """What to tell the user when no offscreen context could be made with ``MUJOCO_GL=backend``."""
     tried = {**_FAILED, backend: error}
-    reasons = "; ".join(f"MUJOCO_GL={b}: {why}" for b, why in tried.items())
+    reasons = "; ".join(f"MUJOCO_GL={b}: {why.rstrip('. ')}" for b, why in tried.items())
     return (f"MuJoCo cannot render offscreen on this machine ({reasons}). Install a GPU driver with EGL, or "
             "Mesa's software renderer (Debian: apt-get install libosmesa6, then MUJOCO_GL=osmesa); the matplotlib "
             "stick-figure GIF is written instead")

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write
-from ._mpl import pyplot
+from ._mpl import legend_outside, pyplot
 
 __all__ = ["convergence_band", "plot_convergence", "plot_final_boxplots", "plot_pareto_front", "step_on_grid"]
 
@@ -23,7 +23,15 @@ _DEFAULT_NAMES = ("energy J_e [W]", "ZMP margin J_h [m]", "yaw J_v [N²m²]")
 def _save(fig: Any, path: str | Path) -> Path:
     p = Path(path)
     fmt = p.suffix.lstrip(".").lower() or "png"
-    return atomic_write(p, lambda fh: fig.savefig(fh, format=fmt))
+    return atomic_write(p, lambda fh: fig.savefig(fh, format=fmt, bbox_inches="tight"))
+
+
+def _plain_log_ticks(ax: Any) -> None:
+    """Label a logarithmic y axis with plain numbers (0.01, 0.1, 1, not 10⁻² or 8.1×10⁻¹); no minor labels."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:.3g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 def _colours(n: int) -> list[Any]:
@@ -86,7 +94,7 @@ def plot_convergence(
 
     Each run's ``(nfc, best_so_far)`` history is sampled on a common NFC grid (``n_grid`` points from 0 to the
     largest NFC seen, plus every run's first NFC) with :func:`step_on_grid`. The y axis is logarithmic when every
-    plotted value (and the VTR) is positive.
+    plotted value (and the VTR) is positive and they span at least a decade; its ticks are plain numbers.
 
     Args:
         histories: algorithm name -> list of runs; a run is ``(nfc, fitness)`` arrays (m,) [-].
@@ -107,23 +115,26 @@ def plot_convergence(
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     try:
         positive = vtr is None or vtr > 0
+        span = [np.inf, -np.inf] if vtr is None else [float(vtr), float(vtr)]
         for (name, runs), col in zip(runs_by_alg.items(), _colours(len(runs_by_alg)), strict=True):
             med, q25, q75 = convergence_band(runs, grid)
             ok = np.isfinite(med)
             if not ok.any():
                 continue
             positive = positive and bool(np.all(q25[ok] > 0))
+            span = [min(span[0], float(np.min(q25[ok]))), max(span[1], float(np.max(q75[ok])))]
             ax.fill_between(grid[ok], q25[ok], q75[ok], color=col, alpha=0.22, lw=0, step="post")
             ax.plot(grid[ok], med[ok], color=col, lw=1.6, drawstyle="steps-post", label=f"{name} (n={len(runs)})")
         if vtr is not None:
             ax.axhline(vtr, color="k", ls="--", lw=1.0, label=f"VTR = {vtr:.4g}")
-        if positive:
+        if positive and span[1] > 10.0 * span[0]:  # a log axis only where the values span a decade or more
             ax.set_yscale("log")
+            _plain_log_ticks(ax)
         ax.set_xlim(0.0, nfc_max)
         ax.set_xlabel("function evaluations NFC [-]")
         ax.set_ylabel("best-so-far fitness [-]")
         ax.set_title(title)
-        ax.legend(loc="upper right", fontsize=8)
+        legend_outside(ax, fontsize=8)
         fig.tight_layout()
         return _save(fig, path)
     finally:
@@ -177,9 +188,10 @@ def plot_final_boxplots(
             ax.scatter(i + rng.uniform(-0.17, 0.17, d.size), d, s=10, color=col, edgecolor="k", lw=0.3, zorder=3)
         if vtr is not None:
             ax.axhline(vtr, color="k", ls="--", lw=1.0, label=f"VTR = {vtr:.4g}")
-            ax.legend(loc="upper right", fontsize=8)
+            legend_outside(ax, fontsize=8)
         if pooled.size and np.all(pooled > 0) and pooled.max() > 100 * pooled.min() and (vtr is None or vtr > 0):
             ax.set_yscale("log")
+            _plain_log_ticks(ax)
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         fig.tight_layout()

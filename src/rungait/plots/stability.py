@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..dynamics.contact import mask_runs
-from ._mpl import pyplot
+from ._mpl import legend_outside, pyplot, save
 
 if TYPE_CHECKING:
     from ..objectives import GaitEvaluation
@@ -45,9 +45,9 @@ def plot_zmp_axis(ev: GaitEvaluation, path: Path, axis: int, index: int = 0) -> 
     ax.set_ylabel(f"{name} [m]")
     fig_no = 8 if axis == 0 else 9
     ax.set_title(f"Fig. {fig_no}: {name}-axis ZMP and support-polygon bounds")
-    ax.legend(loc="best", fontsize=7)
+    legend_outside(ax)
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 
@@ -66,9 +66,9 @@ def plot_yaw_moment(ev: GaitEvaluation, path: Path, index: int = 0) -> Path:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("yaw moment [N·m]")
     ax.set_title("Fig. 10: yaw moment about the ZMP and the maximum friction moment")
-    ax.legend(loc="best", fontsize=7)
+    legend_outside(ax)
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 
@@ -103,9 +103,9 @@ def plot_zmp_top_view(ev: GaitEvaluation, path: Path, index: int = 0) -> Path:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("Top view: footprints, double-support hulls (dashed) and the ZMP path")
-    ax.legend(loc="upper left", fontsize=7, ncols=2)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.25), fontsize=7.5, ncols=4, frameon=False)
     fig.tight_layout()
-    fig.savefig(path)
+    save(fig, path)
     plt.close(fig)
     return path
 

@@ -1,0 +1,140 @@
+"""What the reports say about two gaits: one side-by-side table (nominal against optimised, with units and the
+change in %) and a short "what this means" paragraph computed from the same evaluations.
+
+Nothing here is hard-coded about the outcome: every sentence is chosen from the numbers (feasible or not, the
+ZMP and friction margins, the critical floor friction, and the MuJoCo replay when one was run).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .gait import PARAM_NAMES, PARAM_UNITS
+from .objectives import GaitEvaluation
+
+__all__ = ["COMPARISON_HEADERS", "comparison_rows", "fmt", "interpretation", "percent_change", "physics_verdict"]
+
+COMPARISON_HEADERS = ("quantity", "unit", "nominal", "optimised", "change")
+
+_PARAM_LABELS = {"d_xs": "stance start offset d_xs", "d_xe": "stance end offset d_xe", "D_s": "step length D_s",
+                 "theta_trunk": "trunk lean θ_trunk", "H_f": "flight height H_f", "S_f": "flight speed S_f"}
+_OBJECTIVES = (("energy J_e", "W"), ("ZMP offset J_h", "m"), ("yaw J_v", "N²·m²·s"))
+
+
+def fmt(value: float, sig: int = 4) -> str:
+    """``value`` to ``sig`` significant digits, without an exponent for everyday magnitudes (1e-3 to 1e5)."""
+    v = float(value)
+    if not math.isfinite(v):
+        return "∞" if v > 0 else ("−∞" if v < 0 else "n/a")
+    if v == 0.0:
+        return "0"
+    mag = math.floor(math.log10(abs(v)))
+    if -3 <= mag < 5:
+        return f"{v:.{max(0, sig - 1 - mag)}f}"
+    return f"{v:.{sig - 1}e}"
+
+
+def percent_change(before: float, after: float) -> str:
+    """(after − before)/|before| in % with a sign, one decimal; empty when it is undefined."""
+    if not (math.isfinite(before) and math.isfinite(after)) or before == 0.0:
+        return ""
+    return f"{100.0 * (after - before) / abs(before):+.1f} %"
+
+
+def _times(ts: Sequence[float]) -> str:
+    return ", ".join(f"{t:.2f}" for t in ts) or "never"
+
+
+def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
+                    fitness: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+                    critical_mu: Callable[[GaitEvaluation], float] | None = None,
+                    exceedances: Mapping[str, Sequence[float]] | None = None) -> list[list[str]]:
+    """Rows of the side-by-side table (:data:`COMPARISON_HEADERS`): parameters, objectives, the scalar fitness,
+    feasibility, the stability margins and the critical floor friction, each with its unit and the change in %."""
+    a, b = nominal, optimised
+    rows: list[list[str]] = []
+
+    def num(label: str, unit: str, x: float, y: float, scale: float = 1.0, sig: int = 4) -> None:
+        rows.append([label, unit, fmt(scale * x, sig), fmt(scale * y, sig), percent_change(x, y)])
+
+    for k, (name, unit) in enumerate(zip(PARAM_NAMES, PARAM_UNITS, strict=True)):
+        num(_PARAM_LABELS.get(name, name), unit, a.trajectory.params[0, k], b.trajectory.params[0, k])
+    for k, (label, unit) in enumerate(_OBJECTIVES):
+        num(label, unit, a.objectives[0, k], b.objectives[0, k])
+    if fitness is not None:
+        num("scalar fitness (nominal = 1 when feasible)", "-", float(fitness(a.objectives, a.constraints)[0]),
+            float(fitness(b.objectives, b.constraints)[0]))
+    rows.append(["feasible", "", _yes(a), _yes(b), ""])
+    num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
+    num("max |M_z| (yaw moment)", "N·m", a.max_abs_yaw_moment[0], b.max_abs_yaw_moment[0], 1.0, 3)
+    num("min friction-moment margin", "N·m", a.min_friction_margin[0], b.min_friction_margin[0], 1.0, 3)
+    if critical_mu is not None:
+        num("critical floor friction μ*", "-", critical_mu(a), critical_mu(b), 1.0, 3)
+    if exceedances is not None:
+        rows.append(["|M_z| beyond the friction limit at t", "s", _times(exceedances.get("nominal", [])),
+                     _times(exceedances.get("optimised", [])), ""])
+    return rows
+
+
+def _yes(ev: GaitEvaluation) -> str:
+    return "yes" if bool(ev.feasible[0]) else "no (" + ", ".join(ev.violated(0)) + ")"
+
+
+def physics_verdict(summaries: Mapping[str, Mapping[str, Any]], floors: Sequence[float]) -> str:
+    """One or two sentences on the MuJoCo replays: ``summaries`` maps ``"<gait> mu=<μ>"`` to a replay's summary
+    (``fell``, ``fall_time_s``, ``total_abs_foot_yaw_deg``)."""
+    parts = []
+    for mu in floors:
+        nom, opt = summaries.get(f"nominal mu={mu:g}"), summaries.get(f"optimised mu={mu:g}")
+        if nom is None or opt is None:
+            continue
+
+        def fell(s: Mapping[str, Any]) -> str:
+            return f"fell at {s['fall_time_s']:.2f} s" if s.get("fell") else "stayed up"
+
+        yn, yo = float(nom["total_abs_foot_yaw_deg"]), float(opt["total_abs_foot_yaw_deg"])
+        if yn > 0:
+            slip = (f"the optimised gait's feet slipped {abs(100 * (yo - yn) / yn):.0f} % "
+                    f"{'less' if yo <= yn else 'more'} in yaw ({fmt(yo, 3)}° against {fmt(yn, 3)}° in total)")
+        else:
+            slip = f"foot yaw slip {fmt(yo, 3)}° (optimised) against {fmt(yn, 3)}° (nominal)"
+        parts.append(f"on a floor of μ = {mu:g} the nominal gait {fell(nom)} and the optimised gait {fell(opt)}; "
+                     f"{slip}")
+    if not parts:
+        return ""
+    return "In MuJoCo (open-loop replay of the plan, planned torques + PD servos): " + "; ".join(parts) + "."
+
+
+def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample_rate: float, floor_mu: float,
+                   critical_mu: Callable[[GaitEvaluation], float], physics: str | None = None) -> str:
+    """The "what this means" paragraph at the top of a report, from the two evaluations (and the MuJoCo verdict
+    of :func:`physics_verdict`, or a sentence saying why there is none)."""
+    a, b = nominal, optimised
+    out = []
+    if bool(b.feasible[0]):
+        out.append(f"The optimised gait is feasible (checked at {sample_rate:g} Hz): its ZMP stays inside the "
+                   f"support polygon with at least {fmt(1e3 * b.min_zmp_margin[0], 2)} mm to spare (nominal gait: "
+                   f"{fmt(1e3 * a.min_zmp_margin[0], 2)} mm), and its yaw moment stays within the friction limit "
+                   f"with at least {fmt(b.min_friction_margin[0], 2)} N·m to spare (nominal: "
+                   f"{fmt(a.min_friction_margin[0], 2)} N·m).")
+    else:
+        out.append(f"The optimised gait is NOT feasible at {sample_rate:g} Hz: it violates "
+                   f"{', '.join(b.violated(0))}; do not send it to a robot.")
+    changes = [f"{label} {percent_change(a.objectives[0, k], b.objectives[0, k]) or 'unchanged'}"
+               for k, (label, _) in enumerate(_OBJECTIVES)]
+    out.append("Against the nominal (domain-knowledge) gait: " + ", ".join(changes) + " (lower is better for all "
+               "three).")
+    mu_a, mu_b = critical_mu(a), critical_mu(b)
+    if math.isfinite(mu_a) and math.isfinite(mu_b):
+        spins = [name for name, mu in (("nominal", mu_a), ("optimised", mu_b)) if mu > floor_mu]
+        where = (f"so on the assumed floor (μ = {floor_mu:g}) neither gait spins" if not spins else
+                 f"so on the assumed floor (μ = {floor_mu:g}) the {' and the '.join(spins)} gait spins")
+        out.append(f"To never spin about the vertical, the optimised gait needs a floor friction coefficient of at "
+                   f"least μ* = {fmt(mu_b, 3)}, the nominal gait {fmt(mu_a, 3)}, {where}.")
+    if physics:
+        out.append(physics)
+    return " ".join(out)
