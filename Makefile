@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 CORE   := $(VENV)/.core-installed
 FULL   := $(VENV)/.test-installed
 
-.PHONY: run test reproduce bench clean
+.PHONY: run test reproduce bench check-report clean
 
 $(CORE): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,12 @@ test: $(FULL)
 
 bench: $(FULL)
 	$(BIN)/python benchmarks/bench_evaluate.py
+
+# Open results/report.html in headless Chromium (Debian: apt-get install chromium), screenshot it, and fail if an
+# image does not load, the page logs a console error or fetches anything from outside. Not part of `make test`.
+check-report:
+	test -f results/report.html || $(MAKE) run
+	$(PYTHON) tools/check_report.py results/report.html --screenshot results/report_screenshot.png
 
 clean:
 	rm -rf $(VENV) results

@@ -66,7 +66,7 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
     for k, (label, unit) in enumerate(_OBJECTIVES):
         num(label, unit, a.objectives[0, k], b.objectives[0, k])
     if fitness is not None:
-        num("scalar fitness (nominal = 1 when feasible)", "-", float(fitness(a.objectives, a.constraints)[0]),
+        num("scalar fitness (lower is better)", "-", float(fitness(a.objectives, a.constraints)[0]),
             float(fitness(b.objectives, b.constraints)[0]))
     rows.append(["feasible", "", _yes(a), _yes(b), ""])
     num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
@@ -131,8 +131,8 @@ def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample
     mu_a, mu_b = critical_mu(a), critical_mu(b)
     if math.isfinite(mu_a) and math.isfinite(mu_b):
         spins = [name for name, mu in (("nominal", mu_a), ("optimised", mu_b)) if mu > floor_mu]
-        where = (f"so on the assumed floor (μ = {floor_mu:g}) neither gait spins" if not spins else
-                 f"so on the assumed floor (μ = {floor_mu:g}) the {' and the '.join(spins)} gait spins")
+        who = {0: "neither gait spins", 1: f"the {spins[0]} gait spins" if spins else "", 2: "both gaits spin"}
+        where = f"so on the assumed floor (μ = {floor_mu:g}) {who[len(spins)]}"
         out.append(f"To never spin about the vertical, the optimised gait needs a floor friction coefficient of at "
                    f"least μ* = {fmt(mu_b, 3)}, the nominal gait {fmt(mu_a, 3)}, {where}.")
     if physics:

@@ -1,0 +1,88 @@
+"""The report's comparison table and its "what this means" paragraph come from the evaluations."""
+
+from __future__ import annotations
+
+import pytest
+
+from rungait.gait import nominal_params
+from rungait.objectives import evaluate_gaits
+from rungait.report_gaits import (
+    COMPARISON_HEADERS,
+    comparison_rows,
+    fmt,
+    interpretation,
+    percent_change,
+    physics_verdict,
+)
+from rungait.workflow import critical_friction_coefficient
+
+
+@pytest.fixture(scope="module")
+def two_gaits():
+    x = nominal_params()
+    y = x.copy()
+    y[3] += 0.03  # lean the trunk a little more: a different, still feasible gait
+    return evaluate_gaits(x), evaluate_gaits(y)
+
+
+def test_fmt_and_percent():
+    assert fmt(1 / 3, 3) == "0.333"
+    assert fmt(0.0125) == "0.01250"
+    assert fmt(4.9876) == "4.988"
+    assert fmt(123456.0) == "1.235e+05"
+    assert fmt(float("inf")) == "∞"
+    assert percent_change(4.0, 3.0) == "-25.0 %"
+    assert percent_change(-2.0, -1.0) == "+50.0 %"
+    assert percent_change(0.0, 1.0) == ""
+
+
+def test_one_table_with_units_and_change(two_gaits):
+    a, b = two_gaits
+    rows = comparison_rows(a, b, critical_mu=critical_friction_coefficient, exceedances={"nominal": [1.32]})
+    assert COMPARISON_HEADERS == ("quantity", "unit", "nominal", "optimised", "change")
+    by_name = {r[0]: r for r in rows}
+    assert all(len(r) == 5 for r in rows)
+    lean = by_name["trunk lean θ_trunk"]
+    assert lean[1] == "rad" and lean[2] == "0.1000" and lean[3] == "0.1300" and lean[4] == "+30.0 %"
+    assert by_name["flight speed S_f"][1] == "m/s"
+    energy = by_name["energy J_e"]
+    assert energy[1] == "W"
+    assert energy[4] == percent_change(float(a.objectives[0, 0]), float(b.objectives[0, 0]))
+    zmp = by_name["min ZMP margin to the support edge"]
+    assert zmp[1] == "mm" and float(zmp[2]) == pytest.approx(1e3 * a.min_zmp_margin[0], rel=1e-2)
+    assert by_name["critical floor friction μ*"][2] == fmt(critical_friction_coefficient(a), 3)
+    assert by_name["|M_z| beyond the friction limit at t"][2:4] == ["1.32", "never"]
+    assert by_name["feasible"][2] == "yes"
+
+
+def test_paragraph_follows_the_numbers(two_gaits):
+    a, b = two_gaits
+    text = interpretation(a, b, sample_rate=100, floor_mu=0.6, critical_mu=critical_friction_coefficient)
+    assert text.startswith("The optimised gait is feasible (checked at 100 Hz)")
+    assert f"{fmt(1e3 * b.min_zmp_margin[0], 2)} mm to spare" in text
+    assert f"μ* = {fmt(critical_friction_coefficient(b), 3)}" in text
+    assert "neither gait spins" in text
+    # on a floor slipperier than both gaits' critical friction, the paragraph says that they spin
+    slippery = interpretation(a, b, sample_rate=100, floor_mu=0.05, critical_mu=critical_friction_coefficient)
+    assert "so on the assumed floor (μ = 0.05) both gaits spin" in slippery
+
+
+def test_paragraph_says_infeasible():
+    x = nominal_params()
+    bad = evaluate_gaits(x, mu=0.05)  # the yaw moment beats friction on this floor: infeasible
+    assert not bad.feasible[0]
+    text = interpretation(bad, bad, sample_rate=100, floor_mu=0.05, critical_mu=critical_friction_coefficient)
+    assert text.startswith("The optimised gait is NOT feasible at 100 Hz: it violates")
+    assert "yaw_friction" in text
+
+
+def test_physics_verdict_from_the_replays():
+    s = {"nominal mu=0.6": {"fell": False, "total_abs_foot_yaw_deg": 27.6},
+         "optimised mu=0.6": {"fell": False, "total_abs_foot_yaw_deg": 15.8},
+         "nominal mu=0.124": {"fell": True, "fall_time_s": 3.2, "total_abs_foot_yaw_deg": 124.0},
+         "optimised mu=0.124": {"fell": False, "total_abs_foot_yaw_deg": 72.0}}
+    text = physics_verdict(s, [0.6, 0.124])
+    assert "on a floor of μ = 0.6 the nominal gait stayed up and the optimised gait stayed up" in text
+    assert "slipped 43 % less in yaw (15.8° against 27.6°" in text
+    assert "μ = 0.124 the nominal gait fell at 3.20 s" in text
+    assert physics_verdict({}, [0.6]) == ""
