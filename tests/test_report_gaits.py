@@ -82,7 +82,20 @@ def test_physics_verdict_from_the_replays():
          "nominal mu=0.124": {"fell": True, "fall_time_s": 3.2, "total_abs_foot_yaw_deg": 124.0},
          "optimised mu=0.124": {"fell": False, "total_abs_foot_yaw_deg": 72.0}}
     text = physics_verdict(s, [0.6, 0.124])
-    assert "on a floor of μ = 0.6 the nominal gait stayed up and the optimised gait stayed up" in text
+    assert "on a floor of μ = 0.6 both gaits stayed up" in text
     assert "slipped 43 % less in yaw (15.8° against 27.6°" in text
-    assert "μ = 0.124 the nominal gait fell at 3.20 s" in text
+    assert "μ = 0.124 the nominal gait fell at 3.20 s and the optimised gait stayed up" in text
     assert physics_verdict({}, [0.6]) == ""
+
+
+def test_speed_sentence_from_table2():
+    from rungait.reproduce import _aar_sentence
+
+    md = ("Table 2 — problem `gait`\n\n| algorithm | stuck | mean NFC | AAR (mean of ratios) | AAR (ratio of means) |\n"
+          "|---|---:|---:|---:|---:|\n| OBL-PSO (`oblpso`) | 0/60 | 357 | 3.93 [3.38, 4.50] | 3.10 |\n"
+          "| GA (`ga`) | 0/60 | 1106 | 1 | 1 |\n")
+    text = _aar_sentence(md)
+    assert text.startswith("Speed: OBL-PSO (`oblpso`) reached the value to reach with an acceleration rate (AAR) "
+                           "of 3.93 [3.38, 4.50] against the GA (AAR (mean of ratios)")
+    assert "stuck in 0/60 runs" in text
+    assert _aar_sentence(md.replace("3.93 [3.38, 4.50]", "—")) == ""

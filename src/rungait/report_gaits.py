@@ -102,8 +102,9 @@ def physics_verdict(summaries: Mapping[str, Mapping[str, Any]], floors: Sequence
                     f"{'less' if yo <= yn else 'more'} in yaw ({fmt(yo, 3)}° against {fmt(yn, 3)}° in total)")
         else:
             slip = f"foot yaw slip {fmt(yo, 3)}° (optimised) against {fmt(yn, 3)}° (nominal)"
-        parts.append(f"on a floor of μ = {mu:g} the nominal gait {fell(nom)} and the optimised gait {fell(opt)}; "
-                     f"{slip}")
+        falls = ("both gaits stayed up" if not nom.get("fell") and not opt.get("fell") else
+                 f"the nominal gait {fell(nom)} and the optimised gait {fell(opt)}")
+        parts.append(f"on a floor of μ = {mu:g} {falls}; {slip}")
     if not parts:
         return ""
     return "In MuJoCo (open-loop replay of the plan, planned torques + PD servos): " + "; ".join(parts) + "."

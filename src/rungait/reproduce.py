@@ -136,8 +136,8 @@ def _aar_sentence(table_md: str) -> str:
     header = [c.strip() for c in rows[0].strip("|").split("|")]
     first = [c.strip() for c in rows[1].strip("|").split("|")]
     col = next((i for i, h in enumerate(header) if h.startswith("AAR")), None)
-    if col is None or col >= len(first) or len(first) < 2:
-        return ""
+    if col is None or col >= len(first) or len(first) < 2 or not first[col][:1].isdigit():
+        return ""  # no AAR (e.g. no baseline run reached the VTR)
     return (f"Speed: {first[0]} reached the value to reach with an acceleration rate (AAR) of {first[col]} "
             f"against the GA ({header[col]}; see Table 2), and was stuck in {first[1]} runs.")
 

@@ -353,8 +353,10 @@ def run_main_job(
             ("fig10_yaw_moment.png", "Fig. 10: yaw moment and friction limit"),
             ("fig10_with_without.png", "Fig. 10: with and without optimisation"),
             ("zmp_top_view.png", "footprints and ZMP path"))]),
-        ReportSection("Optimisation", figures=[ReportFigure(p) for p in (
-            out / "optimization" / "pareto_front.png", out / "optimization" / "convergence.png") if p.exists()]),
+        ReportSection("Optimisation", figures=[ReportFigure(p, c) for p, c in (
+            (out / "optimization" / "pareto_front.png", "Pareto front of the run (the star is the optimised gait)"),
+            (out / "optimization" / "convergence.png", "best-so-far scalar fitness against evaluations"))
+            if p.exists()]),
     ]
     report = write_report(
         out / "report.html",

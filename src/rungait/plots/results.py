@@ -252,7 +252,7 @@ def plot_pareto_front(
             cb.update_ticks()
             cb.set_label(names[k], fontsize=8)
         if highlight is not None:
-            axes[0].legend(loc="upper right", fontsize=8)
+            axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0, fontsize=8, frameon=False)
         fig.suptitle(f"{title} (n={int(finite.sum())})")
         fig.tight_layout()
         return _save(fig, path)
