@@ -86,9 +86,26 @@ def unavailable_message(backend: str, error: str) -> str:
     """What to tell the user when no offscreen context could be made with ``MUJOCO_GL=backend``."""
     tried = {**_FAILED, backend: error}
     reasons = "; ".join(f"MUJOCO_GL={b}: {why.rstrip('. ')}" for b, why in tried.items())
-    return (f"MuJoCo cannot render offscreen on this machine ({reasons}). Install a GPU driver with EGL, or "
+    return (f"MuJoCo cannot render offscreen here ({reasons}). Install a GPU driver with EGL, or "
             "Mesa's software renderer (Debian: apt-get install libosmesa6, then MUJOCO_GL=osmesa); the matplotlib "
             "stick-figure GIF is written instead")
+
+
+def _check_headless_context() -> None:
+    """Refuse, rather than crash, when MuJoCo was already imported with GLFW and there is no display: GLFW then
+    aborts the whole process (this happens when something imported ``mujoco`` before ``MUJOCO_GL`` was chosen)."""
+    try:
+        from mujoco.rendering.classic import gl_context
+    except ImportError:
+        return
+    cls = getattr(gl_context, "GLContext", None)
+    if cls is None or not getattr(cls, "__module__", "").startswith("mujoco.glfw"):
+        return
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or sys.platform == "darwin":
+        return
+    raise RenderUnavailable(unavailable_message(
+        "glfw", "MuJoCo was imported with the GLFW backend before MUJOCO_GL was set, and GLFW needs a display; "
+                "set MUJOCO_GL=egl or MUJOCO_GL=osmesa before the first import of mujoco"))
 
 
 def render_frames(sim: Simulation, frames: np.ndarray, width: int = 480, height: int = 360) -> list[np.ndarray]:
@@ -101,6 +118,7 @@ def render_frames(sim: Simulation, frames: np.ndarray, width: int = 480, height:
     from ..sim.replay import build_model, load_mujoco
 
     mujoco = load_mujoco()
+    _check_headless_context()
     model = build_model(sim.robot, sim.options)
     data = mujoco.MjData(model)
     try:
