@@ -8,12 +8,14 @@ FULL   := $(VENV)/.test-installed
 .PHONY: run test reproduce bench check-report clean
 
 $(CORE): pyproject.toml
+	@echo "installing rungait and its core dependencies into $(VENV) (first time only)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e .
 	touch $@
 
 $(FULL): pyproject.toml
+	@echo "installing rungait with the test, baselines, dask and sim extras into $(VENV) (first time only)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e ".[test,baselines,dask,sim]"

@@ -111,3 +111,23 @@ def test_neither_backend_says_so_and_keeps_the_stick_figure(tmp_path):
     assert "MUJOCO_GL=egl" in res.stderr and "MUJOCO_GL=osmesa" in res.stderr and "libosmesa6" in res.stderr
     assert not (tmp_path / "sim_render.gif").exists()
     assert Image.open(tmp_path / "sim_run.gif").n_frames > 50  # the matplotlib stick figure
+
+
+def test_mujoco_imported_with_glfw_and_no_display_does_not_abort(tmp_path):
+    """Something imported mujoco before MUJOCO_GL was chosen: GLFW would abort the process; rungait refuses."""
+    script = (
+        "import warnings, mujoco\n"
+        "from rungait.gait import nominal_params\n"
+        "from rungait.sim import SimOptions\n"
+        "from rungait.sim.run import simulate_gait, write_simulation\n"
+        "sim = simulate_gait(nominal_params(), None, SimOptions())\n"
+        "with warnings.catch_warnings(record=True) as w:\n"
+        "    warnings.simplefilter('always')\n"
+        f"    paths = write_simulation(sim, {str(tmp_path)!r}, figures=False, render=True)\n"
+        "print('|'.join(str(x.message) for x in w))\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")}
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "sim_render.gif not written" in res.stdout and "GLFW backend" in res.stdout
+    assert (tmp_path / "sim.json").exists() and not (tmp_path / "sim_render.gif").exists()

@@ -18,8 +18,7 @@ def evaluate_cmd(
     robot: RobotOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print a JSON object instead of a table.")] = False,
     model: Annotated[
-        str, typer.Option("--model", help="'full' multibody ZMP and yaw moment, or the paper's 'pointmass'.",
-                           show_choices=True)
+        str, typer.Option("--model", help="'full' multibody ZMP and yaw moment, or the paper's 'pointmass'.")
     ] = "full",
     friction_model: Annotated[
         str, typer.Option("--friction-model", help="Yaw friction limit: 'pivot' (uniform pressure) or 'cwc'.")
