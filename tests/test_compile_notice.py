@@ -22,7 +22,7 @@ def test_notice_once_on_first_compilation() -> None:
     assert said == [compile_notice.COMPILE_NOTICE]
     assert add_one(2) == 3.0  # a second specialisation compiles again, but the notice is not repeated
     assert said == [compile_notice.COMPILE_NOTICE]
-    assert "first run only" in said[0] and "s on a 2-core machine" in said[0]
+    assert "first run only" in said[0] and "about a minute on a 2-core machine" in said[0]
 
 
 def test_no_notice_without_compilation() -> None:

@@ -17,7 +17,7 @@ __all__ = ["COMPILE_NOTICE", "announce_first_compile"]
 
 #: What a cold run prints. The duration was measured on this project's 2-core machine (see README, Quick start).
 COMPILE_NOTICE = ("rungait: compiling the numba kernels (first run only: they are cached on disk for later runs); "
-                  "this usually takes 30-60 s on a 2-core machine...")
+                  "this takes about a minute on a 2-core machine, longer when it is busy...")
 
 _state: dict[str, Any] = {"listener": None, "said": False}
 
