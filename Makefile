@@ -5,15 +5,17 @@ BIN    := $(VENV)/bin
 CORE   := $(VENV)/.core-installed
 FULL   := $(VENV)/.test-installed
 
-.PHONY: run test reproduce bench clean
+.PHONY: run test reproduce bench check-report clean
 
 $(CORE): pyproject.toml
+	@echo "installing rungait and its core dependencies into $(VENV) (first time only)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e .
 	touch $@
 
 $(FULL): pyproject.toml
+	@echo "installing rungait with the test, baselines, dask and sim extras into $(VENV) (first time only)"
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e ".[test,baselines,dask,sim]"
@@ -32,6 +34,12 @@ test: $(FULL)
 
 bench: $(FULL)
 	$(BIN)/python benchmarks/bench_evaluate.py
+
+# Open results/report.html in headless Chromium (Debian: apt-get install chromium), screenshot it, and fail if an
+# image does not load, the page logs a console error or fetches anything from outside. Not part of `make test`.
+check-report:
+	test -f results/report.html || $(MAKE) run
+	$(PYTHON) tools/check_report.py results/report.html --screenshot results/report_screenshot.png
 
 clean:
 	rm -rf $(VENV) results
