@@ -2,12 +2,15 @@
 
 Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--repeats 5]``. Not a test: it prints a table.
 
-* ``evaluate_gaits`` of the default 4.8 s procedure at the default sample rate for batches of 1, 40 and 400,
-  timed whole and split into gait generation and dynamics + objectives (best of ``--repeats``).
+* ``evaluate_gaits`` of the default 3.2 s procedure at 100 Hz for batches of 1, 40 and 400, timed whole and split
+  into gait generation (which includes the momentum solve: the base from the CoM and the trunk from the angular
+  momentum at the planning nodes) and dynamics + objectives (best of ``--repeats``).
 * The reference: one gait's torques (contact wrench mapped through the stance foot's Jacobian), ground wrench,
   ZMP, M_z and joint power from a Python loop over its samples calling Pinocchio (``rnea``,
   ``computeJointJacobians``, ``computeCentroidalMomentumTimeVariation``); the q, v, a arrays are prepared outside
   the timed loop, so the loop is charged for the dynamics only.
+* A second reference: a bare Python loop of Pinocchio ``rnea`` + ``computeCentroidalMomentumTimeVariation`` over
+  the same gait's samples (no contact Jacobians, no ZMP), the least a per-sample loop must do.
 * A flop floor: an operation count of the Newton–Euler kernel and the post-processing per sample, divided by
   this machine's measured dense matrix-multiply rate on all cores (the best it can do), gives the lowest time
   any implementation of the same arithmetic could reach.
@@ -111,6 +114,30 @@ def pinocchio_loop(traj, robot, split_wrench):
     return run, out, tau_out
 
 
+def bare_pinocchio_loop(traj, robot):
+    """Per-sample Python loop of ``rnea`` + ``computeCentroidalMomentumTimeVariation`` only."""
+    import pinocchio as pin
+
+    model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
+    model.gravity.linear[:] = [0.0, 0.0, -robot.gravity]
+    data = model.createData()
+    rt = np.swapaxes(traj.base_rot[0], -1, -2)
+    vl = np.einsum("tij,tj->ti", rt, traj.base_lin_vel[0])
+    wl = np.einsum("tij,tj->ti", rt, traj.base_ang_vel[0])
+    al = np.einsum("tij,tj->ti", rt, traj.base_lin_acc[0]) - np.cross(wl, vl)
+    dwl = np.einsum("tij,tj->ti", rt, traj.base_ang_acc[0])
+    qs = np.ascontiguousarray(np.concatenate([traj.base_pos[0], traj.base_quat[0], traj.q[0]], axis=-1))
+    vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
+    as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
+
+    def run():
+        for k in range(qs.shape[0]):
+            pin.rnea(model, data, qs[k], vs[k], as_[k])
+            pin.computeCentroidalMomentumTimeVariation(model, data, qs[k], vs[k], as_[k])
+
+    return run
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
@@ -119,7 +146,7 @@ def main() -> None:
     lo, hi = param_bounds(robot)
     rng = np.random.default_rng(0)
     t_n = generate_gaits(nominal_params(robot), robot).t.size
-    print(f"rungait evaluation benchmark: 4.8 s procedure, {t_n} samples per gait, numba threads = "
+    print(f"rungait evaluation benchmark: {t_n} samples per gait (100 Hz), numba threads = "
           f"{numba.get_num_threads()}")
     print(f"{'batch':>6} {'evaluate [ms/gait]':>19} {'gait gen':>10} {'dyn+obj':>10} {'kernel-only path':>17}")
     per_gait = {}
@@ -145,9 +172,12 @@ def main() -> None:
         print(f"\nPinocchio per-sample loop (rnea + contact Jacobians + centroidal + ZMP + M_z + power): "
               f"{t_pin * 1e3:.3f} ms/gait ({t_pin / t_n * 1e6:.2f} µs/sample); vs rungait: max |ΔM_z| = "
               f"{err:.1e} N·m, max relative Δτ = {err_tau:.1e}")
+        t_bare = best_of(bare_pinocchio_loop(traj, robot), args.repeats)
+        print(f"bare Pinocchio loop (rnea + centroidal momentum rate): {t_bare * 1e3:.3f} ms/gait")
         t_all40, _, t_dyn40, _ = per_gait[40]
-        print(f"speed-up at batch 40: full evaluation {t_pin / t_all40:.1f}x, dynamics + objectives alone "
-              f"{t_pin / t_dyn40:.1f}x (target >= 10x)")
+        print(f"speed-up at batch 40: full evaluation {t_pin / t_all40:.2f}x the reference loop (target >= 10x), "
+              f"{t_bare / t_all40:.2f}x the bare loop (target >= 4x); dynamics + objectives alone "
+              f"{t_pin / t_dyn40:.1f}x")
     except ImportError:
         print("\npinocchio not installed: reference loop skipped")
 
