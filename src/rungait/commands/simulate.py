@@ -74,8 +74,12 @@ def simulate(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")],
     params: ParamsOpt = None,
     robot: RobotOpt = None,
-    controller: Annotated[str, typer.Option("--controller", help="'pd' (planned torques + PD) or "
-                                                               "'computed-torque' (inverse dynamics + PD).")] = "pd",
+    controller: Annotated[str, typer.Option("--controller", help="'pd' (planned torques + PD), "
+                                                               "'computed-torque' (inverse dynamics + PD) or 'wbc' "
+                                                               "(whole-body QP controller).")] = "pd",
+    wbc: Annotated[list[str] | None, typer.Option(
+        "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable), e.g. --wbc com_frequency=20 "
+        "--wbc solver=daqp; see docs/simulation.md.")] = None,
     mu: Annotated[float | None, typer.Option("--mu", help="Floor friction coefficient (default: the robot's).")] = None,
     timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step [s].")] = 1e-3,
     kp: Annotated[float, typer.Option("--kp", help="Servo stiffness [N·m/rad].")] = 30.0,
@@ -102,6 +106,7 @@ def simulate(
 
     problems: list[str] = []
     grid = _grid(sole_grid, problems)
+    wbc_settings = _wbc_settings(wbc or [], problems)
     if result is not None and not compare:
         problems.append("--result is only used with --compare: add --compare or drop --result")
     if result is not None and params is not None:
@@ -122,12 +127,17 @@ def simulate(
             problems += [f"--params: {p}" for p in exc.problems]
     try:
         options = SimOptions(timestep=timestep, controller=controller, kp=kp, kv=kv,  # type: ignore[arg-type]
-                             friction=mu, torque_limit=torque_limit if torque_limit > 0 else None, sole_grid=grid)
+                             friction=mu, torque_limit=torque_limit if torque_limit > 0 else None, sole_grid=grid,
+                             **({"wbc": wbc_settings} if wbc_settings is not None else {}))
     except ConfigError as exc:
         problems += [_as_flag(p) for p in exc.problems]
     if problems:
         raise ConfigError(problems, source="simulate")
     assert r is not None and x is not None and options is not None
+    if options.controller.value == "wbc":
+        from ..sim.wbc import load_wbc
+
+        load_wbc(options.wbc.solver)  # fail fast, with the install command
     if not compare:
         from ..sim.run import simulate_gait, write_simulation
 
@@ -144,8 +154,49 @@ _FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", 
           "torque_limit": "--torque-limit", "sole_grid": "--sole-grid"}
 
 
+def _wbc_settings(items: list[str], problems: list[str]) -> Any:
+    """``--wbc KEY=VALUE`` items as a :class:`~rungait.sim.options.WbcSettings` (None if there are none or one
+    is bad; the problems are appended)."""
+    import dataclasses
+
+    from ..sim.options import WbcSettings
+
+    if not items:
+        return None
+    names = [f.name for f in dataclasses.fields(WbcSettings)]
+    values: dict[str, Any] = {}
+    ok = True
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or key not in names:
+            problems.append(f"--wbc {item!r}: unknown setting {key!r}; write KEY=VALUE with KEY one of "
+                            + ", ".join(names))
+            ok = False
+            continue
+        if key == "solver":
+            values[key] = value.strip()
+            continue
+        try:
+            values[key] = float(value)
+        except ValueError:
+            problems.append(f"--wbc {key}={value}: not a number")
+            ok = False
+    if not ok:
+        return None
+    bad = WbcSettings(**values).problems()
+    if bad:
+        problems += [_as_flag(p) for p in bad]
+        return None
+    return WbcSettings(**values)
+
+
 def _as_flag(problem: str) -> str:
     """A :class:`SimOptions` problem, named by its command-line option."""
+    if problem.startswith("wbc."):
+        key, _, rest = problem[4:].partition(" = ")
+        value, _, why = rest.partition(": ")
+        return f"--wbc {key}={value}: {why}"
     field = problem.split(" ", 1)[0]
     return (_FLAGS[field] + problem[len(field):]).replace(", or None", "") if field in _FLAGS else problem
 
@@ -170,7 +221,18 @@ def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None
     lo, hi = sorted(critical.values())
     if lo < hi:
         floors.append(round(0.5 * (lo + hi), 4))
-    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render)
+    controllers = ["pd"]
+    try:
+        from ..sim.wbc import load_wbc
+
+        load_wbc(options.wbc.solver)
+        controllers.append("wbc")
+    except ConfigError as exc:
+        typer.echo(f"wbc not compared: {exc.problems[0]}")
+    if options.controller.value not in controllers:
+        controllers.append(options.controller.value)
+    comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render,
+                               controllers=tuple(controllers))
     doc = comparison.as_dict() | {"critical_friction_planned": critical,
                                   "gaits": {k: v.tolist() for k, v in gaits.items()}}
     write_json(out / "compare.json", doc)

@@ -74,6 +74,34 @@ def _cop_and_yaw(wrench: np.ndarray, fz_min: float) -> tuple[np.ndarray, np.ndar
     return np.stack([px, py], axis=-1), mz
 
 
+def touchdown_errors(planned: np.ndarray, phases: list[tuple[int, int, int]], dt: float,
+                     last: int) -> list[float]:
+    """For every planned touchdown (rising edge of the (S, 2) plan contact mask) up to sample ``last``: the time
+    from it to the nearest simulated touchdown of the same foot (start of a stance phase) [s]; positive = late."""
+    out = []
+    for foot in range(planned.shape[1]):
+        up = np.flatnonzero(planned[1:last + 1, foot] & ~planned[:last, foot]) + 1
+        starts = np.array([a for f, a, _ in phases if f == foot and a > 0])
+        for u in up:
+            if starts.size:
+                out.append(float((starts[np.argmin(np.abs(starts - u))] - u) * dt))
+    return out
+
+
+def yaw_moment_agreement(measured: np.ndarray, planned: np.ndarray, mask: np.ndarray) -> tuple[float | None,
+                                                                                                 float | None]:
+    """RMS of the measured stance yaw moment over the planned one's, and their correlation, over ``mask`` samples
+    where both are finite."""
+    ok = mask & np.isfinite(measured) & np.isfinite(planned)
+    if ok.sum() < 3:
+        return None, None
+    a, b = measured[ok], planned[ok]
+    rms_b = float(np.sqrt(np.mean(b**2)))
+    ratio = float(np.sqrt(np.mean(a**2)) / rms_b) if rms_b > 0 else None
+    corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else None
+    return ratio, corr
+
+
 def _nan_stat(fn: Any, a: np.ndarray) -> float | None:
     a = a[np.isfinite(a)]
     return float(fn(a)) if a.size else None
@@ -102,7 +130,11 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
     q_err = record.qpos[:, 7:] - reference.q[:k]
 
     phases: list[dict[str, Any]] = []
-    for foot, a, b in stance_phases(contact, dt, min_stance):
+    found = stance_phases(contact, dt, min_stance)
+    td = touchdown_errors(np.asarray(reference.contact[:k], bool), found, dt, k - 1)
+    stance = np.asarray(np.asarray(reference.contact[:k], bool).any(axis=1) & contact.any(axis=1))
+    yaw_ratio, yaw_corr = yaw_moment_agreement(yaw_moment, planned_yaw, stance)
+    for foot, a, b in found:
         yaw = foot_yaw[a:b, foot] - foot_yaw[a, foot]
         xy = np.linalg.norm(sole_center[a:b, foot, :2] - sole_center[a, foot, :2], axis=-1)
         ratio = np.abs(foot_moment[a:b, foot]) / foot_limit[a:b, foot]
@@ -134,6 +166,10 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "unplanned_contacts": sum(p["planned_contact_fraction"] < 0.5 for p in phases),
         "cop_error_rms_mm": float(1e3 * np.sqrt(np.mean(d_cop**2))) if d_cop.size else None,
         "cop_error_max_mm": float(1e3 * d_cop.max()) if d_cop.size else None,
+        "yaw_moment_ratio_rms": yaw_ratio,
+        "yaw_moment_correlation": yaw_corr,
+        "touchdown_error_ms_max": float(1e3 * max(abs(v) for v in td)) if td else None,
+        "touchdown_errors_ms": [1e3 * v for v in td],
         "peak_moment_over_limit": _nan_stat(np.max, ratio),
         "peak_moment_time_s": float(record.t[peak]) if peak is not None else None,
         "friction_limit_model": "uniform pressure mu*f_z*k per foot",
@@ -149,6 +185,12 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "real_time_factor": record.real_time_factor,
         "timestep_s": dt,
         "wall_time_s": record.wall_time,
+        "qp_solves": int(record.qp_solve_times.size),
+        "qp_solve_time_us_median": (float(1e6 * np.median(record.qp_solve_times))
+                                    if record.qp_solve_times.size else None),
+        "qp_solve_time_us_p99": (float(1e6 * np.percentile(record.qp_solve_times, 99))
+                                 if record.qp_solve_times.size else None),
+        "qp_failures": record.qp_failures,
     }
     return Measurements(contact=contact, cop=cop, planned_zmp=planned_zmp, foot_yaw=foot_yaw, sole_center=sole_center,
                         foot_moment=foot_moment, foot_limit=foot_limit, yaw_moment=yaw_moment,

@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
 from ..errors import ConfigError
 from ..robot.mjcf import DEFAULT_SOLE_GRID
 
-__all__ = ["Controller", "SimOptions"]
+__all__ = ["Controller", "Perturbation", "SimOptions", "WbcSettings"]
 
 
 class Controller(StrEnum):
@@ -25,10 +27,114 @@ class Controller(StrEnum):
       wrenches mapped through the feet's Jacobians. Without the servo it cannot stand: its stiffness at a joint
       is ω² times that joint's small effective inertia, far too weak against the difference between the planned
       and the actual contact forces.
+    * ``WBC``: a whole-body controller, a task-space inverse-dynamics QP at every step (:mod:`rungait.sim.wbc`):
+      centroidal momentum, trunk orientation, swing soles and posture of the plan with feedback, under the
+      floating-base dynamics, held stance feet, the contact wrench cone and the torque limits. The actuators are
+      plain motors (no servo).
     """
 
     PD = "pd"
     COMPUTED_TORQUE = "computed-torque"
+    WBC = "wbc"
+
+
+def _finite(v: Any) -> bool:
+    return not isinstance(v, bool) and isinstance(v, (int, float, np.integer, np.floating)) and math.isfinite(v)
+
+
+WBC_SOLVERS = ("daqp", "proxsuite")
+
+
+@dataclass(frozen=True)
+class WbcSettings:
+    """Settings of the whole-body controller (``--controller wbc``); see ``docs/simulation.md``.
+
+    Attributes:
+        com_frequency: CoM feedback ω [rad/s] (K_p = ω², K_d = 2ω). angular_momentum_gain: K_L [1/s].
+        trunk_frequency, foot_frequency, posture_frequency: ω of the trunk-orientation, swing-sole and joint PD
+            [rad/s]. com_weight, angular_momentum_weight, trunk_weight, foot_weight, posture_weight,
+            force_weight: task weights [-]. contact_damping: stance-foot velocity damper k_c [1/s].
+        early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
+        late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
+        solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
+    """
+
+    com_frequency: float = 10.0
+    angular_momentum_gain: float = 5.0
+    trunk_frequency: float = 20.0
+    foot_frequency: float = 30.0
+    posture_frequency: float = 20.0
+    com_weight: float = 10.0
+    angular_momentum_weight: float = 0.1
+    trunk_weight: float = 10.0
+    foot_weight: float = 10.0
+    posture_weight: float = 0.1
+    force_weight: float = 1e-4
+    contact_damping: float = 10.0
+    early_touchdown: float = 0.05
+    late_touchdown_depth: float = 0.002
+    solver: str = "daqp"
+
+    def problems(self) -> list[str]:
+        out = []
+        for f in dataclasses.fields(self):
+            if f.name == "solver":
+                continue
+            v = getattr(self, f.name)
+            if not _finite(v) or v < 0:
+                out.append(f"wbc.{f.name} = {v!r}: must be a finite number >= 0")
+        for name in ("com_weight", "trunk_weight", "foot_weight"):
+            v = getattr(self, name)
+            if _finite(v) and v <= 0:
+                out.append(f"wbc.{name} = {v!r}: must be > 0")
+        if self.solver not in WBC_SOLVERS:
+            out.append(f"wbc.solver = {self.solver!r}: use one of {', '.join(WBC_SOLVERS)}")
+        return out
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """Differences between the plan (and the controller's model) and the plant, for the robustness scan.
+
+    Attributes:
+        trunk_mass_scale: the plant's trunk mass and inertia are scaled by this [-].
+        com_offset: (3,) every plant link's CoM is moved by this, in the link frame [m].
+        floor_friction_scale: the plant's floor μ is the plan's μ times this [-].
+        encoder_noise: std of the joint angles the controller measures [rad] (velocities: this / 10 ms) (wbc).
+        latency: actuation latency: torques are applied this long after they were computed [s] (wbc).
+        push_force: (3,) world force on the trunk [N], applied from ``push_time`` for ``push_duration`` [s].
+        seed: noise seed.
+    """
+
+    trunk_mass_scale: float = 1.0
+    com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    floor_friction_scale: float = 1.0
+    encoder_noise: float = 0.0
+    latency: float = 0.0
+    push_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    push_time: float = 0.0
+    push_duration: float = 0.1
+    seed: int = 0
+
+    @property
+    def any(self) -> bool:
+        return self != Perturbation()
+
+    def problems(self) -> list[str]:
+        out = []
+        for name in ("trunk_mass_scale", "floor_friction_scale"):
+            v = getattr(self, name)
+            if not _finite(v) or v <= 0:
+                out.append(f"perturbation.{name} = {v!r}: must be a finite number > 0")
+        for name in ("encoder_noise", "latency", "push_time", "push_duration"):
+            v = getattr(self, name)
+            if not _finite(v) or v < 0:
+                out.append(f"perturbation.{name} = {v!r}: must be a finite number >= 0")
+        for name in ("com_offset", "push_force"):
+            v = getattr(self, name)
+            if len(tuple(v)) != 3 or not all(_finite(c) for c in v):
+                out.append(f"perturbation.{name} = {v!r}: needs three finite numbers")
+        return out
 
 
 @dataclass(frozen=True)
@@ -47,6 +153,7 @@ class SimOptions:
         fall_tilt: fall when the trunk's z axis tilts more than this from vertical [rad].
         contact_threshold: a foot is in contact when its normal force exceeds this fraction of the weight [-].
         min_stance: shorter contact runs (touch-down bounces) are not stance phases [s].
+        wbc: :class:`WbcSettings` of ``Controller.WBC``. perturbation: :class:`Perturbation` of the plant.
     """
 
     timestep: float = 1e-3
@@ -62,6 +169,8 @@ class SimOptions:
     fall_tilt: float = math.radians(45.0)
     contact_threshold: float = 0.01
     min_stance: float = 0.02
+    wbc: WbcSettings = field(default_factory=WbcSettings)
+    perturbation: Perturbation = field(default_factory=Perturbation)
 
     def __post_init__(self) -> None:
         problems = []
@@ -107,6 +216,11 @@ class SimOptions:
                 object.__setattr__(self, "sole_grid", (int(g[0]), int(g[1])))
             else:
                 problems.append(f"sole_grid = {g!r}: needs two integers >= 1, e.g. (8, 5), or None for the box")
+        problems += self.wbc.problems() if isinstance(self.wbc, WbcSettings) else ["wbc: not a WbcSettings"]
+        if isinstance(self.perturbation, Perturbation):
+            problems += self.perturbation.problems()
+        else:
+            problems.append("perturbation: not a Perturbation")
         if problems:
             raise ConfigError(problems, source="simulation options")
 

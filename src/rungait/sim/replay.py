@@ -7,7 +7,7 @@ that iterates over time; each step is MuJoCo's (C) work plus a few array copies.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -63,7 +63,8 @@ class Reference:
         qpos0: (19,) and qvel0: (18,) MuJoCo initial state.
         zmp: (S+1, 2) planned ZMP, NaN where undefined. yaw_moment: (S+1,) planned M_z about it [N·m].
         contact: (S+1, 2) planned foot contact.
-        base_pos: (S+1, 3) planned trunk origin [m].
+        base_pos: (S+1, 3) planned trunk origin [m]. base_quat: (S+1, 4) its orientation ``x y z w``.
+        base_lin_vel, base_ang_vel: (S+1, 3) its planned velocities, world [m/s, rad/s] (whole-body controller).
     """
 
     t: np.ndarray
@@ -80,6 +81,9 @@ class Reference:
     yaw_moment: np.ndarray
     contact: np.ndarray
     base_pos: np.ndarray
+    base_quat: np.ndarray
+    base_lin_vel: np.ndarray
+    base_ang_vel: np.ndarray
 
     @property
     def n_steps(self) -> int:
@@ -106,6 +110,7 @@ def reference_from_plan(evaluation: Any, index: int = 0) -> Reference:
         base_lin_acc=tr.base_lin_acc[i], base_ang_acc=tr.base_ang_acc[i],
         contact_wrench=evaluation.dynamics.inverse.contact_wrench[i], qpos0=qpos0, qvel0=qvel0,
         zmp=evaluation.zmp[i], yaw_moment=evaluation.yaw_moment[i], contact=tr.contact[i], base_pos=tr.base_pos[i],
+        base_quat=tr.base_quat[i], base_lin_vel=tr.base_lin_vel[i], base_ang_vel=tr.base_ang_vel[i],
     )
 
 
@@ -125,6 +130,8 @@ def standing_reference(evaluation: Any, duration: float, index: int = 0) -> Refe
         base_lin_acc=hold(ref.base_lin_acc, True), base_ang_acc=hold(ref.base_ang_acc, True),
         contact_wrench=hold(ref.contact_wrench), qpos0=ref.qpos0, qvel0=qvel0, zmp=hold(ref.zmp),
         yaw_moment=hold(ref.yaw_moment), contact=hold(ref.contact), base_pos=hold(ref.base_pos),
+        base_quat=hold(ref.base_quat), base_lin_vel=hold(ref.base_lin_vel, True),
+        base_ang_vel=hold(ref.base_ang_vel, True),
     )
 
 
@@ -154,6 +161,8 @@ class SimRecord:
     fall_time: float
     wall_time: float
     timestep: float
+    qp_solve_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    qp_failures: int = 0
 
     @property
     def real_time_factor(self) -> float:
@@ -171,11 +180,21 @@ def wrench_about_origin(cfrc_ext: np.ndarray, subtree_com: np.ndarray) -> np.nda
 def build_model(robot: Robot, options: SimOptions) -> Any:
     """The MuJoCo model of ``robot`` for these options (the PD servo lives in the actuators)."""
     mujoco = load_mujoco()
+    wbc = options.controller is Controller.WBC
+    pert = options.perturbation
+    mu = robot.mu if options.friction is None else float(options.friction)
     xml = robot.to_mjcf(
-        sole_grid=options.sole_grid, friction=options.friction, torque_limit=options.torque_limit,
-        kp=options.kp, kv=options.kv, timestep=options.timestep,
+        sole_grid=options.sole_grid, friction=mu * pert.floor_friction_scale, torque_limit=options.torque_limit,
+        kp=0.0 if wbc else options.kp, kv=0.0 if wbc else options.kv, timestep=options.timestep,
     )
-    return mujoco.MjModel.from_xml_string(xml)
+    m = mujoco.MjModel.from_xml_string(xml)
+    if pert.trunk_mass_scale != 1.0:
+        trunk = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        m.body_mass[trunk] *= pert.trunk_mass_scale
+        m.body_inertia[trunk] *= pert.trunk_mass_scale
+    if any(pert.com_offset):
+        m.body_ipos[1:] += np.asarray(pert.com_offset, float)
+    return m
 
 
 def replay(reference: Reference, robot: Robot | None = None, options: SimOptions | None = None) -> SimRecord:
@@ -215,11 +234,40 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
         trunk_rot[k] = d.xmat[trunk]
 
     pd = opts.controller is Controller.PD
+    wbc = opts.controller is Controller.WBC
     servo = opts.kp * reference.q + opts.kv * reference.qd
     if pd:
         ctrl = reference.tau + servo
+    elif wbc:
+        from .wbc import WholeBodyController
+
+        ctl = WholeBodyController(rb, reference, opts)
     else:
         ct = _ComputedTorque(mujoco, m, rb, reference, opts, feet)
+    pert = opts.perturbation
+    rng = np.random.default_rng(pert.seed)
+    delay = int(round(pert.latency / opts.timestep))
+    queue: list[np.ndarray] = []
+    push = np.asarray(pert.push_force, float)
+    push_on = (int(round(pert.push_time / opts.timestep)), int(round((pert.push_time + pert.push_duration)
+                                                                     / opts.timestep)))
+    fz_contact = opts.contact_threshold * rb.total_mass * rb.gravity
+
+    def command(s: int) -> np.ndarray:
+        if pd:
+            return np.asarray(ctrl[s])
+        if not wbc:
+            return np.asarray(ct.torque(d, s) + servo[s])
+        qpos_m, qvel_m = d.qpos.copy(), d.qvel.copy()
+        if pert.encoder_noise > 0:
+            qpos_m[7:] += rng.normal(0.0, pert.encoder_noise, 12)
+            qvel_m[6:] += rng.normal(0.0, pert.encoder_noise / 0.01, 12)
+        measured = cfrc[s - 1, :, 5] > fz_contact if s > 0 else None
+        tau = ctl.torque(qpos_m, qvel_m, s, measured)
+        if delay == 0:
+            return tau
+        queue.append(tau)
+        return queue.pop(0) if len(queue) > delay else queue[0]
     z_fall = opts.fall_height * float(reference.qpos0[2])
     cos_tilt = float(np.cos(opts.fall_tilt))
     fall_time = float("nan")
@@ -229,7 +277,9 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
     # integrates: row s pairs the state at t_s with the forces acting at t_s.
     for s in range(n):
         mujoco.mj_step1(m, d)
-        d.ctrl[:] = ctrl[s] if pd else ct.torque(d, s) + servo[s]
+        d.ctrl[:] = command(s)
+        if push.any():
+            d.xfrc_applied[trunk, :3] = push if push_on[0] <= s < push_on[1] else 0.0
         q_s, v_s = d.qpos.copy(), d.qvel.copy()
         mujoco.mj_step2(m, d)
         mujoco.mj_rnePostConstraint(m, d)
@@ -239,7 +289,7 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
             last = s
             break
     else:
-        d.ctrl[:] = ctrl[n] if pd else ct.torque(d, n) + servo[n]
+        d.ctrl[:] = command(n)
         mujoco.mj_forward(m, d)
         mujoco.mj_rnePostConstraint(m, d)
         record(n, d.qpos, d.qvel)
@@ -250,6 +300,8 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
         foot_wrench=wrench_about_origin(cfrc[:k], com[:k, None, :]), sole_pos=sole_pos[:k],
         sole_rot=sole_rot[:k].reshape(k, 2, 3, 3), trunk_rot=trunk_rot[:k].reshape(k, 3, 3),
         fell=bool(np.isfinite(fall_time)), fall_time=fall_time, wall_time=wall, timestep=opts.timestep,
+        qp_solve_times=np.asarray(ctl.solve_times) if wbc else np.zeros(0),
+        qp_failures=int(ctl.failures) if wbc else 0,
     )
 
 

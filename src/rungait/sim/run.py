@@ -14,7 +14,7 @@ from ..io import write_json, write_npz
 from ..objectives import GaitEvaluation, evaluate_gaits
 from ..robot import Robot, default_robot
 from .metrics import Measurements, measure
-from .options import SimOptions
+from .options import Controller, SimOptions
 from .replay import Reference, SimRecord, reference_from_plan, replay
 
 __all__ = [
@@ -23,6 +23,7 @@ __all__ = [
     "common_window",
     "compare_gaits",
     "compare_rows",
+    "replay_dir",
     "simulate_gait",
     "write_simulation",
 ]
@@ -110,6 +111,9 @@ _COMPARE_COLUMNS = (
     ("distance_m", "distance [m]"), ("total_abs_foot_yaw_deg", "total foot yaw slip [deg]"),
     ("total_slip_mm", "total foot slip [mm]"), ("peak_moment_over_limit", "peak M_z/limit"),
     ("cop_error_rms_mm", "CoP error RMS [mm]"), ("cop_error_max_mm", "CoP error max [mm]"),
+    ("max_abs_foot_yaw_deg", "max foot yaw in a stance [deg]"), ("planned_distance_m", "planned distance [m]"),
+    ("yaw_moment_ratio_rms", "yaw moment RMS ratio"), ("yaw_moment_correlation", "yaw moment correlation"),
+    ("touchdown_error_ms_max", "max touchdown error [ms]"),
 )
 
 
@@ -141,12 +145,14 @@ def compare_rows(sims: dict[str, Simulation]) -> tuple[list[str], list[list[Any]
     """Header and rows of the comparison table, one row per labelled simulation, and the common window [s]
     (:func:`common_window`) over which the last two columns compare the runs like for like."""
     t_w = common_window(sims)
-    header = ["gait", "floor mu"] + [label for _, label in _COMPARE_COLUMNS]
+    header = ["gait", "controller", "floor mu"] + [label for _, label in _COMPARE_COLUMNS]
     header += [f"foot yaw slip to {t_w:.2f} s [deg]", f"peak M_z/limit to {t_w:.2f} s"]
     rows = []
     for name, sim in sims.items():
         s = sim.summary
-        rows.append([name, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS] + list(_windowed(sim, t_w)))
+        gait = name.split(" ")[0]
+        rows.append([gait, sim.options.controller.value, sim.mu] + [s[key] for key, _ in _COMPARE_COLUMNS]
+                    + list(_windowed(sim, t_w)))
     return header, rows, t_w
 
 
@@ -162,10 +168,10 @@ def _cell(v: Any) -> str:
 
 @dataclass(frozen=True, eq=False)
 class Comparison:
-    """Several gaits replayed on several floors (see :func:`compare_gaits`).
+    """Several gaits replayed on several floors with one or more controllers (see :func:`compare_gaits`).
 
     Attributes:
-        sims: ``"<gait> mu=<μ>"`` → its :class:`Simulation`. floors: the floor friction coefficients [-].
+        sims: ``"<gait> <controller> mu=<μ>"`` → its :class:`Simulation`. floors: the floor friction coefficients [-].
         header, rows: the table of :func:`compare_rows`. window: the common window [s].
     """
 
@@ -185,19 +191,30 @@ class Comparison:
                 "rows": [dict(zip(self.header, row, strict=True)) for row in self.rows]}
 
 
+def replay_dir(gait: str, controller: str, floor: float) -> str:
+    """The directory name of one replay of :func:`compare_gaits`: ``<gait>_mu<μ>`` for ``pd``, else
+    ``<gait>_<controller>_mu<μ>``."""
+    return f"{gait}_mu{floor:g}" if controller == "pd" else f"{gait}_{controller}_mu{floor:g}"
+
+
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
                   options: SimOptions | None = None, out_dir: str | Path | None = None,
-                  figures: bool = True, render: bool = False) -> Comparison:
-    """Replay every gait on every floor; with ``out_dir``, write each replay to ``out_dir/<gait>_mu<μ>/``."""
+                  figures: bool = True, render: bool = False,
+                  controllers: tuple[str, ...] | None = None) -> Comparison:
+    """Replay every gait on every floor with every controller (default: ``options.controller``); with
+    ``out_dir``, write each replay to ``out_dir/<replay_dir(...)>/``."""
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
+    ctrls = controllers if controllers else (opts.controller.value,)
     sims = {}
     for floor in floors:
-        floor_opts = dataclasses.replace(opts, friction=float(floor))
-        for name, x in gaits.items():
-            sim = simulate_gait(x, rb, floor_opts)
-            if out_dir is not None:
-                write_simulation(sim, Path(out_dir) / f"{name}_mu{floor:g}", figures=figures, render=render)
-            sims[f"{name} mu={floor:g}"] = sim
+        for ctrl in ctrls:
+            floor_opts = dataclasses.replace(opts, friction=float(floor), controller=Controller(ctrl))
+            for name, x in gaits.items():
+                sim = simulate_gait(x, rb, floor_opts)
+                if out_dir is not None:
+                    write_simulation(sim, Path(out_dir) / replay_dir(name, ctrl, floor), figures=figures,
+                                     render=render)
+                sims[f"{name} {ctrl} mu={floor:g}"] = sim
     header, rows, window = compare_rows(sims)
     return Comparison(sims=sims, floors=[float(f) for f in floors], header=header, rows=rows, window=window)

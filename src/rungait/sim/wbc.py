@@ -1,0 +1,441 @@
+"""Whole-body controller: a task-space inverse-dynamics QP at every simulation step (``--controller wbc``).
+
+Model: the exported URDF in Pinocchio (floating base). Plant: the same robot's MJCF in MuJoCo. Decision variables
+``x = [v̇ (18), f (12 per active foot)]``, f the world forces at the four sole corners of each active foot.
+
+* **Equalities:** the floating-base rows of the equations of motion ``M_u v̇ + h_u = Σ J_cuᵀ f``; each active foot
+  held (its 6D acceleration = −k_c · its velocity, i.e. zero contact acceleration up to a drift damper).
+* **Inequalities:** every corner force inside the friction pyramid ``|f_x|, |f_y| ≤ (μ/√2) f_z`` with ``f_z ≥ 0``
+  (so the CoP stays in the sole), the foot's yaw moment about the sole centre inside the uniform-pressure limit
+  ``|τ_z| ≤ μ k F_z`` of the plan (together: a contact wrench cone), and ``|τ| ≤ τ_max`` on every joint.
+* **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
+  ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]``; the trunk orientation (PD in SO(3)); each swing
+  sole's 6D pose; the joint posture; a small force regulariser. Starred quantities are computed by Pinocchio
+  from the planned q, v, v̇, so they follow whatever base motion the plan has (3D rotations included).
+* **Contacts** switch by the plan *and* by measured contact: a foot is held once the plan has it down and the
+  floor pushes on it (a late touchdown keeps the swing task, whose target is on the floor, pressing 2 mm into
+  it), or as soon as the floor pushes on it within ``early_touchdown`` before a planned touchdown (an early
+  touchdown); it is released at the planned lift-off.
+
+Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..robot import Robot, rectangle_mean_distance
+from .options import SimOptions, WbcSettings
+
+__all__ = ["WBC_INSTALL", "PlanTargets", "WholeBodyController", "load_wbc", "plan_targets"]
+
+WBC_INSTALL = "pip install 'rungait[sim]'"
+
+
+def load_wbc(solver: str = "daqp") -> tuple[Any, Any]:
+    """Import Pinocchio and the QP solver, or raise a :class:`ConfigError` naming the install command."""
+    import importlib
+
+    missing = []
+    pin: Any = None
+    qp: Any = None
+    try:
+        pin = importlib.import_module("pinocchio")
+    except ImportError:
+        missing.append("pinocchio (PyPI 'pin')")
+    try:
+        qp = importlib.import_module("proxsuite" if solver == "proxsuite" else "daqp")
+    except ImportError:
+        missing.append(solver)
+    if missing:
+        how = "pip install proxsuite" if missing == ["proxsuite"] else f"install the [sim] extra ({WBC_INSTALL})"
+        raise ConfigError([f"--controller wbc needs {', '.join(missing)}: {how}"], source="simulate")
+    return pin, qp
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def pin_configuration(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo ``qpos`` (pos, quat wxyz, joints) and ``qvel`` (world linear, body angular, joints) as Pinocchio's
+    ``q`` (pos, quat xyzw, joints) and ``v`` (base-frame twist, joints)."""
+    w, x, y, z = qpos[3:7]
+    q = np.concatenate([qpos[:3], [x, y, z, w], qpos[7:]])
+    rot = _quat_matrix(np.array([x, y, z, w]))
+    v = np.concatenate([rot.T @ qvel[:3], qvel[3:6], qvel[6:]])
+    return q, v
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+@dataclass(frozen=True, eq=False)
+class PlanTargets:
+    """Planned task quantities per sample (S+1 samples), computed by Pinocchio from the planned q, v, v̇.
+
+    Attributes:
+        com, com_vel, com_acc: (S+1, 3) [m, m/s, m/s²]. ang_mom, ang_mom_rate: (S+1, 3) L_G and L̇_G, world axes
+        at the CoM [N·m·s, N·m]. base_rot: (S+1, 3, 3). base_ang_vel, base_ang_acc: (S+1, 3) world.
+        sole_pos: (S+1, 2, 3), sole_rot: (S+1, 2, 3, 3), sole_vel, sole_acc: (S+1, 2, 6) ``[linear, angular]`` in
+        world axes (classical acceleration). q, qd, qdd: (S+1, 12).
+    """
+
+    com: np.ndarray
+    com_vel: np.ndarray
+    com_acc: np.ndarray
+    ang_mom: np.ndarray
+    ang_mom_rate: np.ndarray
+    base_rot: np.ndarray
+    base_ang_vel: np.ndarray
+    base_ang_acc: np.ndarray
+    sole_pos: np.ndarray
+    sole_rot: np.ndarray
+    sole_vel: np.ndarray
+    sole_acc: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+def _pin_model(pin: Any, robot: Robot) -> tuple[Any, Any, list[int]]:
+    model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
+    model.gravity.linear = np.array([0.0, 0.0, -robot.gravity])
+    frames = [model.getFrameId(f"{s}_sole") for s in "lr"]
+    return model, model.createData(), frames
+
+
+def plan_targets(pin: Any, robot: Robot, ref: Any) -> PlanTargets:
+    """The :class:`PlanTargets` of a :class:`~rungait.sim.replay.Reference`."""
+    model, data, frames = _pin_model(pin, robot)
+    n = ref.t.shape[0]
+    out = {k: np.zeros((n, 3)) for k in ("com", "com_vel", "com_acc", "ang_mom", "ang_mom_rate")}
+    base_rot = np.zeros((n, 3, 3))
+    sole_pos = np.zeros((n, 2, 3))
+    sole_rot = np.zeros((n, 2, 3, 3))
+    sole_vel = np.zeros((n, 2, 6))
+    sole_acc = np.zeros((n, 2, 6))
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    mass = robot.total_mass
+    for s in range(n):
+        quat = ref.base_quat[s]
+        rot = _quat_matrix(quat)
+        wl = rot.T @ ref.base_ang_vel[s]
+        vl = rot.T @ ref.base_lin_vel[s]
+        q = np.concatenate([ref.base_pos[s], quat / np.linalg.norm(quat), ref.q[s]])
+        v = np.concatenate([vl, wl, ref.qd[s]])
+        a = np.concatenate([rot.T @ ref.base_lin_acc[s] - np.cross(wl, vl), rot.T @ ref.base_ang_acc[s], ref.qdd[s]])
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)
+        out["com"][s] = data.com[0]
+        out["com_vel"][s] = data.hg.linear / mass
+        out["com_acc"][s] = data.dhg.linear / mass
+        out["ang_mom"][s] = data.hg.angular
+        out["ang_mom_rate"][s] = data.dhg.angular
+        pin.forwardKinematics(model, data, q, v, a)
+        pin.updateFramePlacements(model, data)
+        base_rot[s] = rot
+        for f, fid in enumerate(frames):
+            sole_pos[s, f] = data.oMf[fid].translation
+            sole_rot[s, f] = data.oMf[fid].rotation
+            sole_vel[s, f] = pin.getFrameVelocity(model, data, fid, lwa).vector
+            sole_acc[s, f] = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+    return PlanTargets(base_rot=base_rot, base_ang_vel=np.asarray(ref.base_ang_vel),
+                       base_ang_acc=np.asarray(ref.base_ang_acc), sole_pos=sole_pos, sole_rot=sole_rot,
+                       sole_vel=sole_vel, sole_acc=sole_acc, q=np.asarray(ref.q), qd=np.asarray(ref.qd),
+                       qdd=np.asarray(ref.qdd), **out)
+
+
+@dataclass
+class QPProblem:
+    """One step's QP: min ½xᵀHx + gᵀx s.t. A x = b, l ≤ C x ≤ u (kept for tests and the solver benchmark)."""
+
+    H: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    active: tuple[bool, ...]
+
+
+def _log3(rot: np.ndarray) -> np.ndarray:
+    """Rotation vector of a rotation matrix."""
+    c = np.clip(0.5 * (np.trace(rot) - 1.0), -1.0, 1.0)
+    angle = float(np.arccos(c))
+    w = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    if angle < 1e-6:
+        return 0.5 * w
+    return angle / (2.0 * np.sin(angle)) * w
+
+
+class WholeBodyController:
+    """The QP controller; :meth:`torque` gives the joint torques for the measured MuJoCo state at step ``s``."""
+
+    def __init__(self, robot: Robot, ref: Any, options: SimOptions) -> None:
+        self.settings: WbcSettings = options.wbc
+        pin, qp = load_wbc(self.settings.solver)
+        self.pin, self.qp = pin, qp
+        self.model, self.data, self.frames = _pin_model(pin, robot)
+        self.targets = plan_targets(pin, robot, ref)
+        self.ref = ref
+        self.mass = robot.total_mass
+        self.nv = self.model.nv
+        self.mu = float(robot.mu if options.friction is None else options.friction)
+        self.k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
+        x0, x1, y0, y1 = robot.sole_rectangle
+        self.corners = np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
+        self.centre = np.asarray(robot.sole_center, float)
+        self.tau_max = options.torque_limit if options.torque_limit is not None else 1e6
+        self.dt = options.timestep
+        self.t = np.asarray(ref.t)
+        contact = np.asarray(ref.contact, bool)
+        self.planned = contact
+        # index of the next planned touchdown (rising edge) at or after each sample, per foot
+        nxt = np.full(contact.shape, np.iinfo(np.int64).max // 2, dtype=np.int64)
+        for f in range(2):
+            up = np.flatnonzero(contact[1:, f] & ~contact[:-1, f]) + 1
+            idx = np.searchsorted(up, np.arange(contact.shape[0]))
+            ok = idx < up.size
+            nxt[ok, f] = up[idx[ok]]
+        self.next_touchdown = nxt
+        self.active = contact[0].copy()
+        self.solve_times: list[float] = []
+        self.last: QPProblem | None = None
+        self.last_x: np.ndarray | None = None
+        self._solvers: dict[tuple[bool, ...], Any] = {}
+        self.failures = 0
+        self.relaxed = 0
+        self._tau_prev = np.asarray(ref.tau[0], float).copy()
+
+    # ---- contact switching --------------------------------------------------------------------------------
+    def update_contacts(self, s: int, measured: np.ndarray | None) -> np.ndarray:
+        plan = self.planned[s]
+        if measured is None:
+            self.active = plan.copy()
+            return self.active
+        early = int(round(self.settings.early_touchdown / self.dt))
+        for f in range(2):
+            soon = self.next_touchdown[s, f] - s <= early
+            if self.active[f]:
+                # released at the planned lift-off, not before (an early touchdown is not released)
+                if not plan[f] and not soon:
+                    self.active[f] = False
+            elif measured[f] and (plan[f] or soon):
+                self.active[f] = True
+        return self.active
+
+    # ---- the QP --------------------------------------------------------------------------------------------
+    def build(self, q: np.ndarray, v: np.ndarray, s: int, active: np.ndarray) -> QPProblem:
+        pin, model, data, st, tg = self.pin, self.model, self.data, self.settings, self.targets
+        nv = self.nv
+        act = (bool(active[0]), bool(active[1]))
+        nf = 12 * sum(act)
+        n = nv + nf
+        pin.computeAllTerms(model, data, q, v)
+        pin.updateFramePlacements(model, data)
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        h = data.nle.copy()
+        Ag = pin.computeCentroidalMap(model, data, q).copy()
+        hg = Ag @ v
+        com = data.com[0].copy()
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        jac = [pin.getFrameJacobian(model, data, fid, lwa).copy() for fid in self.frames]
+        poses = [(data.oMf[fid].translation.copy(), data.oMf[fid].rotation.copy()) for fid in self.frames]
+        # drift terms (v̇ = 0)
+        zero = np.zeros(nv)
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, zero)
+        dhg_drift = np.concatenate([data.dhg.linear, data.dhg.angular])
+        pin.forwardKinematics(model, data, q, v, zero)
+        drift = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector.copy() for fid in self.frames]
+        vel = [jac[f] @ v for f in range(2)]
+        rot_b = _quat_matrix(q[3:7])
+
+        rows_a: list[np.ndarray] = []
+        rows_b: list[np.ndarray] = []
+        weights: list[float] = []
+
+        def task(a: np.ndarray, b: np.ndarray, w: float) -> None:
+            rows_a.append(a)
+            rows_b.append(b)
+            weights.append(w)
+
+        # centroidal momentum
+        kp_c, kd_c = st.com_frequency**2, 2.0 * st.com_frequency
+        cdot = hg[:3] / self.mass
+        acc_c = tg.com_acc[s] + kp_c * (tg.com[s] - com) + kd_c * (tg.com_vel[s] - cdot)
+        lin = self.mass * acc_c - dhg_drift[:3]
+        ang = tg.ang_mom_rate[s] + st.angular_momentum_gain * (tg.ang_mom[s] - hg[3:]) - dhg_drift[3:]
+        task(Ag[:3], lin / self.mass, st.com_weight)
+        task(Ag[3:], ang, st.angular_momentum_weight)
+        # trunk orientation: world angular acceleration of the base = R ω̇_local
+        kp_t, kd_t = st.trunk_frequency**2, 2.0 * st.trunk_frequency
+        e_rot = _log3(tg.base_rot[s] @ rot_b.T)
+        omega = rot_b @ v[3:6]
+        wdot = tg.base_ang_acc[s] + kp_t * e_rot + kd_t * (tg.base_ang_vel[s] - omega)
+        a_t = np.zeros((3, nv))
+        a_t[:, 3:6] = rot_b
+        task(a_t, wdot, st.trunk_weight)
+        # swing soles
+        kp_f, kd_f = st.foot_frequency**2, 2.0 * st.foot_frequency
+        for f in range(2):
+            if act[f]:
+                continue
+            p, rot = poses[f]
+            target = tg.sole_pos[s, f].copy()
+            if self.planned[s, f]:  # late touchdown: press on towards the floor
+                target[2] -= st.late_touchdown_depth
+            e = np.concatenate([target - p, _log3(tg.sole_rot[s, f] @ rot.T)])
+            a_des = tg.sole_acc[s, f] + kp_f * e + kd_f * (tg.sole_vel[s, f] - vel[f]) - drift[f]
+            task(jac[f], a_des, st.foot_weight)
+        # posture
+        kp_q, kd_q = st.posture_frequency**2, 2.0 * st.posture_frequency
+        qdd = tg.qdd[s] + kp_q * (tg.q[s] - q[7:]) + kd_q * (tg.qd[s] - v[6:])
+        a_q = np.zeros((12, nv))
+        a_q[:, 6:] = np.eye(12)
+        task(a_q, qdd, st.posture_weight)
+
+        H = np.zeros((n, n))
+        g = np.zeros(n)
+        for a, b, w in zip(rows_a, rows_b, weights, strict=True):
+            H[:nv, :nv] += w * a.T @ a
+            g[:nv] -= w * a.T @ b
+        H[:nv, :nv] += 1e-6 * np.eye(nv)
+        H[nv:, nv:] += st.force_weight * np.eye(nf)
+
+        # contact Jacobians of the corner points, and the constraints
+        jc = np.zeros((nf, nv))
+        eq_a = [np.hstack([M[:6], np.zeros((6, nf))])]
+        eq_b = [-h[:6]]
+        ineq: list[np.ndarray] = []
+        lo: list[np.ndarray] = []
+        hi: list[np.ndarray] = []
+        mu_p = self.mu / np.sqrt(2.0)
+        k = 0
+        for f in range(2):
+            if not act[f]:
+                continue
+            p, rot = poses[f]
+            jl, ja = jac[f][:3], jac[f][3:]
+            centre = p + rot @ self.centre
+            yaw_row = np.zeros(n)
+            for c in self.corners:
+                r = rot @ c
+                jc[3 * k:3 * k + 3] = jl - _skew(r) @ ja
+                col = nv + 3 * k
+                for axis in (0, 1):
+                    for sign in (1.0, -1.0):
+                        row = np.zeros(n)
+                        row[col + axis] = sign
+                        row[col + 2] = -mu_p
+                        ineq.append(row)
+                        lo.append(np.array([-np.inf]))
+                        hi.append(np.array([0.0]))
+                row = np.zeros(n)
+                row[col + 2] = 1.0
+                ineq.append(row)
+                lo.append(np.array([0.0]))
+                hi.append(np.array([np.inf]))
+                d = p + r - centre  # lever about the sole centre: τ_z = d_x f_y − d_y f_x
+                yaw_row[col + 0] = -d[1]
+                yaw_row[col + 1] = d[0]
+                k += 1
+            fz_row = np.zeros(n)
+            fz_row[nv + 3 * (k - 4) + 2: nv + 3 * k: 3] = 1.0
+            lim = self.mu * self.k_pivot
+            ineq.append(yaw_row - lim * fz_row)
+            lo.append(np.array([-np.inf]))
+            hi.append(np.array([0.0]))
+            ineq.append(-yaw_row - lim * fz_row)
+            lo.append(np.array([-np.inf]))
+            hi.append(np.array([0.0]))
+            row6 = np.zeros((6, n))
+            row6[:, :nv] = jac[f]
+            eq_a.append(row6)
+            eq_b.append(-drift[f] - st.contact_damping * vel[f])
+        eq_a[0][:, nv:] = -jc[:, :6].T
+        # torque limits: τ = M_a v̇ + h_a − J_caᵀ f
+        t_rows = np.hstack([M[6:], -jc[:, 6:].T])
+        A = np.vstack(eq_a)
+        b = np.concatenate(eq_b)
+        C = np.vstack([t_rows] + [r[None] for r in ineq]) if ineq else t_rows
+        lower = np.concatenate([-self.tau_max - h[6:]] + lo)
+        upper = np.concatenate([self.tau_max - h[6:]] + hi)
+        prob = QPProblem(H=H, g=g, A=A, b=b, C=C, lower=lower, upper=upper, active=act)
+        self._jc, self._M, self._h = jc, M, h
+        return prob
+
+    def solve(self, prob: QPProblem) -> np.ndarray | None:
+        """The QP's minimiser, or None if the solver fails."""
+        if self.settings.solver == "proxsuite":
+            return _solve_proxsuite(self, prob)
+        return _solve_daqp(self.qp, prob)
+
+    def torque(self, qpos: np.ndarray, qvel: np.ndarray, s: int, measured: np.ndarray | None) -> np.ndarray:
+        q, v = pin_configuration(qpos, qvel)
+        active = self.update_contacts(s, measured)
+        prob = self.build(q, v, s, active)
+        t0 = time.perf_counter()
+        x = self.solve(prob)
+        if x is None:  # infeasible under the torque limits (e.g. an impact): solve without them, then clip
+            self.relaxed += 1
+            prob = QPProblem(H=prob.H, g=prob.g, A=prob.A, b=prob.b, C=prob.C[12:], lower=prob.lower[12:],
+                             upper=prob.upper[12:], active=prob.active + (False,))
+            x = self.solve(prob)
+        self.solve_times.append(time.perf_counter() - t0)
+        self.last = prob
+        if x is None:
+            self.failures += 1
+            return self._tau_prev
+        self.last_x = x
+        nv = self.nv
+        tau = self._M[6:] @ x[:nv] + self._h[6:] - self._jc[:, 6:].T @ x[nv:]
+        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        self._tau_prev = tau
+        return np.asarray(tau)
+
+
+def _solve_proxsuite(ctrl: WholeBodyController, prob: QPProblem) -> np.ndarray | None:
+    dense = ctrl.qp.proxqp.dense
+    n, ne, ni = prob.H.shape[0], prob.A.shape[0], prob.C.shape[0]
+    key = prob.active
+    qp = ctrl._solvers.get(key)
+    if qp is None or qp.model.dim != n:
+        qp = dense.QP(n, ne, ni)
+        qp.settings.eps_abs = 1e-7
+        qp.settings.eps_rel = 0.0
+        qp.settings.verbose = False
+        qp.settings.initial_guess = ctrl.qp.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        qp.init(prob.H, prob.g, prob.A, prob.b, prob.C, prob.lower, prob.upper)
+        ctrl._solvers[key] = qp
+    else:
+        qp.update(prob.H, prob.g, prob.A, prob.b, prob.C, prob.lower, prob.upper)
+    qp.solve()
+    if qp.results.info.status != ctrl.qp.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        return None
+    return np.array(qp.results.x)
+
+
+def _solve_daqp(daqp: Any, prob: QPProblem) -> np.ndarray | None:
+    big = 1e30
+    a = np.vstack([prob.A, prob.C])
+    upper = np.concatenate([prob.b, np.minimum(prob.upper, big)])
+    lower = np.concatenate([prob.b, np.maximum(prob.lower, -big)])
+    sense = np.concatenate([np.full(prob.A.shape[0], 5), np.zeros(prob.C.shape[0])]).astype(np.int32)
+    x, _, flag, _ = daqp.solve(prob.H, prob.g, a, upper, lower, sense)
+    return np.asarray(x) if flag > 0 else None
+
+
+SolveFn = Callable[[QPProblem], np.ndarray | None]

@@ -1,0 +1,157 @@
+"""The whole-body controller (``--controller wbc``): its QP's constraints on real states, standing with a push,
+deterministic replays, the missing extra and bad settings."""
+
+import dataclasses
+import json
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from rungait.cli import app
+from rungait.errors import ConfigError
+from rungait.gait import nominal_params
+from rungait.objectives import evaluate_gaits
+from rungait.robot import default_robot
+from rungait.sim import SimOptions, reference_from_plan, replay, standing_reference
+from rungait.sim.options import Perturbation, WbcSettings
+from rungait.sim.run import write_simulation
+
+mujoco = pytest.importorskip("mujoco")
+pytest.importorskip("pinocchio")
+pytest.importorskip("daqp")
+
+from rungait.sim.wbc import WholeBodyController  # noqa: E402
+
+ROBOT = default_robot()
+WEIGHT = ROBOT.total_mass * ROBOT.gravity
+WBC = SimOptions(controller="wbc")
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return evaluate_gaits(nominal_params(), ROBOT, sample_rate=WBC.sample_rate)
+
+
+def _head(ref, seconds):
+    """The first ``seconds`` of a reference."""
+    n = int(round(seconds / (ref.t[1] - ref.t[0]))) + 1
+    cut = {f.name: getattr(ref, f.name)[:n] for f in dataclasses.fields(ref)
+           if f.name not in ("qpos0", "qvel0")}
+    return dataclasses.replace(ref, **cut)
+
+
+@pytest.fixture(scope="module")
+def run(plan):
+    """The first 0.9 s of the nominal run under the controller (double support, then single support)."""
+    ref = _head(reference_from_plan(plan), 0.9)
+    return ref, replay(ref, ROBOT, WBC)
+
+
+def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
+    ref, rec = run
+    assert not rec.fell and rec.qp_failures == 0
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    mu_p = ROBOT.mu / np.sqrt(2.0)
+    checked = 0
+    for s in (50, 300, 620, 800):  # double support, double support, just after the right foot lifts, single
+        measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
+        ctl.active = ref.contact[s - 1].copy()
+        tau = ctl.torque(rec.qpos[s], rec.qvel[s], s, measured)
+        prob, x = ctl.last, ctl.last_x
+        assert x is not None and len(prob.active) == 2  # solved with the torque limits in place
+        nv = ctl.nv
+        f = x[nv:].reshape(-1, 3)
+        assert f.shape[0] == 4 * sum(prob.active) >= 4
+        assert (f[:, 2] >= -1e-6).all()
+        assert (np.abs(f[:, :2]) <= mu_p * f[:, 2:3] + 1e-6).all()
+        assert f[:, 2].sum() > 0.3 * WEIGHT  # the stance carries the robot
+        np.testing.assert_allclose(prob.A @ x, prob.b, atol=1e-6)  # equations of motion, feet held
+        assert (prob.C @ x <= prob.upper + 1e-6).all() and (prob.C @ x >= prob.lower - 1e-6).all()
+        assert np.abs(tau).max() <= WBC.torque_limit + 1e-9
+        # the torque the QP implies is what the floating-base dynamics need with these forces
+        full = ctl._M @ x[:nv] + ctl._h - ctl._jc.T @ x[nv:]
+        np.testing.assert_allclose(full[:6], 0.0, atol=1e-6)
+        np.testing.assert_allclose(full[6:], tau, atol=1e-9)
+        checked += 1
+    assert checked == 4
+
+
+def test_standing_two_seconds_with_a_push_recovered(plan):
+    push = Perturbation(push_force=(6.0, 0.0, 0.0), push_time=0.5, push_duration=0.1)  # 0.6 N·s forward
+    opts = dataclasses.replace(WBC, perturbation=push)
+    rec = replay(standing_reference(plan, 2.0), ROBOT, opts)
+    assert not rec.fell and rec.t[-1] == pytest.approx(2.0, abs=1e-9)
+    x = rec.qpos[:, 0] - rec.qpos[0, 0]
+    assert x[600] > 2e-3  # the push moved the trunk …
+    assert abs(x[-1]) < 0.2 * x.max() and abs(x[-1]) < 2e-3  # … and the controller brought it back
+    assert np.abs(rec.sole_pos[-1] - rec.sole_pos[0]).max() < 2e-3  # the feet stayed put
+    total = rec.foot_wrench[-100:].sum(axis=1)
+    np.testing.assert_allclose(total[:, 2], WEIGHT, rtol=5e-3)
+
+
+def test_two_replays_give_identical_npz(plan, tmp_path):
+    from rungait.sim.metrics import measure
+    from rungait.sim.run import Simulation
+
+    ref = _head(reference_from_plan(plan), 0.4)
+    opts = dataclasses.replace(WBC, perturbation=Perturbation(encoder_noise=1e-3, seed=3))
+    for i in range(2):
+        rec = replay(ref, ROBOT, opts)
+        sim = Simulation(plan=plan, reference=ref, record=rec, measurements=measure(rec, ref, ROBOT, opts),
+                         options=opts, robot=ROBOT)
+        write_simulation(sim, tmp_path / str(i), figures=False)
+    a, b = (np.load(tmp_path / str(i) / "sim.npz", allow_pickle=False) for i in range(2))
+    assert len(a.files) > 10
+    for key in a.files:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+    assert np.abs(a["q_error"]).max() > 0
+
+
+def test_cli_wbc_run_writes_every_metric(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc", "--no-figures"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads((tmp_path / "sim.json").read_text())
+    assert doc["controller"] == "wbc"
+    for key in ("fell", "cop_error_rms_mm", "max_abs_foot_yaw_deg", "distance_m", "planned_distance_m",
+                "yaw_moment_ratio_rms", "yaw_moment_correlation", "touchdown_error_ms_max"):
+        assert key in doc, key
+    assert doc["qp_solves"] == round(doc["simulated_s"] / doc["timestep_s"]) + 1 and doc["qp_failures"] == 0
+    assert 0 < doc["qp_solve_time_us_median"] < 5e3
+    assert doc["planned_distance_m"] > 0.4 and doc["yaw_moment_ratio_rms"] > 0
+
+
+@pytest.mark.parametrize("module", ["daqp", "pinocchio"])
+def test_without_the_extra_exit_2_with_the_install_command(tmp_path, monkeypatch, module):
+    monkeypatch.setitem(sys.modules, module, None)  # makes `import <module>` raise ImportError
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc"])
+    assert res.exit_code == 2
+    assert "pip install 'rungait[sim]'" in res.output and "Traceback" not in res.output
+    assert not any(tmp_path.iterdir())
+
+
+def test_bad_controller_settings_exit_2_naming_each(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc",
+                              "--wbc", "com_frequency=-1", "--wbc", "solver=cplex", "--wbc", "gain=3",
+                              "--wbc", "foot_weight=abc"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    for word in ("gain", "foot_weight=abc"):
+        assert word in res.output, word
+    assert not any(tmp_path.iterdir())
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc",
+                              "--wbc", "com_frequency=-1", "--wbc", "solver=cplex"])
+    assert res.exit_code == 2
+    assert "--wbc com_frequency=-1" in res.output and "--wbc solver='cplex'" in res.output
+    assert "2 problem(s)" in res.output
+
+
+def test_settings_and_perturbations_are_validated():
+    with pytest.raises(ConfigError) as exc:
+        SimOptions(wbc=WbcSettings(trunk_weight=0.0, early_touchdown=float("nan")),
+                   perturbation=Perturbation(trunk_mass_scale=-1, com_offset=(0.0, 1.0), latency=-0.002))
+    text = " ".join(exc.value.problems)
+    for word in ("wbc.trunk_weight", "wbc.early_touchdown", "perturbation.trunk_mass_scale",
+                 "perturbation.com_offset", "perturbation.latency"):
+        assert word in text, word
