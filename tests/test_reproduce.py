@@ -55,6 +55,8 @@ def test_reproduce_end_to_end(tmp_path):
     slippery = (out / "figures" / "fig10_slippery_floor.png").exists()
     assert tags.images == 14 + slippery + 4 * (1 + slippery)
     physics = json.loads((out / "simulation" / "compare.json").read_text())
-    assert len(physics["rows"]) == 2 * (1 + slippery) and physics["floors"][0] == 0.6
+    controllers = sorted({r["controller"] for r in physics["rows"]})
+    assert "pd" in controllers  # and wbc next to it when its stack is installed
+    assert len(physics["rows"]) == 2 * len(controllers) * (1 + slippery) and physics["floors"][0] == 0.6
     assert "Physics check in MuJoCo" in (out / "report.html").read_text()
     assert tags.tables >= 3

@@ -9,9 +9,19 @@ from typer.testing import CliRunner
 
 from rungait.cli import app
 from rungait.gait import nominal_params
+from rungait.sim.run import replay_dir
 
 pytest.importorskip("mujoco")
 runner = CliRunner()
+
+
+def _has_wbc():
+    try:
+        import daqp  # noqa: F401
+        import pinocchio  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def test_simulate_writes_json_and_npz(tmp_path):
@@ -33,11 +43,16 @@ def test_simulate_compare_table(tmp_path):
     assert res.exit_code == 0, res.output
     doc = json.loads((tmp_path / "compare.json").read_text())
     assert doc["floors"][0] == 0.6
-    assert len(doc["rows"]) == 2 * len(doc["floors"])
-    assert {r["gait"].split()[0] for r in doc["rows"]} == {"nominal", "optimised"}
+    controllers = ["pd", "wbc"] if _has_wbc() else ["pd"]
+    assert len(doc["rows"]) == 2 * len(controllers) * len(doc["floors"])
+    assert {r["gait"] for r in doc["rows"]} == {"nominal", "optimised"}
+    assert sorted({r["controller"] for r in doc["rows"]}) == controllers  # wbc next to pd
     window = doc["common_window_s"]
     for row in doc["rows"]:
-        sim = json.loads((tmp_path / row["gait"].replace(" mu=", "_mu") / "sim.json").read_text())
+        sim = json.loads((tmp_path / replay_dir(row["gait"], row["controller"], row["floor mu"]) / "sim.json")
+                         .read_text())
+        assert sim["controller"] == row["controller"]
+        assert row["max touchdown error [ms]"] == sim["touchdown_error_ms_max"]
         assert row["total foot yaw slip [deg]"] == sim["total_abs_foot_yaw_deg"]
         assert row["fell"] == sim["fell"]
         assert window <= sim["simulated_s"]
@@ -50,7 +65,7 @@ def test_simulate_compare_table(tmp_path):
     assert len(doc["floors"]) == 2
     assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
     table = (tmp_path / "compare.md").read_text().splitlines()
-    assert table[0].startswith("| gait | floor mu |") and len(table) == 2 + len(doc["rows"])
+    assert table[0].startswith("| gait | controller | floor mu |") and len(table) == 2 + len(doc["rows"])
     assert len({line.count(" | ") for line in table if not line.startswith("|---")}) == 1  # same cells per row
 
 

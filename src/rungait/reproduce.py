@@ -82,6 +82,17 @@ def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, .
     return best_x
 
 
+def _sim_controllers() -> tuple[str, ...]:
+    """``pd``, and ``wbc`` next to it when the whole-body controller's stack is installed."""
+    try:
+        from .sim.wbc import load_wbc
+
+        load_wbc()
+    except ConfigError:
+        return ("pd",)
+    return ("pd", "wbc")
+
+
 def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot: Any, floors: list[float],
                      log: Callable[[str], None]) -> Any:
     """The Fig. 10 claim in physics: both gaits replayed in MuJoCo on each floor (needs the [sim] extra)."""
@@ -95,14 +106,15 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     except ConfigError as exc:
         return ReportSection("Physics check in MuJoCo", text=f"Not run: {exc.problems[0]}.")
     log("MuJoCo replays of the nominal and the optimised gait")
-    comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out)
+    comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out,
+                               controllers=_sim_controllers())
     write_json(out / "compare.json", comparison.as_dict())
     figures = [ReportFigure(out / f"{gait}_mu{floor:g}" / name, f"{gait}, floor μ = {floor:g}")
                for floor in floors for gait in ("nominal", "optimised")
                for name in ("sim_foot_yaw.png", "sim_trunk_path.png")]
     return ReportSection("Physics check in MuJoCo", text=(
-        "Open-loop replay (planned torques + PD servos, 1 ms step) of both gaits on the assumed floor and on the "
-        "slippery floor of Fig. 10, measured up to a fall. Foot yaw slip is the sum of the stance feet's |yaw "
+        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 ms step) of "
+        "both gaits on the assumed floor and on the slippery floor of Fig. 10, measured up to a fall. Foot yaw slip is the sum of the stance feet's |yaw "
         "change| per stance phase; the last two columns compare the runs over the time all of them survived. "
         "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."),
         tables=(comparison.markdown(),), figures=figures)

@@ -53,26 +53,28 @@ class WbcSettings:
         com_frequency: CoM feedback ω [rad/s] (K_p = ω², K_d = 2ω). angular_momentum_gain: K_L [1/s].
         trunk_frequency, foot_frequency, posture_frequency: ω of the trunk-orientation, swing-sole and joint PD
             [rad/s]. com_weight, angular_momentum_weight, trunk_weight, foot_weight, posture_weight,
-            force_weight: task weights [-]. contact_damping: stance-foot velocity damper k_c [1/s].
+            force_weight: task weights [-]. wrench_weight: weight of tracking each stance foot's planned
+            contact wrench (pulls the CoP towards the planned ZMP) [-]. contact_damping: stance-foot velocity damper k_c [1/s].
         early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
         late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
     """
 
-    com_frequency: float = 10.0
+    com_frequency: float = 20.0
     angular_momentum_gain: float = 5.0
     trunk_frequency: float = 20.0
     foot_frequency: float = 30.0
     posture_frequency: float = 20.0
     com_weight: float = 10.0
-    angular_momentum_weight: float = 0.1
+    angular_momentum_weight: float = 1.0
     trunk_weight: float = 10.0
-    foot_weight: float = 10.0
-    posture_weight: float = 0.1
+    foot_weight: float = 100.0
+    posture_weight: float = 1.0
     force_weight: float = 1e-4
+    wrench_weight: float = 0.0
     contact_damping: float = 10.0
     early_touchdown: float = 0.05
-    late_touchdown_depth: float = 0.002
+    late_touchdown_depth: float = 0.005
     solver: str = "daqp"
 
     def problems(self) -> list[str]:

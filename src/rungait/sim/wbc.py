@@ -215,7 +215,7 @@ class WholeBodyController:
         self.solve_times: list[float] = []
         self.last: QPProblem | None = None
         self.last_x: np.ndarray | None = None
-        self._solvers: dict[tuple[bool, ...], Any] = {}
+        self._solvers: dict[Any, Any] = {}
         self.failures = 0
         self.relaxed = 0
         self._tau_prev = np.asarray(ref.tau[0], float).copy()
@@ -307,75 +307,93 @@ class WholeBodyController:
         a_q[:, 6:] = np.eye(12)
         task(a_q, qdd, st.posture_weight)
 
+        sw = np.sqrt(np.asarray(weights))
+        a_all = np.vstack([w * a for w, a in zip(sw, rows_a, strict=True)])
+        b_all = np.concatenate([w * b for w, b in zip(sw, rows_b, strict=True)])
         H = np.zeros((n, n))
         g = np.zeros(n)
-        for a, b, w in zip(rows_a, rows_b, weights, strict=True):
-            H[:nv, :nv] += w * a.T @ a
-            g[:nv] -= w * a.T @ b
-        H[:nv, :nv] += 1e-6 * np.eye(nv)
-        H[nv:, nv:] += st.force_weight * np.eye(nf)
+        H[:nv, :nv] = a_all.T @ a_all + 1e-6 * np.eye(nv)
+        g[:nv] = -a_all.T @ b_all
+        H[nv:, nv:] = st.force_weight * np.eye(nf)
 
-        # contact Jacobians of the corner points, and the constraints
+        # constraints: [base dynamics (6); held feet (6 each)] = b; [torques (12); per foot: 4 corners x
+        # (4 pyramid + f_z >= 0) rows, 2 yaw rows] within [lower, upper]
+        nfeet = sum(act)
+        fixed = self._constant_rows(nfeet, nv)
         jc = np.zeros((nf, nv))
-        eq_a = [np.hstack([M[:6], np.zeros((6, nf))])]
-        eq_b = [-h[:6]]
-        ineq: list[np.ndarray] = []
-        lo: list[np.ndarray] = []
-        hi: list[np.ndarray] = []
-        mu_p = self.mu / np.sqrt(2.0)
+        A = np.zeros((6 + 6 * nfeet, n))
+        b = np.zeros(6 + 6 * nfeet)
+        C = np.zeros((12 + 22 * nfeet, n))
+        lower = np.full(C.shape[0], -np.inf)
+        upper = np.zeros(C.shape[0])
+        C[12:12 + 20 * nfeet, nv:] = fixed[0]
+        lower[12:12 + 20 * nfeet] = fixed[1]
+        upper[12:12 + 20 * nfeet] = fixed[2]
+        lim = self.mu * self.k_pivot
         k = 0
         for f in range(2):
             if not act[f]:
                 continue
             p, rot = poses[f]
             jl, ja = jac[f][:3], jac[f][3:]
-            centre = p + rot @ self.centre
-            yaw_row = np.zeros(n)
-            for c in self.corners:
-                r = rot @ c
-                jc[3 * k:3 * k + 3] = jl - _skew(r) @ ja
-                col = nv + 3 * k
-                for axis in (0, 1):
-                    for sign in (1.0, -1.0):
-                        row = np.zeros(n)
-                        row[col + axis] = sign
-                        row[col + 2] = -mu_p
-                        ineq.append(row)
-                        lo.append(np.array([-np.inf]))
-                        hi.append(np.array([0.0]))
-                row = np.zeros(n)
-                row[col + 2] = 1.0
-                ineq.append(row)
-                lo.append(np.array([0.0]))
-                hi.append(np.array([np.inf]))
-                d = p + r - centre  # lever about the sole centre: τ_z = d_x f_y − d_y f_x
-                yaw_row[col + 0] = -d[1]
-                yaw_row[col + 1] = d[0]
-                k += 1
-            fz_row = np.zeros(n)
-            fz_row[nv + 3 * (k - 4) + 2: nv + 3 * k: 3] = 1.0
-            lim = self.mu * self.k_pivot
-            ineq.append(yaw_row - lim * fz_row)
-            lo.append(np.array([-np.inf]))
-            hi.append(np.array([0.0]))
-            ineq.append(-yaw_row - lim * fz_row)
-            lo.append(np.array([-np.inf]))
-            hi.append(np.array([0.0]))
-            row6 = np.zeros((6, n))
-            row6[:, :nv] = jac[f]
-            eq_a.append(row6)
-            eq_b.append(-drift[f] - st.contact_damping * vel[f])
-        eq_a[0][:, nv:] = -jc[:, :6].T
+            r = self.corners @ rot.T  # (4, 3) corner offsets from the sole frame, world
+            cross = np.stack([r[:, 1, None] * ja[2] - r[:, 2, None] * ja[1],  # r x (columns of J_ang)
+                              r[:, 2, None] * ja[0] - r[:, 0, None] * ja[2],
+                              r[:, 0, None] * ja[1] - r[:, 1, None] * ja[0]], axis=1)
+            jc[12 * k:12 * k + 12] = (jl[None] - cross).reshape(12, nv)
+            d = (self.corners - self.centre) @ rot.T  # lever about the sole centre: τ_z = d_x f_y − d_y f_x
+            if st.wrench_weight > 0 and self.planned[s, f]:
+                # track the planned wrench of this foot, about its sole centre: G f = [Σ f_i, Σ d_i × f_i]
+                gmat = np.zeros((6, 12))
+                for i in range(4):
+                    gmat[:3, 3 * i:3 * i + 3] = np.eye(3)
+                    gmat[3:, 3 * i:3 * i + 3] = _skew(d[i])
+                w_plan = self.ref.contact_wrench[s, f]
+                c = p + rot @ self.centre
+                target = np.concatenate([w_plan[:3], w_plan[3:] - np.cross(c, w_plan[:3])])
+                cols_w = slice(nv + 12 * k, nv + 12 * k + 12)
+                H[cols_w, cols_w] += st.wrench_weight * gmat.T @ gmat
+                g[cols_w] -= st.wrench_weight * gmat.T @ target
+            yaw = np.zeros(12)
+            yaw[0::3], yaw[1::3] = -d[:, 1], d[:, 0]
+            fz = np.zeros(12)
+            fz[2::3] = lim
+            row = 12 + 20 * nfeet + 2 * k
+            cols = slice(nv + 12 * k, nv + 12 * k + 12)
+            C[row, cols] = yaw - fz
+            C[row + 1, cols] = -yaw - fz
+            A[6 + 6 * k:12 + 6 * k, :nv] = jac[f]
+            b[6 + 6 * k:12 + 6 * k] = -drift[f] - st.contact_damping * vel[f]
+            k += 1
+        A[:6, :nv] = M[:6]
+        A[:6, nv:] = -jc[:, :6].T
+        b[:6] = -h[:6]
         # torque limits: τ = M_a v̇ + h_a − J_caᵀ f
-        t_rows = np.hstack([M[6:], -jc[:, 6:].T])
-        A = np.vstack(eq_a)
-        b = np.concatenate(eq_b)
-        C = np.vstack([t_rows] + [r[None] for r in ineq]) if ineq else t_rows
-        lower = np.concatenate([-self.tau_max - h[6:]] + lo)
-        upper = np.concatenate([self.tau_max - h[6:]] + hi)
+        C[:12, :nv] = M[6:]
+        C[:12, nv:] = -jc[:, 6:].T
+        lower[:12] = -self.tau_max - h[6:]
+        upper[:12] = self.tau_max - h[6:]
         prob = QPProblem(H=H, g=g, A=A, b=b, C=C, lower=lower, upper=upper, active=act)
         self._jc, self._M, self._h = jc, M, h
         return prob
+
+    def _constant_rows(self, nfeet: int, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Friction-pyramid and unilateral rows on the forces of ``nfeet`` feet (they depend on μ only)."""
+        key = ("rows", nfeet)
+        if key not in self._solvers:
+            mu_p = self.mu / np.sqrt(2.0)
+            nc = 4 * nfeet
+            rows = np.zeros((5 * nc, 3 * nc))
+            lo = np.full(5 * nc, -np.inf)
+            hi = np.zeros(5 * nc)
+            for c in range(nc):
+                for j, (axis, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+                    rows[5 * c + j, 3 * c + axis] = sign
+                    rows[5 * c + j, 3 * c + 2] = -mu_p
+                rows[5 * c + 4, 3 * c + 2] = 1.0
+                lo[5 * c + 4], hi[5 * c + 4] = 0.0, np.inf
+            self._solvers[key] = (rows, lo, hi)
+        return self._solvers[key]  # type: ignore[no-any-return]
 
     def solve(self, prob: QPProblem) -> np.ndarray | None:
         """The QP's minimiser, or None if the solver fails."""
