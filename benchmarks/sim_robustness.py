@@ -22,7 +22,6 @@ Two scans (``--scan gains|wbc|both``, default ``wbc``):
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from typing import Any
 
 import numpy as np

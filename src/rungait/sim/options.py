@@ -54,7 +54,8 @@ class WbcSettings:
         trunk_frequency, foot_frequency, posture_frequency: ω of the trunk-orientation, swing-sole and joint PD
             [rad/s]. com_weight, angular_momentum_weight, trunk_weight, foot_weight, posture_weight,
             force_weight: task weights [-]. wrench_weight: weight of tracking each stance foot's planned
-            contact wrench (pulls the CoP towards the planned ZMP) [-]. contact_damping: stance-foot velocity damper k_c [1/s].
+            contact wrench (pulls the CoP towards the planned ZMP) [-]. contact_damping: stance-foot velocity
+            damper k_c [1/s].
         early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
         late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
