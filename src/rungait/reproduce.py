@@ -115,8 +115,9 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     return ReportSection("Physics check in MuJoCo", text=(
         "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 ms step) of "
         "both gaits on the assumed floor and on the slippery floor of Fig. 10, measured up to a fall. Foot yaw "
-        "slip is the sum of the stance feet's |yaw change| per stance phase; the last two columns compare the runs over the time all of them survived. "
-        "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."),
+        "slip is the sum of the stance feet's |yaw change| per stance phase; the last two columns compare the runs "
+        "over the time all of them survived. See docs/simulation.md for the contact model, the controllers and "
+        "what a replay can and cannot show."),
         tables=(comparison.markdown(),), figures=figures)
 
 
