@@ -54,7 +54,6 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
     ref, rec = run
     assert not rec.fell and rec.qp_failures == 0
     ctl = WholeBodyController(ROBOT, ref, WBC)
-    mu_p = ROBOT.mu / np.sqrt(2.0)
     checked = 0
     for s in (50, 300, 620, 800):  # double support, double support, just after the right foot lifts, single
         measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
@@ -66,7 +65,7 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
         f = x[nv:].reshape(-1, 3)
         assert f.shape[0] == 4 * sum(prob.active) >= 4
         assert (f[:, 2] >= -1e-6).all()
-        assert (np.abs(f[:, :2]) <= mu_p * f[:, 2:3] + 1e-6).all()
+        assert (np.hypot(f[:, 0], f[:, 1]) <= ROBOT.mu * f[:, 2] + 1e-6).all()  # inside the friction cone
         assert f[:, 2].sum() > 0.3 * WEIGHT  # the stance carries the robot
         np.testing.assert_allclose(prob.A @ x, prob.b, atol=1e-6)  # equations of motion, feet held
         assert (prob.C @ x <= prob.upper + 1e-6).all() and (prob.C @ x >= prob.lower - 1e-6).all()

@@ -58,6 +58,8 @@ class WbcSettings:
             damper k_c [1/s].
         early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
         late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
+        friction_faces: faces of the friction pyramid inscribed in each corner's friction cone (4 or more).
+        friction_margin: the controller's μ (cone and yaw limit) is the plan's μ times this (0, 1] [-].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
     """
 
@@ -76,6 +78,8 @@ class WbcSettings:
     contact_damping: float = 10.0
     early_touchdown: float = 0.05
     late_touchdown_depth: float = 0.005
+    friction_faces: int = 8
+    friction_margin: float = 1.0
     solver: str = "daqp"
 
     def problems(self) -> list[str]:
@@ -90,6 +94,10 @@ class WbcSettings:
             v = getattr(self, name)
             if _finite(v) and v <= 0:
                 out.append(f"wbc.{name} = {v!r}: must be > 0")
+        if not (_finite(self.friction_faces) and float(self.friction_faces).is_integer() and self.friction_faces >= 4):
+            out.append(f"wbc.friction_faces = {self.friction_faces!r}: must be a whole number >= 4")
+        if _finite(self.friction_margin) and not 0 < self.friction_margin <= 1:
+            out.append(f"wbc.friction_margin = {self.friction_margin!r}: must lie in (0, 1]")
         if self.solver not in WBC_SOLVERS:
             out.append(f"wbc.solver = {self.solver!r}: use one of {', '.join(WBC_SOLVERS)}")
         return out

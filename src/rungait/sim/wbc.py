@@ -5,7 +5,8 @@ Model: the exported URDF in Pinocchio (floating base). Plant: the same robot's M
 
 * **Equalities:** the floating-base rows of the equations of motion ``M_u v̇ + h_u = Σ J_cuᵀ f``; each active foot
   held (its 6D acceleration = −k_c · its velocity, i.e. zero contact acceleration up to a drift damper).
-* **Inequalities:** every corner force inside the friction pyramid ``|f_x|, |f_y| ≤ (μ/√2) f_z`` with ``f_z ≥ 0``
+* **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
+  default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0``
   (so the CoP stays in the sole), the foot's yaw moment about the sole centre inside the uniform-pressure limit
   ``|τ_z| ≤ μ k F_z`` of the plan (together: a contact wrench cone), and ``|τ| ≤ τ_max`` on every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
@@ -193,7 +194,7 @@ class WholeBodyController:
         self.ref = ref
         self.mass = robot.total_mass
         self.nv = self.model.nv
-        self.mu = float(robot.mu if options.friction is None else options.friction)
+        self.mu = float(robot.mu if options.friction is None else options.friction) * self.settings.friction_margin
         self.k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
         x0, x1, y0, y1 = robot.sole_rectangle
         self.corners = np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
@@ -323,12 +324,13 @@ class WholeBodyController:
         jc = np.zeros((nf, nv))
         A = np.zeros((6 + 6 * nfeet, n))
         b = np.zeros(6 + 6 * nfeet)
-        C = np.zeros((12 + 22 * nfeet, n))
+        nfr = fixed[0].shape[0]
+        C = np.zeros((12 + nfr + 2 * nfeet, n))
         lower = np.full(C.shape[0], -np.inf)
         upper = np.zeros(C.shape[0])
-        C[12:12 + 20 * nfeet, nv:] = fixed[0]
-        lower[12:12 + 20 * nfeet] = fixed[1]
-        upper[12:12 + 20 * nfeet] = fixed[2]
+        C[12:12 + nfr, nv:] = fixed[0]
+        lower[12:12 + nfr] = fixed[1]
+        upper[12:12 + nfr] = fixed[2]
         lim = self.mu * self.k_pivot
         k = 0
         for f in range(2):
@@ -358,7 +360,7 @@ class WholeBodyController:
             yaw[0::3], yaw[1::3] = -d[:, 1], d[:, 0]
             fz = np.zeros(12)
             fz[2::3] = lim
-            row = 12 + 20 * nfeet + 2 * k
+            row = 12 + nfr + 2 * k
             cols = slice(nv + 12 * k, nv + 12 * k + 12)
             C[row, cols] = yaw - fz
             C[row + 1, cols] = -yaw - fz
@@ -378,20 +380,25 @@ class WholeBodyController:
         return prob
 
     def _constant_rows(self, nfeet: int, nv: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Friction-pyramid and unilateral rows on the forces of ``nfeet`` feet (they depend on μ only)."""
+        """Friction-pyramid and unilateral rows on the forces of ``nfeet`` feet (they depend on μ only): per corner,
+        the ``friction_faces`` faces of the polygon inscribed in the friction circle, n_j · f_xy ≤ μ cos(π/F) f_z,
+        and f_z ≥ 0."""
         key = ("rows", nfeet)
         if key not in self._solvers:
-            mu_p = self.mu / np.sqrt(2.0)
+            faces = int(self.settings.friction_faces)
+            theta = 2.0 * np.pi * np.arange(faces) / faces
+            mu_in = self.mu * np.cos(np.pi / faces)
             nc = 4 * nfeet
-            rows = np.zeros((5 * nc, 3 * nc))
-            lo = np.full(5 * nc, -np.inf)
-            hi = np.zeros(5 * nc)
+            per = faces + 1
+            rows = np.zeros((per * nc, 3 * nc))
+            lo = np.full(per * nc, -np.inf)
+            hi = np.zeros(per * nc)
             for c in range(nc):
-                for j, (axis, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
-                    rows[5 * c + j, 3 * c + axis] = sign
-                    rows[5 * c + j, 3 * c + 2] = -mu_p
-                rows[5 * c + 4, 3 * c + 2] = 1.0
-                lo[5 * c + 4], hi[5 * c + 4] = 0.0, np.inf
+                rows[per * c:per * c + faces, 3 * c] = np.round(np.cos(theta), 15)
+                rows[per * c:per * c + faces, 3 * c + 1] = np.round(np.sin(theta), 15)
+                rows[per * c:per * c + faces, 3 * c + 2] = -mu_in
+                rows[per * c + faces, 3 * c + 2] = 1.0
+                lo[per * c + faces], hi[per * c + faces] = 0.0, np.inf
             self._solvers[key] = (rows, lo, hi)
         return self._solvers[key]  # type: ignore[no-any-return]
 
