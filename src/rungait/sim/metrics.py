@@ -191,6 +191,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "qp_solve_time_us_p99": (float(1e6 * np.percentile(record.qp_solve_times, 99))
                                  if record.qp_solve_times.size else None),
         "qp_failures": record.qp_failures,
+        "qp_torque_limits_relaxed": record.qp_relaxed,
     }
     return Measurements(contact=contact, cop=cop, planned_zmp=planned_zmp, foot_yaw=foot_yaw, sole_center=sole_center,
                         foot_moment=foot_moment, foot_limit=foot_limit, yaw_moment=yaw_moment,

@@ -163,6 +163,7 @@ class SimRecord:
     timestep: float
     qp_solve_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     qp_failures: int = 0
+    qp_relaxed: int = 0
 
     @property
     def real_time_factor(self) -> float:
@@ -301,7 +302,7 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
         sole_rot=sole_rot[:k].reshape(k, 2, 3, 3), trunk_rot=trunk_rot[:k].reshape(k, 3, 3),
         fell=bool(np.isfinite(fall_time)), fall_time=fall_time, wall_time=wall, timestep=opts.timestep,
         qp_solve_times=np.asarray(ctl.solve_times) if wbc else np.zeros(0),
-        qp_failures=int(ctl.failures) if wbc else 0,
+        qp_failures=int(ctl.failures) if wbc else 0, qp_relaxed=int(ctl.relaxed) if wbc else 0,
     )
 
 
