@@ -6,17 +6,17 @@ Model: the exported URDF in Pinocchio (floating base). Plant: the same robot's M
 * **Equalities:** the floating-base rows of the equations of motion ``M_u v̇ + h_u = Σ J_cuᵀ f``; each active foot
   held (its 6D acceleration = −k_c · its velocity, i.e. zero contact acceleration up to a drift damper).
 * **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
-  default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0``
-  (so the CoP stays in the sole), the foot's yaw moment about the sole centre inside the uniform-pressure limit
-  ``|τ_z| ≤ μ k F_z`` of the plan (together: a contact wrench cone), and ``|τ| ≤ τ_max`` on every joint.
+  default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0`` (so the CoP stays in the sole); the foot's yaw
+  moment about the sole centre inside the plan's uniform-pressure limit ``|τ_z| ≤ μ k F_z`` (together: a contact
+  wrench cone); and ``|τ| ≤ τ_max`` on every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
   ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]``; the trunk orientation (PD in SO(3)); each swing
   sole's 6D pose; the joint posture; a small force regulariser. Starred quantities are computed by Pinocchio
   from the planned q, v, v̇, so they follow whatever base motion the plan has (3D rotations included).
 * **Contacts** switch by the plan *and* by measured contact: a foot is held once the plan has it down and the
-  floor pushes on it (a late touchdown keeps the swing task, whose target is on the floor, pressing 2 mm into
-  it), or as soon as the floor pushes on it within ``early_touchdown`` before a planned touchdown (an early
-  touchdown); it is released at the planned lift-off.
+  floor pushes on it (a late touchdown keeps the swing task, whose target is on the floor, aimed
+  ``late_touchdown_depth`` into it), or as soon as the floor pushes on it within ``early_touchdown`` before a
+  planned touchdown (an early touchdown); it is released at the planned lift-off.
 
 Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
 """
@@ -24,7 +24,6 @@ Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -462,5 +461,3 @@ def _solve_daqp(daqp: Any, prob: QPProblem) -> np.ndarray | None:
     x, _, flag, _ = daqp.solve(prob.H, prob.g, a, upper, lower, sense)
     return np.asarray(x) if flag > 0 else None
 
-
-SolveFn = Callable[[QPProblem], np.ndarray | None]
