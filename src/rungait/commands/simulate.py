@@ -67,6 +67,14 @@ def _print_summary(sim: Simulation) -> None:
         typer.echo(f"  CoP vs planned ZMP: RMS {s['cop_error_rms_mm']:.3g} mm, max {s['cop_error_max_mm']:.3g} mm")
     typer.echo(f"  tracking max {s['tracking_max_deg']:.3g} deg; real-time factor {s['real_time_factor']:.3g} "
                f"at a {1e3 * s['timestep_s']:g} ms step")
+    if s["yaw_moment_ratio_rms"] is not None:
+        corr = s["yaw_moment_correlation"]
+        typer.echo(f"  stance yaw moment vs plan: RMS ratio {s['yaw_moment_ratio_rms']:.3g}, correlation "
+                   f"{corr if corr is None else format(corr, '.3g')}; largest touchdown error "
+                   f"{s['touchdown_error_ms_max']} ms")
+    if s["qp_solves"]:
+        typer.echo(f"  QP: {s['qp_solves']} solves, median {s['qp_solve_time_us_median']:.0f} us, p99 "
+                   f"{s['qp_solve_time_us_p99']:.0f} us, {s['qp_failures']} failures")
 
 
 @user_errors
