@@ -63,6 +63,8 @@ def test_reproduce_end_to_end(tmp_path):
     assert html.index("What this means") < html.index("Table 2")
     assert ("MuJoCo&#x27;s rendering of the optimised gait" in html) == rendered[0]
     assert rendered[0] or "No MuJoCo rendering" in html
-    assert len(physics["rows"]) == 2 * (1 + slippery) and physics["floors"][0] == 0.6
+    controllers = sorted({r["controller"] for r in physics["rows"]})
+    assert "pd" in controllers  # and wbc next to it when its stack is installed
+    assert len(physics["rows"]) == 2 * len(controllers) * (1 + slippery) and physics["floors"][0] == 0.6
     assert "Physics check in MuJoCo" in (out / "report.html").read_text()
     assert tags.tables >= 3

@@ -82,6 +82,17 @@ def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, .
     return best_x
 
 
+def _sim_controllers() -> tuple[str, ...]:
+    """``pd``, and ``wbc`` next to it when the whole-body controller's stack is installed."""
+    try:
+        from .sim.wbc import load_wbc
+
+        load_wbc()
+    except ConfigError:
+        return ("pd",)
+    return ("pd", "wbc")
+
+
 def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot: Any, floors: list[float],
                      log: Callable[[str], None]) -> tuple[Any, str]:
     """The Fig. 10 claim in physics: both gaits replayed in MuJoCo on each floor (needs the [sim] extra), with
@@ -104,7 +115,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
         comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out,
-                                   render=True)
+                                   render=True, controllers=_sim_controllers())
     render_notes = sorted({str(w.message) for w in caught if "sim_render.gif" in str(w.message)})
     for note in render_notes:
         log(f"warning: {note}")
@@ -119,10 +130,11 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     render_text = ("" if rendered else "\n\nNo MuJoCo rendering: " + (render_notes[0] if render_notes else
                                                                       "no GIF was written") + ".")
     section = ReportSection("Physics check in MuJoCo", text=(
-        "Open-loop replay (planned torques + PD servos, 1 ms step) of both gaits on the assumed floor and on the "
-        "slippery floor of Fig. 10, measured up to a fall. Foot yaw slip is the sum of the stance feet's |yaw "
-        "change| per stance phase; the last two columns compare the runs over the time all of them survived. "
-        "See docs/simulation.md for the contact model and what an open-loop replay can and cannot show."
+        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 ms step) of "
+        "both gaits on the assumed floor and on the slippery floor of Fig. 10, measured up to a fall. Foot yaw "
+        "slip is the sum of the stance feet's |yaw change| per stance phase; the last two columns compare the runs "
+        "over the time all of them survived. See docs/simulation.md for the contact model, the controllers and "
+        "what a replay can and cannot show."
         + render_text), tables=(comparison.markdown(),), figures=rendered + figures)
     summaries = {name: sim.summary for name, sim in comparison.sims.items()}
     return section, physics_verdict(summaries, floors)
