@@ -15,6 +15,7 @@ from rungait.objectives import (
     OBJECTIVE_NAMES,
     OBJECTIVE_PENALTY,
     VIOLATION_PENALTY,
+    EvaluationOptions,
     constraint_names,
     evaluate_gaits,
     evaluate_trajectory,
@@ -37,7 +38,8 @@ def test_shapes_and_names(batch):
     assert OBJECTIVE_NAMES == ("energy_W", "zmp_margin", "yaw_sq") == ev.objective_names
     assert ev.objectives.shape == (5, 3) and ev.feasible.shape == (5,)
     assert ev.constraints.shape == (5, len(ev.constraint_names))
-    assert ev.constraint_names == constraint_names() and "flight_residual" not in ev.constraint_names
+    assert ev.constraint_names == constraint_names() and ev.constraint_names[-1] == "flight_residual"
+    assert "flight_residual" not in constraint_names(EvaluationOptions(flight_tolerance=None))
     t = ev.trajectory.t.size
     assert ev.zmp.shape == ev.zmp_pointmass.shape == (5, t, 2)
     assert ev.yaw_moment.shape == ev.friction_moment_limit.shape == (5, t)

@@ -45,7 +45,7 @@ def _head(ref, seconds):
 
 @pytest.fixture(scope="module")
 def run(plan):
-    """The first 0.9 s of the nominal run under the controller (double support, then single support)."""
+    """The first 0.9 s of the nominal run under the controller (double support, single support, the first flight)."""
     ref = _head(reference_from_plan(plan), 0.9)
     return ref, replay(ref, ROBOT, WBC)
 
@@ -55,7 +55,7 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
     assert not rec.fell and rec.qp_failures == 0
     ctl = WholeBodyController(ROBOT, ref, WBC)
     checked = 0
-    for s in (50, 300, 620, 800):  # double support, double support, just after the right foot lifts, single
+    for s in (50, 300, 420, 600):  # double support, double support, just after the right foot lifts (0.4 s), single
         measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
         ctl.active = ref.contact[s - 1].copy()
         tau = ctl.torque(rec.qpos[s], rec.qvel[s], s, measured)

@@ -29,7 +29,7 @@ standing friction limit μ k m g (pivot model), forces by m g, joint angles by t
 * ``swing_clearance`` — max over swing samples of (c_min − z_sole) / Y, from the planned ``traj.sole_pos``
   (c_min = ``min_clearance``, default 0: the swing sole must not go below the floor).
 * ``finite`` — 0, or :data:`VIOLATION_PENALTY` if any objective or constraint came out non-finite.
-* ``flight_residual`` (only with ``flight_tolerance``) — mean flight residual ∫‖m(c̈ − g)‖dt / (m g T_flight)
+* ``flight_residual`` (on by default, tolerance 0.05; ``flight_tolerance=None`` drops it) — mean flight residual ∫‖m(c̈ − g)‖dt / (m g T_flight)
   minus the tolerance: how far the planned flight is from ballistic, in body weights.
 
 Non-finite values never leak out: a non-finite constraint becomes :data:`VIOLATION_PENALTY` and a non-finite
@@ -101,7 +101,8 @@ class EvaluationOptions:
         zmp_weights: (a, b) of eq. 8, a + b = 1 (default Y/(X+Y), X/(X+Y)).
         fz_min_fraction: ZMP masking threshold, fraction of m g [-].
         min_clearance: lowest allowed swing-sole height [m].
-        flight_tolerance: enable the ``flight_residual`` constraint with this tolerance [body weights]; None = off.
+        flight_tolerance: tolerance of the ``flight_residual`` constraint [body weights]; None = off. The plan keeps
+            the residual near 0.003 body weights; 0.05 rejects a gait whose momentum solve failed.
         cone_fraction: the ``friction_cone`` constraint allows |f_xy| ≤ cone_fraction·μ·f_z [-].
     """
 
@@ -111,7 +112,7 @@ class EvaluationOptions:
     zmp_weights: tuple[float, float] | None = None
     fz_min_fraction: float = FZ_MIN_FRACTION
     min_clearance: float = 0.0
-    flight_tolerance: float | None = None
+    flight_tolerance: float | None = 0.05
     cone_fraction: float = 0.8
 
     def __post_init__(self) -> None:

@@ -106,7 +106,7 @@ def simulate(
                                                                "(whole-body QP controller).")] = "pd",
     wbc: Annotated[list[str] | None, typer.Option(
         "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable), e.g. --wbc com_frequency=20 "
-        "--wbc solver=daqp; see docs/simulation.md.")] = None,
+        "--wbc solver=daqp; see docs/simulation.md. Default: the settings documented there.")] = None,
     mu: Annotated[float | None, typer.Option(
         "--mu", help="Floor friction coefficient μ \\[-]. Default: the robot file's (0.6 for the built-in robot).")
     ] = None,

@@ -323,7 +323,13 @@ def _correction(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, dedd: np.nda
 def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray,
                  t: np.ndarray) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
     """Base motion at the sample times ``t`` (T,), the planning nodes (N, K) [s] and the trunk angles at them
-    (N, K, 3) [rad]."""
+    (N, K, 3) [rad]. Gaits the legs cannot follow give non-finite or wild values, never an exception."""
+    with np.errstate(all="ignore"):
+        return _resolve_base(robot, options, tl, com, theta, t)
+
+
+def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray,
+                  t: np.ndarray) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
     nodes, phase = plan_nodes(tl, options)
     c = com.evaluate(nodes)[0]
     soles = sole_motion(nodes, tl, robot.hip_width, options.swing_height)
@@ -343,7 +349,11 @@ def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan,
         delta = -_mv(a_inv, w)
         dedd = np.zeros(nodes.shape + (3,))
         dedd[:, fl_all] = _euler_from_omega(e[:, fl_all], delta[..., 3:])
-        e = e + _correction(tl, nodes, phase, dedd)
+        step = _correction(tl, nodes, phase, dedd)
+        # a gait whose legs cannot follow (an IK projected onto its shell, a singular leg) can make the Newton step
+        # blow up: such a step is dropped, the gait keeps its trunk, and the flight-residual constraint rejects it
+        step = np.where(np.isfinite(step).all(axis=(1, 2), keepdims=True), np.clip(step, -0.5, 0.5), 0.0)
+        e = e + step
         rot = euler_motion(e, np.zeros_like(e), np.zeros_like(e))[0]
         p, _ = solve_base(robot, c, rot, soles[0], p, 1, jac)
     if options.momentum_iterations:  # polish the base for the final trunk angles
