@@ -29,7 +29,8 @@ standing friction limit μ k m g (pivot model), forces by m g, joint angles by t
 * ``swing_clearance`` — max over swing samples of (c_min − z_sole) / Y, from the planned ``traj.sole_pos``
   (c_min = ``min_clearance``, default 0: the swing sole must not go below the floor).
 * ``finite`` — 0, or :data:`VIOLATION_PENALTY` if any objective or constraint came out non-finite.
-* ``flight_residual`` (on by default, tolerance 0.05; ``flight_tolerance=None`` drops it) — mean flight residual ∫‖m(c̈ − g)‖dt / (m g T_flight)
+* ``flight_residual`` (on by default, tolerance 0.05; ``flight_tolerance=None`` drops it) — mean flight residual
+  ∫‖m(c̈ − g)‖dt / (m g T_flight)
   minus the tolerance: how far the planned flight is from ballistic, in body weights.
 
 Non-finite values never leak out: a non-finite constraint becomes :data:`VIOLATION_PENALTY` and a non-finite
