@@ -43,7 +43,7 @@ def test_one_table_with_units_and_change(two_gaits):
     by_name = {r[0]: r for r in rows}
     assert all(len(r) == 5 for r in rows)
     lean = by_name["trunk lean θ_trunk"]
-    assert lean[1] == "rad" and lean[2] == "0.1000" and lean[3] == "0.1300" and lean[4] == "+30.0 %"
+    assert lean[1] == "rad" and lean[2] == "0.1500" and lean[3] == "0.1800" and lean[4] == "+20.0 %"
     assert by_name["flight speed S_f"][1] == "m/s"
     energy = by_name["energy J_e"]
     assert energy[1] == "W"

@@ -36,6 +36,10 @@ def trajectory_arrays(
         "contact": traj.contact[i],
         "sole_pos": traj.sole_pos[i],
     }
+    for name in ("com_pos", "com_vel", "com_acc"):  # the planned whole-body CoM [m, m/s, m/s²]
+        value = getattr(traj, name)
+        if value is not None:
+            out[name] = value[i]
     for k, v in (extra or {}).items():
         out[k] = np.asarray(v)
     return out

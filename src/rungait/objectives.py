@@ -277,6 +277,19 @@ class GaitEvaluation:
             "ground_wrench": self.ground_wrench[i],
             "flight_residual_force": self.flight_residual_force[i],
             "flight_residual_moment": self.flight_residual_moment[i],
+            **self._flight_arrays(i),
+        }
+
+    def _flight_arrays(self, i: int) -> dict[str, np.ndarray]:
+        """Per flight of gait ``i`` (F, …): start and end [s], mean force residual [body weights], ∫‖L̇_G‖dt and
+        ΔL_G [N·m·s]."""
+        fl = self.flight_phases(i)
+        return {
+            "flight_start": np.array([f["start_s"] for f in fl]),
+            "flight_end": np.array([f["end_s"] for f in fl]),
+            "flight_force_mean": np.array([f["force_mean_body_weights"] for f in fl]),
+            "flight_moment_integral": np.array([f["moment_integral_Nms"] for f in fl]),
+            "flight_momentum_change": np.array([f["momentum_change_Nms"] for f in fl]).reshape(-1, 3),
         }
 
 

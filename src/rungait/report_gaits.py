@@ -74,6 +74,15 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
     num("min friction-moment margin", "N·m", a.min_friction_margin[0], b.min_friction_margin[0], 1.0, 3)
     if critical_mu is not None:
         num("critical floor friction μ*", "-", critical_mu(a), critical_mu(b), 1.0, 3)
+    # the plan obeys Newton: what is left of the flight residual, and the friction the stance force needs
+    fa, fb = a.flight_phases(0), b.flight_phases(0)
+    if fa and fb:
+        num("flight force residual, worst flight mean", "body weights",
+            max(f["force_mean_body_weights"] for f in fa), max(f["force_mean_body_weights"] for f in fb), 1.0, 2)
+        num("∫‖dL_G/dt‖dt, worst flight", "N·m·s", max(f["moment_integral_Nms"] for f in fa),
+            max(f["moment_integral_Nms"] for f in fb), 1.0, 2)
+    num("max |f_xy|/f_z in stance", "-", float(np.nanmax(a.friction_ratio[0])), float(np.nanmax(b.friction_ratio[0])),
+        1.0, 3)
     if exceedances is not None:
         rows.append(["|M_z| beyond the friction limit at t", "s", _times(exceedances.get("nominal", [])),
                      _times(exceedances.get("optimised", [])), ""])
