@@ -23,7 +23,11 @@ _FIXES = {
     "finite_number": "use a finite number (nan and inf are not allowed)",
     "missing": "add it",
     "float_parsing": "use a number",
-    "float_type": "use a number",
+    "float_type": "use a number; true/false and quoted strings are not numbers",
+    "string_type": "use a quoted string",
+    "dict_type": "use a table",
+    "tuple_type": "use an array",
+    "list_type": "use an array",
     "int_parsing": "use an integer",
     "int_type": "use an integer",
 }
@@ -52,6 +56,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError([f"file {str(p)!r} does not exist (check the path)"], source=str(p)) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"not valid TOML: {exc} (fix the syntax)"], source=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"not UTF-8 text: undecodable byte(s) at offset {exc.start} (save the file as UTF-8)"],
+                          source=str(p)) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{str(p)!r} is a directory; give a TOML file"], source=str(p)) from None
     except OSError as exc:
         raise ConfigError([f"cannot read {str(p)!r}: {exc}"], source=str(p)) from None
 

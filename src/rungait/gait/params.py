@@ -14,6 +14,20 @@ S_f         [m/s]   horizontal hip speed during flight (eq. 4)                  
 ========== ======= ========================================================================== =========
 
 These bounds are the paper's "physical restriction" x⁻ < x < x⁺ and live only here.
+
+The *domain* of the planner is wider than the bounds: every gait the compiled kernels can plan safely. It is
+checked by :func:`check_param_domain` at the public boundary (``generate_gaits``, hence ``evaluate_gaits`` and
+everything built on them), which raises :class:`~rungait.errors.ParamsError` (a ``ValueError``) naming the
+parameter, the row and the value:
+
+* every value finite (no nan, no inf);
+* H_f > 0, and the flight 2·√(2·H_f/g) at least 1 ms (shorter flights make knot times coincide) and shorter
+  than 0.9 × the step time T_st (a stance must remain);
+* D_s > 0;
+* |θ_trunk| < π/2.
+
+Inside the domain but outside the bounds, a gait is planned and scored (usually infeasible); outside the domain
+nothing is planned.
 """
 
 from __future__ import annotations
@@ -29,6 +43,7 @@ __all__ = [
     "PARAM_NAMES",
     "PARAM_UNITS",
     "as_param_batch",
+    "check_param_domain",
     "nominal_params",
     "param_bounds",
     "parse_params",
@@ -73,14 +88,91 @@ def nominal_params(robot: Robot | None = None, step_time: float = 0.6) -> np.nda
     return np.array([d_x, d_x, d_s, theta, h_f, speed])
 
 
-def as_param_batch(params: np.ndarray | list[float] | tuple[float, ...]) -> np.ndarray:
-    """Return a float (N, 6) array; a single (6,) set becomes N = 1."""
-    x = np.asarray(params, dtype=float)
+def as_param_batch(
+    params: np.ndarray | list[float] | tuple[float, ...],
+    step_time: float | None = None,
+    gravity: float | None = None,
+) -> np.ndarray:
+    """Return a float (N, 6) array; a single (6,) set becomes N = 1.
+
+    With ``step_time`` [s] and ``gravity`` [m/s²] the rows are also checked against the planner's domain
+    (:func:`check_param_domain`).
+
+    Raises:
+        ParamsError: wrong shape, values that are not numbers, or (with ``step_time``) outside the domain.
+    """
+    try:
+        x = np.asarray(params, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ParamsError([f"params are not numbers ({exc}); need (6,) or (N, 6) floats in the order "
+                           f"{PARAM_NAMES}"]) from None
     if x.ndim == 1:
         x = x[None, :]
     if x.ndim != 2 or x.shape[1] != 6:
         raise ParamsError([f"params have shape {np.shape(params)}; need (6,) or (N, 6) in the order {PARAM_NAMES}"])
+    if step_time is not None:
+        check_param_domain(x, step_time, 9.81 if gravity is None else gravity)
     return x
+
+
+#: the shortest flight phase the planner accepts [s]
+MIN_FLIGHT_TIME = 1e-3
+#: at most this many bad rows are listed in one error
+_MAX_LISTED = 10
+
+
+def check_param_domain(params: np.ndarray, step_time: float, gravity: float = 9.81) -> None:
+    """Raise :class:`ParamsError` unless every row of ``params`` (N, 6) lies in the planner's domain.
+
+    The domain (see the module docstring): all values finite; H_f > 0 with the flight time
+    1 ms <= 2·√(2·H_f/g) < 0.9·``step_time``; D_s > 0; |θ_trunk| < π/2. ``step_time`` [s] and ``gravity`` [m/s²] must
+    be finite and positive. Each problem names the parameter, the row and the value (at most 10 are listed).
+    """
+    if not (isinstance(step_time, (int, float, np.floating)) and math.isfinite(step_time) and step_time > 0):
+        raise ParamsError([f"step_time = {step_time!r}: must be a finite number > 0 [s]"], source="gait options")
+    if not (isinstance(gravity, (int, float, np.floating)) and math.isfinite(gravity) and gravity > 0):
+        raise ParamsError([f"gravity = {gravity!r}: must be a finite number > 0 [m/s²]"], source="robot")
+    x = np.asarray(params, dtype=float).reshape(-1, 6)
+    problems: list[str] = []
+    n_bad = 0
+
+    def add(row: int, text: str) -> None:
+        nonlocal n_bad
+        n_bad += 1
+        if len(problems) < _MAX_LISTED:
+            where = f" (row {row})" if x.shape[0] > 1 else ""
+            problems.append(text.replace("{where}", where))
+
+    max_flight = 0.9 * float(step_time)
+    finite = np.isfinite(x)
+    with np.errstate(invalid="ignore"):
+        flight = 2.0 * np.sqrt(2.0 * np.where(finite[:, 4] & (x[:, 4] > 0), x[:, 4], 0.0) / float(gravity))
+        bad = (~finite.all(axis=1) | ~(x[:, 2] > 0) | ~(np.abs(x[:, 3]) < 0.5 * math.pi) | ~(x[:, 4] > 0)
+               | ~(flight >= MIN_FLIGHT_TIME) | ~(flight < max_flight))
+    for i in np.flatnonzero(bad):  # only the bad rows are looked at one by one
+        row = x[i]
+        for k in np.flatnonzero(~finite[i]):
+            add(i, f"{PARAM_NAMES[k]}{{where}} = {float(row[k])!r}: must be finite (nan and inf are not allowed)")
+        d_s, theta, h_f = float(row[2]), float(row[3]), float(row[4])
+        if finite[i, 2] and not d_s > 0:
+            add(i, f"D_s{{where}} = {d_s!r}: the step length must be > 0 m")
+        if finite[i, 3] and not abs(theta) < 0.5 * math.pi:
+            add(i, f"theta_trunk{{where}} = {theta!r}: the trunk lean must satisfy |theta_trunk| < pi/2 rad")
+        if finite[i, 4]:
+            if not h_f > 0:
+                add(i, f"H_f{{where}} = {h_f!r}: the flight height must be > 0 m")
+            elif not flight[i] >= MIN_FLIGHT_TIME:
+                add(i, f"H_f{{where}} = {h_f!r}: gives a flight of 2*sqrt(2*H_f/g) = {flight[i]:.3g} s at "
+                       f"g = {gravity:g} m/s², shorter than the {1e3 * MIN_FLIGHT_TIME:g} ms the planner needs "
+                       "(use a larger H_f)")
+            elif not flight[i] < max_flight:
+                add(i, f"H_f{{where}} = {h_f!r}: gives a flight of 2*sqrt(2*H_f/g) = {flight[i]:.4g} s at "
+                       f"g = {gravity:g} m/s², which must be < 0.9 x the step time = {max_flight:.4g} s "
+                       "(use a smaller H_f)")
+    if n_bad:
+        if n_bad > len(problems):
+            problems.append(f"... and {n_bad - len(problems)} more problem(s)")
+        raise ParamsError(problems, source="gait parameters")
 
 
 def parse_params(text: str, robot: Robot | None = None, check_bounds: bool = True) -> np.ndarray:

@@ -44,8 +44,30 @@ JOINT_TYPES = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle
 _AXIS = {"hip_yaw": 2, "hip_roll": 0, "hip_pitch": 1, "knee": 1, "ankle_pitch": 1, "ankle_roll": 0}
 _MIRRORED = ("hip_yaw", "hip_roll", "ankle_roll")
 
-Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# Physical ranges of the robot file (documented in docs/model.md, "Robot file"). Numbers are strict: a TOML
+# integer is accepted, a bool or a string is not. The ranges keep every derived quantity (inertias, leg IK, the
+# spline of the planner) well conditioned; outside them a value is rejected with its key named.
+#: gravity [m/s²]: from a small moon to twice Jupiter
+GRAVITY_RANGE = (0.5, 50.0)
+#: friction coefficient of the sole [-]
+FRICTION_RANGE = (0.01, 5.0)
+#: every length and size [m]
+LENGTH_RANGE = (0.001, 2.0)
+#: every mass [kg]
+MASS_RANGE = (1e-5, 1000.0)
+#: every joint limit [rad]
+ANGLE_RANGE = (-2.0 * math.pi, 2.0 * math.pi)
+
+
+
+def _ranged(lo: float, hi: float) -> Any:
+    return Field(ge=lo, le=hi, strict=True, allow_inf_nan=False)
+
+
+NonNeg = Annotated[float, Field(ge=0, le=LENGTH_RANGE[1], strict=True, allow_inf_nan=False)]
+Length = Annotated[float, _ranged(*LENGTH_RANGE)]
+Mass = Annotated[float, _ranged(*MASS_RANGE)]
+Angle = Annotated[float, _ranged(*ANGLE_RANGE)]
 
 
 class _Strict(BaseModel):
@@ -53,25 +75,25 @@ class _Strict(BaseModel):
 
 
 class TrunkSpec(_Strict):
-    length: Pos
-    mass: Pos
-    depth: Pos
-    width: Pos
+    length: Length
+    mass: Mass
+    depth: Length
+    width: Length
 
 
 class SegmentSpec(_Strict):
-    length: Pos
-    mass: Pos
-    radius: Pos
+    length: Length
+    mass: Mass
+    radius: Length
 
 
 class FootSpec(_Strict):
-    ankle_height: Pos
-    mass: Pos
-    sole_length: Pos
-    sole_width: Pos
+    ankle_height: Length
+    mass: Mass
+    sole_length: Length
+    sole_width: Length
     ankle_to_heel: NonNeg
-    sole_pad_mass: Pos
+    sole_pad_mass: Mass
 
     @model_validator(mode="after")
     def _consistent(self) -> FootSpec:
@@ -89,24 +111,24 @@ class FootSpec(_Strict):
 
 
 class BracketSpec(_Strict):
-    mass: Pos
-    radius: Pos
+    mass: Mass
+    radius: Length
 
 
 class RobotSpec(_Strict):
     """The TOML schema of a robot file (``extra="forbid"``: unknown keys are errors)."""
 
-    name: str = "robot"
-    gravity: Pos = 9.81
-    friction_coefficient: Pos
-    hip_width: Pos
+    name: Annotated[str, Field(strict=True, min_length=1, max_length=200)] = "robot"
+    gravity: Annotated[float, _ranged(*GRAVITY_RANGE)] = 9.81
+    friction_coefficient: Annotated[float, _ranged(*FRICTION_RANGE)]
+    hip_width: Length
     trunk: TrunkSpec
     thigh: SegmentSpec
     shank: SegmentSpec
     foot: FootSpec
     bracket: BracketSpec
-    joint_limits: dict[str, tuple[Annotated[float, Field(allow_inf_nan=False)], ...]]
-    assumptions: dict[str, str] = {}
+    joint_limits: dict[str, tuple[Angle, ...]]
+    assumptions: dict[str, Annotated[str, Field(strict=True)]] = {}
 
     @field_validator("joint_limits")
     @classmethod
@@ -127,6 +149,20 @@ class RobotSpec(_Strict):
         if problems:
             raise ValueError("; ".join(problems))
         return v
+
+    @model_validator(mode="after")
+    def _flight_fits(self) -> RobotSpec:
+        # the gait bounds scale with the leg (rungait.gait.param_bounds): the highest flight they allow must fit
+        # in the default 0.6 s step with a stance left (the planner's domain, rungait.gait.params)
+        leg = self.thigh.length + self.shank.length + self.foot.ankle_height
+        h_max = 0.03 * leg / 0.32
+        flight = 2.0 * math.sqrt(2.0 * h_max / self.gravity)
+        if not flight < 0.9 * 0.6:
+            raise ValueError(
+                f"gravity = {self.gravity} m/s² with a leg of {leg:.4g} m (thigh + shank + ankle height): the highest "
+                f"flight of the gait bounds (H_f = {h_max:.4g} m) lasts {flight:.3g} s, longer than 0.9 x the "
+                "0.6 s step; use a larger gravity or shorter legs")
+        return self
 
 
 @dataclass(frozen=True, eq=False)
