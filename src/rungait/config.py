@@ -10,7 +10,29 @@ from pydantic import BaseModel, ValidationError
 
 from .errors import ConfigError
 
-__all__ = ["format_validation_error", "load_toml", "validate_model"]
+__all__ = [
+    "MAX_NFC_CAP",
+    "PROBLEM_SAMPLE_RATE_CAP",
+    "SAMPLE_RATE_CAP",
+    "TRIALS_CAP",
+    "WORKERS_CAP",
+    "format_validation_error",
+    "load_toml",
+    "validate_model",
+]
+
+# Upper limits of the sizes a user can ask for (README, "Limits"). Each is checked before any work and exits 2
+# when exceeded, so that a typo cannot run for days or allocate gigabytes.
+#: evaluations per optimisation run (--max-nfc): about 20 min of gait evaluations at 50 Hz
+MAX_NFC_CAP = 1_000_000
+#: runs per algorithm of a campaign (--trials)
+TRIALS_CAP = 1000
+#: parallel workers of a campaign (--workers); the count actually used is also capped by the runs to do
+WORKERS_CAP = 256
+#: samples per second of one exported gait (export trajectory --sample-rate) [Hz]
+SAMPLE_RATE_CAP = 10_000.0
+#: samples per second of the gaits an optimisation evaluates in batches (problem.sample_rate) [Hz]
+PROBLEM_SAMPLE_RATE_CAP = 1_000.0
 
 M = TypeVar("M", bound=BaseModel)
 

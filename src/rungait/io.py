@@ -1,12 +1,21 @@
-"""Atomic file writes. Every whole-file artefact goes through here (temp file in the same directory, fsync,
-``os.replace``), so a crash never leaves a half-written file."""
+"""Atomic writes and output-path checks.
+
+Every whole-file artefact goes through :func:`atomic_write` (temp file in the same directory, fsync,
+``os.replace``), so a crash never leaves a half-written file. A job that writes a whole directory (``run``,
+``optimize``) writes it through :func:`atomic_directory`: into a hidden temporary sibling, renamed into place only
+when complete, so a failure, a full disk or a kill leaves either the old results or the new ones, never a mix.
+:func:`check_output_dir` and :func:`check_output_file` check an output path before any work starts.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
 import os
+import shutil
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -22,7 +31,22 @@ def _read_umask() -> int:
 
 _UMASK = _read_umask()
 
-__all__ = ["atomic_write", "write_json", "write_npz", "write_text", "to_jsonable"]
+__all__ = [
+    "JOB_MARKER",
+    "atomic_directory",
+    "atomic_write",
+    "check_output_dir",
+    "check_output_file",
+    "describe_os_error",
+    "job_of",
+    "write_json",
+    "write_npz",
+    "write_text",
+    "to_jsonable",
+]
+
+#: the file naming the job that wrote a results directory (``run``, ``optimize``)
+JOB_MARKER = ".rungait-job.json"
 
 
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], object]) -> Path:
@@ -80,3 +104,146 @@ def write_npz(path: str | Path, **arrays: np.ndarray) -> Path:
         if np.asarray(a).dtype == object:
             raise TypeError(f"array {k!r} has dtype object; store strings as a unicode dtype")
     return atomic_write(path, lambda fh: np.savez(fh, **arrays))  # type: ignore[arg-type]
+
+
+def describe_os_error(exc: OSError) -> str:
+    """``path: reason`` of an OS error, e.g. ``results/report.html: No space left on device (ENOSPC)``."""
+    path = exc.filename if exc.filename is not None else "<unknown path>"
+    reason = exc.strerror or str(exc)
+    code = errno.errorcode.get(exc.errno or -1)
+    hint = {
+        errno.ENOSPC: "free some space or choose another --out",
+        errno.EACCES: "check the permissions or choose another --out",
+        errno.EPERM: "check the permissions or choose another --out",
+        errno.EROFS: "the file system is read-only: choose another --out",
+        errno.ENOTDIR: "a parent is a file: choose another path",
+        errno.EISDIR: "it is a directory: give a file",
+        errno.EDQUOT: "the disk quota is exceeded: free some space or choose another --out",
+    }.get(exc.errno or -1)
+    text = f"{path}: {reason}" + (f" ({code})" if code else "")
+    return text + (f"; {hint}" if hint else "")
+
+
+def _nearest_existing(p: Path) -> Path:
+    q = p
+    while not q.exists() and q != q.parent:
+        q = q.parent
+    return q
+
+
+def _probe_dir(d: Path) -> str | None:
+    """None if a file can be created in the existing directory ``d``, else the reason."""
+    try:
+        tmp = tempfile.mkdtemp(prefix=".rungait-probe-", dir=d)
+        os.rmdir(tmp)
+    except OSError as exc:
+        return describe_os_error(exc)
+    return None
+
+
+def _check_creatable(p: Path, flag: str) -> list[str]:
+    """Problems creating the missing path ``p``: its nearest existing ancestor must be a writable directory."""
+    anc = _nearest_existing(p.parent if p.parent != p else p)
+    if not anc.is_dir():
+        return [f"{flag} = {str(p)!r}: cannot be created, {str(anc)!r} is a file, not a directory "
+                "(choose another path)"]
+    reason = _probe_dir(anc)
+    return [] if reason is None else [f"{flag} = {str(p)!r}: cannot be created in {str(anc)!r}: {reason}"]
+
+
+def check_output_dir(path: str | Path, flag: str = "--out") -> list[str]:
+    """Problems with ``path`` as an output directory (it is a file; it cannot be created or written); [] if fine.
+
+    Nothing is left behind: writability is probed with a temporary directory that is removed at once.
+    """
+    p = Path(path)
+    if p.exists():
+        if not p.is_dir():
+            return [f"{flag} = {str(p)!r}: is a file, not a directory (give a directory, or remove the file)"]
+        reason = _probe_dir(p)
+        problems = [] if reason is None else [f"{flag} = {str(p)!r}: cannot write there: {reason}"]
+        if not problems and p.resolve().parent != p.resolve():
+            # an atomic directory is staged next to it
+            reason = _probe_dir(p.resolve().parent)
+            if reason is not None:
+                problems.append(f"{flag} = {str(p)!r}: cannot stage results next to it: {reason}")
+        return problems
+    return _check_creatable(p, flag)
+
+
+def check_output_file(path: str | Path, flag: str = "--out") -> list[str]:
+    """Problems with ``path`` as an output file (it is a directory; its directory cannot be created or
+    written); [] if fine."""
+    p = Path(path)
+    if p.is_dir():
+        return [f"{flag} = {str(p)!r}: is a directory, not a file (give a file name such as "
+                f"{str(p / 'out')!r})"]
+    if p.exists():
+        reason = _probe_dir(p.parent)
+        return [] if reason is None else [f"{flag} = {str(p)!r}: cannot write next to it: {reason}"]
+    return _check_creatable(p, flag)
+
+
+def job_of(path: str | Path) -> str | None:
+    """The job that wrote the results directory ``path`` (its :data:`JOB_MARKER`), or None."""
+    try:
+        doc = json.loads((Path(path) / JOB_MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    job = doc.get("job") if isinstance(doc, dict) else None
+    return job if isinstance(job, str) else None
+
+
+def _fsync_dir(d: Path) -> None:
+    try:
+        fd = os.open(d, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | Path, job: str, keep: Callable[[Path], bool] | None = None) -> Iterator[Path]:
+    """Yield a hidden temporary sibling of ``path`` to write into; when the block ends without an error, it
+    replaces ``path`` in one rename (the old directory is renamed aside first and removed after).
+
+    On an error (or a kill) ``path`` is untouched and the temporary directory is removed (after a kill, a
+    ``.NAME.tmp-*`` sibling may remain; it is never read). ``keep(entry)`` selects entries of the old directory
+    that are not this job's and are moved into the new one (e.g. another job's results in a subdirectory).
+    ``job`` is recorded in :data:`JOB_MARKER`.
+    """
+    final = Path(path).absolute()
+    parent = final.parent
+    parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{final.name}.tmp-", dir=parent))
+    try:
+        os.chmod(stage, 0o777 & ~_UMASK)
+        yield stage
+        write_json(stage / JOB_MARKER, {"job": job})
+        _fsync_dir(stage)
+        old: Path | None = None
+        if final.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{final.name}.old-", dir=parent))
+            os.rmdir(old)
+            os.replace(final, old)
+        try:
+            os.replace(stage, final)
+        except BaseException:
+            if old is not None:
+                os.replace(old, final)  # put the old results back
+            raise
+        _fsync_dir(parent)
+        if old is not None:
+            if keep is not None:
+                for entry in sorted(old.iterdir()):
+                    if keep(entry) and not (final / entry.name).exists():
+                        os.replace(entry, final / entry.name)
+            shutil.rmtree(old, ignore_errors=True)
+    finally:
+        if stage.exists():
+            shutil.rmtree(stage, ignore_errors=True)

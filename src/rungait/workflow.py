@@ -17,11 +17,11 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .config import load_toml, validate_model
+from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, load_toml, validate_model
 from .errors import ConfigError
 from .experiments.fitness import Fitness, ScalarizedProblem
 from .gait import PARAM_NAMES
-from .io import write_json, write_npz
+from .io import atomic_directory, check_output_dir, job_of, write_json, write_npz
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
 from .optim import GA, OBLMOPSO, PSO, Algorithm, Progress, Result, minimize
 from .problems import GaitProblem, gait_problem
@@ -36,8 +36,10 @@ __all__ = [
     "OptimizeConfig",
     "load_optimize_config",
     "optimize_gait",
+    "check_job_output",
     "package_versions",
     "write_optimization",
+    "write_optimization_dir",
 ]
 
 OBJECTIVE_LABELS = ("energy J_e [W]", "ZMP offset J_h [m]", "yaw J_v [N²·m²·s]")
@@ -59,7 +61,7 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(50.0, gt=0, allow_inf_nan=False)
+    sample_rate: float = Field(50.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False)
     model: str = "full"
     friction_model: str = "pivot"
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False)
@@ -74,7 +76,7 @@ class OptimizeConfig(_Strict):
 
     algorithm: str = "oblpso"
     seed: int = Field(0, ge=0)
-    max_nfc: int = Field(2000, ge=1)
+    max_nfc: int = Field(2000, ge=1, le=MAX_NFC_CAP)
     robot: str | None = None
     problem: ProblemSection = Field(default_factory=lambda: ProblemSection.model_validate({}))
     fitness: FitnessSection = Field(default_factory=FitnessSection)
@@ -196,6 +198,53 @@ def _eval_summary(ev: GaitEvaluation) -> dict[str, Any]:
     }
 
 
+#: files that identify a results directory written before the job marker existed
+_LEGACY_SIGNATURE = {"run": ("report.html", "optimization/result.json"), "optimize": ("result.json", "front.npz")}
+_COMMAND = {"run": "rungait run", "optimize": "rungait optimize"}
+
+
+def _holds_other_job(entry: Path) -> bool:
+    """A subdirectory with another rungait job's results (kept when a job directory is replaced)."""
+    return entry.is_dir() and any((entry / f).exists() for f in (
+        ".rungait-job.json", "manifest.json", "report.html", "result.json", "campaign/manifest.json"))
+
+
+def _is_job_dir(out: Path, job: str) -> bool:
+    return job_of(out) == job or all((out / f).exists() for f in _LEGACY_SIGNATURE[job])
+
+
+def check_job_output(out: str | Path, job: str, force: bool = False) -> list[str]:
+    """Problems with ``out`` as the results directory of ``job`` (``run`` or ``optimize``), found before any work.
+
+    ``out`` must be a directory that can be created and written. A non-empty ``out`` is refused unless it holds
+    this job's earlier results or ``force`` is given (subdirectories holding another rungait job's results are
+    kept either way), the same rule as ``compare``, which refuses a campaign directory without ``--resume``.
+    """
+    p = Path(out)
+    problems = check_output_dir(p)
+    if problems or not p.is_dir():
+        return problems
+    entries = sorted(e.name for e in p.iterdir() if not _holds_other_job(e))
+    if entries and not force and not _is_job_dir(p, job):
+        shown = ", ".join(entries[:5]) + (f" and {len(entries) - 5} more" if len(entries) > 5 else "")
+        problems.append(f"--out = {str(p)!r}: is not empty and was not written by '{_COMMAND[job]}' (holds {shown}): "
+                        "pass --force to replace its contents, or choose another --out")
+    return problems
+
+
+def write_optimization_dir(run: OptimizationRun, out_dir: str | Path, figures: bool = True,
+                           force: bool = False) -> list[Path]:
+    """:func:`write_optimization` into ``out_dir`` atomically: the files are written into a temporary sibling that
+    replaces ``out_dir`` only when complete (see :func:`rungait.io.atomic_directory`)."""
+    problems = check_job_output(out_dir, "optimize", force)
+    if problems:
+        raise ConfigError(problems, source="optimize output")
+    final = Path(out_dir)
+    with atomic_directory(final, "optimize", keep=_holds_other_job) as stage:
+        paths = write_optimization(run, stage, figures=figures)
+    return [final / p.relative_to(stage) for p in paths]
+
+
 def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool = True) -> list[Path]:
     """Write ``result.json``, ``front.npz`` and (``figures``) the Pareto-front and convergence PNGs."""
     out = Path(out_dir)
@@ -280,12 +329,33 @@ def run_main_job(
     cfg: OptimizeConfig,
     progress: Callable[[Progress], None] | None = None,
     figure_rate: float = 100.0,
+    force: bool = False,
 ) -> MainJobOutcome:
     """The laptop-sized main job: one optimisation, then every figure, the GIF, exports and ``report.html``.
 
     The optimisation samples the gait at ``cfg.problem.sample_rate``; the chosen gait and the nominal gait are
     re-evaluated at ``figure_rate`` for the figures and exports, and their feasibility is reported at that rate.
+
+    ``out_dir`` is checked before the work (:func:`check_job_output`; ``force`` replaces a directory of another
+    job) and written atomically: everything goes into a temporary sibling that replaces ``out_dir`` when complete.
     """
+    problems = check_job_output(out_dir, "run", force)
+    if problems:
+        raise ConfigError(problems, source="run output")
+    final = Path(out_dir)
+    run = optimize_gait(cfg, progress)
+    with atomic_directory(final, "run", keep=_holds_other_job) as stage:
+        outcome = _write_main_job(stage, cfg, run, figure_rate)
+
+    def moved(p: Path) -> Path:
+        return final / p.relative_to(stage)
+
+    return MainJobOutcome(final, moved(outcome.report), outcome.feasible, outcome.exceed_without, outcome.exceed_with,
+                          [moved(p) for p in outcome.files])
+
+
+def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure_rate: float) -> MainJobOutcome:
+    """Every file of the main job into ``out``."""
     from .export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
     from .io import write_text
     from .plots.animation import write_gait_gif
@@ -294,8 +364,6 @@ def run_main_job(
     from .plots.stability import plot_stability
     from .report import ReportFigure, ReportSection, ReportTable, write_report
 
-    out = Path(out_dir)
-    run = optimize_gait(cfg, progress)
     files = write_optimization(run, out / "optimization")
     robot = run.best.trajectory.robot
     rate_kw = {"sample_rate": figure_rate}

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
     from ..robot import Robot
 
-__all__ = ["OutOpt", "ParamsOpt", "RobotOpt", "resolve_params", "user_errors"]
+__all__ = ["ForceOpt", "OutOpt", "ParamsOpt", "RobotOpt", "fail_on", "resolve_params", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -32,17 +32,36 @@ ParamsOpt = Annotated[
     ),
 ]
 OutOpt = Annotated[Path, typer.Option("--out", help="Output path.")]
+ForceOpt = Annotated[bool, typer.Option(
+    "--force", help="Replace the contents of a non-empty --out that another job wrote (subdirectories holding "
+    "another rungait job's results are kept).")]
+
+
+def fail_on(problems: list[str], source: str) -> None:
+    """Raise one :class:`ConfigError` listing ``problems``, if there are any."""
+    if problems:
+        raise ConfigError(problems, source=source)
 
 
 def user_errors(fn: F) -> F:
-    """Turn :class:`ConfigError` into a readable message on stderr and exit code 2 (no traceback)."""
+    """Turn :class:`ConfigError` (every invalid input) and :class:`OSError` (a full disk, a read-only or
+    forbidden path) into a readable message on stderr and exit code 2, with no traceback."""
 
     @wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from ..io import describe_os_error
+
         try:
             return fn(*args, **kwargs)
         except ConfigError as exc:
             typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(code=2) from None
+        except MemoryError:
+            typer.echo("error: out of memory (ask for fewer samples, trials or evaluations)", err=True)
+            raise typer.Exit(code=2) from None
+        except OSError as exc:
+            typer.echo(f"error: cannot read or write {describe_os_error(exc)}; existing results were left "
+                       "unchanged", err=True)
             raise typer.Exit(code=2) from None
 
     return wrapper  # type: ignore[return-value]

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import user_errors
+from ._common import fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -26,9 +26,13 @@ def compare(
         typer.Option("--algorithms", help="Comma-separated variants, e.g. oblpso,ga,pso,pymoo-ga,cmaes "
                      "(default: all; see docs/experiments.md)."),
     ] = None,
-    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluations per run, MAX_NFC.")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default 1).")] = None,
+    trials: Annotated[int | None, typer.Option(
+        "--trials", help="Runs per algorithm (default 60, at most 1000).")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluations per run, MAX_NFC (at most 1,000,000).")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Parallel workers (default 1, at most 256; a cap: never more are used than runs "
+        "remain).")] = None,
     backend: Annotated[str | None, typer.Option("--backend", help="loky (default) or dask.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the campaign in --out.")] = False,
     config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML file (options override it).")] = None,
@@ -38,7 +42,9 @@ def compare(
 ) -> None:
     """Run every algorithm TRIALS times, then write and print Table 2 (stuck count, NFC to VTR, AAR vs the GA,
     final fitness, Mann-Whitney U and A12 vs OBL-PSO)."""
+    from ..errors import ConfigError
     from ..experiments import load_campaign_config, run_campaign
+    from ..io import check_output_dir
 
     overrides = {
         "algorithms": _split(algorithms),
@@ -49,7 +55,12 @@ def compare(
         "seed": seed,
         "problem": problem,
     }
-    cfg = load_campaign_config(config, overrides)
+    problems = check_output_dir(out)
+    try:
+        cfg = load_campaign_config(config, overrides)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "compare")
     result = run_campaign(cfg, out, resume=resume, progress=progress)
     typer.echo(result.markdown)
     typer.echo(

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import OutOpt, ParamsOpt, RobotOpt, fail_on, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -30,9 +30,10 @@ def export_mjcf(out: OutOpt, robot: RobotOpt = None) -> None:
 
 
 def _write_robot(out: Path, robot: Path | None, fmt: str) -> None:
-    from ..io import write_text
+    from ..io import check_output_file, write_text
     from ..robot import load_robot
 
+    fail_on(check_output_file(out), f"export {fmt}")
     r = load_robot(robot)
     write_text(out, r.to_urdf() if fmt == "urdf" else r.to_mjcf())
     typer.echo(f"wrote {out} ({r.total_mass:.4f} kg, {len(r.joint_names)} joints)")
@@ -45,16 +46,33 @@ def export_trajectory(
     params: ParamsOpt = None,
     robot: RobotOpt = None,
     csv: Annotated[bool, typer.Option("--csv", help="Also write a controller-friendly CSV next to the NPZ.")] = False,
-    sample_rate: Annotated[float, typer.Option("--sample-rate", help="Samples per second [Hz].")] = 100.0,
+    sample_rate: Annotated[float, typer.Option(
+        "--sample-rate", help="Samples per second [Hz], at most 10000.")] = 100.0,
 ) -> None:
     """Write one gait's joint trajectories and its dynamics (ZMP, yaw moment, friction limit, torques, ground
     wrench) as NPZ, optionally also a CSV of the joint trajectories."""
+    import math
+
+    from ..config import SAMPLE_RATE_CAP
+    from ..errors import ConfigError
     from ..export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
+    from ..io import check_output_file
     from ..objectives import evaluate_gaits
     from ..robot import load_robot
 
-    r = load_robot(robot)
-    x = resolve_params(params, r)
+    problems = check_output_file(out)
+    if csv:
+        problems += check_output_file(out.with_suffix(".csv"), "--csv file")
+    if not (math.isfinite(sample_rate) and 0 < sample_rate <= SAMPLE_RATE_CAP):
+        problems.append(f"--sample-rate = {sample_rate!r}: must be in (0, {SAMPLE_RATE_CAP:g}] Hz")
+    r = x = None
+    try:
+        r = load_robot(robot)
+        x = resolve_params(params, r)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "export trajectory")
+    assert r is not None and x is not None
     ev = evaluate_gaits(x, r, sample_rate=sample_rate)
     arrays = trajectory_arrays(ev.trajectory, extra=ev.export_fields(0))
     write_trajectory_npz(out, arrays)

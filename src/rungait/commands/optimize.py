@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, TypeVar
 
 import typer
 
-from ._common import OutOpt, RobotOpt, user_errors
+from ._common import ForceOpt, OutOpt, RobotOpt, fail_on, user_errors
 
 if TYPE_CHECKING:
     from ..optim import Progress
@@ -27,17 +27,29 @@ def optimize(
         str | None, typer.Option("--algorithm", help="oblpso | pso | ga | nsga2 | cmaes (default oblpso).")
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed (default 0).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluation budget (default 2000).")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluation budget (default 2000, at most 1,000,000).")] = None,
     robot: RobotOpt = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")] = True,
+    force: ForceOpt = False,
 ) -> None:
     """Optimise the gait and write result.json, front.npz and the Pareto-front and convergence figures to OUT."""
-    from ..workflow import load_optimize_config, optimize_gait, write_optimization
+    from ..errors import ConfigError
+    from ..workflow import check_job_output, load_optimize_config, optimize_gait, write_optimization_dir
 
-    cfg = load_optimize_config(config, {"algorithm": algorithm, "seed": seed, "max_nfc": max_nfc,
-                                        "robot": str(robot) if robot else None})
+    problems = check_job_output(out, "optimize", force)
+    try:
+        cfg = load_optimize_config(config, {"algorithm": algorithm, "seed": seed, "max_nfc": max_nfc,
+                                            "robot": str(robot) if robot else None})
+        if cfg.robot is not None:
+            from ..robot import load_robot
+
+            load_robot(cfg.robot)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "optimize")
     run = _run_with_bar(cfg, progress, optimize_gait)
-    paths = write_optimization(run, out)
+    paths = write_optimization_dir(run, out, force=force)
     b = run.best
     status = "feasible" if b.feasible[0] else "INFEASIBLE (no feasible gait found; nominal gait reported)"
     typer.echo(f"{cfg.algorithm} seed {cfg.seed}: {run.result.nfc} evaluations, front of {len(run.front_x)}, "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ._common import OutOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import OutOpt, ParamsOpt, RobotOpt, fail_on, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -16,9 +16,11 @@ plot_app = typer.Typer(help="Draw the paper's figures for one gait.", no_args_is
 def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 5 (3D stick figure), Fig. 6 (sagittal view) and Fig. 7 (hip and ankle angles) as PNGs in OUT."""
     from ..gait import generate_gaits
+    from ..io import check_output_dir
     from ..plots.gait import plot_gait
     from ..robot import load_robot
 
+    fail_on(check_output_dir(out), "plot gait")
     r = load_robot(robot)
     traj = generate_gaits(resolve_params(params, r), r)
     for p in plot_gait(traj, out):
@@ -29,10 +31,12 @@ def plot_gait_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None)
 @user_errors
 def plot_stability_cmd(out: OutOpt, params: ParamsOpt = None, robot: RobotOpt = None) -> None:
     """Fig. 8 (x-ZMP with bounds), Fig. 9 (y-ZMP), Fig. 10 (yaw moment vs ± friction limit) and a top view."""
+    from ..io import check_output_dir
     from ..objectives import evaluate_gaits
     from ..plots.stability import plot_stability
     from ..robot import load_robot
 
+    fail_on(check_output_dir(out), "plot stability")
     r = load_robot(robot)
     for p in plot_stability(evaluate_gaits(resolve_params(params, r), r), out):
         typer.echo(f"wrote {p}")

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import user_errors
+from ._common import fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -17,9 +17,13 @@ __all__ = ["register"]
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results/reproduce"),
     config: Annotated[Path | None, typer.Option("--config", help="Campaign TOML (as for compare).")] = None,
-    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm (default 60).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Budget per run (default 3000).")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", help="Parallel workers (default: all cores).")] = None,
+    trials: Annotated[int | None, typer.Option(
+        "--trials", help="Runs per algorithm (default 60, at most 1000).")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Budget per run (default 3000, at most 1,000,000).")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Parallel workers (default: all cores, at most 256; a cap: never more are used than "
+        "runs remain).")] = None,
     backend: Annotated[str | None, typer.Option("--backend", help="loky | dask")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Reuse finished runs in OUT/campaign.")] = False,
@@ -27,7 +31,9 @@ def reproduce(
 ) -> None:
     """Rerun the paper's experiment: Table 2 over seeded runs with baselines and ablations, Fig. 5-10 with and
     without optimisation, convergence curves, box plots, the Pareto front, the GIF and report.html."""
+    from ..errors import ConfigError
     from ..experiments import load_campaign_config
+    from ..io import check_output_dir
     from ..reproduce import REPRODUCE_ALGORITHMS
     from ..reproduce import reproduce as run_reproduce
 
@@ -35,13 +41,19 @@ def reproduce(
                                     "seed": seed}
     if config is None:
         defaults: dict[str, object] = {
-            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000, "workers": os.cpu_count() or 1,
+            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
+            "workers": min(os.cpu_count() or 1, 256),
             "problem": "gait", "problem_options": {"sample_rate": 50.0},
             # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
             "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
         }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
-    cfg = load_campaign_config(config, overrides)
+    problems = check_output_dir(out)
+    try:
+        cfg = load_campaign_config(config, overrides)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "reproduce")
     res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
     typer.echo(res.table_markdown)
     for name, times in res.exceedances.items():

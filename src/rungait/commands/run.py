@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import RobotOpt, user_errors
+from ._common import ForceOpt, RobotOpt, fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -17,17 +17,29 @@ def run(
     out: Annotated[Path, typer.Option("--out", help="Output directory.")] = Path("results"),
     config: Annotated[Path | None, typer.Option("--config", help="TOML optimisation settings (as optimize).")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed (default 0).")] = None,
-    max_nfc: Annotated[int | None, typer.Option("--max-nfc", help="Evaluation budget (default 3000).")] = None,
+    max_nfc: Annotated[int | None, typer.Option(
+        "--max-nfc", help="Evaluation budget (default 3000, at most 1,000,000).")] = None,
     robot: RobotOpt = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
+    force: ForceOpt = False,
 ) -> None:
     """One OBL-MOPSO optimisation of the gait, then Fig. 5-10, the GIF, the exports and report.html in OUT."""
-    from ..workflow import load_optimize_config, run_main_job
+    from ..errors import ConfigError
+    from ..workflow import check_job_output, load_optimize_config, run_main_job
     from .optimize import _run_with_bar
 
-    cfg = load_optimize_config(config, {"seed": seed, "max_nfc": max_nfc if max_nfc is not None else 3000,
-                                        "robot": str(robot) if robot else None})
-    outcome = _run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb))
+    problems = check_job_output(out, "run", force)
+    try:
+        cfg = load_optimize_config(config, {"seed": seed, "max_nfc": max_nfc if max_nfc is not None else 3000,
+                                            "robot": str(robot) if robot else None})
+        if cfg.robot is not None:
+            from ..robot import load_robot
+
+            load_robot(cfg.robot)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "run")
+    outcome = _run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb, force=force))
     typer.echo(f"optimised gait feasible: {outcome.feasible}")
     typer.echo(f"|M_z| beyond the friction limit: without optimisation at t = {outcome.exceed_without or 'never'}; "
                f"optimised at t = {outcome.exceed_with or 'never'}")

@@ -43,7 +43,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from ..config import load_toml, validate_model
+from ..config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, TRIALS_CAP, WORKERS_CAP, load_toml, validate_model
 from ..errors import ConfigError
 from .variants import FAMILIES, VARIANTS
 
@@ -135,8 +135,8 @@ class VTRConfig(BaseModel):
     value: float | None = Field(default=None, allow_inf_nan=False)
     rel_tol: float = Field(default=0.02, ge=0, allow_inf_nan=False)
     abs_tol: float = Field(default=1e-9, ge=0, allow_inf_nan=False)
-    reference_trials: int = Field(default=5, ge=1)
-    reference_max_nfc: int | None = Field(default=None, ge=1)
+    reference_trials: int = Field(default=5, ge=1, le=TRIALS_CAP)
+    reference_max_nfc: int | None = Field(default=None, ge=1, le=MAX_NFC_CAP)
     reference_algorithms: list[str] | None = None
     cache: Path | None = None
 
@@ -177,9 +177,9 @@ class CampaignConfig(BaseModel):
     model_config = _STRICT
 
     algorithms: list[str] = Field(default_factory=lambda: list(DEFAULT_ALGORITHMS))
-    trials: int = Field(default=60, ge=1)
-    max_nfc: int = Field(default=2000, ge=1)
-    workers: int = Field(default=1, ge=1)
+    trials: int = Field(default=60, ge=1, le=TRIALS_CAP)
+    max_nfc: int = Field(default=2000, ge=1, le=MAX_NFC_CAP)
+    workers: int = Field(default=1, ge=1, le=WORKERS_CAP)
     backend: Literal["loky", "dask"] = "loky"
     seed: int = Field(default=20150901, ge=0)
     problem: str = "gait"
@@ -221,6 +221,15 @@ class CampaignConfig(BaseModel):
             json.dumps(v, allow_nan=False, default=_no_default)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"must hold plain finite values only ({exc})") from None
+        return v
+
+    @field_validator("problem_options")
+    @classmethod
+    def _sample_rate(cls, v: dict[str, Any]) -> dict[str, Any]:
+        rate = v.get("sample_rate")
+        if rate is not None and (isinstance(rate, bool) or not isinstance(rate, (int, float))
+                                 or not 0 < rate <= PROBLEM_SAMPLE_RATE_CAP):
+            raise ValueError(f"sample_rate = {rate!r}: must be a number in (0, {PROBLEM_SAMPLE_RATE_CAP:g}] Hz")
         return v
 
     @property

@@ -149,9 +149,9 @@ def check_param_domain(params: np.ndarray, step_time: float, gravity: float = 9.
         flight = 2.0 * np.sqrt(2.0 * np.where(finite[:, 4] & (x[:, 4] > 0), x[:, 4], 0.0) / float(gravity))
         bad = (~finite.all(axis=1) | ~(x[:, 2] > 0) | ~(np.abs(x[:, 3]) < 0.5 * math.pi) | ~(x[:, 4] > 0)
                | ~(flight >= MIN_FLIGHT_TIME) | ~(flight < max_flight))
-    for i in np.flatnonzero(bad):  # only the bad rows are looked at one by one
+    for i in np.flatnonzero(bad).tolist():  # only the bad rows are looked at one by one
         row = x[i]
-        for k in np.flatnonzero(~finite[i]):
+        for k in np.flatnonzero(~finite[i]).tolist():
             add(i, f"{PARAM_NAMES[k]}{{where}} = {float(row[k])!r}: must be finite (nan and inf are not allowed)")
         d_s, theta, h_f = float(row[2]), float(row[3]), float(row[4])
         if finite[i, 2] and not d_s > 0:
