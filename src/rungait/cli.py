@@ -8,8 +8,11 @@ user error prints each problem and exits with code 2, never a traceback.
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
+import signal
 import sys
+from types import FrameType
 
 import typer
 
@@ -29,9 +32,35 @@ for _mod in sorted(m.name for m in pkgutil.iter_modules(commands.__path__) if no
     importlib.import_module(f"{commands.__name__}.{_mod}").register(app)
 
 
+def _exit_now(signum: int, frame: FrameType | None) -> None:
+    """A Ctrl-C (or SIGTERM) once the command has finished, while the interpreter shuts down (worker pools,
+    atexit hooks): exit at once with 128 + the signal, without a traceback. Results are already in place (they
+    are written atomically), so there is nothing left to clean up."""
+    for stream, text in ((sys.stdout, ""), (sys.stderr, "interrupted\n")):
+        try:
+            stream.write(text)
+            stream.flush()
+        except (OSError, ValueError):  # a closed stream: the exit code is what matters
+            pass
+    os._exit(128 + signum)
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    # SIGTERM during the work: unwind like Ctrl-C, so that temporary files and directories are removed
+    raise KeyboardInterrupt
+
+
 def main() -> None:
-    """Console entry point."""
+    """Console entry point: exit 130 on Ctrl-C, at any moment, never with a traceback."""
     try:
-        app()
-    except KeyboardInterrupt:
+        signal.signal(signal.SIGTERM, _terminate)
+        try:
+            app()
+        except KeyboardInterrupt:
+            sys.exit(130)
+        finally:
+            # from here on the command is over: a late Ctrl-C or SIGTERM ends the process without a traceback
+            signal.signal(signal.SIGINT, _exit_now)
+            signal.signal(signal.SIGTERM, _exit_now)
+    except KeyboardInterrupt:  # a second Ctrl-C while the first was being handled
         sys.exit(130)

@@ -25,6 +25,7 @@ from .io import atomic_directory, check_output_dir, job_of, write_json, write_np
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
 from .optim import GA, OBLMOPSO, PSO, Algorithm, Progress, Result, minimize
 from .problems import GaitProblem, gait_problem
+from .robot import Robot
 
 __all__ = [
     "ALGORITHMS",
@@ -37,6 +38,8 @@ __all__ = [
     "load_optimize_config",
     "optimize_gait",
     "check_job_output",
+    "robot_from_record",
+    "robot_record",
     "package_versions",
     "write_optimization",
     "write_optimization_dir",
@@ -172,6 +175,39 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
     return OptimizationRun(cfg, res, fitness, front_x, np.asarray(front_f, dtype=float), best_index, best, nominal)
 
 
+def _spec_hash(spec_json: dict[str, Any]) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(spec_json, sort_keys=True, separators=(",", ":"),
+                                     allow_nan=False).encode()).hexdigest()
+
+
+def robot_record(robot: Robot) -> dict[str, Any]:
+    """The robot as ``result.json`` stores it: its whole content (``spec``), the sha256 of that content, its name
+    and the file it was loaded from (for information only; the content is what counts)."""
+    spec = robot.spec.model_dump(mode="json")
+    return {"name": robot.name, "source": robot.source, "sha256": _spec_hash(spec), "spec": spec}
+
+
+def robot_from_record(rec: Any) -> Robot:
+    """The robot of a :func:`robot_record`, validated as a robot file is; its sha256 must match its content.
+
+    Raises:
+        ConfigError: no robot record, an invalid one, or a content that does not match its hash.
+    """
+    from .robot.model import RobotSpec
+
+    if not isinstance(rec, dict) or not isinstance(rec.get("spec"), dict) or not isinstance(rec.get("sha256"), str):
+        raise ConfigError(["robot: missing (the file was written by an older rungait, which kept only a relative "
+                           "path; re-run 'rungait optimize' to record the robot)"], source="result.json")
+    spec = validate_model(RobotSpec, rec["spec"], source="result.json robot")
+    if _spec_hash(spec.model_dump(mode="json")) != rec["sha256"]:
+        raise ConfigError(["robot.spec: does not match robot.sha256 (the robot was edited after the run)"],
+                          source="result.json")
+    return Robot(spec=spec, source=str(rec.get("source", "<result.json>")))
+
+
 def package_versions() -> dict[str, str]:
     """Versions of Python and the packages a result depends on, for result files and reports."""
     from importlib.metadata import PackageNotFoundError, version
@@ -271,6 +307,7 @@ def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool 
                     "archive_size": hist[:, 3].astype(int).tolist()},
         "fitness": run.fitness.as_dict(),
         "settings": run.config.model_dump() | {"algorithm_settings": res.settings},
+        "robot": robot_record(run.best.trajectory.robot),
         "versions": package_versions(),
     }
     paths = [write_json(out / "result.json", doc)]

@@ -34,21 +34,59 @@ def _grid(text: str, problems: list[str]) -> tuple[int, int] | None:
     return nx, ny
 
 
-def _optimised_params(result: Path | None, robot: Robot, seed: int) -> np.ndarray:
-    """The best-compromise gait of ``result.json``, or of a fresh default optimisation."""
+def _load_result(result: Path, robot: Robot | None, problems: list[str]) -> tuple[np.ndarray | None, Robot | None]:
+    """The best-compromise gait of ``result.json`` and the robot it was made with.
+
+    The parameters must be finite and inside the robot's bounds. The robot is the one the result stores (its
+    content, checked against its sha256); an explicit ``--robot`` must have the same content.
+    """
     import numpy as np
 
-    from ..gait import PARAM_NAMES
+    from ..gait import PARAM_NAMES, PARAM_UNITS, param_bounds
+    from ..workflow import robot_from_record
 
-    if result is not None:
-        try:
-            doc = json.loads(Path(result).read_text())
-            params = doc["best_compromise"]["params"]
-            return np.array([float(params[n]) for n in PARAM_NAMES])
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ConfigError([f"--result = {str(result)!r}: not a result.json of 'rungait optimize' or 'rungait run' "
-                               f"({type(exc).__name__}: {exc}); pass the file that command wrote"],
-                              source="simulate") from None
+    flag = f"--result = {str(result)!r}"
+    try:
+        doc = json.loads(Path(result).read_bytes().decode("utf-8"))
+        params = doc["best_compromise"]["params"]
+        values = [params[n] for n in PARAM_NAMES]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        problems.append(f"{flag}: not a result.json of 'rungait optimize' or 'rungait run' "
+                        f"({type(exc).__name__}: {exc}); pass the file that command wrote")
+        return None, None
+    try:
+        stored = robot_from_record(doc.get("robot"))
+    except ConfigError as exc:
+        problems += [f"{flag}: {p}" for p in exc.problems]
+        return None, None
+    if robot is not None:
+        from ..workflow import robot_record
+
+        if robot_record(robot)["sha256"] != robot_record(stored)["sha256"]:
+            problems.append(f"{flag}: was made with the robot {stored.name!r} ({stored.source}), whose content differs "
+                            f"from --robot {robot.source!r}; drop --robot to use the result's robot, or pass the "
+                            "same robot file")
+            return None, None
+    bad = False
+    lo, hi = param_bounds(stored)
+    x = np.zeros(6)
+    for k, (name, v) in enumerate(zip(PARAM_NAMES, values, strict=True)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            problems.append(f"{flag}: best_compromise.params.{name} = {v!r}: must be a finite number")
+            bad = True
+        elif not lo[k] <= v <= hi[k]:
+            problems.append(f"{flag}: best_compromise.params.{name} = {v!r}: outside the physical bounds "
+                            f"[{lo[k]:.4g}, {hi[k]:.4g}] {PARAM_UNITS[k]}")
+            bad = True
+        else:
+            x[k] = float(v)
+    return (None if bad else x), stored
+
+
+def _optimised_params(robot: Robot, seed: int) -> np.ndarray:
+    """The best-compromise gait of a fresh default optimisation."""
+    import numpy as np
+
     from ..workflow import load_optimize_config, optimize_gait
 
     typer.echo(f"optimising the gait first (oblpso, seed {seed}); pass --result FILE to reuse one")
@@ -106,15 +144,19 @@ def simulate(
         problems.append("--result is only used with --compare: add --compare or drop --result")
     if result is not None and params is not None:
         problems.append("--result and --params both name the optimised gait: give one of them")
-    if out.exists() and not out.is_dir():
-        problems.append(f"--out = {str(out)!r}: is a file; give a directory")
+    from ..io import check_output_dir
+
+    problems += check_output_dir(out)
     if torque_limit < 0:
         problems.append(f"--torque-limit = {torque_limit!r}: must be >= 0 (0 = no limit)")
-    r = x = options = None
+    r = x = options = from_result = None
     try:
         r = load_robot(robot)
     except ConfigError as exc:
         problems += [f"--robot: {p}" for p in exc.problems]
+    if result is not None and compare:
+        from_result, stored = _load_result(result, r if robot is not None else None, problems)
+        r = stored if stored is not None else r
     if r is not None:
         try:
             x = resolve_params(params, r)
@@ -137,7 +179,7 @@ def simulate(
         for p in paths:
             typer.echo(f"wrote {p}")
         return
-    _compare(out, r, options, x if params is not None else None, result, seed, figures, render)
+    _compare(out, r, options, x if params is not None else from_result, seed, figures, render)
 
 
 _FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", "kv": "--kv", "friction": "--mu",
@@ -150,7 +192,7 @@ def _as_flag(problem: str) -> str:
     return (_FLAGS[field] + problem[len(field):]).replace(", or None", "") if field in _FLAGS else problem
 
 
-def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, result: Path | None, seed: int,
+def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, seed: int,
              figures: bool, render: bool) -> None:
     from ..gait import nominal_params
     from ..io import write_json, write_text
@@ -160,7 +202,7 @@ def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None
 
     gaits = {
         "nominal": nominal_params(robot),
-        "optimised": optimised if optimised is not None else _optimised_params(result, robot, seed),
+        "optimised": optimised if optimised is not None else _optimised_params(robot, seed),
     }
     mu0 = robot.mu if options.friction is None else options.friction
     critical = {name: critical_friction_coefficient(evaluate_gaits(x, robot, mu=mu0)) for name, x in gaits.items()}

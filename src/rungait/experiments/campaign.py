@@ -9,6 +9,10 @@
   ``[dask] address`` when set, else a LocalCluster on 127.0.0.1). The task code is the same for both.
 - **The parent is the only writer.** It appends one JSON line per finished run to ``runs.jsonl`` (flush + fsync),
   so a crash loses at most the runs in flight. ``resume`` truncates a torn last line, then skips finished runs.
+- **Records are checked on resume.** Each record carries its ``task_key`` (a hash of the campaign identity in
+  ``manifest.json``, the stage, the algorithm and the trial) and a ``sha256`` of its own content. A record that was
+  edited (hash mismatch), duplicated (a second record of the same run) or made by another campaign (task key) is
+  refused, naming its line; nothing is run or written then.
 - Every whole-file artefact (``manifest.json``, ``vtr.json``, the tables) is written atomically.
 
 Use :func:`run_campaign` (what ``rungait compare`` calls), or :func:`prepare_campaign` to validate everything
@@ -60,9 +64,11 @@ __all__ = [
     "outcomes_from_records",
     "prepare_campaign",
     "rebuild_run",
+    "record_hash",
     "reference_seed",
     "run_campaign",
     "run_seed",
+    "task_key",
 ]
 
 MANIFEST_FORMAT = "rungait-campaign/1"
@@ -224,6 +230,21 @@ def execute_task(task: RunTask) -> dict[str, Any]:
 
 
 # -- the JSON-lines store -------------------------------------------------------------------------------------
+def task_key(identity_key: str, stage: Stage | str, algorithm: str, trial: int) -> str:
+    """The key binding a record to its campaign (the manifest's identity), stage, algorithm and trial."""
+    text = _canonical([identity_key, Stage(stage).value, algorithm, int(trial)])
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+#: the field of a record holding the sha256 of the rest of it
+HASH_FIELD = "sha256"
+
+
+def record_hash(rec: dict[str, Any]) -> str:
+    """sha256 of a record's canonical JSON, without its own :data:`HASH_FIELD`."""
+    return hashlib.sha256(_canonical({k: v for k, v in rec.items() if k != HASH_FIELD}).encode()).hexdigest()
+
+
 def _reject_constant(name: str) -> Any:
     raise ValueError(f"non-finite number {name} (JSON has no NaN/Infinity)")
 
@@ -250,10 +271,18 @@ class RunStore:
         return len(data) - (data.rfind(b"\n") + 1)
 
     def read(self) -> list[dict[str, Any]]:
-        """Every complete record; a malformed complete line raises :class:`ConfigError` naming the line."""
+        """Every complete record; a malformed, edited or duplicated line raises :class:`ConfigError` naming it."""
+        return [rec for _, rec in self.read_numbered()]
+
+    def read_numbered(self) -> list[tuple[int, dict[str, Any]]]:
+        """``(line number, record)`` of every complete record, checked: each line is a JSON run record, its
+        ``sha256`` matches its content, and no run (stage, algorithm, trial) appears twice."""
         data = self._data()
         complete = data[: data.rfind(b"\n") + 1]
         out = []
+        problems: list[str] = []
+        seen: dict[tuple[Any, str, int], int] = {}
+        fix = "(the file is damaged or was edited; move it away to start afresh)"
         for no, raw in enumerate(complete.splitlines(), start=1):
             if not raw.strip():
                 continue
@@ -261,13 +290,49 @@ class RunStore:
                 rec = json.loads(raw, parse_constant=_reject_constant)
                 if not isinstance(rec, dict) or not isinstance(rec.get("algorithm"), str) or not isinstance(
                     rec.get("trial"), int
-                ):
+                ) or isinstance(rec.get("trial"), bool):
                     raise ValueError("not a run record (needs 'algorithm' and 'trial')")
             except ValueError as exc:
-                raise ConfigError([f"line {no}: {exc} (the file is damaged; move it away to start afresh)"],
-                                  source=str(self.path)) from None
-            out.append(rec)
+                problems.append(f"line {no}: {exc} {fix}")
+                continue
+            digest = rec.get(HASH_FIELD)
+            if not isinstance(digest, str):
+                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) has no "
+                                f"{HASH_FIELD} (not written by this version of rungait) {fix}")
+                continue
+            if digest != record_hash(rec):
+                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) was edited: its "
+                                f"{HASH_FIELD} does not match its content {fix}")
+                continue
+            run = (rec.get("stage"), rec["algorithm"], rec["trial"])
+            if run in seen:
+                problems.append(f"line {no}: duplicates the record of ({rec['algorithm']!r}, {rec['trial']}) on "
+                                f"line {seen[run]} {fix}")
+                continue
+            seen[run] = no
+            out.append((no, rec))
+        if problems:
+            raise ConfigError(problems, source=str(self.path))
         return out
+
+    def check_campaign(self, identity_key: str) -> list[str]:
+        """Problems with the records for the campaign of ``identity_key``: damaged, edited or duplicated lines,
+        and records whose ``task_key`` was not made by this campaign (another manifest)."""
+        try:
+            numbered = self.read_numbered()
+        except ConfigError as exc:
+            return list(exc.problems)
+        problems = []
+        for no, rec in numbered:
+            try:
+                want = task_key(identity_key, rec.get("stage", ""), rec["algorithm"], rec["trial"])
+            except ValueError:
+                want = None
+            if rec.get("task_key") != want:
+                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) was not produced "
+                                "by the campaign of this manifest (its task_key does not match); move the file "
+                                "away or use the campaign's own directory")
+        return problems
 
     def repair(self) -> int:
         """Truncate a torn last line; returns the number of bytes removed."""
@@ -289,7 +354,9 @@ class RunStore:
         with self.path.open("ab") as fh:
 
             def append(rec: dict[str, Any]) -> None:
-                line = json.dumps(to_jsonable(rec), allow_nan=False, sort_keys=True, separators=(",", ":"))
+                rec = to_jsonable(rec)
+                rec[HASH_FIELD] = record_hash(rec)
+                line = json.dumps(rec, allow_nan=False, sort_keys=True, separators=(",", ":"))
                 fh.write(line.encode("utf-8") + b"\n")
                 fh.flush()
                 os.fsync(fh.fileno())
@@ -358,6 +425,16 @@ def _open_backend(cfg: CampaignConfig, stack: contextlib.ExitStack) -> _Backend:
                 source="campaign config",
             ) from None
         stack.callback(client.close)
+        try:
+            # a scheduler without workers accepts the tasks and never runs them: check before anything is written
+            client.wait_for_workers(1, timeout=cfg.dask.timeout)
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(
+                [f"dask scheduler {address!r} has no workers (none joined within dask.timeout = "
+                 f"{cfg.dask.timeout:g} s: {type(exc).__name__}); start workers with 'dask worker {address} "
+                 "--nthreads 1', or unset DASK_SCHEDULER_ADDRESS to use a local cluster"],
+                source="campaign config",
+            ) from None
         desc = {"backend": "dask", "scheduler": address, "local_cluster": False}
     else:
         kw: dict[str, Any] = {"host": "127.0.0.1"} if cfg.dask.processes else {}
@@ -556,10 +633,7 @@ def prepare_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = Fal
                 except ConfigError as exc:
                     problems += exc.problems
             for f in (RUNS_FILE, REFERENCE_FILE):
-                try:
-                    RunStore(out / f).read()
-                except ConfigError as exc:
-                    problems += [f"{f}: {p}" for p in exc.problems]
+                problems += [f"{f}: {p}" for p in RunStore(out / f).check_campaign(key)]
     if problems:
         raise ConfigError(problems, source="campaign config")
     assert fitness is not None
@@ -597,6 +671,9 @@ def _run_stage(plan: CampaignPlan, store: RunStore, tasks: list[RunTask], desc: 
     """Run the tasks not yet in ``store``; returns (records of ``tasks``, newly run, reused)."""
     from tqdm import tqdm
 
+    bad = store.check_campaign(plan.identity_key)
+    if bad:
+        raise ConfigError(bad, source=str(store.path))
     done = {(r["algorithm"], r["trial"]): r for r in store.read() if r.get("stage") == tasks[0].stage.value} \
         if tasks else {}
     for t in tasks:
@@ -612,6 +689,7 @@ def _run_stage(plan: CampaignPlan, store: RunStore, tasks: list[RunTask], desc: 
     try:
         with store.appender() as append:
             for rec in plan.backend.imap_unordered(execute_task, pending):
+                rec = rec | {"task_key": task_key(plan.identity_key, rec["stage"], rec["algorithm"], rec["trial"])}
                 append(rec)
                 records[(rec["algorithm"], rec["trial"])] = rec
                 bar.update(1)
