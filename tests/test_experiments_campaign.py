@@ -1,3 +1,4 @@
+import hashlib
 import json
 import os
 import signal
@@ -78,7 +79,9 @@ def test_runstore_repairs_a_torn_last_line(tmp_path):
     store.path.write_bytes(b"")
     with store.appender() as append:
         append({"algorithm": "ga", "trial": 3, "x": float("nan"), "y": float("inf")})
-    assert store.path.read_text() == '{"algorithm":"ga","trial":3,"x":null,"y":null}\n'
+    rec = {"algorithm": "ga", "trial": 3, "x": None, "y": None}
+    digest = hashlib.sha256(json.dumps(rec, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    assert store.path.read_text() == f'{{"algorithm":"ga","sha256":"{digest}","trial":3,"x":null,"y":null}}\n'
 
 
 def test_campaign_files_manifest_vtr_cache_and_refusal_to_overwrite(tmp_path):

@@ -64,10 +64,10 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(50.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False)
+    sample_rate: float = Field(50.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
     model: str = "full"
     friction_model: str = "pivot"
-    flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False)
+    flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
 
 
 class FitnessSection(_Strict):
@@ -78,8 +78,8 @@ class OptimizeConfig(_Strict):
     """``rungait optimize --config FILE`` (TOML). Command-line options override the file."""
 
     algorithm: str = "oblpso"
-    seed: int = Field(0, ge=0)
-    max_nfc: int = Field(2000, ge=1, le=MAX_NFC_CAP)
+    seed: int = Field(0, ge=0, strict=True)
+    max_nfc: int = Field(2000, ge=1, le=MAX_NFC_CAP, strict=True)
     robot: str | None = None
     problem: ProblemSection = Field(default_factory=lambda: ProblemSection.model_validate({}))
     fitness: FitnessSection = Field(default_factory=FitnessSection)

@@ -135,8 +135,8 @@ class VTRConfig(BaseModel):
     value: float | None = Field(default=None, allow_inf_nan=False)
     rel_tol: float = Field(default=0.02, ge=0, allow_inf_nan=False)
     abs_tol: float = Field(default=1e-9, ge=0, allow_inf_nan=False)
-    reference_trials: int = Field(default=5, ge=1, le=TRIALS_CAP)
-    reference_max_nfc: int | None = Field(default=None, ge=1, le=MAX_NFC_CAP)
+    reference_trials: int = Field(default=5, ge=1, le=TRIALS_CAP, strict=True)
+    reference_max_nfc: int | None = Field(default=None, ge=1, le=MAX_NFC_CAP, strict=True)
     reference_algorithms: list[str] | None = None
     cache: Path | None = None
 
@@ -177,11 +177,11 @@ class CampaignConfig(BaseModel):
     model_config = _STRICT
 
     algorithms: list[str] = Field(default_factory=lambda: list(DEFAULT_ALGORITHMS))
-    trials: int = Field(default=60, ge=1, le=TRIALS_CAP)
-    max_nfc: int = Field(default=2000, ge=1, le=MAX_NFC_CAP)
-    workers: int = Field(default=1, ge=1, le=WORKERS_CAP)
+    trials: int = Field(default=60, ge=1, le=TRIALS_CAP, strict=True)
+    max_nfc: int = Field(default=2000, ge=1, le=MAX_NFC_CAP, strict=True)
+    workers: int = Field(default=1, ge=1, le=WORKERS_CAP, strict=True)
     backend: Literal["loky", "dask"] = "loky"
-    seed: int = Field(default=20150901, ge=0)
+    seed: int = Field(default=20150901, ge=0, strict=True)
     problem: str = "gait"
     problem_options: dict[str, Any] = Field(default_factory=dict)
     stop_at_vtr: bool = True

@@ -1,0 +1,413 @@
+"""Bad inputs and faults: each must exit 2 (CLI) or raise ValueError (library), name the problem, never print a
+traceback, never crash the interpreter and never change existing results (issue 12)."""
+
+import errno
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from rungait.cli import app
+from rungait.errors import ConfigError, ParamsError
+from rungait.gait.params import check_param_domain
+from rungait.io import atomic_directory, check_output_dir, check_output_file
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOT = ROOT / "src" / "rungait" / "data" / "paper_table1.toml"
+runner = CliRunner()
+
+
+def _python(code: str, *args: str, timeout: float = 180) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"), MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code), *args], capture_output=True, text=True,
+                          env=env, timeout=timeout)
+
+
+def _assert_user_error(res, *needles: str) -> None:
+    out = res.output if hasattr(res, "output") else res.stdout + res.stderr
+    code = res.exit_code if hasattr(res, "exit_code") else res.returncode
+    assert code == 2, out
+    assert "Traceback" not in out, out
+    for n in needles:
+        assert n in out, (n, out)
+
+
+# -- 1. the library boundary and the compiled kernels ---------------------------------------------------------
+_KERNEL_FUZZ = """
+import math, numpy as np, rungait
+from rungait.errors import ParamsError
+from rungait.robot import Robot, default_robot
+from rungait.robot.model import RobotSpec
+
+x0 = rungait.nominal_params()
+bad = []
+for k, v in [(0, np.nan), (5, np.inf), (2, -np.inf), (4, -0.015), (4, 0.0), (4, 1e-300), (4, 5e-324), (4, 0.5),
+             (4, 1e300), (2, 0.0), (2, -0.1), (3, 3.0), (3, -math.pi / 2)]:
+    x = x0.copy(); x[k] = v; bad.append(x)
+names = []
+for x in bad:
+    for fn in (rungait.generate_gaits, rungait.evaluate_gaits):
+        try:
+            fn(np.vstack([x0, x]))
+        except ParamsError as exc:
+            assert isinstance(exc, ValueError)
+            names.append(exc.problems[0].split(" ")[0])
+        else:
+            raise SystemExit(f"accepted {x}")
+# a robot with an absurd gravity, built around the file validation: the boundary still refuses to plan
+spec = default_robot().spec
+for g in (1e30, 1e-30, float("nan"), -9.81):
+    rb = Robot(spec=RobotSpec.model_construct(**{**dict(spec), "gravity": g}))
+    try:
+        rungait.evaluate_gaits(x0, rb)
+    except ParamsError as exc:
+        names.append(exc.problems[0].split(" ")[0])
+    else:
+        raise SystemExit(f"accepted gravity {g}")
+# finite extremes inside the domain are planned and scored, never crash
+ext = np.array([[1e300, -1e300, 1e300, 1.5, 0.015, -1e300], [0, 0, 1e-300, -1.5, 1.3e-6, 0],
+                [-1e6, 1e6, 1e6, 0.0, 0.3, 1e6], [5e-324, 5e-324, 5e-324, 5e-324, 0.003, 5e-324]])
+ev = rungait.evaluate_gaits(ext)
+assert ev.objectives.shape == (4, 3) and np.isfinite(ev.objectives).all() and not ev.feasible[:3].any()
+print(" ".join(names))
+"""
+
+
+def test_compiled_kernels_refuse_or_survive_every_bad_input_without_crashing():
+    res = _python(_KERNEL_FUZZ)
+    assert res.returncode == 0, (res.returncode, res.stderr[-2000:])
+    names = res.stdout.split()
+    assert names[:6] == ["d_xs", "d_xs", "S_f", "S_f", "D_s", "D_s"]
+    assert names.count("H_f") == 14 and names.count("theta_trunk") == 4 and names.count("D_s") == 6
+    assert names[-4:] == ["H_f", "H_f", "gravity", "gravity"]
+
+
+def test_check_param_domain_names_parameter_row_and_value():
+    x = np.array([[0.03, 0.03, 0.1, 0.1, 0.015, 0.16], [0.03, 0.03, 0.1, 0.1, 0.4, 0.16]])
+    with pytest.raises(ParamsError, match=r"H_f \(row 1\) = 0.4: gives a flight of .* 0.54 s"):
+        check_param_domain(x, 0.6, 9.81)
+    check_param_domain(x[:1], 0.6, 9.81)  # the nominal-like row is fine
+    with pytest.raises(ValueError, match="step_time"):
+        check_param_domain(x[:1], float("nan"), 9.81)
+
+
+def test_cli_params_with_nan_exits_2_naming_it():
+    res = runner.invoke(app, ["evaluate", "--params", "0.03,0.03,0.1,0.1,nan,0.16"])
+    _assert_user_error(res, "H_f", "finite")
+
+
+# -- 2. robot and config files --------------------------------------------------------------------------------
+@pytest.mark.parametrize(("old", "new", "needle"), [
+    ("gravity = 9.81", "gravity = true", "gravity = True"),
+    ("gravity = 9.81", "gravity = 1e6", "gravity = 1000000.0"),
+    ("gravity = 9.81", 'gravity = "9.81"', "gravity = '9.81'"),
+    ("mass = 1.38", "mass = 1e-12", "trunk.mass"),
+    ("length = 0.14 ", "length = 1e-9 ", "thigh.length"),
+    ("radius = 0.02", "radius = 1e200", "thigh.radius"),
+    ("knee = [0.05, 2.3]", "knee = [0.05, 1e300]", "joint_limits.knee"),
+    ("friction_coefficient = 0.6", "friction_coefficient = false", "friction_coefficient"),
+    ("gravity = 9.81", "gravity = 0.6", "longer than 0.9 x the"),
+])
+def test_bad_robot_values_exit_2_with_the_key(tmp_path, old, new, needle):
+    text = ROBOT.read_text()
+    assert old in text
+    bad = tmp_path / "robot.toml"
+    bad.write_text(text.replace(old, new, 1))
+    _assert_user_error(runner.invoke(app, ["evaluate", "--robot", str(bad)]), needle)
+
+
+def test_undecodable_robot_and_config_files_exit_2(tmp_path):
+    bad = tmp_path / "robot.toml"
+    bad.write_bytes(ROBOT.read_bytes()[:100] + b"\xff\xfe\x80" + ROBOT.read_bytes()[100:])
+    _assert_user_error(runner.invoke(app, ["evaluate", "--robot", str(bad)]), "not UTF-8", "offset 100")
+    cfg = tmp_path / "opt.toml"
+    cfg.write_bytes(b"seed = 1\n\xc3\x28 = 2\n")
+    _assert_user_error(runner.invoke(app, ["optimize", "--config", str(cfg), "--out", str(tmp_path / "o")]),
+                       "not UTF-8")
+    assert not (tmp_path / "o").exists()
+    _assert_user_error(runner.invoke(app, ["evaluate", "--robot", str(tmp_path)]), "is a directory")
+
+
+@pytest.mark.parametrize(("text", "needle"), [
+    ("[problem]\nsample_rate = 0\n", "problem.sample_rate = 0"),
+    ("[problem]\nsample_rate = 1e9\n", "problem.sample_rate = 1000000000.0"),
+    ("[problem]\nflight_tolerance = nan\n", "problem.flight_tolerance"),
+    ("max_nfc = true\n", "max_nfc = True"),
+    ("[fitness]\nweights = [1, 1]\n", "fitness.weights"),
+])
+def test_degenerate_config_values_exit_2(tmp_path, text, needle):
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text(text)
+    out = tmp_path / "o"
+    _assert_user_error(runner.invoke(app, ["optimize", "--config", str(cfg), "--out", str(out)]), needle)
+    assert not out.exists()
+
+
+# -- 3. output paths -------------------------------------------------------------------------------------------
+def test_output_paths_are_checked_before_the_work(tmp_path):
+    a_file = tmp_path / "a_file"
+    a_file.write_text("keep me")
+    a_dir = tmp_path / "a_dir"
+    a_dir.mkdir()
+    assert check_output_dir(a_file) and "is a file" in check_output_dir(a_file)[0]
+    assert check_output_file(a_dir) and "is a directory" in check_output_file(a_dir)[0]
+    assert "cannot be created" in check_output_file(a_file / "x" / "robot.urdf")[0]
+    assert check_output_dir(tmp_path / "new" / "deep") == [] and not (tmp_path / "new").exists()
+    _assert_user_error(runner.invoke(app, ["export", "urdf", "--out", str(a_dir)]), "is a directory")
+    _assert_user_error(runner.invoke(app, ["plot", "gait", "--out", str(a_file)]), "is a file")
+    _assert_user_error(runner.invoke(app, ["export", "trajectory", "--out", str(a_file / "t.npz")]),
+                       "cannot be created")
+    _assert_user_error(runner.invoke(app, ["compare", "--problem", "toy", "--out", str(a_file)]), "is a file")
+    _assert_user_error(runner.invoke(app, ["run", "--out", str(a_file), "--no-progress"]), "is a file")
+    assert a_file.read_text() == "keep me" and list(a_dir.iterdir()) == []
+
+
+def test_atomic_directory_leaves_old_or_new_never_a_mix(tmp_path):
+    out = tmp_path / "res"
+    out.mkdir()
+    (out / "a.txt").write_text("old")
+    (out / "nested").mkdir()
+    (out / "nested" / "manifest.json").write_text("{}")
+    with pytest.raises(OSError, match="No space"):
+        with atomic_directory(out, "optimize") as stage:
+            (stage / "a.txt").write_text("new")
+            raise OSError(errno.ENOSPC, "No space left on device", str(stage / "b.txt"))
+    assert (out / "a.txt").read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["res"]
+    with atomic_directory(out, "optimize", keep=lambda e: e.name == "nested") as stage:
+        (stage / "b.txt").write_text("new")
+    assert sorted(p.name for p in out.iterdir()) == [".rungait-job.json", "b.txt", "nested"]
+    assert (out / "nested" / "manifest.json").read_text() == "{}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["res"]
+
+
+_FAST = "[problem]\nsample_rate = 20.0\n[settings]\nswarm_size = 8\narchive_size = 8\n"
+
+
+def test_optimize_full_disk_and_foreign_directory_leave_old_results(tmp_path, monkeypatch):
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text(_FAST)
+    out = tmp_path / "opt"
+    args = ["optimize", "--config", str(cfg), "--max-nfc", "16", "--out", str(out), "--no-progress"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert "result.json" in before and ".rungait-job.json" in before
+
+    import rungait.workflow as wf
+
+    def full(path, **arrays):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(wf, "write_npz", full)
+    res = runner.invoke(app, [*args[:-1], "--seed", "3", "--no-progress"])
+    _assert_user_error(res, "No space left on device", "front.npz", "ENOSPC")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["opt", "opt.toml"]
+    monkeypatch.undo()
+
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    fargs = ["optimize", "--config", str(cfg), "--max-nfc", "16", "--out", str(foreign), "--no-progress"]
+    _assert_user_error(runner.invoke(app, fargs), "not empty", "notes.txt", "--force")
+    assert (foreign / "notes.txt").read_text() == "mine"
+    assert runner.invoke(app, [*fargs, "--force"]).exit_code == 0
+    assert not (foreign / "notes.txt").exists() and (foreign / "result.json").exists()
+
+
+def test_permission_and_read_only_errors_exit_2_with_path(tmp_path, monkeypatch):
+    import rungait.io as rio
+
+    def denied(src, dst):
+        raise PermissionError(errno.EROFS, "Read-only file system", str(dst))
+
+    monkeypatch.setattr(rio.os, "replace", denied)
+    res = runner.invoke(app, ["export", "urdf", "--out", str(tmp_path / "r.urdf")])
+    _assert_user_error(res, "r.urdf", "Read-only file system", "EROFS")
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+# -- 4. campaign records ----------------------------------------------------------------------------------------
+def _campaign(tmp_path, name, seed=7):
+    out = tmp_path / name
+    args = ["compare", "--problem", "toy", "--algorithms", "pso", "--trials", "3", "--max-nfc", "100",
+            "--workers", "1", "--seed", str(seed), "--out", str(out), "--no-progress"]
+    return out, args
+
+
+@pytest.fixture(scope="module")
+def campaign_dirs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("camps")
+    made = {}
+    for name, seed in (("a", 7), ("b", 8)):
+        out, args = _campaign(base, name, seed)
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        made[name] = (out, args)
+    return made
+
+
+def test_resume_rejects_edited_duplicated_and_foreign_records(campaign_dirs, tmp_path):
+    import shutil
+
+    (src, args), (other, _) = campaign_dirs["a"], campaign_dirs["b"]
+    lines = (src / "runs.jsonl").read_text().splitlines(keepends=True)
+    rec = json.loads(lines[1])
+    assert rec["sha256"] and rec["task_key"]
+    foreign_line = (other / "runs.jsonl").read_text().splitlines(keepends=True)[0]
+    edited = json.loads(lines[1])
+    edited["best_fitness"] = -1.0
+    cases = {
+        "dup": (lines + [lines[0]], f"line {len(lines) + 1}: duplicates"),
+        "edit": ([lines[0], json.dumps(edited, sort_keys=True) + "\n", *lines[2:]], "line 2: the record of"),
+        "foreign": ([foreign_line, *lines[1:]], "line 1: the record of"),
+    }
+    for name, (content, needle) in cases.items():
+        d = tmp_path / name
+        shutil.copytree(src, d)
+        (d / "runs.jsonl").write_text("".join(content))
+        before = {p.name: p.read_bytes() for p in d.iterdir()}
+        res = runner.invoke(app, [*[a if a != str(src) else str(d) for a in args], "--resume"])
+        _assert_user_error(res, needle, {"dup": "duplicates", "edit": "was edited",
+                                         "foreign": "not produced by the campaign"}[name])
+        assert {p.name: p.read_bytes() for p in d.iterdir()} == before
+
+
+# -- 5. limits ------------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("args", [
+    ["optimize", "--max-nfc", "1000000000"],
+    ["run", "--max-nfc", "1000001", "--no-progress"],
+    ["compare", "--problem", "toy", "--trials", "100000000"],
+    ["compare", "--problem", "toy", "--workers", "100000"],
+    ["compare", "--problem", "toy", "--max-nfc", "10000000000"],
+    ["reproduce", "--trials", "5000"],
+    ["export", "trajectory", "--sample-rate", "1e7"],
+    ["export", "trajectory", "--sample-rate", "nan"],
+])
+def test_limits_exit_2_before_any_work(tmp_path, args):
+    out = tmp_path / ("o.npz" if "trajectory" in args else "o")
+    res = runner.invoke(app, [*args, "--out", str(out)])
+    flag = next(a for a in args if a.startswith("--") and a not in ("--problem", "--no-progress"))
+    _assert_user_error(res, flag if flag == "--sample-rate" else flag[2:].replace("-", "_") + " = ")
+    assert "less than or equal" in res.output or "must be in (0, 10000] Hz" in res.output
+    assert not out.exists()
+
+
+# -- 6. simulate --result ----------------------------------------------------------------------------------------
+def _result_json(tmp_path, params=None, robot_override=None):
+    from rungait.gait import PARAM_NAMES, nominal_params
+    from rungait.robot import default_robot
+    from rungait.workflow import robot_record
+
+    x = nominal_params() if params is None else params
+    rec = robot_record(default_robot())
+    if robot_override:
+        rec["spec"]["trunk"]["mass"] = robot_override
+    doc = {"best_compromise": {"params": dict(zip(PARAM_NAMES, list(x), strict=True))}, "robot": rec}
+    p = tmp_path / "result.json"
+    p.write_text(json.dumps(doc))  # NaN is written as the bare word NaN, which Python's json reads back
+    return p
+
+
+def test_simulate_result_checks_params_and_robot(tmp_path):
+    pytest.importorskip("mujoco")
+    out = str(tmp_path / "sim")
+    x = np.array([0.03, 0.03, 0.1, 0.1, 0.5, 0.16])
+    res = runner.invoke(app, ["simulate", "--compare", "--result", str(_result_json(tmp_path, x)), "--out", out])
+    _assert_user_error(res, "best_compromise.params.H_f = 0.5", "outside the physical bounds")
+    x[0] = np.nan
+    res = runner.invoke(app, ["simulate", "--compare", "--result", str(_result_json(tmp_path, x)), "--out", out])
+    _assert_user_error(res, "params.d_xs = nan", "finite")
+    res = runner.invoke(app, ["simulate", "--compare", "--result", str(_result_json(tmp_path, robot_override=2.0)),
+                              "--out", out])
+    _assert_user_error(res, "does not match robot.sha256")
+    other = tmp_path / "other.toml"
+    other.write_text(ROBOT.read_text().replace("mass = 1.38", "mass = 1.5", 1))
+    res = runner.invoke(app, ["simulate", "--compare", "--result", str(_result_json(tmp_path)), "--robot",
+                              str(other), "--out", out])
+    _assert_user_error(res, "content differs")
+    doc = json.loads((tmp_path / "result.json").read_text())
+    del doc["robot"]
+    (tmp_path / "result.json").write_text(json.dumps(doc))
+    res = runner.invoke(app, ["simulate", "--compare", "--result", str(tmp_path / "result.json"), "--out", out])
+    _assert_user_error(res, "robot: missing")
+    assert not (tmp_path / "sim").exists()
+
+
+def test_result_json_stores_the_robot_content(tmp_path):
+    from rungait.robot import default_robot
+    from rungait.workflow import robot_from_record, robot_record
+
+    rec = json.loads(json.dumps(robot_record(default_robot())))
+    rb = robot_from_record(rec)
+    assert rb.spec == default_robot().spec and len(rec["sha256"]) == 64
+    rec["spec"]["gravity"] = 1.62
+    with pytest.raises(ConfigError, match="does not match"):
+        robot_from_record(rec)
+
+
+# -- 7. Dask ----------------------------------------------------------------------------------------------------------
+def test_dask_scheduler_without_workers_is_refused_before_writing(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    from rungait.experiments import load_campaign_config, run_campaign
+
+    with distributed.LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
+        cfg = load_campaign_config(None, dict(problem="toy", algorithms=["pso"], trials=1, max_nfc=50,
+                                              backend="dask", vtr={"value": 0.5},
+                                              dask={"address": cluster.scheduler_address, "timeout": 1.0}))
+        with pytest.raises(ConfigError, match="has no workers"):
+            run_campaign(cfg, tmp_path / "camp", progress=False)
+    assert not (tmp_path / "camp").exists()
+
+
+# -- 8. Ctrl-C --------------------------------------------------------------------------------------------------------
+def test_late_ctrl_c_exits_130_without_traceback(tmp_path):
+    res = _python("""
+        import atexit, os, signal, sys, time
+        atexit.register(lambda: (os.kill(os.getpid(), signal.SIGINT), time.sleep(5)))
+        sys.argv = ["rungait", "export", "urdf", "--out", sys.argv[1]]
+        from rungait.cli import main
+        main()
+    """, str(tmp_path / "r.urdf"))
+    assert res.returncode == 130, res.stderr
+    assert "Traceback" not in res.stderr and "interrupted" in res.stderr
+    assert (tmp_path / "r.urdf").read_text().startswith("<?xml")
+
+
+_SLOW_WRITE = """
+import signal, sys, time
+import rungait.io as rio
+from rungait.cli import _terminate
+
+def slow(fh):
+    fh.write(b"x" * 100_000)
+    fh.flush()
+    print("writing", flush=True)
+    time.sleep(60)
+
+signal.signal(signal.SIGTERM, _terminate)
+try:
+    rio.atomic_write(sys.argv[1], slow)
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_WRITE, str(tmp_path / "big.npz")], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None
+    assert proc.stdout.readline().strip() == b"writing"
+    assert len(list(tmp_path.iterdir())) == 1  # the temporary file exists while it is written
+    os.kill(proc.pid, signal.SIGTERM)
+    assert proc.wait(timeout=30) == 130
+    assert list(tmp_path.iterdir()) == []
