@@ -4,6 +4,7 @@ traceback, never crash the interpreter and never change existing results (issue 
 import errno
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -141,6 +142,9 @@ def test_undecodable_robot_and_config_files_exit_2(tmp_path):
     ("[problem]\nflight_tolerance = nan\n", "problem.flight_tolerance"),
     ("max_nfc = true\n", "max_nfc = True"),
     ("[fitness]\nweights = [1, 1]\n", "fitness.weights"),
+    ("[fitness]\nweights = [0, 0, 0]\n", "not all 0"),
+    ("[settings]\nswarm_size = 1000000000\n", "settings.swarm_size = 1000000000: at most 100000"),
+    ("[settings]\nw = nan\n", "settings.w = nan"),
 ])
 def test_degenerate_config_values_exit_2(tmp_path, text, needle):
     cfg = tmp_path / "opt.toml"
@@ -148,6 +152,27 @@ def test_degenerate_config_values_exit_2(tmp_path, text, needle):
     out = tmp_path / "o"
     _assert_user_error(runner.invoke(app, ["optimize", "--config", str(cfg), "--out", str(out)]), needle)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(("options", "needle"), [
+    ({"cycle_time": 1e6}, "cycle_time = 1000000.0: must be a number in (0, 10] s"),
+    ({"running_cycles": 10**5}, "running_cycles = 100000"),
+    ({"sample_rate": 1000, "cycle_time": 10}, "40000 samples per gait"),
+    ({"sample_rate": True}, "sample_rate = True"),
+])
+def test_campaign_problem_sizes_are_capped(options, needle):
+    from rungait.experiments import load_campaign_config
+
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        load_campaign_config(None, {"problem_options": options})
+
+
+def test_out_that_holds_the_current_directory_is_never_replaced(tmp_path, monkeypatch):
+    (tmp_path / "keep.txt").write_text("x")
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, ["optimize", "--out", ".", "--force", "--max-nfc", "10", "--no-progress"])
+    _assert_user_error(res, "current directory")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
 
 
 # -- 3. output paths -------------------------------------------------------------------------------------------

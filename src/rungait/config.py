@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, TypeVar
@@ -16,6 +17,8 @@ __all__ = [
     "SAMPLE_RATE_CAP",
     "TRIALS_CAP",
     "WORKERS_CAP",
+    "check_algorithm_settings",
+    "check_problem_options",
     "format_validation_error",
     "load_toml",
     "validate_model",
@@ -33,6 +36,58 @@ WORKERS_CAP = 256
 SAMPLE_RATE_CAP = 10_000.0
 #: samples per second of the gaits an optimisation evaluates in batches (problem.sample_rate) [Hz]
 PROBLEM_SAMPLE_RATE_CAP = 1_000.0
+#: running cycle of an optimised gait (problem option cycle_time) [s]
+CYCLE_TIME_CAP = 10.0
+#: periodic running cycles of an optimised gait (problem option running_cycles)
+RUNNING_CYCLES_CAP = 50
+#: samples per gait of an optimisation (duration x sample rate)
+PROBLEM_SAMPLES_CAP = 20_000
+#: population, swarm, archive and offspring sizes of an optimiser (settings ``*_size``, ``n_*``)
+POPULATION_CAP = 100_000
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_problem_options(options: dict[str, Any], prefix: str = "problem_options") -> list[str]:
+    """Problems with the size-setting options of an optimisation problem: sample_rate, cycle_time,
+    running_cycles and the samples per gait they give (caps above); [] if fine."""
+    problems = []
+    rate, cycle, cycles = options.get("sample_rate"), options.get("cycle_time"), options.get("running_cycles")
+    if rate is not None and not (_number(rate) and 0 < rate <= PROBLEM_SAMPLE_RATE_CAP):
+        problems.append(f"{prefix}.sample_rate = {rate!r}: must be a number in (0, {PROBLEM_SAMPLE_RATE_CAP:g}] Hz")
+        rate = None
+    if cycle is not None and not (_number(cycle) and 0 < cycle <= CYCLE_TIME_CAP):
+        problems.append(f"{prefix}.cycle_time = {cycle!r}: must be a number in (0, {CYCLE_TIME_CAP:g}] s")
+        cycle = None
+    if cycles is not None and not (isinstance(cycles, int) and not isinstance(cycles, bool)
+                                   and 0 <= cycles <= RUNNING_CYCLES_CAP):
+        problems.append(f"{prefix}.running_cycles = {cycles!r}: must be an integer in [0, {RUNNING_CYCLES_CAP}]")
+        cycles = None
+    if not problems:
+        r = 100.0 if rate is None else float(rate)
+        c = 1.2 if cycle is None else float(cycle)
+        n = 2 if cycles is None else int(cycles)
+        samples = (2 * n + 4) * 0.5 * c * r
+        if samples > PROBLEM_SAMPLES_CAP:
+            problems.append(f"{prefix}: sample_rate x duration gives {samples:.0f} samples per gait, more than "
+                            f"{PROBLEM_SAMPLES_CAP}; lower sample_rate, cycle_time or running_cycles")
+    return problems
+
+
+def check_algorithm_settings(settings: dict[str, Any], prefix: str = "settings") -> list[str]:
+    """Problems with optimiser settings that every optimiser shares: numbers must be finite and population-like
+    sizes (``*_size``, ``n_*``) at most :data:`POPULATION_CAP`; [] if fine. The optimiser checks the rest."""
+    problems = []
+    for k, v in settings.items():
+        values = v if isinstance(v, (list, tuple)) else [v]
+        if any(isinstance(x, float) and not math.isfinite(x) for x in values):
+            problems.append(f"{prefix}.{k} = {v!r}: must be finite (nan and inf are not allowed)")
+        elif (k.endswith("_size") or k.startswith("n_")) and isinstance(v, int) and not isinstance(v, bool) \
+                and v > POPULATION_CAP:
+            problems.append(f"{prefix}.{k} = {v!r}: at most {POPULATION_CAP}")
+    return problems
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -71,6 +126,8 @@ def format_validation_error(err: ValidationError) -> list[str]:
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
     p = Path(path)
+    if p.exists() and not p.is_file() and not p.is_dir():
+        raise ConfigError([f"{str(p)!r} is not a regular file (a device or a pipe); give a TOML file"], source=str(p))
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)

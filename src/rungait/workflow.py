@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, load_toml, validate_model
+from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, check_algorithm_settings, load_toml, validate_model
 from .errors import ConfigError
 from .experiments.fitness import Fitness, ScalarizedProblem
 from .gait import PARAM_NAMES
@@ -73,6 +73,13 @@ class ProblemSection(_Strict):
 class FitnessSection(_Strict):
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
+    @field_validator("weights")
+    @classmethod
+    def _weights(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(math.isfinite(w) and w >= 0 for w in v) or sum(v) <= 0:
+            raise ValueError(f"weights must be finite, >= 0 and not all 0, got {list(v)}")
+        return v
+
 
 class OptimizeConfig(_Strict):
     """``rungait optimize --config FILE`` (TOML). Command-line options override the file."""
@@ -84,6 +91,14 @@ class OptimizeConfig(_Strict):
     problem: ProblemSection = Field(default_factory=lambda: ProblemSection.model_validate({}))
     fitness: FitnessSection = Field(default_factory=FitnessSection)
     settings: dict[str, Any] = {}
+
+    @field_validator("settings")
+    @classmethod
+    def _settings(cls, v: dict[str, Any]) -> dict[str, Any]:
+        problems = check_algorithm_settings(v)
+        if problems:
+            raise ValueError("; ".join(problems))
+        return v
 
     @field_validator("algorithm")
     @classmethod
@@ -261,6 +276,11 @@ def check_job_output(out: str | Path, job: str, force: bool = False) -> list[str
     if problems or not p.is_dir():
         return problems
     entries = sorted(e.name for e in p.iterdir() if not _holds_other_job(e))
+    if entries and not _is_job_dir(p, job):
+        here, target = Path.cwd().resolve(), p.resolve()
+        if target == Path(target.anchor) or target == Path.home().resolve() or here.is_relative_to(target):
+            return [f"--out = {str(p)!r}: is the root, the home or the current directory (or holds it) and is not "
+                    f"empty: '{_COMMAND[job]}' replaces its --out as a whole, so give a dedicated directory"]
     if entries and not force and not _is_job_dir(p, job):
         shown = ", ".join(entries[:5]) + (f" and {len(entries) - 5} more" if len(entries) > 5 else "")
         problems.append(f"--out = {str(p)!r}: is not empty and was not written by '{_COMMAND[job]}' (holds {shown}): "

@@ -43,7 +43,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from ..config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, TRIALS_CAP, WORKERS_CAP, load_toml, validate_model
+from ..config import (
+    MAX_NFC_CAP,
+    TRIALS_CAP,
+    WORKERS_CAP,
+    check_algorithm_settings,
+    check_problem_options,
+    load_toml,
+    validate_model,
+)
 from ..errors import ConfigError
 from .variants import FAMILIES, VARIANTS
 
@@ -152,7 +160,7 @@ class DaskConfig(BaseModel):
     model_config = _STRICT
 
     address: str | None = None
-    timeout: float = Field(default=10.0, gt=0, allow_inf_nan=False)
+    timeout: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
     processes: bool = True
 
 
@@ -187,7 +195,7 @@ class CampaignConfig(BaseModel):
     stop_at_vtr: bool = True
     baseline: str = "ga"
     reference: str = "oblpso"
-    bootstrap: int = Field(default=2000, ge=100)
+    bootstrap: int = Field(default=2000, ge=100, le=1_000_000, strict=True)
     fitness: FitnessConfig = Field(default_factory=FitnessConfig)
     vtr: VTRConfig = Field(default_factory=VTRConfig)
     dask: DaskConfig = Field(default_factory=DaskConfig)
@@ -225,11 +233,19 @@ class CampaignConfig(BaseModel):
 
     @field_validator("problem_options")
     @classmethod
-    def _sample_rate(cls, v: dict[str, Any]) -> dict[str, Any]:
-        rate = v.get("sample_rate")
-        if rate is not None and (isinstance(rate, bool) or not isinstance(rate, (int, float))
-                                 or not 0 < rate <= PROBLEM_SAMPLE_RATE_CAP):
-            raise ValueError(f"sample_rate = {rate!r}: must be a number in (0, {PROBLEM_SAMPLE_RATE_CAP:g}] Hz")
+    def _sizes(cls, v: dict[str, Any]) -> dict[str, Any]:
+        problems = check_problem_options(v, prefix="")
+        if problems:
+            raise ValueError("; ".join(p.lstrip(".").removeprefix(": ") for p in problems))
+        return v
+
+    @field_validator("optimizer")
+    @classmethod
+    def _settings(cls, v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        problems = [p for fam, st in v.items() if isinstance(st, dict)
+                    for p in check_algorithm_settings(st, prefix=fam)]
+        if problems:
+            raise ValueError("; ".join(problems))
         return v
 
     @property
