@@ -1,3 +1,8 @@
-from rungait.cli import main
+import sys
+
+try:
+    from rungait.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the modules load
+    sys.exit(130)
 
 main()

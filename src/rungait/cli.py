@@ -45,19 +45,34 @@ def _exit_now(signum: int, frame: FrameType | None) -> None:
     os._exit(128 + signum)
 
 
-def _terminate(signum: int, frame: FrameType | None) -> None:
-    # SIGTERM during the work: unwind like Ctrl-C, so that temporary files and directories are removed
+_INTERRUPTED = False
+
+
+def _interrupt(signum: int, frame: FrameType | None) -> None:
+    """Ctrl-C or SIGTERM during the work: unwind (temporary files and directories are removed on the way) and
+    remember it, so that an error the interruption causes inside a library still ends as exit 130."""
+    global _INTERRUPTED
+    _INTERRUPTED = True
     raise KeyboardInterrupt
 
 
+_terminate = _interrupt  # SIGTERM is handled like Ctrl-C
+
+
 def main() -> None:
-    """Console entry point: exit 130 on Ctrl-C, at any moment, never with a traceback."""
+    """Console entry point: exit 130 on Ctrl-C (or SIGTERM), at any moment, never with a traceback."""
     try:
-        signal.signal(signal.SIGTERM, _terminate)
+        signal.signal(signal.SIGINT, _interrupt)
+        signal.signal(signal.SIGTERM, _interrupt)
         try:
             app()
         except KeyboardInterrupt:
             sys.exit(130)
+        except Exception:
+            if _INTERRUPTED:  # e.g. a library that turned the KeyboardInterrupt into another error
+                sys.stderr.write("interrupted\n")
+                sys.exit(130)
+            raise
         finally:
             # from here on the command is over: a late Ctrl-C or SIGTERM ends the process without a traceback
             signal.signal(signal.SIGINT, _exit_now)
