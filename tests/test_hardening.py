@@ -43,7 +43,7 @@ def _assert_user_error(res, *needles: str) -> None:
 # -- 1. the library boundary and the compiled kernels ---------------------------------------------------------
 _KERNEL_FUZZ = """
 import math, numpy as np, rungait
-from rungait.errors import ParamsError
+from rungait.errors import ConfigError, ParamsError
 from rungait.robot import Robot, default_robot
 from rungait.robot.model import RobotSpec
 
@@ -68,10 +68,30 @@ for g in (1e30, 1e-30, float("nan"), -9.81):
     rb = Robot(spec=RobotSpec.model_construct(**{**dict(spec), "gravity": g}))
     try:
         rungait.evaluate_gaits(x0, rb)
-    except ParamsError as exc:
+    except ConfigError as exc:
+        assert isinstance(exc, ValueError)
         names.append(exc.problems[0].split(" ")[0])
     else:
         raise SystemExit(f"accepted gravity {g}")
+# a trajectory edited by hand: wrong shapes are refused; non-finite poses or rates are scored infeasible
+import dataclasses
+from rungait.objectives import evaluate_trajectory
+tr = rungait.generate_gaits(x0[None].repeat(2, 0))
+for field in ("base_pos", "base_rot", "base_quat", "q", "sole_pos", "qd", "qdd", "base_lin_acc"):
+    for step in (1, 7):
+        a = getattr(tr, field).copy(); a[1].reshape(-1)[::step] = np.nan
+        ev = evaluate_trajectory(dataclasses.replace(tr, **{field: a}))
+        assert ev.feasible.tolist() == [True, False] and np.isfinite(ev.objectives).all(), (field, ev.feasible)
+for bad in (dict(q=tr.q[:, :, :10]), dict(t=tr.t * np.nan), dict(contact=tr.contact.astype(float))):
+    try:
+        evaluate_trajectory(dataclasses.replace(tr, **bad))
+    except ParamsError as exc:
+        names.append(exc.problems[0].split(":")[0])
+    else:
+        raise SystemExit(f"accepted {list(bad)}")
+a = tr.qdd.copy(); a[1] = np.nan
+ev = evaluate_trajectory(dataclasses.replace(tr, qdd=a))
+assert ev.feasible.tolist() == [True, False], ev.feasible
 # finite extremes inside the domain are planned and scored, never crash
 ext = np.array([[1e300, -1e300, 1e300, 1.5, 0.015, -1e300], [0, 0, 1e-300, -1.5, 1.3e-6, 0],
                 [-1e6, 1e6, 1e6, 0.0, 0.3, 1e6], [5e-324, 5e-324, 5e-324, 5e-324, 0.003, 5e-324]])
@@ -86,8 +106,8 @@ def test_compiled_kernels_refuse_or_survive_every_bad_input_without_crashing():
     assert res.returncode == 0, (res.returncode, res.stderr[-2000:])
     names = res.stdout.split()
     assert names[:6] == ["d_xs", "d_xs", "S_f", "S_f", "D_s", "D_s"]
-    assert names.count("H_f") == 14 and names.count("theta_trunk") == 4 and names.count("D_s") == 6
-    assert names[-4:] == ["H_f", "H_f", "gravity", "gravity"]
+    assert names.count("H_f") == 12 and names.count("theta_trunk") == 4 and names.count("D_s") == 6
+    assert names[-7:] == ["gravity"] * 4 + ["q", "t", "contact"]
 
 
 def test_check_param_domain_names_parameter_row_and_value():

@@ -55,6 +55,7 @@ from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
 from .gait import GaitOptions, GaitTrajectory, generate_gaits
+from .gait.params import check_trajectory
 from .robot import Robot, default_robot
 
 __all__ = [
@@ -277,6 +278,7 @@ def evaluate_gaits(
 
 def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None = None) -> GaitEvaluation:
     """Score already generated gaits (see :func:`evaluate_gaits`)."""
+    traj = check_trajectory(traj)  # shapes, the robot; non-finite poses made harmless (scored infeasible)
     opts = options or EvaluationOptions()
     rb = traj.robot
     dt = traj.dt if traj.t.size > 1 else 0.0  # a single sample is an instant: integrals vanish

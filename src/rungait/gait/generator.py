@@ -155,7 +155,7 @@ def generate_gaits(
         onto the reachable shell and reports the distance in ``reach_violation``.
     """
     rb, opts = _resolve(robot, options, kwargs)
-    x = as_param_batch(params, opts.step_time, rb.gravity)
+    x = as_param_batch(params, opts.step_time, rb)
     tl = plan_timeline(x, rb, opts)
     t = np.ascontiguousarray(opts.sample_times())
     kt = np.ascontiguousarray(tl.knot_times, dtype=float)

@@ -33,6 +33,7 @@ nothing is planned.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,7 @@ __all__ = [
     "PARAM_UNITS",
     "as_param_batch",
     "check_param_domain",
+    "check_trajectory",
     "nominal_params",
     "param_bounds",
     "parse_params",
@@ -91,12 +93,13 @@ def nominal_params(robot: Robot | None = None, step_time: float = 0.6) -> np.nda
 def as_param_batch(
     params: np.ndarray | list[float] | tuple[float, ...],
     step_time: float | None = None,
-    gravity: float | None = None,
+    gravity: float | Robot | None = None,
 ) -> np.ndarray:
     """Return a float (N, 6) array; a single (6,) set becomes N = 1.
 
     With ``step_time`` [s] and ``gravity`` [m/s²] the rows are also checked against the planner's domain
-    (:func:`check_param_domain`).
+    (:func:`check_param_domain`). ``gravity`` may be the robot itself: it is then also checked
+    (:func:`rungait.robot.model.check_robot`: a robot built around the file validation is refused).
 
     Raises:
         ParamsError: wrong shape, values that are not numbers, or (with ``step_time``) outside the domain.
@@ -110,6 +113,11 @@ def as_param_batch(
         x = x[None, :]
     if x.ndim != 2 or x.shape[1] != 6:
         raise ParamsError([f"params have shape {np.shape(params)}; need (6,) or (N, 6) in the order {PARAM_NAMES}"])
+    if isinstance(gravity, Robot):
+        from ..robot.model import check_robot
+
+        check_robot(gravity)
+        gravity = gravity.gravity
     if step_time is not None:
         check_param_domain(x, step_time, 9.81 if gravity is None else gravity)
     return x
@@ -210,3 +218,59 @@ def parse_params(text: str, robot: Robot | None = None, check_bounds: bool = Tru
     if problems:
         raise ParamsError(problems)
     return np.array([v for _, v in values])
+
+
+# trailing shape of every array of a GaitTrajectory after (N, T); None: the array is (N, …) only
+_TRAJ_SHAPES: dict[str, tuple[int, ...] | None] = {
+    "base_pos": (3,), "base_rot": (3, 3), "base_quat": (4,), "base_lin_vel": (3,), "base_ang_vel": (3,),
+    "base_lin_acc": (3,), "base_ang_acc": (3,), "q": (12,), "qd": (12,), "qdd": (12,), "contact": (2,),
+    "sole_pos": (2, 3), "sole_vel": (2, 3), "sole_acc": (2, 3), "reach_violation": (2,),
+}
+
+
+# the poses the kernels build geometry from (support polygons, contact points): never handed to them non-finite.
+# Rates, accelerations and the reach violation may be non-finite (a singular leg): the gait is scored infeasible.
+_GEOMETRY = ("base_pos", "base_rot", "base_quat", "q", "sole_pos")
+
+
+def check_trajectory(traj: Any) -> Any:
+    """Check a :class:`~rungait.gait.GaitTrajectory` before compiled code sees it, and return the one to score.
+
+    Raises :class:`ParamsError` unless ``traj`` has a checked robot, strictly increasing finite sample times and
+    every array of the shape (N, T, …) and dtype the dynamics kernels index. A gait whose poses (base position,
+    rotation, quaternion, joint angles, sole positions) are not all finite is not refused but made harmless: its
+    non-finite poses are replaced by 0 and its joint accelerations by nan, so that the kernels never build geometry
+    from nan and the gait is scored infeasible (``finite`` constraint), as documented for ``evaluate_trajectory``.
+    Called by ``evaluate_trajectory``; returns ``traj`` itself when nothing needed replacing.
+    """
+    import dataclasses
+
+    from ..robot.model import check_robot
+
+    check_robot(getattr(traj, "robot", None))
+    x = as_param_batch(np.asarray(getattr(traj, "params", np.zeros((0, 0)))))
+    t = np.asarray(getattr(traj, "t", None), dtype=float)
+    problems: list[str] = []
+    if t.ndim != 1 or t.size < 1 or not np.isfinite(t).all() or (t.size > 1 and not (np.diff(t) > 0).all()):
+        problems.append(f"t: shape {t.shape}; need (T,) finite, strictly increasing sample times [s]")
+    n, n_t = x.shape[0], t.shape[0] if t.ndim == 1 else -1
+    for name, tail in _TRAJ_SHAPES.items():
+        a = np.asarray(getattr(traj, name, None))
+        want = (n, n_t, *tail) if tail is not None else None
+        if want is not None and a.shape != want:
+            problems.append(f"{name}: shape {a.shape}; need {want}")
+        elif name == "contact" and a.dtype != bool:
+            problems.append(f"contact: dtype {a.dtype}; need bool")
+        elif name != "contact" and a.dtype != np.float64:
+            problems.append(f"{name}: dtype {a.dtype}; need float64")
+    if problems:
+        raise ParamsError(problems, source="gait trajectory")
+    bad = np.zeros(n, dtype=bool)
+    for name in _GEOMETRY:
+        bad |= ~np.isfinite(getattr(traj, name).reshape(n, -1)).all(axis=1)
+    if not bad.any():
+        return traj
+    fixed = {name: np.where(np.isfinite(getattr(traj, name)), getattr(traj, name), 0.0) for name in _GEOMETRY}
+    qdd = traj.qdd.copy()
+    qdd[bad] = np.nan
+    return dataclasses.replace(traj, **fixed, qdd=qdd)

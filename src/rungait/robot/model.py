@@ -17,6 +17,7 @@ the thigh forward, knee > 0 flexes the knee, ankle pitch > 0 points the toes dow
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any
@@ -34,6 +35,7 @@ __all__ = [
     "Robot",
     "RobotSpec",
     "default_robot",
+    "check_robot",
     "default_robot_path",
     "load_robot",
     "rectangle_mean_distance",
@@ -410,6 +412,30 @@ def load_robot(path: str | Path | None = None) -> Robot:
     if problems:
         raise ConfigError(problems, source=str(p))
     return Robot(spec=spec, source=str(p))
+
+
+_CHECKED: weakref.WeakSet[Robot] = weakref.WeakSet()
+
+
+def check_robot(robot: Any) -> None:
+    """Raise :class:`ConfigError` unless ``robot`` is a :class:`Robot` whose spec passes the robot-file validation
+    (ranges, types, cross-checks) and whose mass tree is finite. A robot built around the validation (e.g. with
+    ``RobotSpec.model_construct``) is caught here, before the compiled kernels see it. Each robot is checked once.
+    """
+    if not isinstance(robot, Robot):
+        raise ConfigError([f"robot = {type(robot).__name__}: need a rungait Robot (rungait.robot.load_robot)"],
+                          source="robot")
+    if robot in _CHECKED:
+        return
+    try:
+        data = robot.spec.model_dump()
+    except Exception as exc:  # noqa: BLE001 - a spec built around validation may not even dump
+        raise ConfigError([f"spec cannot be read ({type(exc).__name__}: {exc})"], source=robot.source) from None
+    validate_model(RobotSpec, data, source=robot.source)
+    t = robot.tree
+    if not all(np.isfinite(a).all() for a in (t.mass, t.com, t.inertia, t.joint_origin)) or not (t.mass > 0).all():
+        raise ConfigError(["the body tree has non-finite or non-positive masses or inertias"], source=robot.source)
+    _CHECKED.add(robot)
 
 
 def _field_exists(data: dict[str, Any], dotted: str) -> bool:
