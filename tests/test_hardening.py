@@ -78,8 +78,8 @@ import dataclasses
 from rungait.objectives import evaluate_trajectory
 tr = rungait.generate_gaits(x0[None].repeat(2, 0))
 for field in ("base_pos", "base_rot", "base_quat", "q", "sole_pos", "qd", "qdd", "base_lin_acc"):
-    for step in (1, 7):
-        a = getattr(tr, field).copy(); a[1].reshape(-1)[::step] = np.nan
+    for step, value in ((1, np.nan), (7, np.nan), (1, 1e300), (3, -np.inf)):
+        a = getattr(tr, field).copy(); a[1].reshape(-1)[::step] = value
         ev = evaluate_trajectory(dataclasses.replace(tr, **{field: a}))
         assert ev.feasible.tolist() == [True, False] and np.isfinite(ev.objectives).all(), (field, ev.feasible)
 for bad in (dict(q=tr.q[:, :, :10]), dict(t=tr.t * np.nan), dict(contact=tr.contact.astype(float))):

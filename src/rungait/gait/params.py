@@ -230,7 +230,10 @@ _TRAJ_SHAPES: dict[str, tuple[int, ...] | None] = {
 
 # the poses the kernels build geometry from (support polygons, contact points): never handed to them non-finite.
 # Rates, accelerations and the reach violation may be non-finite (a singular leg): the gait is scored infeasible.
-_GEOMETRY = ("base_pos", "base_rot", "base_quat", "q", "sole_pos")
+# Each with the largest magnitude the kernels are safe with: beyond it products overflow to inf and inf - inf
+# gives the nan that must never reach them (positions within 1000 km, rotations and quaternions unit, angles
+# within 1000 rad).
+_GEOMETRY = {"base_pos": 1e6, "base_rot": 1.0 + 1e-6, "base_quat": 1.0 + 1e-6, "q": 1e3, "sole_pos": 1e6}
 
 
 def check_trajectory(traj: Any) -> Any:
@@ -238,9 +241,10 @@ def check_trajectory(traj: Any) -> Any:
 
     Raises :class:`ParamsError` unless ``traj`` has a checked robot, strictly increasing finite sample times and
     every array of the shape (N, T, …) and dtype the dynamics kernels index. A gait whose poses (base position,
-    rotation, quaternion, joint angles, sole positions) are not all finite is not refused but made harmless: its
-    non-finite poses are replaced by 0 and its joint accelerations by nan, so that the kernels never build geometry
-    from nan and the gait is scored infeasible (``finite`` constraint), as documented for ``evaluate_trajectory``.
+    rotation, quaternion, joint angles, sole positions) are not all finite and within range (positions 1e6 m,
+    rotation entries 1, angles 1e3 rad) is not refused but made harmless: those values are replaced by 0 and its
+    joint accelerations by nan, so that the kernels never build geometry from nan and the gait is scored
+    infeasible (``finite`` constraint), as documented for ``evaluate_trajectory``.
     Called by ``evaluate_trajectory``; returns ``traj`` itself when nothing needed replacing.
     """
     import dataclasses
@@ -266,11 +270,14 @@ def check_trajectory(traj: Any) -> Any:
     if problems:
         raise ParamsError(problems, source="gait trajectory")
     bad = np.zeros(n, dtype=bool)
-    for name in _GEOMETRY:
-        bad |= ~np.isfinite(getattr(traj, name).reshape(n, -1)).all(axis=1)
+    ok = {}
+    with np.errstate(invalid="ignore"):
+        for name, limit in _GEOMETRY.items():
+            ok[name] = np.abs(getattr(traj, name)) <= limit  # False for nan too
+            bad |= ~ok[name].reshape(n, -1).all(axis=1)
     if not bad.any():
         return traj
-    fixed = {name: np.where(np.isfinite(getattr(traj, name)), getattr(traj, name), 0.0) for name in _GEOMETRY}
+    fixed = {name: np.where(ok[name], getattr(traj, name), 0.0) for name in _GEOMETRY}
     qdd = traj.qdd.copy()
     qdd[bad] = np.nan
     return dataclasses.replace(traj, **fixed, qdd=qdd)
