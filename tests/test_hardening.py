@@ -187,6 +187,13 @@ def test_campaign_problem_sizes_are_capped(options, needle):
         load_campaign_config(None, {"problem_options": options})
 
 
+def test_gait_problem_whose_box_leaves_the_domain_is_refused_up_front():
+    from rungait.problems import gait_problem
+
+    with pytest.raises(ConfigError, match=r"search box .* leaves the planner's domain at a 0.15 s step"):
+        gait_problem(cycle_time=0.3)
+
+
 def test_out_that_holds_the_current_directory_is_never_replaced(tmp_path, monkeypatch):
     (tmp_path / "keep.txt").write_text("x")
     monkeypatch.chdir(tmp_path)

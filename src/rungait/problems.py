@@ -91,6 +91,7 @@ class GaitProblem(Problem):
                      f"[{lo[2]:.3g}, {hi[2]:.3g}] m and a tolerance in (0, 1)"], source="gait problem")
             lo[2] = max(lo[2], step_length * (1 - step_tolerance))
             hi[2] = min(hi[2], step_length * (1 + step_tolerance))
+        _check_box_in_domain(lo, hi, self.gait.step_time, self.robot.gravity)
         super().__init__(lo, hi, n_obj=3, n_constr=len(self.constraint_names), name="running-gait")
         self._zmp = self.constraint_names.index("zmp_support")
         # the scalar fitness normalises each objective by its value on the nominal gait
@@ -106,6 +107,20 @@ class GaitProblem(Problem):
     def screen(self, F: np.ndarray, G: np.ndarray) -> np.ndarray:
         ok = np.isfinite(F).all(axis=1) & np.isfinite(G).all(axis=1)
         return np.asarray(ok & (G[:, self._zmp] <= 0.0))
+
+
+def _check_box_in_domain(lo: np.ndarray, hi: np.ndarray, step_time: float, gravity: float) -> None:
+    """Every point of the search box must lie in the planner's domain (the flight of the highest H_f fits in the
+    step), else an optimiser would meet a ParamsError mid-run: refuse the problem up front instead."""
+    from .errors import ParamsError
+    from .gait.params import check_param_domain
+
+    try:
+        check_param_domain(np.vstack([lo, hi]), step_time, gravity)
+    except ParamsError as exc:
+        raise ConfigError([f"the search box [{lo[4]:.4g}, {hi[4]:.4g}] m of H_f leaves the planner's domain at a "
+                           f"{step_time:g} s step: {p}" for p in exc.problems] + [
+                           "use a longer cycle_time or a robot with shorter legs"], source="gait problem") from None
 
 
 def gait_problem(robot: Robot | str | None = None, **options: Any) -> GaitProblem:
