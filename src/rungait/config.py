@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from typing import Any, TypeVar
@@ -10,7 +11,83 @@ from pydantic import BaseModel, ValidationError
 
 from .errors import ConfigError
 
-__all__ = ["format_validation_error", "load_toml", "validate_model"]
+__all__ = [
+    "MAX_NFC_CAP",
+    "PROBLEM_SAMPLE_RATE_CAP",
+    "SAMPLE_RATE_CAP",
+    "TRIALS_CAP",
+    "WORKERS_CAP",
+    "check_algorithm_settings",
+    "check_problem_options",
+    "format_validation_error",
+    "load_toml",
+    "validate_model",
+]
+
+# Upper limits of the sizes a user can ask for (README, "Limits"). Each is checked before any work and exits 2
+# when exceeded, so that a typo cannot run for days or allocate gigabytes.
+#: evaluations per optimisation run (--max-nfc): about 20 min of gait evaluations at 50 Hz
+MAX_NFC_CAP = 1_000_000
+#: runs per algorithm of a campaign (--trials)
+TRIALS_CAP = 1000
+#: parallel workers of a campaign (--workers); the count actually used is also capped by the runs to do
+WORKERS_CAP = 256
+#: samples per second of one exported gait (export trajectory --sample-rate) [Hz]
+SAMPLE_RATE_CAP = 10_000.0
+#: samples per second of the gaits an optimisation evaluates in batches (problem.sample_rate) [Hz]
+PROBLEM_SAMPLE_RATE_CAP = 1_000.0
+#: running cycle of an optimised gait (problem option cycle_time) [s]
+CYCLE_TIME_CAP = 10.0
+#: periodic running cycles of an optimised gait (problem option running_cycles)
+RUNNING_CYCLES_CAP = 50
+#: samples per gait of an optimisation (duration x sample rate)
+PROBLEM_SAMPLES_CAP = 20_000
+#: population, swarm, archive and offspring sizes of an optimiser (settings ``*_size``, ``n_*``)
+POPULATION_CAP = 100_000
+
+
+def _number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_problem_options(options: dict[str, Any], prefix: str = "problem_options") -> list[str]:
+    """Problems with the size-setting options of an optimisation problem: sample_rate, cycle_time,
+    running_cycles and the samples per gait they give (caps above); [] if fine."""
+    problems = []
+    rate, cycle, cycles = options.get("sample_rate"), options.get("cycle_time"), options.get("running_cycles")
+    if rate is not None and not (_number(rate) and 0 < rate <= PROBLEM_SAMPLE_RATE_CAP):
+        problems.append(f"{prefix}.sample_rate = {rate!r}: must be a number in (0, {PROBLEM_SAMPLE_RATE_CAP:g}] Hz")
+        rate = None
+    if cycle is not None and not (_number(cycle) and 0 < cycle <= CYCLE_TIME_CAP):
+        problems.append(f"{prefix}.cycle_time = {cycle!r}: must be a number in (0, {CYCLE_TIME_CAP:g}] s")
+        cycle = None
+    if cycles is not None and not (isinstance(cycles, int) and not isinstance(cycles, bool)
+                                   and 0 <= cycles <= RUNNING_CYCLES_CAP):
+        problems.append(f"{prefix}.running_cycles = {cycles!r}: must be an integer in [0, {RUNNING_CYCLES_CAP}]")
+        cycles = None
+    if not problems:
+        r = 100.0 if rate is None else float(rate)
+        c = 1.2 if cycle is None else float(cycle)
+        n = 2 if cycles is None else int(cycles)
+        samples = (2 * n + 4) * 0.5 * c * r
+        if samples > PROBLEM_SAMPLES_CAP:
+            problems.append(f"{prefix}: sample_rate x duration gives {samples:.0f} samples per gait, more than "
+                            f"{PROBLEM_SAMPLES_CAP}; lower sample_rate, cycle_time or running_cycles")
+    return problems
+
+
+def check_algorithm_settings(settings: dict[str, Any], prefix: str = "settings") -> list[str]:
+    """Problems with optimiser settings that every optimiser shares: numbers must be finite and population-like
+    sizes (``*_size``, ``n_*``) at most :data:`POPULATION_CAP`; [] if fine. The optimiser checks the rest."""
+    problems = []
+    for k, v in settings.items():
+        values = v if isinstance(v, (list, tuple)) else [v]
+        if any(isinstance(x, float) and not math.isfinite(x) for x in values):
+            problems.append(f"{prefix}.{k} = {v!r}: must be finite (nan and inf are not allowed)")
+        elif (k.endswith("_size") or k.startswith("n_")) and isinstance(v, int) and not isinstance(v, bool) \
+                and v > POPULATION_CAP:
+            problems.append(f"{prefix}.{k} = {v!r}: at most {POPULATION_CAP}")
+    return problems
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -23,7 +100,11 @@ _FIXES = {
     "finite_number": "use a finite number (nan and inf are not allowed)",
     "missing": "add it",
     "float_parsing": "use a number",
-    "float_type": "use a number",
+    "float_type": "use a number; true/false and quoted strings are not numbers",
+    "string_type": "use a quoted string",
+    "dict_type": "use a table",
+    "tuple_type": "use an array",
+    "list_type": "use an array",
     "int_parsing": "use an integer",
     "int_type": "use an integer",
 }
@@ -45,6 +126,8 @@ def format_validation_error(err: ValidationError) -> list[str]:
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
     p = Path(path)
+    if p.exists() and not p.is_file() and not p.is_dir():
+        raise ConfigError([f"{str(p)!r} is not a regular file (a device or a pipe); give a TOML file"], source=str(p))
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)
@@ -52,6 +135,11 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError([f"file {str(p)!r} does not exist (check the path)"], source=str(p)) from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError([f"not valid TOML: {exc} (fix the syntax)"], source=str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError([f"not UTF-8 text: undecodable byte(s) at offset {exc.start} (save the file as UTF-8)"],
+                          source=str(p)) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{str(p)!r} is a directory; give a TOML file"], source=str(p)) from None
     except OSError as exc:
         raise ConfigError([f"cannot read {str(p)!r}: {exc}"], source=str(p)) from None
 

@@ -17,14 +17,15 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from .config import load_toml, validate_model
+from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, check_algorithm_settings, load_toml, validate_model
 from .errors import ConfigError
 from .experiments.fitness import Fitness, ScalarizedProblem
 from .gait import PARAM_NAMES
-from .io import write_json, write_npz
+from .io import atomic_directory, check_output_dir, job_of, write_json, write_npz
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
 from .optim import GA, OBLMOPSO, PSO, Algorithm, Progress, Result, minimize
 from .problems import GaitProblem, gait_problem
+from .robot import Robot
 
 __all__ = [
     "ALGORITHMS",
@@ -36,8 +37,12 @@ __all__ = [
     "OptimizeConfig",
     "load_optimize_config",
     "optimize_gait",
+    "check_job_output",
+    "robot_from_record",
+    "robot_record",
     "package_versions",
     "write_optimization",
+    "write_optimization_dir",
 ]
 
 OBJECTIVE_LABELS = ("energy J_e [W]", "ZMP offset J_h [m]", "yaw J_v [N²·m²·s]")
@@ -59,26 +64,41 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(100.0, gt=0, allow_inf_nan=False)
+    sample_rate: float = Field(100.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
     model: str = "full"
     friction_model: str = "pivot"
-    flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False)
+    flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
 
 
 class FitnessSection(_Strict):
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    @field_validator("weights")
+    @classmethod
+    def _weights(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(math.isfinite(w) and w >= 0 for w in v) or sum(v) <= 0:
+            raise ValueError(f"weights must be finite, >= 0 and not all 0, got {list(v)}")
+        return v
 
 
 class OptimizeConfig(_Strict):
     """``rungait optimize --config FILE`` (TOML). Command-line options override the file."""
 
     algorithm: str = "oblpso"
-    seed: int = Field(0, ge=0)
-    max_nfc: int = Field(2000, ge=1)
+    seed: int = Field(0, ge=0, strict=True)
+    max_nfc: int = Field(2000, ge=1, le=MAX_NFC_CAP, strict=True)
     robot: str | None = None
     problem: ProblemSection = Field(default_factory=lambda: ProblemSection.model_validate({}))
     fitness: FitnessSection = Field(default_factory=FitnessSection)
     settings: dict[str, Any] = {}
+
+    @field_validator("settings")
+    @classmethod
+    def _settings(cls, v: dict[str, Any]) -> dict[str, Any]:
+        problems = check_algorithm_settings(v)
+        if problems:
+            raise ValueError("; ".join(problems))
+        return v
 
     @field_validator("algorithm")
     @classmethod
@@ -170,6 +190,39 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
     return OptimizationRun(cfg, res, fitness, front_x, np.asarray(front_f, dtype=float), best_index, best, nominal)
 
 
+def _spec_hash(spec_json: dict[str, Any]) -> str:
+    import hashlib
+    import json
+
+    return hashlib.sha256(json.dumps(spec_json, sort_keys=True, separators=(",", ":"),
+                                     allow_nan=False).encode()).hexdigest()
+
+
+def robot_record(robot: Robot) -> dict[str, Any]:
+    """The robot as ``result.json`` stores it: its whole content (``spec``), the sha256 of that content, its name
+    and the file it was loaded from (for information only; the content is what counts)."""
+    spec = robot.spec.model_dump(mode="json")
+    return {"name": robot.name, "source": robot.source, "sha256": _spec_hash(spec), "spec": spec}
+
+
+def robot_from_record(rec: Any) -> Robot:
+    """The robot of a :func:`robot_record`, validated as a robot file is; its sha256 must match its content.
+
+    Raises:
+        ConfigError: no robot record, an invalid one, or a content that does not match its hash.
+    """
+    from .robot.model import RobotSpec
+
+    if not isinstance(rec, dict) or not isinstance(rec.get("spec"), dict) or not isinstance(rec.get("sha256"), str):
+        raise ConfigError(["robot: missing (the file was written by an older rungait, which kept only a relative "
+                           "path; re-run 'rungait optimize' to record the robot)"], source="result.json")
+    spec = validate_model(RobotSpec, rec["spec"], source="result.json robot")
+    if _spec_hash(spec.model_dump(mode="json")) != rec["sha256"]:
+        raise ConfigError(["robot.spec: does not match robot.sha256 (the robot was edited after the run)"],
+                          source="result.json")
+    return Robot(spec=spec, source=str(rec.get("source", "<result.json>")))
+
+
 def package_versions() -> dict[str, str]:
     """Versions of Python and the packages a result depends on, for result files and reports."""
     from importlib.metadata import PackageNotFoundError, version
@@ -194,6 +247,58 @@ def _eval_summary(ev: GaitEvaluation) -> dict[str, Any]:
         "min_friction_margin_Nm": float(ev.min_friction_margin[0]),
         "min_zmp_margin_m": float(ev.min_zmp_margin[0]),
     }
+
+
+#: files that identify a results directory written before the job marker existed
+_LEGACY_SIGNATURE = {"run": ("report.html", "optimization/result.json"), "optimize": ("result.json", "front.npz")}
+_COMMAND = {"run": "rungait run", "optimize": "rungait optimize"}
+
+
+def _holds_other_job(entry: Path) -> bool:
+    """A subdirectory with another rungait job's results (kept when a job directory is replaced)."""
+    return entry.is_dir() and any((entry / f).exists() for f in (
+        ".rungait-job.json", "manifest.json", "report.html", "result.json", "campaign/manifest.json"))
+
+
+def _is_job_dir(out: Path, job: str) -> bool:
+    return job_of(out) == job or all((out / f).exists() for f in _LEGACY_SIGNATURE[job])
+
+
+def check_job_output(out: str | Path, job: str, force: bool = False) -> list[str]:
+    """Problems with ``out`` as the results directory of ``job`` (``run`` or ``optimize``), found before any work.
+
+    ``out`` must be a directory that can be created and written. A non-empty ``out`` is refused unless it holds
+    this job's earlier results or ``force`` is given (subdirectories holding another rungait job's results are
+    kept either way), the same rule as ``compare``, which refuses a campaign directory without ``--resume``.
+    """
+    p = Path(out)
+    problems = check_output_dir(p)
+    if problems or not p.is_dir():
+        return problems
+    entries = sorted(e.name for e in p.iterdir() if not _holds_other_job(e))
+    if entries and not _is_job_dir(p, job):
+        here, target = Path.cwd().resolve(), p.resolve()
+        if target == Path(target.anchor) or target == Path.home().resolve() or here.is_relative_to(target):
+            return [f"--out = {str(p)!r}: is the root, the home or the current directory (or holds it) and is not "
+                    f"empty: '{_COMMAND[job]}' replaces its --out as a whole, so give a dedicated directory"]
+    if entries and not force and not _is_job_dir(p, job):
+        shown = ", ".join(entries[:5]) + (f" and {len(entries) - 5} more" if len(entries) > 5 else "")
+        problems.append(f"--out = {str(p)!r}: is not empty and was not written by '{_COMMAND[job]}' (holds {shown}): "
+                        "pass --force to replace its contents, or choose another --out")
+    return problems
+
+
+def write_optimization_dir(run: OptimizationRun, out_dir: str | Path, figures: bool = True,
+                           force: bool = False) -> list[Path]:
+    """:func:`write_optimization` into ``out_dir`` atomically: the files are written into a temporary sibling that
+    replaces ``out_dir`` only when complete (see :func:`rungait.io.atomic_directory`)."""
+    problems = check_job_output(out_dir, "optimize", force)
+    if problems:
+        raise ConfigError(problems, source="optimize output")
+    final = Path(out_dir)
+    with atomic_directory(final, "optimize", keep=_holds_other_job) as stage:
+        paths = write_optimization(run, stage, figures=figures)
+    return [final / p.relative_to(stage) for p in paths]
 
 
 def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool = True) -> list[Path]:
@@ -222,6 +327,7 @@ def write_optimization(run: OptimizationRun, out_dir: str | Path, figures: bool 
                     "archive_size": hist[:, 3].astype(int).tolist()},
         "fitness": run.fitness.as_dict(),
         "settings": run.config.model_dump() | {"algorithm_settings": res.settings},
+        "robot": robot_record(run.best.trajectory.robot),
         "versions": package_versions(),
     }
     paths = [write_json(out / "result.json", doc)]
@@ -282,13 +388,36 @@ def run_main_job(
     progress: Callable[[Progress], None] | None = None,
     figure_rate: float = 100.0,
     log: Callable[[str], None] | None = None,
+    force: bool = False,
 ) -> MainJobOutcome:
     """The laptop-sized main job: one optimisation, then every figure, the GIF, exports and ``report.html``.
     ``log``, if given, is told what is being written after the optimisation.
 
     The optimisation samples the gait at ``cfg.problem.sample_rate``; the chosen gait and the nominal gait are
     re-evaluated at ``figure_rate`` for the figures and exports, and their feasibility is reported at that rate.
+
+    ``out_dir`` is checked before the work (:func:`check_job_output`; ``force`` replaces a directory of another
+    job) and written atomically: everything goes into a temporary sibling that replaces ``out_dir`` when complete.
     """
+    problems = check_job_output(out_dir, "run", force)
+    if problems:
+        raise ConfigError(problems, source="run output")
+    final = Path(out_dir)
+    run = optimize_gait(cfg, progress)
+    if log is not None:
+        log(f"writing the results to {final}: optimisation files, Fig. 5-10, gait.gif, exports and report.html")
+    with atomic_directory(final, "run", keep=_holds_other_job) as stage:
+        outcome = _write_main_job(stage, cfg, run, figure_rate)
+
+    def moved(p: Path) -> Path:
+        return final / p.relative_to(stage)
+
+    return MainJobOutcome(final, moved(outcome.report), outcome.feasible, outcome.exceed_without, outcome.exceed_with,
+                          [moved(p) for p in outcome.files])
+
+
+def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure_rate: float) -> MainJobOutcome:
+    """Every file of the main job into ``out``."""
     from .export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
     from .io import write_text
     from .plots.animation import write_gait_gif
@@ -298,10 +427,6 @@ def run_main_job(
     from .report import ReportFigure, ReportSection, ReportTable, write_report
     from .report_gaits import COMPARISON_HEADERS, comparison_rows, fmt, interpretation
 
-    out = Path(out_dir)
-    say = log or (lambda _: None)
-    run = optimize_gait(cfg, progress)
-    say(f"writing the results to {out}: optimisation files, Fig. 5-10, gait.gif, exports and report.html")
     files = write_optimization(run, out / "optimization")
     robot = run.best.trajectory.robot
     rate_kw = {"sample_rate": figure_rate}

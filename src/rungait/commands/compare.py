@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import user_errors
+from ._common import fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -28,12 +28,13 @@ def compare(
                      "Default: the --config value, else all (see docs/experiments.md)."),
     ] = None,
     trials: Annotated[int | None, typer.Option(
-        "--trials", help="Runs per algorithm. Default: the --config value, else 60.")] = None,
+        "--trials", help="Runs per algorithm, at most 1000. Default: the --config value, else 60.")] = None,
     max_nfc: Annotated[int | None, typer.Option(
-        "--max-nfc", help="Evaluations per run, MAX_NFC \\[gait evaluations]. Default: the --config value, else "
-        "2000.")] = None,
+        "--max-nfc", help="Evaluations per run, MAX_NFC \\[gait evaluations], at most 1,000,000. Default: the "
+        "--config value, else 2000.")] = None,
     workers: Annotated[int | None, typer.Option(
-        "--workers", help="Parallel workers \\[processes]. Default: the --config value, else 1.")] = None,
+        "--workers", help="Parallel workers \\[processes], at most 256 (a cap: never more are used than runs remain). "
+        "Default: the --config value, else 1.")] = None,
     backend: Annotated[str | None, typer.Option(
         "--backend", help="loky or dask. Default: the --config value, else loky.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue the campaign in --out.")] = False,
@@ -50,7 +51,9 @@ def compare(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
+    from ..errors import ConfigError
     from ..experiments import load_campaign_config, run_campaign
+    from ..io import check_output_dir
 
     overrides = {
         "algorithms": _split(algorithms),
@@ -61,7 +64,12 @@ def compare(
         "seed": seed,
         "problem": problem,
     }
-    cfg = load_campaign_config(config, overrides)
+    problems = check_output_dir(out)
+    try:
+        cfg = load_campaign_config(config, overrides)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "compare")
     result = run_campaign(cfg, out, resume=resume, progress=progress)
     typer.echo(result.markdown)
     typer.echo(

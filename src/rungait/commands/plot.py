@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ._common import OutDirOpt, ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import OutDirOpt, ParamsOpt, RobotOpt, fail_on, resolve_params, user_errors
 
 __all__ = ["register"]
 
@@ -19,9 +19,11 @@ def plot_gait_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt = No
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
     from ..gait import generate_gaits
+    from ..io import check_output_dir
     from ..plots.gait import plot_gait
     from ..robot import load_robot
 
+    fail_on(check_output_dir(out), "plot gait")
     r = load_robot(robot)
     traj = generate_gaits(resolve_params(params, r), r)
     for p in plot_gait(traj, out):
@@ -35,10 +37,12 @@ def plot_stability_cmd(out: OutDirOpt, params: ParamsOpt = None, robot: RobotOpt
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
+    from ..io import check_output_dir
     from ..objectives import evaluate_gaits
     from ..plots.stability import plot_stability
     from ..robot import load_robot
 
+    fail_on(check_output_dir(out), "plot stability")
     r = load_robot(robot)
     for p in plot_stability(evaluate_gaits(resolve_params(params, r), r), out):
         typer.echo(f"wrote {p}")

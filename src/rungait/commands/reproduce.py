@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import user_errors
+from ._common import fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -20,11 +20,13 @@ def reproduce(
     config: Annotated[Path | None, typer.Option(
         "--config", help="Campaign TOML, as for 'rungait compare'; it replaces the defaults below, and options "
         "given here override it.")] = None,
-    trials: Annotated[int | None, typer.Option("--trials", help="Runs per algorithm. Default: 60.")] = None,
+    trials: Annotated[int | None, typer.Option(
+        "--trials", help="Runs per algorithm, at most 1000. Default: 60.")] = None,
     max_nfc: Annotated[int | None, typer.Option(
-        "--max-nfc", help="Budget per run \\[gait evaluations]. Default: 3000.")] = None,
+        "--max-nfc", help="Budget per run \\[gait evaluations], at most 1,000,000. Default: 3000.")] = None,
     workers: Annotated[int | None, typer.Option(
-        "--workers", help="Parallel workers \\[processes]. Default: all cores.")] = None,
+        "--workers", help="Parallel workers \\[processes], at most 256 (a cap: never more are used than runs "
+        "remain). Default: all cores.")] = None,
     backend: Annotated[str | None, typer.Option("--backend", help="loky or dask. Default: loky.")] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed. Default: 20150901.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Reuse finished runs in OUT/campaign.")] = False,
@@ -35,7 +37,9 @@ def reproduce(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
+    from ..errors import ConfigError
     from ..experiments import load_campaign_config
+    from ..io import check_output_dir
     from ..reproduce import REPRODUCE_ALGORITHMS
     from ..reproduce import reproduce as run_reproduce
 
@@ -43,13 +47,19 @@ def reproduce(
                                     "seed": seed}
     if config is None:
         defaults: dict[str, object] = {
-            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000, "workers": os.cpu_count() or 1,
+            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
+            "workers": min(os.cpu_count() or 1, 256),
             "problem": "gait", "problem_options": {"sample_rate": 50.0},
             # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
             "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
         }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
-    cfg = load_campaign_config(config, overrides)
+    problems = check_output_dir(out)
+    try:
+        cfg = load_campaign_config(config, overrides)
+    except ConfigError as exc:
+        problems += exc.problems
+    fail_on(problems, "reproduce")
     res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
     typer.echo(res.table_markdown)
     for name, times in res.exceedances.items():

@@ -43,7 +43,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-from ..config import load_toml, validate_model
+from ..config import (
+    MAX_NFC_CAP,
+    TRIALS_CAP,
+    WORKERS_CAP,
+    check_algorithm_settings,
+    check_problem_options,
+    load_toml,
+    validate_model,
+)
 from ..errors import ConfigError
 from .variants import FAMILIES, VARIANTS
 
@@ -135,8 +143,8 @@ class VTRConfig(BaseModel):
     value: float | None = Field(default=None, allow_inf_nan=False)
     rel_tol: float = Field(default=0.02, ge=0, allow_inf_nan=False)
     abs_tol: float = Field(default=1e-9, ge=0, allow_inf_nan=False)
-    reference_trials: int = Field(default=5, ge=1)
-    reference_max_nfc: int | None = Field(default=None, ge=1)
+    reference_trials: int = Field(default=5, ge=1, le=TRIALS_CAP, strict=True)
+    reference_max_nfc: int | None = Field(default=None, ge=1, le=MAX_NFC_CAP, strict=True)
     reference_algorithms: list[str] | None = None
     cache: Path | None = None
 
@@ -152,7 +160,7 @@ class DaskConfig(BaseModel):
     model_config = _STRICT
 
     address: str | None = None
-    timeout: float = Field(default=10.0, gt=0, allow_inf_nan=False)
+    timeout: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
     processes: bool = True
 
 
@@ -177,17 +185,17 @@ class CampaignConfig(BaseModel):
     model_config = _STRICT
 
     algorithms: list[str] = Field(default_factory=lambda: list(DEFAULT_ALGORITHMS))
-    trials: int = Field(default=60, ge=1)
-    max_nfc: int = Field(default=2000, ge=1)
-    workers: int = Field(default=1, ge=1)
+    trials: int = Field(default=60, ge=1, le=TRIALS_CAP, strict=True)
+    max_nfc: int = Field(default=2000, ge=1, le=MAX_NFC_CAP, strict=True)
+    workers: int = Field(default=1, ge=1, le=WORKERS_CAP, strict=True)
     backend: Literal["loky", "dask"] = "loky"
-    seed: int = Field(default=20150901, ge=0)
+    seed: int = Field(default=20150901, ge=0, strict=True)
     problem: str = "gait"
     problem_options: dict[str, Any] = Field(default_factory=dict)
     stop_at_vtr: bool = True
     baseline: str = "ga"
     reference: str = "oblpso"
-    bootstrap: int = Field(default=2000, ge=100)
+    bootstrap: int = Field(default=2000, ge=100, le=1_000_000, strict=True)
     fitness: FitnessConfig = Field(default_factory=FitnessConfig)
     vtr: VTRConfig = Field(default_factory=VTRConfig)
     dask: DaskConfig = Field(default_factory=DaskConfig)
@@ -221,6 +229,23 @@ class CampaignConfig(BaseModel):
             json.dumps(v, allow_nan=False, default=_no_default)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"must hold plain finite values only ({exc})") from None
+        return v
+
+    @field_validator("problem_options")
+    @classmethod
+    def _sizes(cls, v: dict[str, Any]) -> dict[str, Any]:
+        problems = check_problem_options(v, prefix="")
+        if problems:
+            raise ValueError("; ".join(p.lstrip(".").removeprefix(": ") for p in problems))
+        return v
+
+    @field_validator("optimizer")
+    @classmethod
+    def _settings(cls, v: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
+        problems = [p for fam, st in v.items() if isinstance(st, dict)
+                    for p in check_algorithm_settings(st, prefix=fam)]
+        if problems:
+            raise ValueError("; ".join(problems))
         return v
 
     @property

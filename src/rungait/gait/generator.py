@@ -43,7 +43,7 @@ def generate_gaits(
         onto the reachable shell and reports the distance in ``reach_violation``.
     """
     rb, opts = _resolve(robot, options, kwargs)
-    x = as_param_batch(params)
+    x = as_param_batch(params, opts.step_time, rb)
     tl = plan_timeline(x, rb, opts)
     com = plan_com(x, rb, opts, tl)
     t = opts.sample_times()
