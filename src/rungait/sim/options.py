@@ -72,7 +72,7 @@ class WbcSettings:
     angular_momentum_weight: float = 1.0
     trunk_weight: float = 10.0
     foot_weight: float = 100.0
-    posture_weight: float = 1.0
+    posture_weight: float = 30.0  # 1.0 fell after 1.8 s on the momentum-consistent nominal plan; 10-100 do not
     force_weight: float = 1e-4
     wrench_weight: float = 0.0
     contact_damping: float = 10.0
