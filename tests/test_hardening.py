@@ -94,7 +94,7 @@ ev = evaluate_trajectory(dataclasses.replace(tr, qdd=a))
 assert ev.feasible.tolist() == [True, False], ev.feasible
 # finite extremes inside the domain are planned and scored, never crash
 ext = np.array([[1e300, -1e300, 1e300, 1.5, 0.015, -1e300], [0, 0, 1e-300, -1.5, 1.3e-6, 0],
-                [-1e6, 1e6, 1e6, 0.0, 0.3, 1e6], [5e-324, 5e-324, 5e-324, 5e-324, 0.003, 5e-324]])
+                [-1e6, 1e6, 1e6, 0.0, 0.15, 1e6], [5e-324, 5e-324, 5e-324, 5e-324, 0.003, 5e-324]])
 ev = rungait.evaluate_gaits(ext)
 assert ev.objectives.shape == (4, 3) and np.isfinite(ev.objectives).all() and not ev.feasible[:3].any()
 print(" ".join(names))
@@ -401,7 +401,7 @@ def test_result_json_stores_the_robot_content(tmp_path):
     rec = json.loads(json.dumps(robot_record(default_robot())))
     rb = robot_from_record(rec)
     assert rb.spec == default_robot().spec and len(rec["sha256"]) == 64
-    rec["spec"]["gravity"] = 1.62
+    rec["spec"]["gravity"] = 3.71  # a valid robot (Mars), but not the one the hash was made of
     with pytest.raises(ConfigError, match="does not match"):
         robot_from_record(rec)
 
