@@ -197,7 +197,13 @@ def solve_base(robot: Robot, com: np.ndarray, rot: np.ndarray, sole: np.ndarray,
     c = _com(robot, p, rot, sole)
     if jac is None:
         jac = com_jacobian(robot, p, rot, sole, at=c)
-    inv = np.linalg.inv(jac)
+    # a configuration the legs cannot reach (a target far off the shell) has no usable Jacobian: fall back to the
+    # standing one's order of magnitude, so that such a gait is planned (and rejected by its constraints), never
+    # an exception
+    ok = np.isfinite(jac).all(axis=(-1, -2))
+    with np.errstate(all="ignore"):
+        ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], jac, np.eye(3)))) > 1e-9
+    inv = np.linalg.inv(np.where(ok[..., None, None], jac, 0.65 * np.eye(3)))
     for it in range(iterations):
         if it:
             c = _com(robot, p, rot, sole)
@@ -345,7 +351,11 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         motion = _spline_motion(nodes, p, e, nodes[:, fl_all])
         w = _flight_wrench(robot, motion, fl_soles)  # type: ignore[arg-type]
         if a_inv is None:  # quasi-Newton: the map of the first iteration serves them all
-            a_inv = np.linalg.inv(_wrench_map(robot, motion, fl_soles[0]))
+            a = _wrench_map(robot, motion, fl_soles[0])
+            ok = np.isfinite(a).all(axis=(-1, -2))
+            ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], a, np.eye(6)))) > 1e-12
+            # a node whose map is singular or non-finite (legs off their shell) gets no correction
+            a_inv = np.where(ok[..., None, None], np.linalg.inv(np.where(ok[..., None, None], a, np.eye(6))), 0.0)
         delta = -_mv(a_inv, w)
         dedd = np.zeros(nodes.shape + (3,))
         dedd[:, fl_all] = _euler_from_omega(e[:, fl_all], delta[..., 3:])
