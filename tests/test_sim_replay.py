@@ -8,11 +8,12 @@ import pytest
 from rungait.errors import ConfigError
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
+from rungait.plots.replays import write_simulation
 from rungait.robot import default_robot
 from rungait.sim import Controller, SimOptions, build_model, reference_from_plan, replay, standing_reference
 from rungait.sim.metrics import _cop_and_yaw, stance_phases
 from rungait.sim.replay import _ComputedTorque, wrench_about_origin
-from rungait.sim.run import simulate_gait, write_simulation
+from rungait.sim.run import simulate_gait
 
 mujoco = pytest.importorskip("mujoco")
 

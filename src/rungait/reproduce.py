@@ -104,8 +104,8 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     from .report_gaits import physics_verdict
 
     try:
+        from .plots.replays import compare_gaits
         from .sim.replay import load_mujoco
-        from .sim.run import compare_gaits
 
         load_mujoco()
     except ConfigError as exc:

@@ -175,7 +175,8 @@ def simulate(
 
         load_wbc(options.wbc.solver)  # fail fast, with the install command
     if not compare:
-        from ..sim.run import simulate_gait, write_simulation
+        from ..plots.replays import write_simulation
+        from ..sim.run import simulate_gait
 
         sim = simulate_gait(x, r, options)
         with _render_warnings():
@@ -243,7 +244,7 @@ def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None
     from ..gait import nominal_params
     from ..io import write_json, write_text
     from ..objectives import evaluate_gaits
-    from ..sim.run import compare_gaits
+    from ..plots.replays import compare_gaits
     from ..workflow import critical_friction_coefficient
 
     gaits = {

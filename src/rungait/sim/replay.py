@@ -34,7 +34,7 @@ def load_mujoco() -> Any:
     """Import MuJoCo, or raise a :class:`ConfigError` that names the install command.
 
     Unless ``MUJOCO_GL`` is set, it is set first to the headless OpenGL backend that renders here, EGL or else
-    OSMesa (:func:`rungait.plots.render.select_gl_backend`; it only matters if this is the process's first import of
+    OSMesa (:func:`rungait.sim.gl.select_gl_backend`; it only matters if this is the process's first import of
     MuJoCo, and child processes inherit the choice).
     """
     import os
@@ -55,7 +55,7 @@ def load_mujoco() -> Any:
 
 def _offscreen_gl_backend() -> str:
     """EGL, else OSMesa, whichever renders here; ``egl`` (the old default) when neither does."""
-    from ..plots.render import select_gl_backend
+    from .gl import select_gl_backend
 
     return select_gl_backend() or "egl"
 

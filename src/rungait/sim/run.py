@@ -1,9 +1,12 @@
-"""One call from gait parameters to a measured replay, its files, and the unoptimised-vs-optimised comparison."""
+"""One call from gait parameters to a measured replay, its data files, and the unoptimised-vs-optimised comparison.
+
+This package never imports :mod:`rungait.plots`: the figures and GIFs of a replay are written by
+:mod:`rungait.plots.replays`."""
 
 from __future__ import annotations
 
 import dataclasses
-import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,7 +28,7 @@ __all__ = [
     "compare_rows",
     "replay_dir",
     "simulate_gait",
-    "write_simulation",
+    "write_simulation_data",
 ]
 
 
@@ -76,11 +79,11 @@ def simulate_gait(params: np.ndarray, robot: Robot | None = None, options: SimOp
                       options=opts, robot=rb)
 
 
-def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True, render: bool = False) -> list[Path]:
-    """Write ``sim.json``, ``sim.npz`` and (``figures``) the replay's figures and stick-figure GIF into ``out_dir``.
+def write_simulation_data(sim: Simulation, out_dir: str | Path) -> list[Path]:
+    """Write ``sim.json`` (the summary) and ``sim.npz`` (the record and the measured arrays) into ``out_dir``.
 
-    With ``render``, also ``sim_render.gif``, MuJoCo's own offscreen rendering (about 70 ms a frame with software
-    EGL here); where MuJoCo cannot render, a warning says why and the other files are still written.
+    The figures and GIFs are written above this layer: :func:`rungait.plots.replays.write_simulation` writes these
+    two files and then the figures.
     """
     out = Path(out_dir)
     r, m = sim.record, sim.measurements
@@ -92,17 +95,6 @@ def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True,
         planned_yaw_moment=m.planned_yaw_moment, q_error=m.q_error, q_ref=sim.reference.q[: r.t.shape[0]],
         planned_base_pos=sim.reference.base_pos[: r.t.shape[0]], joint_names=np.array(sim.robot.joint_names),
     ))
-    if figures:
-        from ..plots.simulation import plot_simulation
-
-        paths += plot_simulation(sim, out)
-    if render:
-        from ..plots.render import RenderUnavailable, write_rendered_gif
-
-        try:
-            paths.append(write_rendered_gif(sim, out / "sim_render.gif"))
-        except RenderUnavailable as exc:
-            warnings.warn(f"sim_render.gif not written: {exc}", RuntimeWarning, stacklevel=2)
     return paths
 
 
@@ -198,11 +190,11 @@ def replay_dir(gait: str, controller: str, floor: float) -> str:
 
 
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
-                  options: SimOptions | None = None, out_dir: str | Path | None = None,
-                  figures: bool = True, render: bool = False,
-                  controllers: tuple[str, ...] | None = None) -> Comparison:
-    """Replay every gait on every floor with every controller (default: ``options.controller``); with
-    ``out_dir``, write each replay to ``out_dir/<replay_dir(...)>/``."""
+                  options: SimOptions | None = None, controllers: tuple[str, ...] | None = None,
+                  write: Callable[[Simulation, str], object] | None = None) -> Comparison:
+    """Replay every gait on every floor with every controller (default: ``options.controller``); with ``write``,
+    call ``write(sim, replay_dir(...))`` after each replay (:func:`rungait.plots.replays.compare_gaits` writes
+    each replay's files and figures that way)."""
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
     ctrls = controllers if controllers else (opts.controller.value,)
@@ -212,9 +204,8 @@ def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robo
             floor_opts = dataclasses.replace(opts, friction=float(floor), controller=Controller(ctrl))
             for name, x in gaits.items():
                 sim = simulate_gait(x, rb, floor_opts)
-                if out_dir is not None:
-                    write_simulation(sim, Path(out_dir) / replay_dir(name, ctrl, floor), figures=figures,
-                                     render=render)
+                if write is not None:
+                    write(sim, replay_dir(name, ctrl, floor))
                 sims[f"{name} {ctrl} mu={floor:g}"] = sim
     header, rows, window = compare_rows(sims)
     return Comparison(sims=sims, floors=[float(f) for f in floors], header=header, rows=rows, window=window)
