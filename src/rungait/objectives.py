@@ -50,11 +50,12 @@ from numba import njit, prange
 from .dynamics import (
     DEFAULT_FRICTION_MODEL,
     FRICTION_MODELS,
+    PARALLEL_MIN_SAMPLES,
     GaitDynamics,
     analyse_motion,
+    series_sum,
     signed_distance,
 )
-from .dynamics._post import PARALLEL_MIN_SAMPLES, series_sum
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError

@@ -1,7 +1,9 @@
 """Dynamics of the planned motion: batched Newton–Euler, contact split, ZMP, yaw moment, friction limit,
-support polygon and flight residual. Data flows robot → gait → dynamics → objectives; nothing here imports
-objectives, optim, experiments, plots or the CLI. See ``docs/model.md`` (part II) for the physics."""
+support polygon and flight residual. Layers: robot → dynamics → gait → objectives (the gait planner calls the
+Newton–Euler kernels for its momentum solve); nothing here imports gait, objectives, optim, experiments, plots or
+the CLI (an import contract in ``pyproject.toml`` checks it). See ``docs/model.md`` (part II) for the physics."""
 
+from ._post import PARALLEL_MIN_SAMPLES, series_sum
 from .analysis import GaitDynamics, analyse_motion
 from .contact import FlightResidual, double_support_share, flight_residual, masked_integral
 from .friction import (
@@ -28,6 +30,7 @@ __all__ = [
     "GaitDynamics",
     "InverseDynamics",
     "MotionLike",
+    "PARALLEL_MIN_SAMPLES",
     "SupportPolygon",
     "TreeArrays",
     "analyse_motion",
@@ -39,6 +42,7 @@ __all__ = [
     "inverse_dynamics",
     "masked_integral",
     "pivot_radius",
+    "series_sum",
     "signed_distance",
     "support_polygon",
     "tree_arrays",

@@ -19,7 +19,7 @@ from ..dynamics.contact import mask_runs
 from ..io import atomic_write
 from ._mpl import pyplot
 from .animation import write_gait_gif
-from .stability import _shade_flight
+from .stability import shade_flight
 
 if TYPE_CHECKING:
     from ..gait import GaitTrajectory
@@ -111,7 +111,7 @@ def _cop_vs_zmp_figure(sim: Simulation) -> Any:
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.2), sharex=True)
     for axis, ax in enumerate(axes):
         name = "xy"[axis]
-        _shade_flight(ax, s["t"], s["plan_flight"], label=axis == 0)
+        shade_flight(ax, s["t"], s["plan_flight"], label=axis == 0)
         ax.plot(s["t"], s["planned_zmp"][:, axis], **_PLAN, label=f"planned {name}-ZMP")
         ax.plot(s["t"], s["cop"][:, axis], **_SIM, label=f"measured {name}-CoP")
         _fall_line(ax, sim)

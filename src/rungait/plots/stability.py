@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 __all__ = ["plot_stability", "plot_yaw_moment", "plot_zmp_axis", "plot_zmp_top_view"]
 
 
-def _shade_flight(ax: Any, t: np.ndarray, flight: np.ndarray, label: bool = True) -> None:
+def shade_flight(ax: Any, t: np.ndarray, flight: np.ndarray, label: bool = True) -> None:
     dt = float(t[1] - t[0]) if t.size > 1 else 0.0
     for k, (a, b) in enumerate(mask_runs(flight)):
         ax.axvspan(t[a] - 0.5 * dt, t[b - 1] + 0.5 * dt, color="0.85", zorder=0,
@@ -36,7 +36,7 @@ def plot_zmp_axis(ev: GaitEvaluation, path: Path, axis: int, index: int = 0) -> 
     name = "xy"[axis]
     colour = "tab:red" if axis == 0 else "tab:blue"
     fig, ax = plt.subplots(figsize=(8, 3.6))
-    _shade_flight(ax, t, ev.trajectory.flight[index])
+    shade_flight(ax, t, ev.trajectory.flight[index])
     ax.plot(t, lo, color="k", lw=1.0, label=f"min {name} bound")
     ax.plot(t, hi, color="k", lw=1.0, ls="--", label=f"max {name} bound")
     ax.plot(t, ev.zmp[index, :, axis], color=colour, lw=1.4, label=f"{name}-ZMP (multibody)")
@@ -58,7 +58,7 @@ def plot_yaw_moment(ev: GaitEvaluation, path: Path, index: int = 0) -> Path:
     t = ev.trajectory.t
     fr = ev.dynamics.friction
     fig, ax = plt.subplots(figsize=(8, 3.6))
-    _shade_flight(ax, t, ev.trajectory.flight[index])
+    shade_flight(ax, t, ev.trajectory.flight[index])
     ax.plot(t, fr.upper[index], color="k", ls="--", lw=1.0, label=f"friction limit ({fr.model})")
     ax.plot(t, fr.lower[index], color="k", ls="--", lw=1.0)
     ax.plot(t, ev.yaw_moment[index], color="tab:blue", lw=1.4, label="M_z (multibody)")
