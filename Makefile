@@ -30,6 +30,7 @@ reproduce: $(FULL)
 test: $(FULL)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/mypy src
+	$(BIN)/lint-imports
 	$(BIN)/pytest
 
 bench: $(FULL)

@@ -2,7 +2,11 @@
 
 Read the package in the order the data flows::
 
-    robot -> gait (splines, IK) -> dynamics -> objectives -> optim -> experiments -> plots/report -> cli
+    robot -> dynamics -> gait (splines, IK, momentum solve) -> objectives -> problems -> experiments
+          -> sim -> plots -> report -> workflow/reproduce -> commands -> cli
+
+``optim`` knows nothing of robots: it sits beside ``problems``. ``pyproject.toml`` holds these layers as import
+contracts that ``make test`` checks with ``lint-imports``.
 
 The top-level names are imported lazily so that ``import rungait`` (and ``rungait --help``) stays fast.
 """
