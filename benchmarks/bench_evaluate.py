@@ -66,6 +66,19 @@ def best_of(fn, repeats: int) -> float:
     return best
 
 
+def pin_states(traj):
+    """Gait 0 as Pinocchio's (q, v, a) per sample (T, ·), prepared outside the timed loops."""
+    rt = np.swapaxes(traj.base_rot[0], -1, -2)
+    vl = np.einsum("tij,tj->ti", rt, traj.base_lin_vel[0])
+    wl = np.einsum("tij,tj->ti", rt, traj.base_ang_vel[0])
+    al = np.einsum("tij,tj->ti", rt, traj.base_lin_acc[0]) - np.cross(wl, vl)
+    dwl = np.einsum("tij,tj->ti", rt, traj.base_ang_acc[0])
+    qs = np.ascontiguousarray(np.concatenate([traj.base_pos[0], traj.base_quat[0], traj.q[0]], axis=-1))
+    vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
+    as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
+    return qs, vs, as_
+
+
 def pinocchio_loop(traj, robot, split_wrench):
     """Per-sample Python loop: torques with the contact wrench mapped through the stance foot's Jacobian, world
     ground wrench, centroidal momentum rate, ZMP, M_z and power, with Pinocchio. ``split_wrench`` (T, 2, 6) gives
@@ -75,14 +88,7 @@ def pinocchio_loop(traj, robot, split_wrench):
     model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
     model.gravity.linear[:] = [0.0, 0.0, -robot.gravity]
     data = model.createData()
-    rt = np.swapaxes(traj.base_rot[0], -1, -2)
-    vl = np.einsum("tij,tj->ti", rt, traj.base_lin_vel[0])
-    wl = np.einsum("tij,tj->ti", rt, traj.base_ang_vel[0])
-    al = np.einsum("tij,tj->ti", rt, traj.base_lin_acc[0]) - np.cross(wl, vl)
-    dwl = np.einsum("tij,tj->ti", rt, traj.base_ang_acc[0])
-    qs = np.ascontiguousarray(np.concatenate([traj.base_pos[0], traj.base_quat[0], traj.q[0]], axis=-1))
-    vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
-    as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
+    qs, vs, as_ = pin_states(traj)
     qd = traj.qd[0]
     contact = traj.contact[0]
     feet = (model.getJointId("l_ankle_roll"), model.getJointId("r_ankle_roll"))
@@ -121,14 +127,7 @@ def bare_pinocchio_loop(traj, robot):
     model = pin.buildModelFromXML(robot.to_urdf(), pin.JointModelFreeFlyer())
     model.gravity.linear[:] = [0.0, 0.0, -robot.gravity]
     data = model.createData()
-    rt = np.swapaxes(traj.base_rot[0], -1, -2)
-    vl = np.einsum("tij,tj->ti", rt, traj.base_lin_vel[0])
-    wl = np.einsum("tij,tj->ti", rt, traj.base_ang_vel[0])
-    al = np.einsum("tij,tj->ti", rt, traj.base_lin_acc[0]) - np.cross(wl, vl)
-    dwl = np.einsum("tij,tj->ti", rt, traj.base_ang_acc[0])
-    qs = np.ascontiguousarray(np.concatenate([traj.base_pos[0], traj.base_quat[0], traj.q[0]], axis=-1))
-    vs = np.ascontiguousarray(np.concatenate([vl, wl, traj.qd[0]], axis=-1))
-    as_ = np.ascontiguousarray(np.concatenate([al, dwl, traj.qdd[0]], axis=-1))
+    qs, vs, as_ = pin_states(traj)
 
     def run():
         for k in range(qs.shape[0]):

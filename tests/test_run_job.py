@@ -39,7 +39,7 @@ def test_main_job_writes_everything(tmp_path):
     gif = Image.open(out / "gait.gif")
     assert gif.n_frames > 50
     d = np.load(out / "trajectory.npz", allow_pickle=False)
-    assert d["q"].shape == (321, 12)  # figures and exports at 100 Hz whatever the optimisation rate
+    assert d["q"].shape == (801, 12)  # figures and exports at 250 Hz whatever the optimisation rate
     doc = json.loads((out / "optimization" / "result.json").read_text())
     assert doc["nfc"] == 36
 

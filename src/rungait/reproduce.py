@@ -160,7 +160,7 @@ def reproduce(
     *,
     resume: bool = False,
     front_nfc: int = 3000,
-    figure_rate: float = 100.0,
+    figure_rate: float = 250.0,
     progress: bool = True,
     log: Callable[[str], None] = print,
 ) -> ReproduceOutcome:

@@ -64,7 +64,7 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(100.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
+    sample_rate: float = Field(250.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
     model: str = "full"
     friction_model: str = "pivot"
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
@@ -158,6 +158,10 @@ class OptimizationRun:
     nominal: GaitEvaluation
 
 
+#: the rate at which the chosen gait's feasibility is verified [Hz]
+VERIFY_RATE = 1000.0
+
+
 def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | None = None) -> OptimizationRun:
     """Run one seeded optimisation of the gait problem described by ``cfg``."""
     problem: GaitProblem = gait_problem(cfg.robot, **cfg.problem.model_dump(exclude_none=True))
@@ -182,6 +186,10 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
     if len(front_x):
         ev = evaluate_gaits(front_x, problem.robot, problem.evaluation, **gait_kw)
         score = fitness(ev.objectives, ev.constraints)
+        # the best compromise must also be feasible when checked at 1 kHz: a touchdown transient can fall between
+        # the optimisation's samples (docs/model.md §4, "Sampling")
+        dense = evaluate_gaits(front_x, problem.robot, problem.evaluation, **{**gait_kw, "sample_rate": VERIFY_RATE})
+        score = np.where(dense.feasible, score, np.inf)
         best_index: int | None = int(np.argmin(score)) if np.isfinite(score).any() else None
     else:
         best_index = None
@@ -386,7 +394,7 @@ def run_main_job(
     out_dir: str | Path,
     cfg: OptimizeConfig,
     progress: Callable[[Progress], None] | None = None,
-    figure_rate: float = 100.0,
+    figure_rate: float = 250.0,
     log: Callable[[str], None] | None = None,
     force: bool = False,
 ) -> MainJobOutcome:

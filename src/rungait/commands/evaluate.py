@@ -25,8 +25,9 @@ def evaluate_cmd(
         str, typer.Option("--friction-model", help="Yaw friction limit: 'pivot' (uniform pressure) or 'cwc'.")
     ] = "pivot",
     sample_rate: Annotated[
-        float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz].")
-    ] = 100.0,
+        float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz], at most 10000; "
+                                                  "the optimisation's and the report's rate by default.")
+    ] = 250.0,
 ) -> None:
     """Generate the gait, run the dynamics and print J_e, J_h, J_v, the constraints and the stability summary."""
     from ..compile_notice import announce_first_compile

@@ -49,7 +49,7 @@ def reproduce(
         defaults: dict[str, object] = {
             "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
             "workers": min(os.cpu_count() or 1, 256),
-            "problem": "gait", "problem_options": {"sample_rate": 50.0},
+            "problem": "gait", "problem_options": {"sample_rate": 250.0},
             # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
             "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
         }
