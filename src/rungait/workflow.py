@@ -23,7 +23,7 @@ from .experiments.fitness import Fitness, ScalarizedProblem
 from .gait import PARAM_NAMES
 from .io import write_json, write_npz
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
-from .optim import GA, OBLMOPSO, PSO, Algorithm, Progress, Result, minimize
+from .optim import GA, OBLMOPSO, PSO, Algorithm, OBLMOPSOSettings, Progress, Result, minimize
 from .problems import GaitProblem, gait_problem
 
 __all__ = [
@@ -99,9 +99,9 @@ def _algorithm(cfg: OptimizeConfig) -> Algorithm:
     pareto, needs_pymoo = ALGORITHMS[cfg.algorithm]
     try:
         if cfg.algorithm == "oblpso":
-            return OBLMOPSO(**cfg.settings)
+            return OBLMOPSO(OBLMOPSOSettings.paper(), **cfg.settings)  # the paper's preset
         if cfg.algorithm == "pso":
-            return PSO(**cfg.settings)
+            return PSO(OBLMOPSOSettings.paper(), **cfg.settings)
         if cfg.algorithm == "ga":
             return GA(**cfg.settings)
         from .optim import PymooCMAES, PymooNSGA2

@@ -23,7 +23,7 @@ from enum import StrEnum
 from types import MappingProxyType
 from typing import Any
 
-from ..optim import GA, OBLMOPSO, Algorithm
+from ..optim import GA, OBLMOPSO, Algorithm, OBLMOPSOSettings
 
 __all__ = ["FAMILIES", "VARIANTS", "Family", "Space", "Variant", "get_variant", "variant_names"]
 
@@ -83,7 +83,7 @@ class Variant:
         """A fresh optimiser instance; bad settings raise ``TypeError``/``ValueError`` (the caller names them)."""
         kw = self.settings(family_settings)
         if self.family is Family.OBLMOPSO:
-            return OBLMOPSO(**kw)
+            return OBLMOPSO(OBLMOPSOSettings.paper(), **kw)  # the paper's preset: Table 2 keeps its numbers
         if self.family is Family.GA:
             return GA(**kw)
         from ..optim import PymooCMAES, PymooGA, PymooNSGA2

@@ -31,7 +31,7 @@ from .operators import polynomial_mutation
 from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
 from .pareto import Archive, dominates, rank_crowding_order
 
-__all__ = ["OBLMOPSO", "OBLMOPSOSettings", "Phase", "Velocity"]
+__all__ = ["OBLMOPSO", "PAPER_SETTINGS", "OBLMOPSOSettings", "Phase", "Velocity"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -142,6 +142,17 @@ class OBLMOPSOSettings:
         if problems:
             raise ValueError("invalid OBLMOPSO settings: " + "; ".join(problems))
 
+    @classmethod
+    def paper(cls, **overrides: Any) -> OBLMOPSOSettings:
+        """The paper's Algorithm 1 as this package implemented it before the general defaults (see ``docs/optim.md``).
+
+        Every field is spelled out, so a later change of a default cannot change this preset: with the same seed,
+        ``OBLMOPSO.paper()`` gives bit for bit the result the defaults gave up to commit 5800936 (a test pins it
+        on ZDT1, DTLZ2 and two single-objective problems). The gait reproduction (Table 2) uses it.
+        """
+        base = cls(**PAPER_SETTINGS)
+        return dataclasses.replace(base, **overrides) if overrides else base
+
     def as_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         for k, v in out.items():
@@ -150,6 +161,33 @@ class OBLMOPSOSettings:
             elif isinstance(v, tuple):
                 out[k] = list(v)
         return out
+
+
+#: The paper preset (:meth:`OBLMOPSOSettings.paper`): every field, with the values that were the defaults up to
+#: commit 5800936. New settings get the value that switches them off here, so the preset never changes.
+PAPER_SETTINGS: dict[str, Any] = {
+    "swarm_size": 40,
+    "archive_size": 100,
+    "archive_truncation": "auto",
+    "velocity": Velocity.AUTO,
+    "w": None,
+    "c1": None,
+    "c2": None,
+    "constriction": None,
+    "vmax_fraction": 0.5,
+    "r_per_dimension": True,
+    "signed_constriction": False,
+    "bound_velocity": None,
+    "mutation_fraction": None,
+    "mutation_eta": 20.0,
+    "opposition": True,
+    "jcr": 0.7,
+    "n_op": None,
+    "opposition_bounds": OppositionBounds.STATIC,
+    "opposition_mode": OppositionMode.REPLACE,
+    "domain_init": True,
+    "screen_budget": None,
+}
 
 
 @dataclass(frozen=True)
@@ -197,6 +235,11 @@ class OBLMOPSO(Algorithm):
         super().__init__()
         base = settings if settings is not None else OBLMOPSOSettings()
         self.settings = dataclasses.replace(base, **overrides) if overrides else base
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> OBLMOPSO:
+        """The paper's algorithm, exactly as before the general defaults: ``OBLMOPSO(OBLMOPSOSettings.paper())``."""
+        return cls(OBLMOPSOSettings.paper(**overrides))
 
     def settings_dict(self) -> dict[str, Any]:
         return self.settings.as_dict()
