@@ -1,92 +1,411 @@
-"""Multi-objective benchmark: OBLMOPSO vs its ablation (MOPSO, no opposition) vs pymoo NSGA-II.
+"""Multi-objective benchmark on a broad suite: OBLMOPSO (defaults and paper preset) against its peers in one run.
 
-ZDT1, ZDT2, ZDT3 (30 variables) and DTLZ2 (3 objectives, 12 variables); exactly 10,000 evaluations per run; 30
-seeds. Hypervolume is pymoo's ``HV`` at reference point 1.1 per objective, computed on the front normalised by the
-ideal and nadir points of pymoo's true Pareto front; IGD is pymoo's ``IGD`` against that front (not normalised).
-"Below" counts the runs whose HV is under 0.85 for ZDT1 (the issue's threshold) and under 97 % of the true
-front's HV for the other problems (0.85 / 0.8767 = 0.97 for ZDT1).
+Problems (``--suite``):
 
-Run: ``.venv/bin/python benchmarks/bench_moo.py [--seeds 30] [--jobs 2]``. Needs the ``[baselines]`` extra.
-Not run in CI.
+- ``tuned``: the problems the paper preset was tuned on, ZDT1-3 (30 variables) and DTLZ2 (3 objectives, 12 var.);
+- ``multimodal``: ZDT4 (10 var.), ZDT6 (10 var.), DTLZ1 (7 var.), DTLZ3 (12 var.);
+- ``dtlz``: DTLZ4-7 (3 objectives; DTLZ5-7 fronts computed analytically, pymoo would download them);
+- ``wfg2``, ``wfg3``: WFG1-9 with 2 and 3 objectives (24 variables, pymoo's k = 4 and l = 20, its fronts);
+- ``constrained``: C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4 (3 objectives), MW1, MW2, MW3, MW4, BNH, SRN;
+- ``all``: everything above.
+
+Each run spends exactly 25,000 evaluations; its state after exactly 10,000 is measured as well (the algorithm is
+copied before the batch that crosses 10,000 and told only the part of that batch that fits, which is what
+``minimize(max_nfc=10_000)`` does), so one run gives both budgets. pymoo's algorithms go through rungait's adapters;
+SMPSO is jMetalPy's (``[bench]`` extra), with a batched evaluator and a seeded ``Generator`` for every operator.
+
+Hypervolume: the feasible non-dominated output, normalised by the ideal and nadir of the true front, reference
+point 1.1 per objective (pymoo's ``HV``). Rows go to a JSON-lines file as they finish, so a long run can be
+stopped and summarised at any time (``--report``).
+
+Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_moo.py --suite all --seeds 21 --jobs 2 --out moo.jsonl``
+and ``... --report --out moo.jsonl``. Needs the ``[baselines]`` and ``[bench]`` extras. Not run in CI.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
+import json
+import os
 import time
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
-from joblib import Parallel, delayed
 
-from rungait.optim import OBLMOPSO, PSO, PymooNSGA2, minimize
+from rungait.optim import (
+    OBLMOPSO,
+    PSO,
+    Algorithm,
+    Problem,
+    PymooNSGA2,
+    PymooNSGA3,
+    from_pymoo,
+)
+from rungait.optim.pareto import non_dominated_mask
 from rungait.optim.testproblems import DTLZ2, ZDT1, ZDT2, ZDT3
 
-MAX_NFC = 10_000
-PROBLEMS = {"ZDT1": ZDT1, "ZDT2": ZDT2, "ZDT3": ZDT3, "DTLZ2": DTLZ2}
-ALGORITHMS = {"OBLMOPSO": OBLMOPSO, "MOPSO (no OBL)": PSO, "pymoo NSGA-II": PymooNSGA2}
+BUDGETS = (10_000, 25_000)
 
 
-def true_front(name: str) -> np.ndarray:
-    from pymoo.problems import get_problem
-    from pymoo.util.ref_dirs import get_reference_directions
+# -- problems and true fronts -------------------------------------------------------------------------------------
+def _pymoo(name: str, **kw: Any) -> Callable[[], Problem]:
+    def make() -> Problem:
+        from pymoo.problems import get_problem
 
-    if name == "DTLZ2":
-        return get_problem("dtlz2", n_var=12, n_obj=3).pareto_front(
-            get_reference_directions("das-dennis", 3, n_partitions=30)
-        )
-    if name == "ZDT3":
-        return get_problem("zdt3", n_var=30).pareto_front(n_points=400)  # 400 per each of the 5 pieces
-    return get_problem(name.lower(), n_var=30).pareto_front(n_pareto_points=2000)
+        p = from_pymoo(get_problem(name, **kw))
+        p.name = _label(name, kw)
+        return p
+
+    return make
 
 
-def one_run(problem: str, algorithm: str, seed: int) -> dict[str, Any]:
+def _label(name: str, kw: dict[str, Any]) -> str:
+    base = name.upper().replace("DTLZ", "-DTLZ") if name.startswith("c") else name.upper()
+    return f"{base}-{kw['n_obj']}" if name.startswith("wfg") else base
+
+
+def _pymoo_front(name: str, **kw: Any) -> Callable[[], np.ndarray]:
+    def front() -> np.ndarray:
+        from pymoo.problems import get_problem
+        from pymoo.util.ref_dirs import get_reference_directions
+
+        p = get_problem(name, **kw)
+        if p.n_obj == 3 and name.startswith(("dtlz", "c1dtlz", "c3dtlz", "wfg")):
+            pf = p.pareto_front(get_reference_directions("das-dennis", 3, n_partitions=30))
+        elif name.startswith(("zdt", "wfg")):
+            pf = p.pareto_front(n_pareto_points=2000) if name != "zdt3" else p.pareto_front(n_points=400)
+        else:
+            pf = p.pareto_front()
+        return np.asarray(pf, dtype=float)
+
+    return front
+
+
+def _dtlz5_front() -> np.ndarray:
+    # g = 0 gives theta_2 = pi/4: the front is the curve (cos t cos pi/4, cos t sin pi/4, sin t), t in [0, pi/2].
+    t = np.linspace(0.0, np.pi / 2, 2000)
+    return np.column_stack([np.cos(t) / np.sqrt(2), np.cos(t) / np.sqrt(2), np.sin(t)])
+
+
+def _dtlz7_front() -> np.ndarray:
+    # g = 1 at the optimum: f3 = 2 (3 - sum_i f_i / 2 (1 + sin(3 pi f_i))), f1, f2 in [0, 1]; keep the non-dominated.
+    u = np.linspace(0.0, 1.0, 120)
+    f1, f2 = (a.ravel() for a in np.meshgrid(u, u))
+    h = 3.0 - (f1 / 2 * (1 + np.sin(3 * np.pi * f1)) + f2 / 2 * (1 + np.sin(3 * np.pi * f2)))
+    F = np.column_stack([f1, f2, 2.0 * h])
+    return F[non_dominated_mask(F, np.zeros(len(F)))]
+
+
+def _native_front(p: Callable[[], Any], n: int) -> Callable[[], np.ndarray]:
+    return lambda: np.asarray(p().pareto_front(n), dtype=float)
+
+
+Spec = tuple[str, Callable[[], Problem], Callable[[], np.ndarray]]
+
+
+def _suite() -> dict[str, list[Spec]]:
+    s: dict[str, list[Spec]] = {
+        "tuned": [
+            ("ZDT1", ZDT1, _native_front(ZDT1, 2000)),
+            ("ZDT2", ZDT2, _native_front(ZDT2, 2000)),
+            ("ZDT3", ZDT3, _native_front(ZDT3, 400)),
+            ("DTLZ2", DTLZ2, _pymoo_front("dtlz2", n_var=12, n_obj=3)),
+        ],
+        "multimodal": [
+            ("ZDT4", _pymoo("zdt4", n_var=10), _pymoo_front("zdt4", n_var=10)),
+            ("ZDT6", _pymoo("zdt6", n_var=10), _pymoo_front("zdt6", n_var=10)),
+            ("DTLZ1", _pymoo("dtlz1", n_var=7, n_obj=3), _pymoo_front("dtlz1", n_var=7, n_obj=3)),
+            ("DTLZ3", _pymoo("dtlz3", n_var=12, n_obj=3), _pymoo_front("dtlz3", n_var=12, n_obj=3)),
+        ],
+        "dtlz": [
+            ("DTLZ4", _pymoo("dtlz4", n_var=12, n_obj=3), _pymoo_front("dtlz4", n_var=12, n_obj=3)),
+            ("DTLZ5", _pymoo("dtlz5", n_var=12, n_obj=3), _dtlz5_front),
+            ("DTLZ6", _pymoo("dtlz6", n_var=12, n_obj=3), _dtlz5_front),
+            ("DTLZ7", _pymoo("dtlz7", n_var=22, n_obj=3), _dtlz7_front),
+        ],
+        "constrained": [
+            ("C1-DTLZ1", _pymoo("c1dtlz1", n_var=7, n_obj=3), _pymoo_front("c1dtlz1", n_var=7, n_obj=3)),
+            ("C1-DTLZ3", _pymoo("c1dtlz3", n_var=12, n_obj=3), _pymoo_front("c1dtlz3", n_var=12, n_obj=3)),
+            ("C2-DTLZ2", _pymoo("c2dtlz2", n_var=12, n_obj=3), _pymoo_front("c2dtlz2", n_var=12, n_obj=3)),
+            ("C3-DTLZ4", _pymoo("c3dtlz4", n_var=7, n_obj=3), _pymoo_front("c3dtlz4", n_var=7, n_obj=3)),
+            ("MW1", _pymoo("mw1"), _pymoo_front("mw1")),
+            ("MW2", _pymoo("mw2"), _pymoo_front("mw2")),
+            ("MW3", _pymoo("mw3"), _pymoo_front("mw3")),
+            ("MW4", _pymoo("mw4"), _pymoo_front("mw4")),
+            ("BNH", _pymoo("bnh"), _pymoo_front("bnh")),
+            ("SRN", _pymoo("srn"), _pymoo_front("srn")),
+        ],
+    }
+    for m in (2, 3):
+        s[f"wfg{m}"] = [
+            (f"WFG{i}-{m}", _pymoo(f"wfg{i}", n_var=24, n_obj=m), _pymoo_front(f"wfg{i}", n_var=24, n_obj=m))
+            for i in range(1, 10)
+        ]
+    s["all"] = [x for key in ("multimodal", "tuned", "dtlz", "constrained", "wfg2", "wfg3") for x in s[key]]
+    return s
+
+
+SUITE = _suite()
+PROBLEMS: dict[str, Spec] = {spec[0]: spec for spec in SUITE["all"]}
+
+# -- algorithms ---------------------------------------------------------------------------------------------------
+NATIVE: dict[str, Callable[[], Algorithm]] = {
+    "OBLMOPSO": OBLMOPSO,
+    "OBLMOPSO paper": OBLMOPSO.paper,
+    "MOPSO (no OBL)": PSO,
+    "NSGA-II": PymooNSGA2,
+    "NSGA-III": PymooNSGA3,
+}
+ALGORITHMS = [*NATIVE, "SMPSO (jMetalPy)"]
+OURS = ("OBLMOPSO", "OBLMOPSO paper", "MOPSO (no OBL)")
+PEERS = ("NSGA-II", "NSGA-III", "SMPSO (jMetalPy)")
+
+
+def _answer(problem: Problem, X: np.ndarray, F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    ok = problem.total_violation(F, G) == 0
+    F = F[ok]
+    return F[non_dominated_mask(F, np.zeros(len(F)))] if len(F) else F
+
+
+def run_native(problem: Problem, alg: Algorithm, seed: int) -> dict[int, np.ndarray]:
+    """Ask/tell like ``minimize``; the answer at every budget in ``BUDGETS``, exactly as a run of that length."""
+    alg.setup(problem, np.random.SeedSequence(seed), max_nfc=BUDGETS[-1])
+    nfc, out = 0, {}
+    todo = list(BUDGETS)
+    while todo:
+        X = alg.ask()
+        if X.shape[0] == 0:
+            break
+        F, G = problem.evaluate(X)
+        b = todo[0]
+        if nfc + len(X) >= b:
+            k = b - nfc
+            snap = alg if nfc + len(X) == b or b == BUDGETS[-1] else copy.deepcopy(alg)
+            snap.tell(F[:k], G[:k])
+            out[b] = _answer(problem, *snap.result_set())
+            todo.pop(0)
+            if snap is alg:
+                nfc += k
+                continue
+        alg.tell(F, G)
+        nfc += len(X)
+    return out
+
+
+def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
+    """jMetalPy's SMPSO (swarm 100, archive 100, PM with probability 1/n and index 20), as published."""
+    import logging
+
+    logging.getLogger("jmetal").setLevel(logging.WARNING)
+    from jmetal.algorithm.multiobjective.smpso import SMPSO
+    from jmetal.core.problem import FloatProblem
+    from jmetal.operator.mutation import PolynomialMutation
+    from jmetal.util.archive import CrowdingDistanceArchive
+    from jmetal.util.comparator import DominanceComparator, DominanceWithConstraintsComparator
+    from jmetal.util.evaluator import Evaluator
+    from jmetal.util.termination_criterion import StoppingByEvaluations
+
+    class Wrapped(FloatProblem):  # type: ignore[misc]
+        def __init__(self) -> None:
+            super().__init__()
+            self.lower_bound = problem.xl.tolist()
+            self.upper_bound = problem.xu.tolist()
+
+        def number_of_objectives(self) -> int:
+            return problem.n_obj
+
+        def number_of_constraints(self) -> int:
+            return 1 if problem.n_constr else 0
+
+        def name(self) -> str:
+            return problem.name
+
+        def evaluate(self, solution: Any) -> Any:  # one at a time: only reached if the batched evaluator is not used
+            raise RuntimeError("use the batched evaluator")
+
+    class Batched(Evaluator):  # type: ignore[misc]
+        def evaluate(self, solution_list: list[Any], p: Any) -> list[Any]:
+            X = np.array([s.variables for s in solution_list], dtype=float)
+            F, G = problem.evaluate(X)
+            cv = problem.total_violation(F, G)
+            for s, f, c in zip(solution_list, F, cv, strict=True):
+                s.objectives = [float(v) for v in f]
+                if problem.n_constr:
+                    s.constraints = [-float(c)]  # jMetal: a negative constraint value is a violation
+            return solution_list
+
+    snaps: dict[int, np.ndarray] = {}
+
+    class Snap:
+        def update(self, *args: Any, **kwargs: Any) -> None:
+            ev = kwargs["EVALUATIONS"]
+            if ev in BUDGETS and ev not in snaps:
+                sols = kwargs["SOLUTIONS"]
+                F = np.array([s.objectives for s in sols], dtype=float).reshape(len(sols), problem.n_obj)
+                cv = np.array([-sum(s.constraints) if problem.n_constr else 0.0 for s in sols])
+                F = F[cv <= 0]
+                snaps[ev] = F[non_dominated_mask(F, np.zeros(len(F)))] if len(F) else F
+
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    dom = DominanceWithConstraintsComparator() if problem.n_constr else DominanceComparator()
+    alg = SMPSO(
+        problem=Wrapped(),
+        swarm_size=100,
+        mutation=PolynomialMutation(probability=1.0 / problem.n_var, distribution_index=20, rng=rng),
+        leaders=CrowdingDistanceArchive(100, dominance_comparator=dom),
+        dominance_comparator=dom,
+        termination_criterion=StoppingByEvaluations(max_evaluations=BUDGETS[-1]),
+        swarm_evaluator=Batched(),
+        rng=rng,
+    )
+    alg.observable.register(Snap())
+    alg.run()
+    return snaps
+
+
+def hv_of(F: np.ndarray, front: np.ndarray) -> float:
     from pymoo.indicators.hv import HV
-    from pymoo.indicators.igd import IGD
 
-    p = PROBLEMS[problem]()
+    if len(F) == 0:
+        return 0.0
+    ideal, nadir = front.min(axis=0), front.max(axis=0)
+    return float(HV(ref_point=np.full(front.shape[1], 1.1))((F - ideal) / (nadir - ideal)))
+
+
+def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
+    name, make, front_fn = PROBLEMS[problem]
+    p = make()
     t0 = time.perf_counter()
-    r = minimize(p, ALGORITHMS[algorithm](), max_nfc=MAX_NFC, seed=seed)
+    if algorithm == "SMPSO (jMetalPy)":
+        answers = run_smpso(p, seed)
+    else:
+        answers = run_native(p, NATIVE[algorithm](), seed)
     elapsed = time.perf_counter() - t0
-    assert r.nfc == MAX_NFC, r.nfc
-    pf = true_front(problem)
-    ideal, nadir = pf.min(axis=0), pf.max(axis=0)
-    ref = np.full(p.n_obj, 1.1)
-    hv = float(HV(ref_point=ref)((r.F - ideal) / (nadir - ideal))) if len(r.F) else 0.0
-    igd = float(IGD(pf)(r.F)) if len(r.F) else float("inf")
-    return dict(problem=problem, algorithm=algorithm, seed=seed, hv=hv, igd=igd, n=len(r.F), seconds=elapsed)
+    front = front_fn()
+    return [
+        dict(problem=name, n_obj=p.n_obj, algorithm=algorithm, seed=seed, budget=b, hv=hv_of(F, front), n=len(F),
+             seconds=elapsed)
+        for b, F in sorted(answers.items())
+    ]
+
+
+# -- report -------------------------------------------------------------------------------------------------------
+def true_front_hv(problem: str) -> float:
+    front = PROBLEMS[problem][2]()
+    return hv_of(front, front)
+
+
+def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
+    from scipy.stats import mannwhitneyu
+
+    out = []
+    head = "| problem | M | budget | algorithm | HV median | IQR | runs < 0.9 x best median | U test vs best peer |"
+    out += [head, "|---|---|---|---|---|---|---|---|"]
+    verdicts = []
+    by: dict[tuple[str, int], dict[str, np.ndarray]] = {}
+    for r in rows:
+        by.setdefault((r["problem"], r["budget"]), {}).setdefault(r["algorithm"], [])  # type: ignore[arg-type]
+        by[(r["problem"], r["budget"])][r["algorithm"]].append(r["hv"])  # type: ignore[union-attr]
+    order = {name: i for i, name in enumerate(PROBLEMS)}
+    for (pr, b), algs in sorted(by.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
+        hv = {a: np.asarray(v, dtype=float) for a, v in algs.items()}
+        med = {a: float(np.median(v)) for a, v in hv.items()}
+        best_all = max(med.values())
+        peers = [a for a in PEERS if a in hv]
+        best_peer = max(peers, key=lambda a: med[a]) if peers else None
+        m = next(r["n_obj"] for r in rows if r["problem"] == pr)
+        for a in [x for x in ALGORITHMS if x in hv]:
+            q1, q3 = np.percentile(hv[a], [25, 75])
+            below = int(np.sum(hv[a] < 0.9 * best_all))
+            test = ""
+            if best_peer is not None and a in OURS:
+                if np.all(hv[a] == hv[best_peer][0]) and np.all(hv[best_peer] == hv[best_peer][0]):
+                    test = f"= {best_peer}"
+                else:
+                    pv = float(mannwhitneyu(hv[a], hv[best_peer], alternative="two-sided").pvalue)
+                    sign = ">" if med[a] > med[best_peer] else ("<" if med[a] < med[best_peer] else "=")
+                    test = f"{sign} {best_peer}, p = {pv:.2g}"
+            mark = "**" if a == ours else ""
+            out.append(
+                f"| {pr} | {m} | {b // 1000}k | {mark}{a}{mark} | {med[a]:.4f} | {q3 - q1:.4f} | {below}/{len(hv[a])} "
+                f"| {test} |"
+            )
+        if best_peer is not None and ours in hv:
+            pv = float(mannwhitneyu(hv[ours], hv[best_peer], alternative="two-sided").pvalue)
+            ratio = med[ours] / med[best_peer] if med[best_peer] > 0 else (1.0 if med[ours] >= 0 else 0.0)
+            verdicts.append((pr, b, med[ours], med[best_peer], best_peer, ratio, pv))
+    out.append("")
+    out.append(f"Summary for {ours} against the best peer (the peer with the highest median in each setting):")
+    out.append("")
+    out.append("| problem | budget | ours | best peer | ratio | p | at/above | within 0.9x |")
+    out.append("|---|---|---|---|---|---|---|---|")
+    n_at = n_ok = 0
+    for pr, b, mo, mp, bp, ratio, pv in verdicts:
+        at = mo >= mp
+        ok = mo >= 0.9 * mp
+        n_at += at
+        n_ok += ok
+        out.append(
+            f"| {pr} | {b // 1000}k | {mo:.4f} | {mp:.4f} ({bp}) | {ratio:.3f} | {pv:.2g} | {'yes' if at else 'no'} "
+            f"| {'yes' if ok else 'NO'} |"
+        )
+    n = len(verdicts)
+    if n:
+        out.append("")
+        out.append(
+            f"At or above the best peer: {n_at}/{n} settings ({100 * n_at / n:.0f} %); within 0.9x: {n_ok}/{n}."
+        )
+    return "\n".join(out)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=30)
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--suite", default="all", help=f"one of {sorted(SUITE)} or comma-separated problem names")
+    ap.add_argument("--algorithms", default=",".join(ALGORITHMS), help="comma-separated subset")
+    ap.add_argument("--seeds", type=int, default=21)
+    ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("bench_moo.jsonl"))
+    ap.add_argument("--report", action="store_true", help="only summarise --out")
+    ap.add_argument("--ours", default="OBLMOPSO")
     args = ap.parse_args()
-    from pymoo.indicators.hv import HV
+    if not args.report:
+        from joblib import Parallel, delayed
 
-    jobs = [(pr, al, s) for pr in PROBLEMS for al in ALGORITHMS for s in range(args.seeds)]
-    t0 = time.perf_counter()
-    rows = Parallel(n_jobs=args.jobs)(delayed(one_run)(*j) for j in jobs)
-    wall = time.perf_counter() - t0
-    print(f"# bench_moo: {MAX_NFC} evaluations, {args.seeds} seeds, wall {wall:.0f} s on {args.jobs} jobs\n")
-    print("| problem | algorithm | HV median | HV IQR | below thr. | thr. | IGD median | front size | s/run |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for pr in PROBLEMS:
-        pf = true_front(pr)
-        ideal, nadir = pf.min(axis=0), pf.max(axis=0)
-        hv_true = float(HV(ref_point=np.full(pf.shape[1], 1.1))((pf - ideal) / (nadir - ideal)))
-        thr = 0.85 if pr == "ZDT1" else round(0.97 * hv_true, 4)
-        for al in ALGORITHMS:
-            sel = [r for r in rows if r["problem"] == pr and r["algorithm"] == al]
-            hv = np.array([r["hv"] for r in sel])
-            igd = np.array([r["igd"] for r in sel])
-            q1, q3 = np.percentile(hv, [25, 75])
-            print(
-                f"| {pr} | {al} | {np.median(hv):.4f} | {q3 - q1:.4f} | {int(np.sum(hv < thr))}/{len(hv)} | {thr} "
-                f"| {np.median(igd):.4f} | {np.median([r['n'] for r in sel]):.0f} "
-                f"| {np.mean([r['seconds'] for r in sel]):.2f} |"
-            )
-        print(f"| {pr} | true front (HV) | {hv_true:.4f} | | | | | | |")
+        names = [s[0] for s in SUITE[args.suite]] if args.suite in SUITE else args.suite.split(",")
+        algs = args.algorithms.split(",")
+        unknown = [n for n in names if n not in PROBLEMS] + [a for a in algs if a not in ALGORITHMS]
+        if unknown:
+            raise SystemExit(f"unknown problem/algorithm: {unknown}")
+        done = set()
+        if args.out.exists():
+            for line in args.out.read_text().splitlines():
+                r = json.loads(line)
+                done.add((r["problem"], r["algorithm"], r["seed"]))
+        # Problem by problem, so that a run stopped early leaves whole problems (all seeds) behind.
+        jobs = [
+            (pr, al, s)
+            for pr in names
+            for s in range(args.first_seed, args.first_seed + args.seeds)
+            for al in algs
+            if (pr, al, s) not in done
+            and not (al == "NSGA-III" and PROBLEMS[pr][1]().n_obj < 3)
+        ]
+        t0 = time.perf_counter()
+        with args.out.open("a") as fh:
+            for rows in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
+                delayed(one_run)(*j) for j in jobs
+            ):
+                for r in rows:
+                    fh.write(json.dumps(r) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+        print(f"# {len(jobs)} runs in {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
+    rows = [json.loads(line) for line in args.out.read_text().splitlines()]
+    print(report(rows, args.ours))
 
 
 if __name__ == "__main__":

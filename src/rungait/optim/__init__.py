@@ -9,7 +9,7 @@ from __future__ import annotations
 from .base import Algorithm, make_rng
 from .ga import GA, GASettings
 from .indicators import hypervolume, hypervolume_2d, igd
-from .minimize import default_scalarize, minimize
+from .minimize import as_problem, default_scalarize, minimize
 from .oblmopso import OBLMOPSO, OBLMOPSOSettings, Velocity
 from .opposition import OppositionBounds, OppositionMode, opposite
 from .pareto import (
@@ -23,8 +23,19 @@ from .pareto import (
 )
 from .problem import CountingProblem, FunctionProblem, Problem, validate_bounds
 from .pso import PSO
-from .pymoo_adapters import PymooAlgorithm, PymooCMAES, PymooGA, PymooNSGA2, to_pymoo_problem
-from .result import HistoryEntry, Progress, Result, Status
+from .pymoo_adapters import (
+    PymooAlgorithm,
+    PymooCMAES,
+    PymooGA,
+    PymooMOEAD,
+    PymooNSGA2,
+    PymooNSGA3,
+    PymooProblem,
+    from_pymoo,
+    reference_directions,
+    to_pymoo_problem,
+)
+from .result import HistoryEntry, LeastInfeasible, Progress, Result, Status
 
 __all__ = [
     "GA",
@@ -36,6 +47,7 @@ __all__ = [
     "FunctionProblem",
     "GASettings",
     "HistoryEntry",
+    "LeastInfeasible",
     "OBLMOPSOSettings",
     "OppositionBounds",
     "OppositionMode",
@@ -44,15 +56,20 @@ __all__ = [
     "PymooAlgorithm",
     "PymooCMAES",
     "PymooGA",
+    "PymooMOEAD",
     "PymooNSGA2",
+    "PymooNSGA3",
+    "PymooProblem",
     "Result",
     "Status",
     "Velocity",
     "constraint_violation",
     "crowding_distance",
+    "as_problem",
     "default_scalarize",
     "dominance_matrix",
     "dominates",
+    "from_pymoo",
     "hypervolume",
     "hypervolume_2d",
     "igd",
@@ -61,6 +78,7 @@ __all__ = [
     "non_dominated_mask",
     "non_dominated_sort",
     "opposite",
+    "reference_directions",
     "to_pymoo_problem",
     "validate_bounds",
 ]

@@ -20,7 +20,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .pareto import constraint_violation
 from .problem import Problem, check_evaluation
 
 __all__ = ["Algorithm", "make_rng"]
@@ -82,7 +81,7 @@ class Algorithm:
         Fa, Ga = check_evaluation(Fa, G, k, p.n_obj, p.n_constr)
         X = self._pending[:k]
         self._pending = None
-        self._tell(X, Fa, Ga, constraint_violation(Fa, Ga))
+        self._tell(X, Fa, Ga, p.total_violation(Fa, Ga))
 
     def result_set(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Candidate output ``(X, F, G)``: ``minimize`` keeps its feasible non-dominated rows."""

@@ -12,16 +12,17 @@ or :func:`default_scalarize`. Only feasible rows (violation 0, all values finite
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .base import Algorithm
-from .pareto import constraint_violation, non_dominated_mask
+from .pareto import non_dominated_mask
 from .problem import Problem, check_evaluation
-from .result import HistoryEntry, Progress, Result, Status
+from .result import HistoryEntry, LeastInfeasible, Progress, Result, Status
 
-__all__ = ["default_scalarize", "minimize"]
+__all__ = ["as_problem", "default_scalarize", "minimize"]
 
 FloatArray = NDArray[np.float64]
 Scalarize = Callable[[FloatArray, FloatArray], FloatArray]
@@ -32,8 +33,28 @@ def default_scalarize(F: FloatArray, G: FloatArray) -> FloatArray:
     return F[:, 0] if F.shape[1] == 1 else F.sum(axis=1)
 
 
+def as_problem(problem: Any) -> Problem:
+    """``problem`` itself if it is a rungait :class:`Problem`; a pymoo problem wrapped by
+    :func:`~rungait.optim.pymoo_adapters.from_pymoo`; anything else raises ``ValueError`` saying what to pass."""
+    if isinstance(problem, Problem):
+        return problem
+    if _is_pymoo_problem(problem):
+        from .pymoo_adapters import from_pymoo
+
+        return from_pymoo(problem)
+    raise ValueError(
+        f"problem must be a rungait.optim.Problem, got {type(problem).__module__}.{type(problem).__qualname__}; "
+        "wrap a batched function with rungait.optim.FunctionProblem(func, xl, xu, n_obj=..., n_constr=...), "
+        "or pass a pymoo problem (it is wrapped by rungait.optim.from_pymoo)"
+    )
+
+
+def _is_pymoo_problem(obj: Any) -> bool:
+    return any(c.__module__ == "pymoo.core.problem" and c.__name__ == "Problem" for c in type(obj).__mro__)
+
+
 def minimize(
-    problem: Problem,
+    problem: Problem | Any,
     algorithm: Algorithm,
     *,
     max_nfc: int,
@@ -46,7 +67,7 @@ def minimize(
     """Run ``algorithm`` on ``problem`` until ``max_nfc`` evaluations or until the scalar fitness reaches ``vtr``.
 
     Args:
-        problem: the problem (batched ``evaluate``).
+        problem: the problem (batched ``evaluate``); a pymoo problem is accepted and wrapped by ``from_pymoo``.
         algorithm: an :class:`~rungait.optim.base.Algorithm` (OBLMOPSO, PSO, GA or a pymoo adapter); it is set up
             afresh, so one instance can be reused for several runs.
         max_nfc: evaluation budget (>= 1).
@@ -62,6 +83,13 @@ def minimize(
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     if vtr is not None and not np.isfinite(vtr):
         raise ValueError(f"vtr must be finite or None, got {vtr!r}")
+    problem = as_problem(problem)
+    if not isinstance(algorithm, Algorithm):
+        raise ValueError(
+            f"algorithm must be a rungait.optim.Algorithm (OBLMOPSO, PSO, GA or a Pymoo* adapter), got "
+            f"{type(algorithm).__module__}.{type(algorithm).__qualname__}; for a pymoo algorithm use "
+            "PymooAlgorithm(lambda **kw: <your pymoo algorithm>)"
+        )
     algorithm.setup(problem, np.random.SeedSequence(int(seed)), max_nfc=int(max_nfc))
 
     def scal(F: FloatArray, G: FloatArray) -> FloatArray:
@@ -81,6 +109,8 @@ def minimize(
     nfc_to_vtr: int | None = None
     history: list[HistoryEntry] = []
     status = Status.MAX_NFC
+    least_cv = np.inf
+    least: tuple[FloatArray, FloatArray, FloatArray, int] | None = None
     while nfc < max_nfc:
         if algorithm.finished:
             status = Status.ALGORITHM_DONE
@@ -92,8 +122,12 @@ def minimize(
             break
         F, G = problem.evaluate(X)
         F, G = check_evaluation(F, G, X.shape[0], problem.n_obj, problem.n_constr)
-        cv = constraint_violation(F, G)
+        cv = problem.total_violation(F, G)
         n_nonfinite += int(np.sum(~np.isfinite(cv)))
+        if len(cv) and float(np.min(cv)) < least_cv:
+            i = int(np.argmin(cv))
+            least_cv = float(cv[i])
+            least = (X[i].copy(), F[i].copy(), G[i].copy(), nfc + i + 1)
         with np.errstate(invalid="ignore"):
             s = scal(F, G)
         eligible = (cv == 0) & np.isfinite(s)
@@ -128,8 +162,11 @@ def minimize(
         else:
             RX, RF, RG = best_x[None, :].copy(), best_fg[0][None, :], best_fg[1][None, :]
     else:
-        RX, RF, RG = _answer(algorithm)
+        RX, RF, RG = _answer(algorithm, problem)
     settings = dict(algorithm.settings_dict())
+    least_infeasible = None
+    if least is not None and least_cv > 0:
+        least_infeasible = LeastInfeasible(least[0], least[1], least[2], least_cv, least[3])
     return Result(
         X=RX,
         F=RF,
@@ -146,13 +183,15 @@ def minimize(
         max_nfc=int(max_nfc),
         vtr=None if vtr is None else float(vtr),
         settings=settings,
+        min_violation=least_cv,
+        least_infeasible=least_infeasible,
     )
 
 
-def _answer(algorithm: Algorithm) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _answer(algorithm: Algorithm, problem: Problem) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Feasible non-dominated rows of the algorithm's answer (archive, or final population)."""
     X, F, G = algorithm.result_set()
-    cv = constraint_violation(F, G)
+    cv = problem.total_violation(F, G)
     ok = cv == 0
     X, F, G = X[ok], F[ok], G[ok]
     if len(X):

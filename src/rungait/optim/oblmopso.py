@@ -91,6 +91,14 @@ class OBLMOPSOSettings:
         domain_init: use the problem's ``initial_points`` and ``screen`` hooks to build the start swarm.
         screen_budget: maximum number of random candidates evaluated beyond the first batch while screening
             (``None``: 5 x swarm_size). Every one of them counts toward NFC.
+        constraint_handling: ``feasibility`` (Deb's rules everywhere, the paper) or ``epsilon`` (the epsilon-level
+            comparison of Takahama & Sakai 2006 for pbest, leaders and "worst": a violation <= eps counts as
+            feasible, with eps(t) = eps0 (1 - t / T_c)^cp falling to 0 at T_c; the archive, and so the answer,
+            always uses the plain rules). It needs the budget (``minimize`` passes it); without one it is plain
+            ``feasibility``.
+        epsilon_theta: eps0 is the violation of the ``ceil(theta N)``-th least violated particle of the start swarm.
+        epsilon_cp: the exponent cp of the schedule.
+        epsilon_until: T_c as a fraction of the budget.
     """
 
     swarm_size: int = 40
@@ -103,7 +111,7 @@ class OBLMOPSOSettings:
     constriction: bool | None = None
     vmax_fraction: float = 0.5
     r_per_dimension: bool = True
-    signed_constriction: bool = False
+    signed_constriction: bool | str = False
     bound_velocity: float | None = None
     mutation_fraction: float | None = None
     mutation_eta: float = 20.0
@@ -114,6 +122,10 @@ class OBLMOPSOSettings:
     opposition_mode: OppositionMode = OppositionMode.REPLACE
     domain_init: bool = True
     screen_budget: int | None = None
+    constraint_handling: str = "feasibility"
+    epsilon_theta: float = 0.2
+    epsilon_cp: float = 5.0
+    epsilon_until: float = 0.8
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
@@ -133,6 +145,16 @@ class OBLMOPSOSettings:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
         if self.mutation_fraction is not None and not 0.0 <= self.mutation_fraction <= 1.0:
             problems.append(f"mutation_fraction must be in [0, 1], got {self.mutation_fraction}")
+        if self.constraint_handling not in ("feasibility", "epsilon"):
+            problems.append(f"constraint_handling must be 'feasibility' or 'epsilon', got {self.constraint_handling!r}")
+        if not 0.0 < self.epsilon_theta <= 1.0:
+            problems.append(f"epsilon_theta must be in (0, 1], got {self.epsilon_theta}")
+        if not self.epsilon_cp > 0.0:
+            problems.append(f"epsilon_cp must be > 0, got {self.epsilon_cp}")
+        if not 0.0 < self.epsilon_until <= 1.0:
+            problems.append(f"epsilon_until must be in (0, 1], got {self.epsilon_until}")
+        if self.signed_constriction not in (False, True, "decay"):
+            problems.append(f"signed_constriction must be False, True or 'decay', got {self.signed_constriction!r}")
         if self.screen_budget is not None and self.screen_budget < 0:
             problems.append(f"screen_budget must be >= 0, got {self.screen_budget}")
         for name in ("c1", "c2"):
@@ -187,6 +209,10 @@ PAPER_SETTINGS: dict[str, Any] = {
     "opposition_mode": OppositionMode.REPLACE,
     "domain_init": True,
     "screen_budget": None,
+    "constraint_handling": "feasibility",
+    "epsilon_theta": 0.2,
+    "epsilon_cp": 5.0,
+    "epsilon_until": 0.8,
 }
 
 
@@ -284,6 +310,12 @@ class OBLMOPSO(Algorithm):
         self.n_opposition_steps = 0
         self._first_init = True
         self.x = np.zeros((0, p.n_var))
+        self.nfc = 0
+        # The epsilon level (0 = Deb's rules); eps0 is set from the start swarm.
+        self._eps_on = s.constraint_handling == "epsilon" and p.n_constr > 0 and self._max_nfc is not None
+        self._eps0 = 0.0
+        self.epsilon = 0.0
+        self.leader_archive: Archive | None = None
 
     def _load_seeds(self) -> FloatArray:
         p = self.problem
@@ -331,14 +363,15 @@ class OBLMOPSO(Algorithm):
         rng = self.rng
         c1 = rng.uniform(rp.c1[0], rp.c1[1], (N, 1)) if rp.c1[0] < rp.c1[1] else np.full((N, 1), rp.c1[0])
         c2 = rng.uniform(rp.c2[0], rp.c2[1], (N, 1)) if rp.c2[0] < rp.c2[1] else np.full((N, 1), rp.c2[0])
-        chi = constriction_factor(c1 + c2, self.settings.signed_constriction) if rp.constriction else np.ones((N, 1))
+        chi = self._chi(c1 + c2) if rp.constriction else np.ones((N, 1))
         shape = (N, d) if self.settings.r_per_dimension else (N, 1)
         r1 = rng.random(shape)
         r2 = rng.random(shape)
         # A particle without a valid pbest (only NaN so far) has no cognitive pull; without archive, no social pull.
         pb = np.where(self.pbest_valid[:, None], self.pbest_x, self.x)
-        if len(self.archive):
-            leaders = self.archive.X[self.archive.select_leaders(rng, N)]
+        lead = self.leader_archive if self.leader_archive is not None and self.epsilon > 0 else self.archive
+        if len(lead):
+            leaders = lead.X[lead.select_leaders(rng, N)]
         else:
             leaders = pb
         v = chi * (rp.w * self.v + c1 * r1 * (pb - self.x) + c2 * r2 * (leaders - self.x))
@@ -353,9 +386,22 @@ class OBLMOPSO(Algorithm):
         self._next_v = v
         return x
 
+    def _chi(self, phi: FloatArray) -> FloatArray:
+        """Constriction per particle: Clerc's |chi|, jMetal's signed chi, or (``decay``) signed with probability
+        1 - t / T (t evaluations so far of a budget T), so that the sign flips explore early and fade out."""
+        mode = self.settings.signed_constriction
+        if mode == "decay":
+            frac = 1.0 - self.nfc / self._max_nfc if self._max_nfc else 0.5
+            signed = self.rng.random(phi.shape) < frac
+            return np.where(signed, constriction_factor(phi, True), constriction_factor(phi, False))
+        return constriction_factor(phi, bool(mode))
+
     # -- tell -------------------------------------------------------------------------------------------------
     def _tell(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        self.nfc += X.shape[0]
         self.archive.update(X, F, G, cv)
+        if self._eps_on and self.phase is not Phase.INIT:
+            self._update_epsilon(X, F, G, cv)
         if self.phase is Phase.INIT:
             self._tell_init(X, F, G, cv)
         elif self.phase is Phase.MOVE:
@@ -418,12 +464,17 @@ class OBLMOPSO(Algorithm):
         self.pbest_cv = self.cv.copy()
         self.pbest_valid = np.isfinite(self.cv)
         self.phase = Phase.MOVE
+        if self._eps_on:
+            finite = np.sort(self.cv[np.isfinite(self.cv)])
+            k = max(1, int(np.ceil(self.settings.epsilon_theta * len(self.cv))))
+            self._eps0 = float(finite[min(k, len(finite)) - 1]) if len(finite) else 0.0
+            self._update_epsilon(self.x, self.f, self.g, self.cv)
         del self._pool_X, self._pool_F, self._pool_G, self._pool_cv, self._pool_ok
 
     def _update_pbest(self, idx: NDArray[np.intp], F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
         """pbest takes the new point unless the old pbest constraint-dominates it; NaN/inf points never enter."""
         new_ok = np.isfinite(cv)
-        keep_old = self.pbest_valid[idx] & dominates(self.pbest_f[idx], self.pbest_cv[idx], F, cv)
+        keep_old = self.pbest_valid[idx] & dominates(self.pbest_f[idx], self._eps(self.pbest_cv[idx]), F, self._eps(cv))
         take = new_ok & ~keep_old
         t = idx[take]
         self.pbest_x[t] = self.x[t]
@@ -452,7 +503,7 @@ class OBLMOPSO(Algorithm):
         assert p is not None
         s = self.settings
         n_op = min(self.n_op, len(self.x))
-        self._opp_idx = worst_indices(self.f, self.cv, n_op)
+        self._opp_idx = worst_indices(self.f, self._eps(self.cv), n_op)
         lo, hi = opposition_box(self.x, p.xl, p.xu, s.opposition_bounds)
         self._opp_x = opposite(self.x[self._opp_idx], lo, hi)
         self.phase = Phase.OPPOSE
@@ -469,7 +520,7 @@ class OBLMOPSO(Algorithm):
         else:
             N = len(self.x)
             Fp = np.concatenate([self.f, F])
-            cp = np.concatenate([self.cv, cv])
+            cp = self._eps(np.concatenate([self.cv, cv]))
             order, _, _ = rank_crowding_order(Fp, cp)
             pos = np.empty(len(order), dtype=np.intp)
             pos[order] = np.arange(len(order))
@@ -488,6 +539,33 @@ class OBLMOPSO(Algorithm):
         # A reflected particle has no motion history to keep.
         self.v[slots] = 0.0
         self._update_pbest(np.asarray(slots, dtype=np.intp), F[take], G[take], cv[take])
+
+    # -- epsilon-level constraint handling (Takahama & Sakai 2006) --------------------------------------------
+    def _eps(self, cv: FloatArray) -> FloatArray:
+        """Violations with everything <= epsilon counted as feasible (0); the identity while epsilon is 0."""
+        if self.epsilon <= 0.0:
+            return cv
+        return np.where(cv <= self.epsilon, 0.0, cv)
+
+    def _update_epsilon(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        """eps(t) = eps0 (1 - t / T_c)^cp for t < T_c, then 0; the leader archive is rebuilt under the new level."""
+        p = self.problem
+        assert p is not None and self._max_nfc is not None
+        s = self.settings
+        tc = s.epsilon_until * self._max_nfc
+        self.epsilon = self._eps0 * max(0.0, 1.0 - self.nfc / tc) ** s.epsilon_cp if self.nfc < tc else 0.0
+        if self.epsilon <= 0.0:
+            self.leader_archive = None
+            return
+        old = self.leader_archive
+        lead = Archive(self.archive.capacity, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
+        if old is not None and len(old):
+            X = np.concatenate([old.X, X])
+            F = np.concatenate([old.F, F])
+            G = np.concatenate([old.G, G])
+            cv = np.concatenate([p.total_violation(old.F, old.G), cv])
+        lead.update(X, F, G, self._eps(cv))
+        self.leader_archive = lead
 
     # -- results ----------------------------------------------------------------------------------------------
     def result_set(self) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -36,19 +36,27 @@ IntArray = NDArray[np.intp]
 BoolArray = NDArray[np.bool_]
 
 
-def constraint_violation(F: FloatArray, G: FloatArray) -> FloatArray:
-    """Total violation ``sum(max(G, 0))`` per row ``(N,)``; 0 means feasible; ``+inf`` if the row has NaN or inf."""
+def constraint_violation(F: FloatArray, G: FloatArray, n_eq: int = 0, eq_tol: float = 1e-4) -> FloatArray:
+    """Total violation per row ``(N,)``; 0 means feasible; ``+inf`` if the row has NaN or inf.
+
+    The first ``n_constr - n_eq`` columns of ``G`` are inequalities ``g <= 0`` and contribute ``max(g, 0)``; the
+    last ``n_eq`` columns are equalities ``h = 0``, satisfied within ``eq_tol``, and contribute
+    ``max(|h| - eq_tol, 0)`` (the usual tolerance form, e.g. CEC 2006 and pymoo, with 1e-4 as there).
+    """
     F = np.asarray(F, dtype=float)
     G = np.asarray(G, dtype=float)
     n = F.shape[0]
     if G.size:
+        if n_eq:
+            G = np.concatenate([G[:, : G.shape[1] - n_eq], np.abs(G[:, G.shape[1] - n_eq :]) - eq_tol], axis=1)
         with np.errstate(invalid="ignore"):
             cv = np.sum(np.maximum(G, 0.0), axis=1)
         bad = ~np.all(np.isfinite(G), axis=1)
     else:
         cv = np.zeros(n)
         bad = np.zeros(n, dtype=bool)
-    bad |= ~np.all(np.isfinite(F.reshape(n, -1)), axis=1)
+    # reshape(n, -1) cannot infer the width of an empty array (an empty archive), so that case is spelled out.
+    bad |= ~np.all(np.isfinite(F.reshape(n, -1) if n else np.zeros((0, 0))), axis=1)
     cv = np.where(bad | ~np.isfinite(cv), np.inf, cv)
     return cv.astype(float)
 

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .pareto import constraint_violation
+
 __all__ = [
     "CountingProblem",
     "FunctionProblem",
@@ -106,7 +108,11 @@ class Problem:
     Attributes:
         n_var: number of decision variables.
         n_obj: number of objectives (all minimised).
-        n_constr: number of inequality constraints ``G <= 0``.
+        n_constr: number of constraint columns of ``G``: inequalities ``g <= 0`` first, then ``n_eq_constr``
+            equalities.
+        n_eq_constr: how many of the last columns of ``G`` are equalities ``h = 0``; a row satisfies one when
+            ``|h| <= eq_tol``.
+        eq_tol: tolerance of the equality constraints (default 1e-4).
         xl, xu: lower and upper bounds ``(n_var,)``, in the units of the decision variables.
         name: a short label used in reports.
     """
@@ -120,16 +126,32 @@ class Problem:
         n_constr: int = 0,
         n_var: int | None = None,
         name: str | None = None,
+        n_eq_constr: int = 0,
+        eq_tol: float = 1e-4,
     ) -> None:
         if n_obj < 1:
             raise ValueError(f"n_obj must be >= 1, got {n_obj}")
         if n_constr < 0:
             raise ValueError(f"n_constr must be >= 0, got {n_constr}")
+        if not 0 <= n_eq_constr <= n_constr:
+            raise ValueError(
+                f"n_eq_constr must be in [0, n_constr={n_constr}] (equalities are the last columns of G), "
+                f"got {n_eq_constr}"
+            )
+        if not (np.isfinite(eq_tol) and eq_tol >= 0):
+            raise ValueError(f"eq_tol must be finite and >= 0, got {eq_tol!r}")
         self.xl, self.xu = validate_bounds(xl, xu, n_var)
         self.n_var = int(self.xl.shape[0])
         self.n_obj = int(n_obj)
         self.n_constr = int(n_constr)
+        self.n_eq_constr = int(n_eq_constr)
+        self.eq_tol = float(eq_tol)
         self.name = name or type(self).__name__
+
+    def total_violation(self, F: FloatArray, G: FloatArray) -> FloatArray:
+        """Total constraint violation per row (0 = feasible), equalities within ``eq_tol``; see
+        :func:`rungait.optim.pareto.constraint_violation`."""
+        return constraint_violation(F, G, getattr(self, "n_eq_constr", 0), getattr(self, "eq_tol", 1e-4))
 
     def evaluate(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Evaluate a batch ``X (N, n_var)``; return ``F (N, n_obj)`` and ``G (N, n_constr)`` (G <= 0 feasible)."""
@@ -158,7 +180,8 @@ class FunctionProblem(Problem):
     Args:
         func: batched function; returns ``F`` (unconstrained) or ``(F, G)``.
         xl, xu: bounds.
-        n_obj, n_constr: output sizes.
+        n_obj, n_constr: output sizes (``n_constr`` counts every column of ``G``, equalities included).
+        n_eq_constr, eq_tol: the last ``n_eq_constr`` columns of ``G`` are equalities ``|h| <= eq_tol``.
         initial_points: optional seed points ``(k, n_var)``.
         screen: optional screening rule ``(F, G) -> bool (N,)``.
         scalarize: optional scalar fitness ``(F, G) -> (N,)``.
@@ -177,8 +200,19 @@ class FunctionProblem(Problem):
         initial_points: ArrayLike | None = None,
         screen: Callable[[FloatArray, FloatArray], BoolArray] | None = None,
         scalarize: Callable[[FloatArray, FloatArray], FloatArray] | None = None,
+        n_eq_constr: int = 0,
+        eq_tol: float = 1e-4,
     ) -> None:
-        super().__init__(xl, xu, n_obj=n_obj, n_constr=n_constr, n_var=n_var, name=name or "FunctionProblem")
+        super().__init__(
+            xl,
+            xu,
+            n_obj=n_obj,
+            n_constr=n_constr,
+            n_var=n_var,
+            name=name or "FunctionProblem",
+            n_eq_constr=n_eq_constr,
+            eq_tol=eq_tol,
+        )
         self._func = func
         self._initial = None if initial_points is None else np.atleast_2d(np.asarray(initial_points, dtype=float))
         self._screen = screen
@@ -212,7 +246,15 @@ class CountingProblem(Problem):
     """
 
     def __init__(self, inner: Problem) -> None:
-        super().__init__(inner.xl, inner.xu, n_obj=inner.n_obj, n_constr=inner.n_constr, name=f"Counting({inner.name})")
+        super().__init__(
+            inner.xl,
+            inner.xu,
+            n_obj=inner.n_obj,
+            n_constr=inner.n_constr,
+            name=f"Counting({inner.name})",
+            n_eq_constr=getattr(inner, "n_eq_constr", 0),
+            eq_tol=getattr(inner, "eq_tol", 1e-4),
+        )
         self.inner = inner
         self.n_calls = 0
         self.n_evals = 0

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["HistoryEntry", "Progress", "Result", "Status"]
+__all__ = ["HistoryEntry", "LeastInfeasible", "Progress", "Result", "Status"]
 
 FloatArray = NDArray[np.float64]
 
@@ -55,6 +55,23 @@ class Progress:
 
 
 @dataclass(frozen=True, eq=False)
+class LeastInfeasible:
+    """The evaluated point with the smallest total constraint violation, reported when no point was feasible.
+
+    Attributes:
+        x, f, g: the point, its objectives and its raw constraint values (``(n_var,)``, ``(n_obj,)``, ``(n_constr,)``).
+        violation: its total violation (inequalities ``max(g, 0)``, equalities ``max(|h| - eq_tol, 0)``), > 0.
+        nfc: 1-based index of its evaluation.
+    """
+
+    x: FloatArray
+    f: FloatArray
+    g: FloatArray
+    violation: float
+    nfc: int
+
+
+@dataclass(frozen=True, eq=False)
 class Result:
     """Result of one optimisation run.
 
@@ -70,6 +87,10 @@ class Result:
         best_scalar: best feasible scalar fitness over all evaluations (``inf`` if none was feasible).
         best_x: the point of ``best_scalar`` (``None`` if none was feasible).
         algorithm: the algorithm's name; ``settings``: its settings; ``vtr``, ``max_nfc``: the stopping rule.
+        min_violation: the smallest total constraint violation over all evaluations: 0 when a feasible point was
+            found, ``inf`` when every evaluation was non-finite.
+        least_infeasible: when nothing was feasible, the evaluated point of ``min_violation`` (a
+            :class:`LeastInfeasible`); ``None`` when a feasible point exists or every evaluation was non-finite.
     """
 
     X: FloatArray
@@ -87,6 +108,8 @@ class Result:
     max_nfc: int
     vtr: float | None
     settings: dict[str, Any] = field(default_factory=dict)
+    min_violation: float = 0.0
+    least_infeasible: LeastInfeasible | None = None
 
     @property
     def history_array(self) -> FloatArray:
@@ -105,9 +128,20 @@ class Result:
             return False
         if self.best_x is not None and other.best_x is not None and not np.array_equal(self.best_x, other.best_x):
             return False
-        scalars = ("nfc", "nfc_to_vtr", "seed", "status", "n_nonfinite", "algorithm", "max_nfc", "vtr", "settings")
+        scalars = (
+            "nfc", "nfc_to_vtr", "seed", "status", "n_nonfinite", "algorithm", "max_nfc", "vtr", "settings",
+            "min_violation",
+        )
         if any(getattr(self, n) != getattr(other, n) for n in scalars):
             return False
+        a, b = self.least_infeasible, other.least_infeasible
+        if (a is None) != (b is None):
+            return False
+        if a is not None and b is not None:
+            if a.violation != b.violation or a.nfc != b.nfc:
+                return False
+            if not all(np.array_equal(getattr(a, n), getattr(b, n), equal_nan=True) for n in ("x", "f", "g")):
+                return False
         return np.array_equal(self.history_array, other.history_array, equal_nan=True) and (
             self.best_scalar == other.best_scalar or (np.isnan(self.best_scalar) and np.isnan(other.best_scalar))
         )
