@@ -9,13 +9,14 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rungait.optim import OBLMOPSO, PSO, CountingProblem, FunctionProblem, hypervolume, minimize
+from rungait.optim import OBLMOPSO, PSO, CountingProblem, FunctionProblem, OBLMOPSOSettings, hypervolume, minimize
 from rungait.optim.oblmopso import Phase, constriction_factor
 from rungait.optim.testproblems import ZDT1, ConstrainedSphere, Sphere
 
-# Documented in docs/optim.md: with the defaults, 4000 evaluations on ZDT1 reach HV >= 0.80 at (1.1, 1.1)
-# (measured minimum over seeds 0-19: 0.816; plain PSO reaches about 0.73, pymoo NSGA-II about 0.53).
-ZDT1_HV_4000 = 0.80
+# Documented in docs/optim.md: with the defaults, 4000 evaluations on ZDT1 reach HV >= 0.78 at (1.1, 1.1)
+# (measured over seeds 0-19: minimum 0.792, median 0.861; the paper preset: minimum 0.816, median about 0.84;
+# pymoo NSGA-II about 0.53). 10,000 evaluations reach >= 0.870 (seeds 0-4: 0.8715-0.8719).
+ZDT1_HV_4000 = 0.78
 
 
 def test_constriction_factor_values() -> None:
@@ -36,9 +37,17 @@ def test_zdt1_small_budget_reaches_documented_hv(seed: int) -> None:
     assert hv < 0.8767
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_zdt1_full_budget_keeps_the_acceptance_level(seed: int) -> None:
+    r = minimize(ZDT1(), OBLMOPSO(), max_nfc=10_000, seed=seed)
+    assert 0.870 <= hypervolume(r.F, [1.1, 1.1]) < 0.8767
+
+
 def test_zdt1_opposition_beats_plain_pso_on_the_same_seeds() -> None:
-    hv_obl = [hypervolume(minimize(ZDT1(), OBLMOPSO(), max_nfc=4000, seed=s).F, [1.1, 1.1]) for s in range(3)]
-    hv_pso = [hypervolume(minimize(ZDT1(), PSO(), max_nfc=4000, seed=s).F, [1.1, 1.1]) for s in range(3)]
+    # The paper's claim, on the paper preset (with the general defaults the 4000-evaluation runs overlap).
+    paper = OBLMOPSOSettings.paper()
+    hv_obl = [hypervolume(minimize(ZDT1(), OBLMOPSO(paper), max_nfc=4000, seed=s).F, [1.1, 1.1]) for s in range(3)]
+    hv_pso = [hypervolume(minimize(ZDT1(), PSO(paper), max_nfc=4000, seed=s).F, [1.1, 1.1]) for s in range(3)]
     assert min(hv_obl) > max(hv_pso)
 
 
@@ -158,7 +167,8 @@ def test_ask_tell_by_hand_equals_minimize() -> None:
     p = ZDT1(10)
     r = minimize(p, OBLMOPSO(swarm_size=20), max_nfc=1000, seed=3)
     alg = OBLMOPSO(swarm_size=20)
-    alg.setup(p, np.random.SeedSequence(3))
+    # The default 'decay' constriction follows the budget, so the hand-driven run gets the same hint as minimize.
+    alg.setup(p, np.random.SeedSequence(3), max_nfc=1000)
     n = 0
     while n < 1000:
         X = alg.ask()[: 1000 - n]

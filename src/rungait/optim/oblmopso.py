@@ -70,7 +70,8 @@ class OBLMOPSOSettings:
 
     Attributes:
         swarm_size: number of particles N.
-        archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest).
+        archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest);
+            ``None``: 100 for 2 objectives, 200 for 3 or more.
         archive_truncation: how an overfull archive is thinned, one point at a time: ``hv`` (smallest exact 2-D
             hypervolume contribution), ``nearest`` (closest to its nearest neighbour, SPEA2-style), ``crowding``
             (smallest crowding distance), or ``auto`` (``hv`` for 2 objectives, ``nearest`` for more).
@@ -79,6 +80,12 @@ class OBLMOPSOSettings:
         c1, c2: cognitive and social coefficients, a float or a range ``(lo, hi)`` drawn per particle per iteration.
         constriction: multiply the new velocity by Clerc's chi(c1 + c2) = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| when
             phi = c1 + c2 > 4 (chi = 1 otherwise).
+        r_per_dimension: draw r1, r2 per particle and dimension (paper eq. 12) rather than per particle.
+        signed_constriction: ``False``: Clerc's chi > 0; ``True``: jMetal's chi without the absolute value, < 0
+            whenever phi > 4, which reverses the whole step of about half the particles each iteration and gets
+            the swarm off local fronts (ZDT4, DTLZ1); ``decay`` (default): signed for a particle with probability
+            1 - t / T (t evaluations of the budget T, 0.5 without a budget), so the reversals explore early and
+            fade out for the final convergence.
         vmax_fraction: velocity bound as a fraction of the box width ``xu - xl`` (SMPSO: 0.5).
         bound_velocity: factor applied to a velocity component whose position hit a wall (-1 bounce, 0 absorb).
         mutation_fraction: expected fraction of particles given polynomial mutation each iteration.
@@ -95,14 +102,15 @@ class OBLMOPSOSettings:
             comparison of Takahama & Sakai 2006 for pbest, leaders and "worst": a violation <= eps counts as
             feasible, with eps(t) = eps0 (1 - t / T_c)^cp falling to 0 at T_c; the archive, and so the answer,
             always uses the plain rules). It needs the budget (``minimize`` passes it); without one it is plain
-            ``feasibility``.
+            ``feasibility``. ``auto`` (default): ``epsilon`` when the problem has equality constraints, else
+            ``feasibility`` (on the inequality-constrained benchmarks epsilon measured no better, see docs).
         epsilon_theta: eps0 is the violation of the ``ceil(theta N)``-th least violated particle of the start swarm.
         epsilon_cp: the exponent cp of the schedule.
         epsilon_until: T_c as a fraction of the budget.
     """
 
     swarm_size: int = 40
-    archive_size: int = 100
+    archive_size: int | None = None
     archive_truncation: str = "auto"
     velocity: Velocity = Velocity.AUTO
     w: float | None = None
@@ -111,7 +119,7 @@ class OBLMOPSOSettings:
     constriction: bool | None = None
     vmax_fraction: float = 0.5
     r_per_dimension: bool = True
-    signed_constriction: bool | str = False
+    signed_constriction: bool | str = "decay"
     bound_velocity: float | None = None
     mutation_fraction: float | None = None
     mutation_eta: float = 20.0
@@ -122,7 +130,7 @@ class OBLMOPSOSettings:
     opposition_mode: OppositionMode = OppositionMode.REPLACE
     domain_init: bool = True
     screen_budget: int | None = None
-    constraint_handling: str = "feasibility"
+    constraint_handling: str = "auto"
     epsilon_theta: float = 0.2
     epsilon_cp: float = 5.0
     epsilon_until: float = 0.8
@@ -135,7 +143,7 @@ class OBLMOPSOSettings:
         problems = []
         if self.swarm_size < 2:
             problems.append(f"swarm_size must be >= 2, got {self.swarm_size}")
-        if self.archive_size < 1:
+        if self.archive_size is not None and self.archive_size < 1:
             problems.append(f"archive_size must be >= 1, got {self.archive_size}")
         if not 0.0 <= self.jcr <= 1.0:
             problems.append(f"jcr must be in [0, 1], got {self.jcr}")
@@ -145,8 +153,10 @@ class OBLMOPSOSettings:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
         if self.mutation_fraction is not None and not 0.0 <= self.mutation_fraction <= 1.0:
             problems.append(f"mutation_fraction must be in [0, 1], got {self.mutation_fraction}")
-        if self.constraint_handling not in ("feasibility", "epsilon"):
-            problems.append(f"constraint_handling must be 'feasibility' or 'epsilon', got {self.constraint_handling!r}")
+        if self.constraint_handling not in ("auto", "feasibility", "epsilon"):
+            problems.append(
+                f"constraint_handling must be 'auto', 'feasibility' or 'epsilon', got {self.constraint_handling!r}"
+            )
         if not 0.0 < self.epsilon_theta <= 1.0:
             problems.append(f"epsilon_theta must be in (0, 1], got {self.epsilon_theta}")
         if not self.epsilon_cp > 0.0:
@@ -291,7 +301,7 @@ class OBLMOPSO(Algorithm):
         assert p is not None
         s = self.settings
         self.params = self._resolve(p.n_obj)
-        cap = s.archive_size if p.n_obj > 1 else 1
+        cap = (s.archive_size or (100 if p.n_obj <= 2 else 200)) if p.n_obj > 1 else 1
         self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
         self.phase = Phase.INIT
         N = s.swarm_size
@@ -312,7 +322,10 @@ class OBLMOPSO(Algorithm):
         self.x = np.zeros((0, p.n_var))
         self.nfc = 0
         # The epsilon level (0 = Deb's rules); eps0 is set from the start swarm.
-        self._eps_on = s.constraint_handling == "epsilon" and p.n_constr > 0 and self._max_nfc is not None
+        handling = s.constraint_handling
+        if handling == "auto":
+            handling = "epsilon" if p.n_eq_constr > 0 else "feasibility"
+        self._eps_on = handling == "epsilon" and p.n_constr > 0 and self._max_nfc is not None
         self._eps0 = 0.0
         self.epsilon = 0.0
         self.leader_archive: Archive | None = None
