@@ -361,6 +361,61 @@ def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
     return "\n".join(out)
 
 
+def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: str = "MOPSO (no OBL)") -> str:
+    """The docs table: one row per (problem, budget); each cell "median (IQR) below", where "below" counts the runs
+    under 0.9 x the best median of the row; then the Mann-Whitney U test of ``ours`` against the best peer, and of
+    ``ours`` against ``ablation`` (the opposition effect)."""
+    from scipy.stats import mannwhitneyu
+
+    algs = [a for a in ALGORITHMS if any(r["algorithm"] == a for r in rows)]
+    by: dict[tuple[str, int], dict[str, list[float]]] = {}
+    for r in rows:
+        by.setdefault((r["problem"], r["budget"]), {}).setdefault(r["algorithm"], []).append(r["hv"])
+    order = {name: i for i, name in enumerate(PROBLEMS)}
+    head = ["problem", "budget", *algs, "best peer", f"{ours} vs best peer", "OBL effect (vs no OBL)"]
+    out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    n_at = n_ok = n = 0
+    for (pr, b), d in sorted(by.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
+        hv = {a: np.asarray(v) for a, v in d.items()}
+        med = {a: float(np.median(v)) for a, v in hv.items()}
+        best = max(med.values())
+        cells = []
+        for a in algs:
+            if a not in hv:
+                cells.append("")
+                continue
+            q1, q3 = np.percentile(hv[a], [25, 75])
+            below = int(np.sum(hv[a] < 0.9 * best))
+            txt = f"{med[a]:.4f} ({q3 - q1:.4f}) {below}/{len(hv[a])}"
+            cells.append(f"**{txt}**" if a == ours else txt)
+        peers = [a for a in PEERS if a in hv]
+        bp = max(peers, key=lambda a: med[a]) if peers else None
+        verdict = effect = ""
+        if bp is not None and ours in hv:
+            n += 1
+            at = med[ours] >= med[bp]
+            ok = med[ours] >= 0.9 * med[bp]
+            n_at += at
+            n_ok += ok
+            pv = _u(hv[ours], hv[bp], mannwhitneyu)
+            verdict = f"{'at/above' if at else ('below' if ok else 'BELOW 0.9x')}, p = {pv}"
+        if ablation in hv and ours in hv:
+            diff = med[ours] - med[ablation]
+            effect = f"{diff:+.4f}, p = {_u(hv[ours], hv[ablation], mannwhitneyu)}"
+        out.append(f"| {pr} | {b // 1000}k | " + " | ".join(cells) + f" | {bp or ''} | {verdict} | {effect} |")
+    if n:
+        out.append("")
+        out.append(f"{ours} at or above the best peer's median: {n_at}/{n} settings ({100 * n_at / n:.0f} %); "
+                   f"at least 0.9x the best peer: {n_ok}/{n}.")
+    return "\n".join(out)
+
+
+def _u(a: np.ndarray, b: np.ndarray, test: Any) -> str:
+    if np.all(a == a[0]) and np.all(b == a[0]):
+        return "1"
+    return f"{float(test(a, b, alternative='two-sided').pvalue):.2g}"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--suite", default="all", help=f"one of {sorted(SUITE)} or comma-separated problem names")
@@ -371,6 +426,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("bench_moo.jsonl"))
     ap.add_argument("--report", action="store_true", help="only summarise --out")
     ap.add_argument("--ours", default="OBLMOPSO")
+    ap.add_argument("--wide", action="store_true", help="print the compact docs table instead")
     args = ap.parse_args()
     if not args.report:
         from joblib import Parallel, delayed
@@ -405,7 +461,7 @@ def main() -> None:
                 os.fsync(fh.fileno())
         print(f"# {len(jobs)} runs in {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
     rows = [json.loads(line) for line in args.out.read_text().splitlines()]
-    print(report(rows, args.ours))
+    print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
 
 
 if __name__ == "__main__":

@@ -130,6 +130,7 @@ class OBLMOPSOSettings:
     opposition_mode: OppositionMode = OppositionMode.REPLACE
     domain_init: bool = True
     screen_budget: int | None = None
+    signed_hold: float = 0.0
     constraint_handling: str = "auto"
     epsilon_theta: float = 0.2
     epsilon_cp: float = 5.0
@@ -153,6 +154,8 @@ class OBLMOPSOSettings:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
         if self.mutation_fraction is not None and not 0.0 <= self.mutation_fraction <= 1.0:
             problems.append(f"mutation_fraction must be in [0, 1], got {self.mutation_fraction}")
+        if not 0.0 <= self.signed_hold < 1.0:
+            problems.append(f"signed_hold must be in [0, 1), got {self.signed_hold}")
         if self.constraint_handling not in ("auto", "feasibility", "epsilon"):
             problems.append(
                 f"constraint_handling must be 'auto', 'feasibility' or 'epsilon', got {self.constraint_handling!r}"
@@ -219,6 +222,7 @@ PAPER_SETTINGS: dict[str, Any] = {
     "opposition_mode": OppositionMode.REPLACE,
     "domain_init": True,
     "screen_budget": None,
+    "signed_hold": 0.0,
     "constraint_handling": "feasibility",
     "epsilon_theta": 0.2,
     "epsilon_cp": 5.0,
@@ -404,7 +408,8 @@ class OBLMOPSO(Algorithm):
         1 - t / T (t evaluations so far of a budget T), so that the sign flips explore early and fade out."""
         mode = self.settings.signed_constriction
         if mode == "decay":
-            frac = 1.0 - self.nfc / self._max_nfc if self._max_nfc else 0.5
+            h = self.settings.signed_hold
+            frac = min(1.0, (1.0 - self.nfc / self._max_nfc) / (1.0 - h)) if self._max_nfc else 0.5
             signed = self.rng.random(phi.shape) < frac
             return np.where(signed, constriction_factor(phi, True), constriction_factor(phi, False))
         return constriction_factor(phi, bool(mode))
