@@ -248,3 +248,19 @@ def test_pickled_state_resumes_identically() -> None:
     run(b, 15)
     np.testing.assert_array_equal(a.archive.F, b.archive.F)
     np.testing.assert_array_equal(a.x, b.x)
+
+
+@pytest.mark.parametrize(
+    ("hold", "nfc", "lo", "hi"),
+    [(0.0, 0, 0.99, 1.0), (0.0, 500, 0.47, 0.53), (0.0, 999, 0.0, 0.01), (0.5, 400, 1.0, 1.0), (0.5, 750, 0.47, 0.53)],
+)
+def test_decaying_sign_share_follows_the_budget(hold: float, nfc: int, lo: float, hi: float) -> None:
+    alg = OBLMOPSO(signed_constriction="decay", signed_hold=hold)
+    alg.setup(ZDT1(5), seed=0, max_nfc=1000)
+    alg.nfc = nfc
+    chi = alg._chi(np.full((20000, 1), 4.5))
+    share = float(np.mean(chi < 0))
+    assert lo <= share <= hi
+    np.testing.assert_allclose(np.abs(chi), constriction_factor(np.array([4.5]))[0])
+    # phi <= 4 has chi = 1 whatever the sign rule.
+    assert np.all(alg._chi(np.full((100, 1), 3.9)) == 1.0)
