@@ -159,7 +159,10 @@ NATIVE: dict[str, Callable[[], Algorithm]] = {
     "NSGA-II": PymooNSGA2,
     "NSGA-III": PymooNSGA3,
 }
-ALGORITHMS = [*NATIVE, "SMPSO (jMetalPy)"]
+#: OBLMOPSO's ``decay`` constriction and epsilon schedule follow the budget, so its 10k state inside a 25k run is
+#: not a 10k run: "OBLMOPSO (10k run)" is a separate run with max_nfc = 10,000 (the report shows it as OBLMOPSO at 10k).
+TEN_K = "OBLMOPSO (10k run)"
+ALGORITHMS = [*NATIVE, "SMPSO (jMetalPy)", TEN_K]
 OURS = ("OBLMOPSO", "OBLMOPSO paper", "MOPSO (no OBL)")
 PEERS = ("NSGA-II", "NSGA-III", "SMPSO (jMetalPy)")
 
@@ -170,11 +173,13 @@ def _answer(problem: Problem, X: np.ndarray, F: np.ndarray, G: np.ndarray) -> np
     return F[non_dominated_mask(F, np.zeros(len(F)))] if len(F) else F
 
 
-def run_native(problem: Problem, alg: Algorithm, seed: int) -> dict[int, np.ndarray]:
-    """Ask/tell like ``minimize``; the answer at every budget in ``BUDGETS``, exactly as a run of that length."""
-    alg.setup(problem, np.random.SeedSequence(seed), max_nfc=BUDGETS[-1])
+def run_native(
+    problem: Problem, alg: Algorithm, seed: int, budgets: tuple[int, ...] = BUDGETS
+) -> dict[int, np.ndarray]:
+    """Ask/tell like ``minimize(max_nfc=budgets[-1])``; the answer after each of ``budgets`` evaluations."""
+    alg.setup(problem, np.random.SeedSequence(seed), max_nfc=budgets[-1])
     nfc, out = 0, {}
-    todo = list(BUDGETS)
+    todo = list(budgets)
     while todo:
         X = alg.ask()
         if X.shape[0] == 0:
@@ -183,7 +188,7 @@ def run_native(problem: Problem, alg: Algorithm, seed: int) -> dict[int, np.ndar
         b = todo[0]
         if nfc + len(X) >= b:
             k = b - nfc
-            snap = alg if nfc + len(X) == b or b == BUDGETS[-1] else copy.deepcopy(alg)
+            snap = alg if nfc + len(X) == b or b == budgets[-1] else copy.deepcopy(alg)
             snap.tell(F[:k], G[:k])
             out[b] = _answer(problem, *snap.result_set())
             todo.pop(0)
@@ -281,6 +286,8 @@ def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
     t0 = time.perf_counter()
     if algorithm == "SMPSO (jMetalPy)":
         answers = run_smpso(p, seed)
+    elif algorithm == TEN_K:
+        answers = run_native(p, OBLMOPSO(), seed, budgets=(BUDGETS[0],))
     else:
         answers = run_native(p, NATIVE[algorithm](), seed)
     elapsed = time.perf_counter() - t0
@@ -367,6 +374,18 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
     ``ours`` against ``ablation`` (the opposition effect)."""
     from scipy.stats import mannwhitneyu
 
+    # Where separate 10k runs exist, they are OBLMOPSO's 10k column; its 10k state inside the 25k runs is kept
+    # for the opposition effect only, where the ablation has the same (25k) schedule.
+    has_10k = {r["problem"] for r in rows if r["algorithm"] == TEN_K}
+    snap = f"{ours} (25k run at 10k)"
+    relabel = []
+    for r in rows:
+        if r["algorithm"] == ours and r["budget"] == BUDGETS[0] and r["problem"] in has_10k:
+            r = {**r, "algorithm": snap}
+        elif r["algorithm"] == TEN_K:
+            r = {**r, "algorithm": ours}
+        relabel.append(r)
+    rows = relabel
     algs = [a for a in ALGORITHMS if any(r["algorithm"] == a for r in rows)]
     by: dict[tuple[str, int], dict[str, list[float]]] = {}
     for r in rows:
@@ -399,9 +418,10 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
             n_ok += ok
             pv = _u(hv[ours], hv[bp], mannwhitneyu)
             verdict = f"{'at/above' if at else ('below' if ok else 'BELOW 0.9x')}, p = {pv}"
-        if ablation in hv and ours in hv:
-            diff = med[ours] - med[ablation]
-            effect = f"{diff:+.4f}, p = {_u(hv[ours], hv[ablation], mannwhitneyu)}"
+        mine = snap if snap in hv else ours
+        if ablation in hv and mine in hv:
+            diff = float(np.median(hv[mine])) - med[ablation]
+            effect = f"{diff:+.4f}, p = {_u(hv[mine], hv[ablation], mannwhitneyu)}"
         out.append(f"| {pr} | {b // 1000}k | " + " | ".join(cells) + f" | {bp or ''} | {verdict} | {effect} |")
     if n:
         out.append("")
@@ -425,6 +445,7 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("bench_moo.jsonl"))
     ap.add_argument("--report", action="store_true", help="only summarise --out")
+    ap.add_argument("--more", type=Path, nargs="*", default=[], help="further JSON-lines files to summarise")
     ap.add_argument("--ours", default="OBLMOPSO")
     ap.add_argument("--wide", action="store_true", help="print the compact docs table instead")
     args = ap.parse_args()
@@ -460,8 +481,22 @@ def main() -> None:
                 fh.flush()
                 os.fsync(fh.fileno())
         print(f"# {len(jobs)} runs in {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
-    rows = [json.loads(line) for line in args.out.read_text().splitlines()]
+    rows = load_rows([args.out, *args.more])
     print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
+
+
+def load_rows(paths: list[Path]) -> list[dict[str, Any]]:
+    """Rows of the JSON-lines files, the first of each (problem, algorithm, seed, budget) kept: a run repeated
+    after an interruption (it is deterministic) must not count twice."""
+    seen, out = set(), []
+    for path in paths:
+        for line in path.read_text().splitlines():
+            r = json.loads(line)
+            key = (r["problem"], r["algorithm"], r["seed"], r["budget"])
+            if key not in seen:
+                seen.add(key)
+                out.append(r)
+    return out
 
 
 if __name__ == "__main__":
