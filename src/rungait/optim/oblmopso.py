@@ -31,7 +31,7 @@ from .operators import polynomial_mutation
 from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
 from .pareto import Archive, dominates, rank_crowding_order
 
-__all__ = ["OBLMOPSO", "OBLMOPSOSettings", "Phase", "Velocity"]
+__all__ = ["OBLMOPSO", "PAPER_SETTINGS", "OBLMOPSOSettings", "Phase", "Velocity"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -70,7 +70,8 @@ class OBLMOPSOSettings:
 
     Attributes:
         swarm_size: number of particles N.
-        archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest).
+        archive_size: capacity of the external archive (several objectives; one objective keeps 1, the gbest);
+            ``None``: 100 for 2 objectives, 200 for 3 or more.
         archive_truncation: how an overfull archive is thinned, one point at a time: ``hv`` (smallest exact 2-D
             hypervolume contribution), ``nearest`` (closest to its nearest neighbour, SPEA2-style), ``crowding``
             (smallest crowding distance), or ``auto`` (``hv`` for 2 objectives, ``nearest`` for more).
@@ -79,6 +80,12 @@ class OBLMOPSOSettings:
         c1, c2: cognitive and social coefficients, a float or a range ``(lo, hi)`` drawn per particle per iteration.
         constriction: multiply the new velocity by Clerc's chi(c1 + c2) = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| when
             phi = c1 + c2 > 4 (chi = 1 otherwise).
+        r_per_dimension: draw r1, r2 per particle and dimension (paper eq. 12) rather than per particle.
+        signed_constriction: ``False``: Clerc's chi > 0; ``True``: jMetal's chi without the absolute value, < 0
+            whenever phi > 4, which reverses the whole step of about half the particles each iteration and gets
+            the swarm off local fronts (ZDT4, DTLZ1); ``decay`` (default): signed for a particle with probability
+            1 - t / T (t evaluations of the budget T, 0.5 without a budget), so the reversals explore early and
+            fade out for the final convergence.
         vmax_fraction: velocity bound as a fraction of the box width ``xu - xl`` (SMPSO: 0.5).
         bound_velocity: factor applied to a velocity component whose position hit a wall (-1 bounce, 0 absorb).
         mutation_fraction: expected fraction of particles given polynomial mutation each iteration.
@@ -91,10 +98,19 @@ class OBLMOPSOSettings:
         domain_init: use the problem's ``initial_points`` and ``screen`` hooks to build the start swarm.
         screen_budget: maximum number of random candidates evaluated beyond the first batch while screening
             (``None``: 5 x swarm_size). Every one of them counts toward NFC.
+        constraint_handling: ``feasibility`` (Deb's rules everywhere, the paper) or ``epsilon`` (the epsilon-level
+            comparison of Takahama & Sakai 2006 for pbest, leaders and "worst": a violation <= eps counts as
+            feasible, with eps(t) = eps0 (1 - t / T_c)^cp falling to 0 at T_c; the archive, and so the answer,
+            always uses the plain rules). It needs the budget (``minimize`` passes it); without one it is plain
+            ``feasibility``. ``auto`` (default): ``epsilon`` when the problem has equality constraints, else
+            ``feasibility`` (on the inequality-constrained benchmarks epsilon measured no better, see docs).
+        epsilon_theta: eps0 is the violation of the ``ceil(theta N)``-th least violated particle of the start swarm.
+        epsilon_cp: the exponent cp of the schedule.
+        epsilon_until: T_c as a fraction of the budget.
     """
 
     swarm_size: int = 40
-    archive_size: int = 100
+    archive_size: int | None = None
     archive_truncation: str = "auto"
     velocity: Velocity = Velocity.AUTO
     w: float | None = None
@@ -103,7 +119,7 @@ class OBLMOPSOSettings:
     constriction: bool | None = None
     vmax_fraction: float = 0.5
     r_per_dimension: bool = True
-    signed_constriction: bool = False
+    signed_constriction: bool | str = "decay"
     bound_velocity: float | None = None
     mutation_fraction: float | None = None
     mutation_eta: float = 20.0
@@ -114,6 +130,11 @@ class OBLMOPSOSettings:
     opposition_mode: OppositionMode = OppositionMode.REPLACE
     domain_init: bool = True
     screen_budget: int | None = None
+    signed_hold: float = 0.0
+    constraint_handling: str = "auto"
+    epsilon_theta: float = 0.2
+    epsilon_cp: float = 5.0
+    epsilon_until: float = 0.8
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
@@ -123,7 +144,7 @@ class OBLMOPSOSettings:
         problems = []
         if self.swarm_size < 2:
             problems.append(f"swarm_size must be >= 2, got {self.swarm_size}")
-        if self.archive_size < 1:
+        if self.archive_size is not None and self.archive_size < 1:
             problems.append(f"archive_size must be >= 1, got {self.archive_size}")
         if not 0.0 <= self.jcr <= 1.0:
             problems.append(f"jcr must be in [0, 1], got {self.jcr}")
@@ -133,6 +154,20 @@ class OBLMOPSOSettings:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
         if self.mutation_fraction is not None and not 0.0 <= self.mutation_fraction <= 1.0:
             problems.append(f"mutation_fraction must be in [0, 1], got {self.mutation_fraction}")
+        if not 0.0 <= self.signed_hold < 1.0:
+            problems.append(f"signed_hold must be in [0, 1), got {self.signed_hold}")
+        if self.constraint_handling not in ("auto", "feasibility", "epsilon"):
+            problems.append(
+                f"constraint_handling must be 'auto', 'feasibility' or 'epsilon', got {self.constraint_handling!r}"
+            )
+        if not 0.0 < self.epsilon_theta <= 1.0:
+            problems.append(f"epsilon_theta must be in (0, 1], got {self.epsilon_theta}")
+        if not self.epsilon_cp > 0.0:
+            problems.append(f"epsilon_cp must be > 0, got {self.epsilon_cp}")
+        if not 0.0 < self.epsilon_until <= 1.0:
+            problems.append(f"epsilon_until must be in (0, 1], got {self.epsilon_until}")
+        if self.signed_constriction not in (False, True, "decay"):
+            problems.append(f"signed_constriction must be False, True or 'decay', got {self.signed_constriction!r}")
         if self.screen_budget is not None and self.screen_budget < 0:
             problems.append(f"screen_budget must be >= 0, got {self.screen_budget}")
         for name in ("c1", "c2"):
@@ -142,6 +177,17 @@ class OBLMOPSOSettings:
         if problems:
             raise ValueError("invalid OBLMOPSO settings: " + "; ".join(problems))
 
+    @classmethod
+    def paper(cls, **overrides: Any) -> OBLMOPSOSettings:
+        """The paper's Algorithm 1 as this package implemented it before the general defaults (see ``docs/optim.md``).
+
+        Every field is spelled out, so a later change of a default cannot change this preset: with the same seed,
+        ``OBLMOPSO.paper()`` gives bit for bit the result the defaults gave up to commit 5800936 (a test pins it
+        on ZDT1, DTLZ2 and two single-objective problems). The gait reproduction (Table 2) uses it.
+        """
+        base = cls(**PAPER_SETTINGS)
+        return dataclasses.replace(base, **overrides) if overrides else base
+
     def as_dict(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         for k, v in out.items():
@@ -150,6 +196,38 @@ class OBLMOPSOSettings:
             elif isinstance(v, tuple):
                 out[k] = list(v)
         return out
+
+
+#: The paper preset (:meth:`OBLMOPSOSettings.paper`): every field, with the values that were the defaults up to
+#: commit 5800936. New settings get the value that switches them off here, so the preset never changes.
+PAPER_SETTINGS: dict[str, Any] = {
+    "swarm_size": 40,
+    "archive_size": 100,
+    "archive_truncation": "auto",
+    "velocity": Velocity.AUTO,
+    "w": None,
+    "c1": None,
+    "c2": None,
+    "constriction": None,
+    "vmax_fraction": 0.5,
+    "r_per_dimension": True,
+    "signed_constriction": False,
+    "bound_velocity": None,
+    "mutation_fraction": None,
+    "mutation_eta": 20.0,
+    "opposition": True,
+    "jcr": 0.7,
+    "n_op": None,
+    "opposition_bounds": OppositionBounds.STATIC,
+    "opposition_mode": OppositionMode.REPLACE,
+    "domain_init": True,
+    "screen_budget": None,
+    "signed_hold": 0.0,
+    "constraint_handling": "feasibility",
+    "epsilon_theta": 0.2,
+    "epsilon_cp": 5.0,
+    "epsilon_until": 0.8,
+}
 
 
 @dataclass(frozen=True)
@@ -198,6 +276,11 @@ class OBLMOPSO(Algorithm):
         base = settings if settings is not None else OBLMOPSOSettings()
         self.settings = dataclasses.replace(base, **overrides) if overrides else base
 
+    @classmethod
+    def paper(cls, **overrides: Any) -> OBLMOPSO:
+        """The paper's algorithm, exactly as before the general defaults: ``OBLMOPSO(OBLMOPSOSettings.paper())``."""
+        return cls(OBLMOPSOSettings.paper(**overrides))
+
     def settings_dict(self) -> dict[str, Any]:
         return self.settings.as_dict()
 
@@ -222,7 +305,7 @@ class OBLMOPSO(Algorithm):
         assert p is not None
         s = self.settings
         self.params = self._resolve(p.n_obj)
-        cap = s.archive_size if p.n_obj > 1 else 1
+        cap = (s.archive_size or (100 if p.n_obj <= 2 else 200)) if p.n_obj > 1 else 1
         self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
         self.phase = Phase.INIT
         N = s.swarm_size
@@ -241,6 +324,15 @@ class OBLMOPSO(Algorithm):
         self.n_opposition_steps = 0
         self._first_init = True
         self.x = np.zeros((0, p.n_var))
+        self.nfc = 0
+        # The epsilon level (0 = Deb's rules); eps0 is set from the start swarm.
+        handling = s.constraint_handling
+        if handling == "auto":
+            handling = "epsilon" if p.n_eq_constr > 0 else "feasibility"
+        self._eps_on = handling == "epsilon" and p.n_constr > 0 and self._max_nfc is not None
+        self._eps0 = 0.0
+        self.epsilon = 0.0
+        self.leader_archive: Archive | None = None
 
     def _load_seeds(self) -> FloatArray:
         p = self.problem
@@ -288,14 +380,15 @@ class OBLMOPSO(Algorithm):
         rng = self.rng
         c1 = rng.uniform(rp.c1[0], rp.c1[1], (N, 1)) if rp.c1[0] < rp.c1[1] else np.full((N, 1), rp.c1[0])
         c2 = rng.uniform(rp.c2[0], rp.c2[1], (N, 1)) if rp.c2[0] < rp.c2[1] else np.full((N, 1), rp.c2[0])
-        chi = constriction_factor(c1 + c2, self.settings.signed_constriction) if rp.constriction else np.ones((N, 1))
+        chi = self._chi(c1 + c2) if rp.constriction else np.ones((N, 1))
         shape = (N, d) if self.settings.r_per_dimension else (N, 1)
         r1 = rng.random(shape)
         r2 = rng.random(shape)
         # A particle without a valid pbest (only NaN so far) has no cognitive pull; without archive, no social pull.
         pb = np.where(self.pbest_valid[:, None], self.pbest_x, self.x)
-        if len(self.archive):
-            leaders = self.archive.X[self.archive.select_leaders(rng, N)]
+        lead = self.leader_archive if self.leader_archive is not None and self.epsilon > 0 else self.archive
+        if len(lead):
+            leaders = lead.X[lead.select_leaders(rng, N)]
         else:
             leaders = pb
         v = chi * (rp.w * self.v + c1 * r1 * (pb - self.x) + c2 * r2 * (leaders - self.x))
@@ -310,9 +403,23 @@ class OBLMOPSO(Algorithm):
         self._next_v = v
         return x
 
+    def _chi(self, phi: FloatArray) -> FloatArray:
+        """Constriction per particle: Clerc's |chi|, jMetal's signed chi, or (``decay``) signed with probability
+        1 - t / T (t evaluations so far of a budget T), so that the sign flips explore early and fade out."""
+        mode = self.settings.signed_constriction
+        if mode == "decay":
+            h = self.settings.signed_hold
+            frac = min(1.0, (1.0 - self.nfc / self._max_nfc) / (1.0 - h)) if self._max_nfc else 0.5
+            signed = self.rng.random(phi.shape) < frac
+            return np.where(signed, constriction_factor(phi, True), constriction_factor(phi, False))
+        return constriction_factor(phi, bool(mode))
+
     # -- tell -------------------------------------------------------------------------------------------------
     def _tell(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        self.nfc += X.shape[0]
         self.archive.update(X, F, G, cv)
+        if self._eps_on and self.phase is not Phase.INIT:
+            self._update_epsilon(X, F, G, cv)
         if self.phase is Phase.INIT:
             self._tell_init(X, F, G, cv)
         elif self.phase is Phase.MOVE:
@@ -375,12 +482,17 @@ class OBLMOPSO(Algorithm):
         self.pbest_cv = self.cv.copy()
         self.pbest_valid = np.isfinite(self.cv)
         self.phase = Phase.MOVE
+        if self._eps_on:
+            finite = np.sort(self.cv[np.isfinite(self.cv)])
+            k = max(1, int(np.ceil(self.settings.epsilon_theta * len(self.cv))))
+            self._eps0 = float(finite[min(k, len(finite)) - 1]) if len(finite) else 0.0
+            self._update_epsilon(self.x, self.f, self.g, self.cv)
         del self._pool_X, self._pool_F, self._pool_G, self._pool_cv, self._pool_ok
 
     def _update_pbest(self, idx: NDArray[np.intp], F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
         """pbest takes the new point unless the old pbest constraint-dominates it; NaN/inf points never enter."""
         new_ok = np.isfinite(cv)
-        keep_old = self.pbest_valid[idx] & dominates(self.pbest_f[idx], self.pbest_cv[idx], F, cv)
+        keep_old = self.pbest_valid[idx] & dominates(self.pbest_f[idx], self._eps(self.pbest_cv[idx]), F, self._eps(cv))
         take = new_ok & ~keep_old
         t = idx[take]
         self.pbest_x[t] = self.x[t]
@@ -409,7 +521,7 @@ class OBLMOPSO(Algorithm):
         assert p is not None
         s = self.settings
         n_op = min(self.n_op, len(self.x))
-        self._opp_idx = worst_indices(self.f, self.cv, n_op)
+        self._opp_idx = worst_indices(self.f, self._eps(self.cv), n_op)
         lo, hi = opposition_box(self.x, p.xl, p.xu, s.opposition_bounds)
         self._opp_x = opposite(self.x[self._opp_idx], lo, hi)
         self.phase = Phase.OPPOSE
@@ -426,7 +538,7 @@ class OBLMOPSO(Algorithm):
         else:
             N = len(self.x)
             Fp = np.concatenate([self.f, F])
-            cp = np.concatenate([self.cv, cv])
+            cp = self._eps(np.concatenate([self.cv, cv]))
             order, _, _ = rank_crowding_order(Fp, cp)
             pos = np.empty(len(order), dtype=np.intp)
             pos[order] = np.arange(len(order))
@@ -445,6 +557,33 @@ class OBLMOPSO(Algorithm):
         # A reflected particle has no motion history to keep.
         self.v[slots] = 0.0
         self._update_pbest(np.asarray(slots, dtype=np.intp), F[take], G[take], cv[take])
+
+    # -- epsilon-level constraint handling (Takahama & Sakai 2006) --------------------------------------------
+    def _eps(self, cv: FloatArray) -> FloatArray:
+        """Violations with everything <= epsilon counted as feasible (0); the identity while epsilon is 0."""
+        if self.epsilon <= 0.0:
+            return cv
+        return np.where(cv <= self.epsilon, 0.0, cv)
+
+    def _update_epsilon(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
+        """eps(t) = eps0 (1 - t / T_c)^cp for t < T_c, then 0; the leader archive is rebuilt under the new level."""
+        p = self.problem
+        assert p is not None and self._max_nfc is not None
+        s = self.settings
+        tc = s.epsilon_until * self._max_nfc
+        self.epsilon = self._eps0 * max(0.0, 1.0 - self.nfc / tc) ** s.epsilon_cp if self.nfc < tc else 0.0
+        if self.epsilon <= 0.0:
+            self.leader_archive = None
+            return
+        old = self.leader_archive
+        lead = Archive(self.archive.capacity, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
+        if old is not None and len(old):
+            X = np.concatenate([old.X, X])
+            F = np.concatenate([old.F, F])
+            G = np.concatenate([old.G, G])
+            cv = np.concatenate([p.total_violation(old.F, old.G), cv])
+        lead.update(X, F, G, self._eps(cv))
+        self.leader_archive = lead
 
     # -- results ----------------------------------------------------------------------------------------------
     def result_set(self) -> tuple[FloatArray, FloatArray, FloatArray]:
