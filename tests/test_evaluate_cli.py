@@ -30,7 +30,7 @@ def test_json_has_the_documented_keys_and_matches_the_api():
         assert k in d, k
     assert isinstance(d["zmp_inside_support"], bool) and isinstance(d["feasible"], bool)
     assert list(d["constraints"]) == list(constraint_names())
-    ev = evaluate_gaits(list(d["params"].values()))
+    ev = evaluate_gaits(list(d["params"].values()), sample_rate=250.0)  # the CLI reports at the optimisation rate
     assert d["objectives"]["energy_W"] == pytest.approx(ev.objectives[0, 0], rel=1e-12)
     assert d["max_abs_yaw_moment_Nm"] == pytest.approx(ev.max_abs_yaw_moment[0], rel=1e-12)
     assert d["flight_residual"]["force_integral_Ns"] > 0

@@ -16,7 +16,9 @@ def _config(tmp_path, text):
 
 
 def test_optimize_writes_result_front_and_figures(tmp_path):
-    cfg = _config(tmp_path, "[problem]\nsample_rate = 25.0\n[settings]\nswarm_size = 12\narchive_size = 12\n")
+    # 48 evaluations: the plumbing, not the 5 mm ZMP safety margin of a real run
+    cfg = _config(tmp_path, "[problem]\nsample_rate = 25.0\nzmp_safety = 0.0\n"
+                            "[settings]\nswarm_size = 12\narchive_size = 12\n")
     out = tmp_path / "run"
     res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblpso", "--seed", "2",
                               "--max-nfc", "48", "--out", str(out), "--no-progress"])

@@ -23,7 +23,7 @@ class _Images(HTMLParser):
 
 def test_main_job_writes_everything(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("[problem]\nsample_rate = 100.0\n[settings]\nswarm_size = 12\narchive_size = 12\n")
+    cfg.write_text("[problem]\nsample_rate = 100.0\nzmp_safety = 0.0\n[settings]\nswarm_size = 12\narchive_size = 12\n")
     out = tmp_path / "results"
     res = runner.invoke(app, ["run", "--out", str(out), "--config", str(cfg), "--max-nfc", "36", "--no-progress"])
     assert res.exit_code == 0, res.output

@@ -17,7 +17,7 @@ Constraints g ≤ 0 (satisfied), in the order of :func:`constraint_names`, each 
 normalised so that 1 is a violation of the size of the sole: lengths by the sole half width Y, moments by the
 standing friction limit μ k m g (pivot model), forces by m g, joint angles by the joint's range.
 
-* ``zmp_support`` — −min signed distance of the ZMP to the support-polygon edge / Y.
+* ``zmp_support`` — (``zmp_safety`` − min signed distance of the ZMP to the support-polygon edge) / Y.
 * ``yaw_friction`` — max(M_z − upper, lower − M_z) / (μ k m g), the yaw moment beyond the friction bounds.
 * ``normal_force`` — max over contact samples of −f_z / (m g) − 10⁻³: the ground can only push (f_z ≥ 0; the plan
   has f_z = 0 exactly at touchdown and take-off, the tolerance absorbs rounding and spline error).
@@ -107,6 +107,8 @@ class EvaluationOptions:
         flight_tolerance: tolerance of the ``flight_residual`` constraint [body weights]; None = off. The plan keeps
             the residual near 0.003 body weights; 0.05 rejects a gait whose momentum solve failed.
         cone_fraction: the ``friction_cone`` constraint allows |f_xy| ≤ cone_fraction·μ·f_z [-].
+        zmp_safety: the ``zmp_support`` constraint asks the ZMP to stay this far inside the support [m] (0: on
+            the edge is enough; ``rungait run`` and ``optimize`` ask for 5 mm).
     """
 
     model: str = "full"
@@ -117,9 +119,13 @@ class EvaluationOptions:
     min_clearance: float = 0.0
     flight_tolerance: float | None = 0.05
     cone_fraction: float = 0.8
+    zmp_safety: float = 0.0
 
     def __post_init__(self) -> None:
         problems = []
+        if not (isinstance(self.zmp_safety, (int, float)) and np.isfinite(self.zmp_safety)
+                and 0 <= self.zmp_safety < 0.05):
+            problems.append(f"zmp_safety = {self.zmp_safety!r}: must be in [0, 0.05) m")
         if not (isinstance(self.cone_fraction, (int, float)) and np.isfinite(self.cone_fraction)
                 and 0 < self.cone_fraction <= 1):
             problems.append(f"cone_fraction = {self.cone_fraction!r}: must be in (0, 1]")
@@ -550,7 +556,7 @@ def _score(
 
     # constraints: worst sample, normalised; the ZMP and yaw margins also bound what happens between samples
     moment_scale = mu * pivot_radius(X, Y) * weight
-    g_zmp = -np.fmin(r[:, 6], _lower_between_samples(margin)) / Y
+    g_zmp = (opts.zmp_safety - np.fmin(r[:, 6], _lower_between_samples(margin))) / Y
     excess = np.fmax(yaw - fr.upper, fr.lower - yaw)
     g_yaw = np.fmax(r[:, 7], -_lower_between_samples(-excess)) / moment_scale
     g_fz = r[:, 8] / weight

@@ -68,6 +68,8 @@ class ProblemSection(_Strict):
     model: str = "full"
     friction_model: str = "pivot"
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
+    # the optimised gait keeps 5 mm between its ZMP and the sole's edge, verified at 1 kHz
+    zmp_safety: float = Field(0.005, ge=0, lt=0.05, allow_inf_nan=False, strict=True)
 
 
 class FitnessSection(_Strict):
