@@ -68,7 +68,9 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
     if fitness is not None:
         num("scalar fitness (lower is better)", "-", float(fitness(a.objectives, a.constraints)[0]),
             float(fitness(b.objectives, b.constraints)[0]))
-    rows.append(["feasible", "", _yes(a), _yes(b), ""])
+    safety = getattr(a.options, "zmp_safety", 0.0)
+    label = f"feasible (ZMP at least {1e3 * safety:g} mm inside)" if safety > 0 else "feasible"
+    rows.append([label, "", _yes(a), _yes(b), ""])
     num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
     num("max |M_z| (yaw moment)", "N·m", a.max_abs_yaw_moment[0], b.max_abs_yaw_moment[0], 1.0, 3)
     num("min friction-moment margin", "N·m", a.min_friction_margin[0], b.min_friction_margin[0], 1.0, 3)

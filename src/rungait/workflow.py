@@ -417,7 +417,7 @@ def run_main_job(
     if log is not None:
         log(f"writing the results to {final}: optimisation files, Fig. 5-10, gait.gif, exports and report.html")
     with atomic_directory(final, "run", keep=_holds_other_job) as stage:
-        outcome = _write_main_job(stage, cfg, run, figure_rate)
+        outcome = _write_main_job(stage, cfg, run, figure_rate, shown=final)
 
     def moved(p: Path) -> Path:
         return final / p.relative_to(stage)
@@ -426,8 +426,9 @@ def run_main_job(
                           [moved(p) for p in outcome.files])
 
 
-def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure_rate: float) -> MainJobOutcome:
-    """Every file of the main job into ``out``."""
+def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure_rate: float,
+                    shown: Path | None = None) -> MainJobOutcome:
+    """Every file of the main job into ``out`` (a staging directory; ``shown`` is where it ends up, for the text)."""
     from .export import trajectory_arrays, write_trajectory_csv, write_trajectory_npz
     from .io import write_text
     from .plots.animation import write_gait_gif
@@ -460,7 +461,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
     meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=_floor_mu(best),
                              critical_mu=critical_friction_coefficient,
                              physics="MuJoCo was not run by this command: 'rungait simulate --compare --result "
-                                     f"{out / 'optimization' / 'result.json'}' replays both gaits in the physics "
+                                     f"{(shown or out) / 'optimization' / 'result.json'}' replays both gaits in the "
+                                     "physics "
                                      "engine (extra [sim]).")
     sections = [
         ReportSection("What this means", text=meaning),
@@ -468,7 +470,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
             "Nominal and optimised gait",
             text=(f"{cfg.algorithm} on the gait problem, seed {cfg.seed}, {res.nfc} evaluations at "
                   f"{cfg.problem.sample_rate:g} Hz ({res.n_nonfinite} non-finite). The optimised gait is the "
-                  "feasible Pareto-front member with the lowest scalar fitness (objectives normalised by the "
+                  "Pareto-front member, feasible at this rate and when checked at 1 kHz, with the lowest scalar fitness "
+                  "(objectives normalised by the "
                   f"nominal gait, weights {weights}). The table, the figures and the exports use {figure_rate:g} Hz. "
                   "Change is (optimised − nominal) / |nominal|."),
             tables=(ReportTable(comparison_rows(nominal, best, run.fitness, critical_friction_coefficient,
