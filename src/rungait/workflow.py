@@ -470,8 +470,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
             "Nominal and optimised gait",
             text=(f"{cfg.algorithm} on the gait problem, seed {cfg.seed}, {res.nfc} evaluations at "
                   f"{cfg.problem.sample_rate:g} Hz ({res.n_nonfinite} non-finite). The optimised gait is the "
-                  "Pareto-front member, feasible at this rate and when checked at 1 kHz, with the lowest scalar fitness "
-                  "(objectives normalised by the "
+                  "Pareto-front member, feasible at this rate and when checked at 1 kHz, with the lowest "
+                  "scalar fitness (objectives normalised by the "
                   f"nominal gait, weights {weights}). The table, the figures and the exports use {figure_rate:g} Hz. "
                   "Change is (optimised − nominal) / |nominal|."),
             tables=(ReportTable(comparison_rows(nominal, best, run.fitness, critical_friction_coefficient,
