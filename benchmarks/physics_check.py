@@ -31,6 +31,7 @@ def check(x: np.ndarray, rate: float) -> dict[str, object]:
 
     from _pinocchio import pin_state
     from rungait import evaluate_gaits
+    from rungait.dynamics import mask_runs
     from rungait.robot import default_robot
 
     rb = default_robot()
@@ -52,9 +53,8 @@ def check(x: np.ndarray, rate: float) -> dict[str, object]:
         ldot[j] = data.dhg.angular
         vcom[j] = data.vcom[0]
     fl = tr.flight[0]
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], fl.astype(np.int8), [0]])))
     flights = []
-    for a, b in zip(edges[::2], edges[1::2], strict=True):
+    for a, b in mask_runs(fl):
         flights.append({"start_s": float(tr.t[a]), "moment_integral_Nms": float(np.linalg.norm(ldot[a:b], axis=1).sum()
                                                                                     * tr.dt),
                         "take_off_vz_mps": float(vcom[a, 2])})

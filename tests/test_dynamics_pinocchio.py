@@ -156,8 +156,6 @@ def test_sole_frames_match_pinocchio_frames(pin_model):
 def test_pointmass_zmp_and_eq1_match_the_literal_link_sums(pin_model):
     """Eq. 2 (y-term corrected) and eq. 1 written as sums over link CoMs, with Pinocchio's link accelerations,
     equal the kernel's point-mass wrench route."""
-    from rungait.dynamics import yaw_moment_pointmass_links, zmp_pointmass_links
-
     model, data = pin_model
     mot = random_motion(2, 5, seed=11, contact="double")
     mot.base_lin_acc[..., 2] = np.abs(mot.base_lin_acc[..., 2])
@@ -179,9 +177,15 @@ def test_pointmass_zmp_and_eq1_match_the_literal_link_sums(pin_model):
                 com[i, k, b] = o.act(c)
                 acc[i, k, b] = o.rotation @ ac
     mass = np.array([model.inertias[j].mass for j in range(1, model.njoints)])
-    zmp_lit = zmp_pointmass_links(mass, com, acc, ROBOT.gravity)
+    # the paper's eq. 2 (y-term corrected) and eq. 1, literally, over the links
+    x, y, z = com[..., 0], com[..., 1], com[..., 2]
+    ax, ay, az = acc[..., 0], acc[..., 1], acc[..., 2]
+    den = np.sum(mass * (az + ROBOT.gravity), axis=-1)
+    assert den.min() > 0
+    zmp_lit = np.stack([np.sum(mass * ((az + ROBOT.gravity) * x - ax * z), axis=-1) / den,
+                        np.sum(mass * ((az + ROBOT.gravity) * y - ay * z), axis=-1) / den], axis=-1)
     assert rel_err(dyn.zmp_pointmass, zmp_lit) < RTOL
-    yaw_lit = yaw_moment_pointmass_links(mass, com, acc, zmp_lit)
+    yaw_lit = np.sum(mass * (ay * (x - zmp_lit[..., None, 0]) - ax * (y - zmp_lit[..., None, 1])), axis=-1)
     assert rel_err(dyn.yaw_moment_pointmass, yaw_lit) < RTOL
     # on random 3D motion the links' rotational inertia matters: the models differ
     assert np.max(np.abs(dyn.yaw_moment - dyn.yaw_moment_pointmass)) > 1e-3

@@ -16,6 +16,7 @@ import pytest
 
 from _pinocchio import pin_state
 from rungait import evaluate_gaits
+from rungait.dynamics import mask_runs
 from rungait.gait import GaitOptions, generate_gaits, nominal_params
 from rungait.gait.com import plan_com
 from rungait.gait.timeline import PHASE_FLIGHT, plan_timeline
@@ -62,16 +63,11 @@ def _centroidal(model, tr, n):
     return f, ldot, com
 
 
-def _flights(mask):
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], mask.astype(np.int8), [0]])))
-    return list(zip(edges[::2], edges[1::2], strict=True))
-
-
 def test_flight_is_ballistic_and_conserves_angular_momentum(model, plans):
     for n in range(plans.n):
         f, ldot, com = _centroidal(model, plans, n)
         np.testing.assert_allclose(com, plans.com_pos[n], atol=2e-5)  # the body's CoM is the planned one
-        for a, b in _flights(plans.flight[n]):
+        for a, b in mask_runs(plans.flight[n]):
             force = np.linalg.norm(f[a:b], axis=1) / MG
             assert force.mean() <= 0.01 and force.max() <= 0.02, (n, force.mean(), force.max())
             assert np.linalg.norm(ldot[a:b], axis=1).sum() * plans.dt <= 0.005, n
@@ -85,9 +81,16 @@ def test_stance_force_is_unilateral_and_inside_the_friction_cone(model, plans):
         assert f[on, 2].min() >= -1e-3 * MG
         big = on & (f[:, 2] > 0.05 * MG)
         assert np.all(np.hypot(f[big, 0], f[big, 1]) <= 0.8 * mu * f[big, 2])
-        # a run: the force is small at both ends of a stance and largest in the middle
-        mid = plans.t.size // 2
-        assert f[on, 2].max() > 1.3 * MG and f[mid - 300:mid + 300, 2].min() < 0.05 * MG
+        # a run: in every single-support stance the force is near zero at touchdown and take-off and largest in
+        # the middle third
+        single = plans.contact[n].sum(axis=-1) == 1
+        stances = [(a, b) for a, b in mask_runs(single) if b - a > 100]
+        assert len(stances) >= 5
+        for a, b in stances[1:-1]:  # the running stances (not the start's or the stop's)
+            fz = f[a:b, 2] / MG
+            assert fz[0] < 0.1 and fz[-1] < 0.1 and fz.max() > 1.3  # f_z rises through 10 % m g within 2 ms
+            third = (b - a) // 3
+            assert np.argmax(fz) in range(third, 2 * third + 1)
 
 
 def test_com_is_continuous_at_every_touchdown_and_take_off():

@@ -53,6 +53,7 @@ from .dynamics import (
     PARALLEL_MIN_SAMPLES,
     GaitDynamics,
     analyse_motion,
+    mask_runs,
     series_sum,
     signed_distance,
 )
@@ -251,9 +252,8 @@ class GaitEvaluation:
         fl = np.asarray(self.trajectory.flight[i])
         t = self.trajectory.t
         dt = self.dynamics.dt
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], fl.astype(np.int8), [0]])))
         out = []
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
+        for a, b in mask_runs(fl):
             f = np.linalg.norm(w[a:b, :3], axis=1) / weight
             out.append({"start_s": float(t[a]), "end_s": float(t[b - 1]), "force_mean_body_weights": float(f.mean()),
                         "force_max_body_weights": float(f.max()),

@@ -16,10 +16,11 @@ if TYPE_CHECKING:
 
     from ..robot import Robot
 
-__all__ = ["ForceOpt", "OutDirOpt", "OutFileOpt", "OutOpt", "ParamsOpt", "RobotOpt", "fail_on", "resolve_params",
-           "user_errors"]
+__all__ = ["ForceOpt", "OutDirOpt", "OutFileOpt", "OutOpt", "ParamsOpt", "RobotOpt", "collect", "fail_on",
+           "resolve_params", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
+T = TypeVar("T")
 
 RobotOpt = Annotated[
     Path | None, typer.Option("--robot", help="Robot TOML file. Default: the paper's Table 1 robot (built in).")
@@ -39,6 +40,16 @@ OutFileOpt = Annotated[Path, typer.Option("--out", help="Output file (its direct
 ForceOpt = Annotated[bool, typer.Option(
     "--force", help="Replace the contents of a non-empty --out that another job wrote (subdirectories holding "
     "another rungait job's results are kept).")]
+
+
+def collect(problems: list[str], load: Callable[[], T]) -> T | None:
+    """``load()``, or None with its :class:`ConfigError`'s problems appended to ``problems`` (so that the output
+    checks and the config checks are reported together)."""
+    try:
+        return load()
+    except ConfigError as exc:
+        problems += exc.problems
+        return None
 
 
 def fail_on(problems: list[str], source: str) -> None:

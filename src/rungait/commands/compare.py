@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import fail_on, user_errors
+from ._common import collect, fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -51,7 +51,6 @@ def compare(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
-    from ..errors import ConfigError
     from ..experiments import load_campaign_config, run_campaign
     from ..io import check_output_dir
 
@@ -65,11 +64,9 @@ def compare(
         "problem": problem,
     }
     problems = check_output_dir(out)
-    try:
-        cfg = load_campaign_config(config, overrides)
-    except ConfigError as exc:
-        problems += exc.problems
+    cfg = collect(problems, lambda: load_campaign_config(config, overrides))
     fail_on(problems, "compare")
+    assert cfg is not None
     result = run_campaign(cfg, out, resume=resume, progress=progress)
     typer.echo(result.markdown)
     typer.echo(

@@ -39,10 +39,13 @@ def evaluate_cmd(
 
     r = load_robot(robot)
     x = resolve_params(params, r)
-    if not (0 < sample_rate <= 10_000):
+    from ..config import SAMPLE_RATE_CAP
+
+    if not (0 < sample_rate <= SAMPLE_RATE_CAP):
         from ..errors import ConfigError
 
-        raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, 10000] Hz"], source="evaluate")
+        raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, {SAMPLE_RATE_CAP:g}] Hz"],
+                          source="evaluate")
     ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate)
     summary = _summary(ev, PARAM_NAMES)
     if as_json:

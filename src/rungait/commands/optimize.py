@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
-from ._common import ForceOpt, OutDirOpt, RobotOpt, fail_on, user_errors
+from ._common import ForceOpt, OutDirOpt, RobotOpt, collect, fail_on, user_errors
 
 if TYPE_CHECKING:
     from ..optim import Progress
@@ -38,20 +38,13 @@ def optimize(
     force: ForceOpt = False,
 ) -> None:
     """Optimise the gait and write result.json, front.npz and the Pareto-front and convergence figures to OUT."""
-    from ..errors import ConfigError
-    from ..workflow import check_job_output, load_optimize_config, optimize_gait, write_optimization_dir
+    from ..workflow import check_job_output, optimize_gait, write_optimization_dir
 
     problems = check_job_output(out, "optimize", force)
-    try:
-        cfg = load_optimize_config(config, {"algorithm": algorithm, "seed": seed, "max_nfc": max_nfc,
-                                            "robot": str(robot) if robot else None})
-        if cfg.robot is not None:
-            from ..robot import load_robot
-
-            load_robot(cfg.robot)
-    except ConfigError as exc:
-        problems += exc.problems
+    overrides = {"algorithm": algorithm, "seed": seed, "max_nfc": max_nfc, "robot": str(robot) if robot else None}
+    cfg = collect(problems, lambda: load_job_config(config, overrides))
     fail_on(problems, "optimize")
+    assert cfg is not None
     run = _run_with_bar(cfg, progress, optimize_gait)
     paths = write_optimization_dir(run, out, force=force)
     b = run.best
@@ -62,6 +55,21 @@ def optimize(
                                             zip(b.objective_names, b.objectives[0], strict=True)))
     for p in paths:
         typer.echo(f"wrote {p}")
+
+
+def load_job_config(config: Path | None, overrides: dict[str, Any]) -> OptimizeConfig:
+    """The optimisation config of ``optimize`` and ``run``, with its robot file loaded once to check it.
+
+    Raises:
+        ConfigError: a bad config or robot file.
+    """
+    from ..robot import load_robot
+    from ..workflow import load_optimize_config
+
+    cfg = load_optimize_config(config, overrides)
+    if cfg.robot is not None:
+        load_robot(cfg.robot)
+    return cfg
 
 
 def _run_with_bar(cfg: OptimizeConfig, show: bool, fn: Callable[[OptimizeConfig, Callable[[Progress], None]], T],

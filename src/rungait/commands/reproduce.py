@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import fail_on, user_errors
+from ._common import collect, fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -37,7 +37,6 @@ def reproduce(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
-    from ..errors import ConfigError
     from ..experiments import load_campaign_config
     from ..io import check_output_dir
     from ..reproduce import REPRODUCE_ALGORITHMS
@@ -55,11 +54,9 @@ def reproduce(
         }
         overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
     problems = check_output_dir(out)
-    try:
-        cfg = load_campaign_config(config, overrides)
-    except ConfigError as exc:
-        problems += exc.problems
+    cfg = collect(problems, lambda: load_campaign_config(config, overrides))
     fail_on(problems, "reproduce")
+    assert cfg is not None
     res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
     typer.echo(res.table_markdown)
     for name, times in res.exceedances.items():

@@ -5,7 +5,7 @@ the CLI (an import contract in ``pyproject.toml`` checks it). See ``docs/model.m
 
 from ._post import PARALLEL_MIN_SAMPLES, series_sum
 from .analysis import GaitDynamics, analyse_motion
-from .contact import FlightResidual, double_support_share, flight_residual, masked_integral
+from .contact import FlightResidual, double_support_share, mask_runs
 from .friction import (
     DEFAULT_FRICTION_MODEL,
     FRICTION_MODELS,
@@ -17,8 +17,7 @@ from .friction import (
 from .kinematics import BodyPoses, TreeArrays, forward_kinematics, tree_arrays
 from .newton_euler import InverseDynamics, MotionLike, inverse_dynamics
 from .support import SupportPolygon, signed_distance, support_polygon
-from .yaw import yaw_moment, yaw_moment_pointmass_links
-from .zmp import FZ_MIN_FRACTION, zmp_from_wrench, zmp_mask, zmp_pointmass_links
+from .zmp import FZ_MIN_FRACTION
 
 __all__ = [
     "DEFAULT_FRICTION_MODEL",
@@ -36,19 +35,13 @@ __all__ = [
     "analyse_motion",
     "cwc_yaw_bounds",
     "double_support_share",
-    "flight_residual",
     "forward_kinematics",
+    "mask_runs",
     "friction_moment_limit",
     "inverse_dynamics",
-    "masked_integral",
     "pivot_radius",
     "series_sum",
     "signed_distance",
     "support_polygon",
     "tree_arrays",
-    "yaw_moment",
-    "yaw_moment_pointmass_links",
-    "zmp_from_wrench",
-    "zmp_mask",
-    "zmp_pointmass_links",
 ]

@@ -1,9 +1,9 @@
 """Compiled post-processing of the Newton–Euler results: the work of :func:`~rungait.dynamics.analyse_motion`
 after the kernel, in one loop over the flattened samples.
 
-The numpy path (``zmp_mask``, ``zmp_from_wrench``, ``yaw_moment``, ``friction_moment_limit``, ``support_polygon``,
-``signed_distance``, ``flight_residual``) builds a few dozen (N, T[, …]) temporaries; at batch 40 that cost about as
-much as the Newton–Euler kernel. Here every sample is one loop iteration over scalars, writing each output once.
+One pass computes the ZMP (full and point-mass, masked), the yaw moment about it, the pivot friction bounds, the
+support polygon and the ZMP's signed distance to it, and the flight residual: every sample is one loop iteration
+over scalars, writing each output once. This is the only implementation of these quantities.
 
 Sums over time run in sample order. Samples are independent, so the chunked parallel loop gives the same bits for
 any thread count. The results are tested against Pinocchio (tests/test_dynamics_pinocchio.py) and against physical
@@ -44,7 +44,7 @@ def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, c
         fx = wrench[i, 0]
         fy = wrench[i, 1]
         fz = wrench[i, 2]
-        # zmp_mask, zmp_from_wrench (full and point-mass), yaw_moment
+        # ZMP where a foot touches and f_z > fz_min (full and point-mass), and the yaw moment about it
         ok = (cl or cr) and fz > fz_min
         valid[i] = ok
         if ok:
@@ -133,7 +133,8 @@ def _post_parallel(n_chunks, wrench, rotm, cwrench, com, sole_pos, sole_rot, sol
 
 @njit(cache=True)
 def _flight_sums(force, moment, contact, n_t, dt, weight, fi, mi, dur, rel):  # pragma: no cover - numba
-    """Per gait (rows of ``n_t`` samples): masked_integral of force and moment, flight duration, relative residual."""
+    """Per gait (rows of ``n_t`` samples): ∫ force and moment dt over the flight samples (rectangle rule), flight
+    duration, relative residual."""
     for p in range(fi.shape[0]):
         s = p * n_t
         nf = 0

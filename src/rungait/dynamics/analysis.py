@@ -92,8 +92,8 @@ def analyse_motion(
     mu_ = robot.mu if mu is None else mu
     X, Y = robot.sole_half_sizes
     pivot = friction_model == "pivot"
-    # one compiled pass (rungait.dynamics._post) computes what zmp_mask, zmp_from_wrench, yaw_moment, the pivot
-    # friction_moment_limit, support_polygon, signed_distance and flight_residual would, with the same bits
+    # one compiled pass (rungait.dynamics._post): ZMPs, yaw moments, pivot friction bounds, support polygons, the
+    # signed distance and the flight residual
     o = postprocess(inv.ground_wrench, inv.rotational_moment, inv.contact_wrench, inv.com, inv.sole_pos, inv.sole_rot,
                     inv.sole_center, contact, robot.sole_rectangle, fz_min_fraction * weight,
                     mu_ * pivot_radius(X, Y) if pivot else None, dt, weight)

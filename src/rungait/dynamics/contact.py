@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["FlightResidual", "double_support_share", "flight_residual", "mask_runs", "masked_integral"]
+__all__ = ["FlightResidual", "double_support_share", "mask_runs"]
 
 
 @njit(cache=True)
@@ -48,11 +48,6 @@ def mask_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True)]
 
 
-def masked_integral(values: np.ndarray, mask: np.ndarray, dt: float) -> np.ndarray:
-    """∫ values dt over the samples where ``mask`` holds (rectangle rule, last axis = time) [unit·s]."""
-    return np.where(mask, values, 0.0).sum(axis=-1) * dt
-
-
 @dataclass(frozen=True, eq=False)
 class FlightResidual:
     """The ground wrench a planned motion would need while no foot touches the ground.
@@ -72,26 +67,3 @@ class FlightResidual:
     moment_integral: np.ndarray
     flight_duration: np.ndarray
     relative: np.ndarray
-
-
-def flight_residual(
-    ground_wrench: np.ndarray, com: np.ndarray, flight: np.ndarray, dt: float, weight: float
-) -> FlightResidual:
-    """Flight-phase residual from the required ground wrench.
-
-    Args:
-        ground_wrench: (N, T, 6) required wrench [f, n_O], world frame about the origin [N, N·m].
-        com: (N, T, 3) whole-body CoM [m]. flight: (N, T) bool. dt: sample period [s]. weight: m·g [N].
-    """
-    fx, fy, fz = ground_wrench[..., 0], ground_wrench[..., 1], ground_wrench[..., 2]
-    cx, cy, cz = com[..., 0], com[..., 1], com[..., 2]
-    # moment about the CoM, n_O − c × f = L̇_G (written out: np.cross and norm are slow on (N, T, 3))
-    gx = ground_wrench[..., 3] - (cy * fz - cz * fy)
-    gy = ground_wrench[..., 4] - (cz * fx - cx * fz)
-    gz = ground_wrench[..., 5] - (cx * fy - cy * fx)
-    force = np.where(flight, np.sqrt(fx * fx + fy * fy + fz * fz), 0.0)
-    moment = np.where(flight, np.sqrt(gx * gx + gy * gy + gz * gz), 0.0)
-    fi = masked_integral(force, flight, dt)
-    dur = flight.sum(axis=-1) * dt
-    rel = np.divide(fi, weight * dur, out=np.zeros_like(fi), where=dur > 0)
-    return FlightResidual(force, moment, fi, masked_integral(moment, flight, dt), dur, rel)

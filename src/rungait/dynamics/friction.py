@@ -28,7 +28,7 @@ smooth in the gait parameters. Its weakness — it ignores the friction used by 
 (:mod:`rungait.dynamics.contact`). This ignores the extra resistance from the lever arm between the two feet, so
 it is conservative.
 
-Bounds are returned on M_z *about the ZMP* (the quantity of :mod:`rungait.dynamics.yaw`): for the CWC a centre
+Bounds are returned on M_z *about the ZMP* (the yaw moment of docs/model.md §8): for the CWC a centre
 moment τ_z becomes M_z = Σ_i [τ_z,i + ((c_i − p) × f_i)_z], so each foot's bounds shift by that lever term.
 Soles are taken as flat (sole z axis = world z).
 """

@@ -36,7 +36,7 @@ import numpy as np
 from ..robot import Robot
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, GaitOptions, Timeline
 
-__all__ = ["ComPlan", "plan_com", "standing_com_height", "standing_offset", "DEGREE"]
+__all__ = ["ComPlan", "DEGREE", "plan_com", "poly_value", "quintic_hermite", "standing_com_height", "standing_offset"]
 
 #: polynomial coefficients per phase and axis (degree DEGREE − 1)
 DEGREE = 14
@@ -72,15 +72,15 @@ def _deriv(c: np.ndarray) -> np.ndarray:
     return out
 
 
-def _at(c: np.ndarray, s: np.ndarray | float) -> np.ndarray:
-    """Horner: c (..., D) at s (broadcast against c[..., 0])."""
+def poly_value(c: np.ndarray, s: np.ndarray | float) -> np.ndarray:
+    """Horner: the polynomial with ascending coefficients c (..., D) at s (broadcast against c[..., 0])."""
     y = c[..., -1] * 1.0
     for j in range(DEGREE - 2, -1, -1):
         y = y * s + c[..., j]
     return y
 
 
-def _hermite5(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1: np.ndarray, a1: np.ndarray,
+def quintic_hermite(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1: np.ndarray, a1: np.ndarray,
               dur: np.ndarray) -> np.ndarray:
     """Quintic in s with position, velocity [·/s] and acceleration [·/s²] p0, v0, a0 at s = 0 and p1, v1, a1 at
     s = 1 over a phase of ``dur`` seconds."""
@@ -101,22 +101,16 @@ class ComPlan:
     Attributes:
         bounds: (N, P + 1) phase boundaries [s].
         coef: (N, P, 3, D) x, y, z coefficients in the normalised phase time s [m].
-        force_ratio: (N, P, 2, 2) (φ₀, φ₁), (ψ₀, ψ₁) of each stance: f_x/f_z = φ₀ + φ₁(2s − 1), likewise f_y [-].
         landing_offset, takeoff_offset: (N,) d_xs′ and d_xe′ actually used [m]. step_mismatch: (N,) m [m].
         stance_dip: (N,) depth of the periodic stance CoM below its touchdown height [m].
-        sway_velocity: (N,) lateral CoM speed at touchdown of a periodic stance [m/s].
-        height: CoM height at touchdown, take-off and standing [m].
     """
 
     bounds: np.ndarray
     coef: np.ndarray
-    force_ratio: np.ndarray
     landing_offset: np.ndarray
     takeoff_offset: np.ndarray
     step_mismatch: np.ndarray
     stance_dip: np.ndarray
-    sway_velocity: np.ndarray
-    height: float
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM position [m], velocity [m/s] and acceleration [m/s²], each (N, T, 3), at times ``t`` (T,) or (N, T).
@@ -135,9 +129,9 @@ class ComPlan:
         d1 = _deriv(c)
         d2 = _deriv(d1)
         s3 = s[..., None]
-        pos = _at(c, s3)
-        vel = _at(d1, s3) / dur[..., None]
-        acc = _at(d2, s3) / (dur**2)[..., None]
+        pos = poly_value(c, s3)
+        vel = poly_value(d1, s3) / dur[..., None]
+        acc = poly_value(d2, s3) / (dur**2)[..., None]
         return pos, vel, acc
 
 
@@ -178,9 +172,9 @@ def _from_rest(z: float, v_up: np.ndarray, dur: np.ndarray, g: float, k: int) ->
     i1 = [_integ(t_) for t_ in terms]
     i2 = [_integ(t_) for t_ in i1]
     # ż(1) = T ∫(P − g) = v_up, z(1) − z = T² ∫∫(P − g) = 0
-    r1 = v_up / dur + g - g * _at(i1[0], 1.0)
-    r2 = 0.5 * g - g * _at(i2[0], 1.0)
-    a11, a12, a21, a22 = _at(i1[1], 1.0), _at(i1[2], 1.0), _at(i2[1], 1.0), _at(i2[2], 1.0)
+    r1 = v_up / dur + g - g * poly_value(i1[0], 1.0)
+    r2 = 0.5 * g - g * poly_value(i2[0], 1.0)
+    a11, a12, a21, a22 = poly_value(i1[1], 1.0), poly_value(i1[2], 1.0), poly_value(i2[1], 1.0), poly_value(i2[2], 1.0)
     det = a11 * a22 - a12 * a21
     b = (r1 * a22 - a12 * r2) / det
     c = (a11 * r2 - a21 * r1) / det
@@ -189,36 +183,35 @@ def _from_rest(z: float, v_up: np.ndarray, dur: np.ndarray, g: float, k: int) ->
 
 
 def _solve_ratio(p: np.ndarray, x0: np.ndarray, v0: np.ndarray, x1: np.ndarray | None, v1: np.ndarray,
-                 dur: np.ndarray, zeta: np.ndarray, free_end: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 dur: np.ndarray, zeta: np.ndarray, free_end: bool) -> np.ndarray:
     """Horizontal CoM of one stance, ẍ = P(φ₀ + φ₁ζ), from (x0, v0) to (x1, v1); with ``free_end`` x1 is free
-    and φ(1) = 0 instead (the body comes to rest with no horizontal force). Returns coefficients and φ₀, φ₁."""
+    and φ(1) = 0 instead (the body comes to rest with no horizontal force). Returns its coefficients."""
     i1p, i1q = _integ(p), _integ(_mul(p, zeta))
     i2p, i2q = _integ(i1p), _integ(i1q)
-    a11, a12 = _at(i1p, 1.0), _at(i1q, 1.0)
+    a11, a12 = poly_value(i1p, 1.0), poly_value(i1q, 1.0)
     r1 = (v1 - v0) / dur
     if free_end:  # φ₀ + φ₁ = 0 and the velocity condition
         phi0 = r1 / (a11 - a12)
         phi1 = -phi0
     else:
-        a21, a22 = _at(i2p, 1.0), _at(i2q, 1.0)
+        a21, a22 = poly_value(i2p, 1.0), poly_value(i2q, 1.0)
         assert x1 is not None
         r2 = (x1 - x0 - v0 * dur) / dur**2
         det = a11 * a22 - a12 * a21
         phi0 = (r1 * a22 - a12 * r2) / det
         phi1 = (a11 * r2 - a21 * r1) / det
     c = _poly(x0, v0 * dur, shape=np.shape(x0))
-    c = c + dur[:, None] ** 2 * (phi0[:, None] * i2p + phi1[:, None] * i2q)
-    return c, phi0, phi1
+    return c + dur[:, None] ** 2 * (phi0[:, None] * i2p + phi1[:, None] * i2q)
 
 
 def _start_x(p: np.ndarray, z0: float, v0: np.ndarray, x1: np.ndarray, v1: np.ndarray, zmp0: float,
-             dur: np.ndarray, zeta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             dur: np.ndarray, zeta: np.ndarray) -> np.ndarray:
     """Horizontal CoM of the start stance: it enters at speed v0 where its ZMP, x0 − z0 φ(0), is the sole centre
     ``zmp0``, and leaves at (x1, v1). Unknowns x0, φ₀, φ₁ (a linear 3 × 3 system per gait)."""
     i1p, i1q = _integ(p), _integ(_mul(p, zeta))
     i2p, i2q = _integ(i1p), _integ(i1q)
-    a11, a12 = _at(i1p, 1.0), _at(i1q, 1.0)
-    a21, a22 = _at(i2p, 1.0), _at(i2q, 1.0)
+    a11, a12 = poly_value(i1p, 1.0), poly_value(i1q, 1.0)
+    a21, a22 = poly_value(i2p, 1.0), poly_value(i2q, 1.0)
     n = p.shape[0]
     mat = np.zeros((n, 3, 3))
     rhs = np.zeros((n, 3))
@@ -229,8 +222,7 @@ def _start_x(p: np.ndarray, z0: float, v0: np.ndarray, x1: np.ndarray, v1: np.nd
     mat[:, 2, 0], mat[:, 2, 1], mat[:, 2, 2], rhs[:, 2] = 1.0, -z0, z0, zmp0
     sol = np.linalg.solve(mat, rhs[..., None])[..., 0]
     x0, phi0, phi1 = sol[:, 0], sol[:, 1], sol[:, 2]
-    c = _poly(x0, v0 * dur, shape=(n,)) + dur[:, None] ** 2 * (phi0[:, None] * i2p + phi1[:, None] * i2q)
-    return c, phi0, phi1
+    return _poly(x0, v0 * dur, shape=(n,)) + dur[:, None] ** 2 * (phi0[:, None] * i2p + phi1[:, None] * i2q)
 
 
 def plan_com(params: np.ndarray, robot: Robot, options: GaitOptions, tl: Timeline) -> ComPlan:
@@ -257,18 +249,17 @@ def plan_com(params: np.ndarray, robot: Robot, options: GaitOptions, tl: Timelin
     force = (2.0 * v_up + g * t_s) / (t_s * (2 * k) / (2 * k + 1))
     p_run = force[:, None] * shape_p
     z_run = _poly(z_st, -v_up * t_s, shape=(n,)) + t_s[:, None] ** 2 * _integ(_integ(p_run - _poly(g, shape=(n,))))
-    dip = z_st - _at(z_run, 0.5)
+    dip = z_st - poly_value(z_run, 0.5)
 
     # lateral sway amplitude: the mid-stance ZMP y − z ψ under the stance ankle
     p_lat = options.sway_gain * 0.5 * robot.hip_width
-    i2p_half = _at(_integ(_integ(p_run)), 0.5)
+    i2p_half = poly_value(_integ(_integ(p_run)), 0.5)
     bracket = 0.5 * t_f + 0.5 * t_s - 2.0 / (g * t_st) * (t_s**2 * i2p_half - (z_st - dip))
     v_y = p_lat / bracket
     y_td = 0.5 * v_y * t_f
 
     n_ph = tl.n_phases
     coef = np.zeros((n, n_ph, 3, DEGREE))
-    ratio = np.zeros((n, n_ph, 2, 2))
     sole_mid = 0.5 * (robot.sole_rectangle[0] + robot.sole_rectangle[1])  # sole centre ahead of the ankle [m]
     # states carried from phase to phase: position, velocity per axis
     state: dict[str, np.ndarray] = {}
@@ -283,8 +274,8 @@ def plan_com(params: np.ndarray, robot: Robot, options: GaitOptions, tl: Timelin
                 x0, v0 = state[f"p{a}"], state[f"v{a}"]
                 acc = -g if a == 2 else 0.0
                 coef[:, ph, a] = _poly(x0, v0 * dur, 0.5 * acc * dur**2, shape=(n,))
-                state[f"p{a}"] = _at(coef[:, ph, a], 1.0)
-                state[f"v{a}"] = _at(_deriv(coef[:, ph, a]), 1.0) / dur
+                state[f"p{a}"] = poly_value(coef[:, ph, a], 1.0)
+                state[f"v{a}"] = poly_value(_deriv(coef[:, ph, a]), 1.0) / dur
             continue
         if kind == PHASE_DOUBLE:
             continue  # filled once the neighbouring stances are known
@@ -307,44 +298,43 @@ def plan_com(params: np.ndarray, robot: Robot, options: GaitOptions, tl: Timelin
         if ph == 1:
             z_acc = _deriv(_deriv(pz)) / dur[:, None] ** 2
             p_force = z_acc + _poly(g, shape=(n,))
-            cx, f0, f1 = _start_x(p_force, z_st, 0.5 * s_f, x_foot + to_off, s_f, sole_mid, dur, zeta)
-            cy, h0, h1 = _solve_ratio(p_force, y0, vy0, y_td * side, -v_y * side, dur, zeta, free_end=False)
+            cx = _start_x(p_force, z_st, 0.5 * s_f, x_foot + to_off, s_f, sole_mid, dur, zeta)
+            cy = _solve_ratio(p_force, y0, vy0, y_td * side, -v_y * side, dur, zeta, free_end=False)
         elif ph == stop_phase:
             z_acc = _deriv(_deriv(pz)) / dur[:, None] ** 2
             p_force = z_acc + _poly(g, shape=(n,))
-            cx, f0, f1 = _solve_ratio(p_force, x0, vx0, None, zeros, dur, zeta, free_end=True)
-            cy, h0, h1 = _solve_ratio(p_force, y0, vy0, None, zeros, dur, zeta, free_end=True)
+            cx = _solve_ratio(p_force, x0, vx0, None, zeros, dur, zeta, free_end=True)
+            cy = _solve_ratio(p_force, y0, vy0, None, zeros, dur, zeta, free_end=True)
         else:
             p_force = p_run
-            cx, f0, f1 = _solve_ratio(p_force, x0, vx0, x_foot + to_off, s_f, dur, zeta, free_end=False)
-            cy, h0, h1 = _solve_ratio(p_force, y0, vy0, y_td * side, -v_y * side, dur, zeta, free_end=False)
+            cx = _solve_ratio(p_force, x0, vx0, x_foot + to_off, s_f, dur, zeta, free_end=False)
+            cy = _solve_ratio(p_force, y0, vy0, y_td * side, -v_y * side, dur, zeta, free_end=False)
         coef[:, ph, 0], coef[:, ph, 1], coef[:, ph, 2] = cx, cy, pz
-        ratio[:, ph] = np.stack([np.stack([f0, f1], -1), np.stack([h0, h1], -1)], axis=1)
         for a in range(3):
             c = coef[:, ph, a]
-            state[f"p{a}"] = _at(c, 1.0)
-            state[f"v{a}"] = _at(_deriv(c), 1.0) / dur
+            state[f"p{a}"] = poly_value(c, 1.0)
+            state[f"v{a}"] = poly_value(_deriv(c), 1.0) / dur
         if ph == 1:
             first = coef[:, ph]
     # double support: start from rest to the first stance, stop from the stop stance to rest over the feet
     dur0 = tl.bounds[:, 1] - tl.bounds[:, 0]
     dur1 = tl.bounds[:, 2] - tl.bounds[:, 1]
-    a_first = _at(_deriv(_deriv(first)), 0.0) / dur1[:, None] ** 2  # (N, 3)
-    v_first = _at(_deriv(first), 0.0) / dur1[:, None]
-    p_first = _at(first, 0.0)
+    a_first = poly_value(_deriv(_deriv(first)), 0.0) / dur1[:, None] ** 2  # (N, 3)
+    v_first = poly_value(_deriv(first), 0.0) / dur1[:, None]
+    p_first = poly_value(first, 0.0)
     # at rest before the start, as far behind the first stance's entry as a uniform acceleration covers
     x_rest = p_first[:, 0] - 0.5 * v_first[:, 0] * dur0
     start = np.stack([x_rest, zeros, z_st * ones], axis=1)
     for a in range(3):
-        coef[:, 0, a] = _hermite5(start[:, a], zeros, zeros, p_first[:, a], v_first[:, a], a_first[:, a], dur0)
+        coef[:, 0, a] = quintic_hermite(start[:, a], zeros, zeros, p_first[:, a], v_first[:, a], a_first[:, a], dur0)
     last = coef[:, stop_phase]
     dur_s = tl.bounds[:, stop_phase + 1] - tl.bounds[:, stop_phase]
     dur_e = tl.bounds[:, -1] - tl.bounds[:, -2]
-    p_last = _at(last, 1.0)
-    v_last = _at(_deriv(last), 1.0) / dur_s[:, None]
-    a_last = _at(_deriv(_deriv(last)), 1.0) / dur_s[:, None] ** 2
+    p_last = poly_value(last, 1.0)
+    v_last = poly_value(_deriv(last), 1.0) / dur_s[:, None]
+    a_last = poly_value(_deriv(_deriv(last)), 1.0) / dur_s[:, None] ** 2
     rest = np.stack([n_run * d_s, zeros, z_st * ones], axis=1)
     for a in range(3):
-        coef[:, -1, a] = _hermite5(p_last[:, a], v_last[:, a], a_last[:, a], rest[:, a], zeros, zeros, dur_e)
-    return ComPlan(bounds=tl.bounds, coef=coef, force_ratio=ratio, landing_offset=land_off, takeoff_offset=to_off,
-                   step_mismatch=mismatch, stance_dip=dip, sway_velocity=v_y, height=z_st)
+        coef[:, -1, a] = quintic_hermite(p_last[:, a], v_last[:, a], a_last[:, a], rest[:, a], zeros, zeros, dur_e)
+    return ComPlan(bounds=tl.bounds, coef=coef, landing_offset=land_off, takeoff_offset=to_off,
+                   step_mismatch=mismatch, stance_dip=dip)

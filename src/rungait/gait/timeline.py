@@ -19,7 +19,7 @@ boundary conditions is in :func:`rungait.gait.com.plan_com`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -85,10 +85,6 @@ class GaitOptions:
             problems.append(f"hip_height_ratio = {self.hip_height_ratio}: must be < 1 (a straight knee is singular)")
         if problems:
             raise ConfigError(problems, source="gait options")
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))
 
     @property
     def step_time(self) -> float:

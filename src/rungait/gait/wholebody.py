@@ -32,7 +32,7 @@ import numpy as np
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
 from ._kernels import leg_ik_rates, whole_body_com
-from .com import ComPlan, standing_offset
+from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Timeline
@@ -258,14 +258,8 @@ def _hermite(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1:
              dur: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Quintic from (p0, v0, a0) at s = 0 to (p1, v1, a1) at s = 1 over ``dur`` [s] (each (N, 3): angle, rate,
     acceleration), at s (M,): (N, M, 3)."""
-    d = dur[:, None, None]
-    p0, p1 = p0[:, None], p1[:, None]
-    v0, a0, v1, a1 = v0[:, None] * d, a0[:, None] * d**2, v1[:, None] * d, a1[:, None] * d**2
-    c3 = 10 * (p1 - p0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
-    c4 = -15 * (p1 - p0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
-    c5 = 6 * (p1 - p0) - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
-    ss = s[None, :, None]
-    return p0 + v0 * ss + 0.5 * a0 * ss**2 + c3 * ss**3 + c4 * ss**4 + c5 * ss**5
+    coef = quintic_hermite(p0, v0, a0, p1, v1, a1, dur[:, None])  # (N, 3, D)
+    return poly_value(coef[:, None], s[None, :, None])
 
 
 def _integrate(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
