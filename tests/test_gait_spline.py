@@ -71,3 +71,30 @@ def test_two_knots_is_the_hermite_cubic():
 def test_rejects_non_increasing_knots():
     with pytest.raises(ValueError, match="particle 0, knots 1 and 2"):
         ClampedCubicSpline.fit(np.array([[0.0, 1.0, 1.0]]), np.zeros((1, 3, 1)))
+
+
+def test_phase_polynomials_match_numpy_polynomial():
+    """The compiled piecewise-polynomial evaluator (the CoM plan's) against numpy.polynomial, derivatives in t."""
+    from numpy.polynomial import polynomial as P
+
+    from rungait.gait._kernels import phase_polynomials
+
+    rng = np.random.default_rng(3)
+    n, n_ph, deg = 4, 5, 14
+    bounds = np.cumsum(rng.uniform(0.05, 0.4, (n, n_ph + 1)), axis=1) - 0.05
+    coef = rng.normal(size=(n, n_ph, 3, deg))
+    t = np.sort(rng.uniform(bounds[:, :1], bounds[:, -1:], (n, 50)), axis=1)
+    t[:, 0] = bounds[:, 2]  # a boundary takes the later phase
+    pos, vel, acc = phase_polynomials(bounds, coef, t)
+    for p in range(n):
+        for k in range(t.shape[1]):
+            ph = min(int(np.searchsorted(bounds[p, 1:-1], t[p, k], side="right")), n_ph - 1)
+            t0, dur = bounds[p, ph], bounds[p, ph + 1] - bounds[p, ph]
+            s = (t[p, k] - t0) / dur
+            for ax in range(3):
+                c = coef[p, ph, ax]
+                np.testing.assert_allclose(pos[p, k, ax], P.polyval(s, c), rtol=1e-12, atol=1e-12)
+                np.testing.assert_allclose(vel[p, k, ax], P.polyval(s, P.polyder(c)) / dur, rtol=1e-11, atol=1e-10)
+                np.testing.assert_allclose(acc[p, k, ax], P.polyval(s, P.polyder(c, 2)) / dur**2, rtol=1e-10,
+                                           atol=1e-8)
+    assert pos[0, 0, 0] == pytest.approx(P.polyval(0.0, coef[0, 2, 0]))  # t on bounds[2]: phase 2 at s = 0

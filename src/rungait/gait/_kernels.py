@@ -9,7 +9,7 @@ one loop iteration that touches only scalars and a few scratch arrays allocated 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero pivot gives inf and is
 reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time.
 
-The arithmetic follows the reference line by line (same clipping to the reachable shell ``_REACH``, same
+The arithmetic follows the reference line by line (same clipping to the reachable shell ``REACH``, same
 ankle-roll wrapping, same chain of elementary rotations), without ``fastmath``, so results agree to rounding:
 the angles to ~1e-15 rad, the rates to about cond(J)·ε relative to their size. Samples are independent, so
 the parallel and the serial paths give bit-identical results for any thread count.
@@ -23,9 +23,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .ik import _REACH
+#: Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
+#: |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
+REACH = 1.0 - 1e-6
 
-__all__ = ["leg_ik_rates", "PARALLEL_MIN_SAMPLES"]
+__all__ = ["REACH", "leg_ik_rates", "leg_motion", "phase_polynomials", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 #: below this many leg-samples per thread the serial loop is used: waking the thread pool costs more than it saves
 #: (the same threshold as the Newton–Euler kernel)
@@ -332,7 +334,7 @@ def leg_ik_rates(
            _flat(twist_rate, shape, m, 6))
     a, b = float(thigh), float(shank)
     # the same shell as leg_ik, computed the same way
-    c_max, c_min = (a + b) * _REACH, abs(a - b) + 1e-9 * (a + b)
+    c_max, c_min = (a + b) * REACH, abs(a - b) + 1e-9 * (a + b)
     q, qd, qdd = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
     viol = np.empty(m)
     singular = np.zeros(m, dtype=np.bool_)
@@ -429,7 +431,7 @@ def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     out = np.empty((m, 3))
     reach = np.empty(m)
     a, b = float(thigh), float(shank)
-    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * _REACH,
+    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * REACH,
             abs(a - b) + 1e-9 * (a + b), *tree, out, reach)
     n_chunks = min(numba.get_num_threads(), m // 1024)
     if n_chunks >= 2:
@@ -437,3 +439,169 @@ def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     else:
         _com_range(0, m, *args)
     return out.reshape(shape + (3,)), reach.reshape(shape)
+
+
+@njit(cache=True, error_model="numpy")
+def _motion_range(lo, hi, bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h, a, b, c_max, c_min,
+                  q, qd, qdd, viol, singular):  # pragma: no cover - numba
+    """Rows lo … hi − 1 of :func:`leg_motion`: the ankle target and its twist in the base frame from the base and
+    sole motion (world frame), then :func:`_leg_sample_io` for each leg."""
+    ank = np.empty((1, 3))
+    fr = np.empty((1, 3, 3))
+    tw = np.empty((1, 6))
+    tr = np.empty((1, 6))
+    ax = np.empty((6, 3))
+    pt = np.empty((6, 3))
+    lu = np.empty((6, 6))
+    piv = np.empty(6, dtype=np.int64)
+    y = np.empty(6)
+    for i in range(lo, hi):
+        for r in range(3):
+            for c in range(3):
+                fr[0, r, c] = br[i, c, r]  # Rᵀ: base-from-world, also the flat sole's orientation in the base frame
+        # ω and ω̇ in base coordinates
+        w0 = fr[0, 0, 0] * bw[i, 0] + fr[0, 0, 1] * bw[i, 1] + fr[0, 0, 2] * bw[i, 2]
+        w1 = fr[0, 1, 0] * bw[i, 0] + fr[0, 1, 1] * bw[i, 1] + fr[0, 1, 2] * bw[i, 2]
+        w2 = fr[0, 2, 0] * bw[i, 0] + fr[0, 2, 1] * bw[i, 1] + fr[0, 2, 2] * bw[i, 2]
+        e0 = fr[0, 0, 0] * bwd[i, 0] + fr[0, 0, 1] * bwd[i, 1] + fr[0, 0, 2] * bwd[i, 2]
+        e1 = fr[0, 1, 0] * bwd[i, 0] + fr[0, 1, 1] * bwd[i, 1] + fr[0, 1, 2] * bwd[i, 2]
+        e2 = fr[0, 2, 0] * bwd[i, 0] + fr[0, 2, 1] * bwd[i, 1] + fr[0, 2, 2] * bwd[i, 2]
+        for f in range(2):
+            # world offsets of the ankle from the base: position, velocity, acceleration
+            d0, d1, d2 = sp[i, f, 0] - bp[i, 0], sp[i, f, 1] - bp[i, 1], sp[i, f, 2] + ankle_h - bp[i, 2]
+            v0, v1, v2 = sv[i, f, 0] - bv[i, 0], sv[i, f, 1] - bv[i, 1], sv[i, f, 2] - bv[i, 2]
+            g0, g1, g2 = sa[i, f, 0] - ba[i, 0], sa[i, f, 1] - ba[i, 1], sa[i, f, 2] - ba[i, 2]
+            u0 = fr[0, 0, 0] * d0 + fr[0, 0, 1] * d1 + fr[0, 0, 2] * d2
+            u1 = fr[0, 1, 0] * d0 + fr[0, 1, 1] * d1 + fr[0, 1, 2] * d2
+            u2 = fr[0, 2, 0] * d0 + fr[0, 2, 1] * d1 + fr[0, 2, 2] * d2
+            p0 = fr[0, 0, 0] * v0 + fr[0, 0, 1] * v1 + fr[0, 0, 2] * v2  # Rᵀ ḋ
+            p1 = fr[0, 1, 0] * v0 + fr[0, 1, 1] * v1 + fr[0, 1, 2] * v2
+            p2 = fr[0, 2, 0] * v0 + fr[0, 2, 1] * v1 + fr[0, 2, 2] * v2
+            # u̇ = Rᵀḋ − ω_b × u
+            ud0 = p0 - (w1 * u2 - w2 * u1)
+            ud1 = p1 - (w2 * u0 - w0 * u2)
+            ud2 = p2 - (w0 * u1 - w1 * u0)
+            # ü = Rᵀd̈ − ω_b × Rᵀḋ − ω̇_b × u − ω_b × u̇
+            a0 = fr[0, 0, 0] * g0 + fr[0, 0, 1] * g1 + fr[0, 0, 2] * g2
+            a1 = fr[0, 1, 0] * g0 + fr[0, 1, 1] * g1 + fr[0, 1, 2] * g2
+            a2 = fr[0, 2, 0] * g0 + fr[0, 2, 1] * g1 + fr[0, 2, 2] * g2
+            a0 -= (w1 * p2 - w2 * p1) + (e1 * u2 - e2 * u1) + (w1 * ud2 - w2 * ud1)
+            a1 -= (w2 * p0 - w0 * p2) + (e2 * u0 - e0 * u2) + (w2 * ud0 - w0 * ud2)
+            a2 -= (w0 * p1 - w1 * p0) + (e0 * u1 - e1 * u0) + (w0 * ud1 - w1 * ud0)
+            ank[0, 0], ank[0, 1], ank[0, 2] = u0 - hips[f, 0], u1 - hips[f, 1], u2 - hips[f, 2]
+            tw[0, 0], tw[0, 1], tw[0, 2], tw[0, 3], tw[0, 4], tw[0, 5] = ud0, ud1, ud2, -w0, -w1, -w2
+            tr[0, 0], tr[0, 1], tr[0, 2], tr[0, 3], tr[0, 4], tr[0, 5] = a0, a1, a2, -e0, -e1, -e2
+            _leg_sample_io(0, 2 * i + f, ank, fr, tw, tr, a, b, c_max, c_min, q, qd, qdd, viol, singular,
+                           ax, pt, lu, piv, y)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _motion_parallel(n_chunks, bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h, a, b, c_max, c_min,
+                     q, qd, qdd, viol, singular):  # pragma: no cover - numba
+    m = bp.shape[0]
+    step = (m + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each sample writes only its own rows: the same bits for any split
+        _motion_range(ch * step, min(m, (ch + 1) * step), bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h,
+                      a, b, c_max, c_min, q, qd, qdd, viol, singular)
+
+
+def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray, np.ndarray], hips: np.ndarray,
+               ankle_height: float, thigh: float, shank: float
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Both legs' joint angles, rates and accelerations (…, 12) [rad, rad/s, rad/s²] and reach violation (…, 2)
+    [m] for a base motion and flat soles (world frame), compiled in one pass.
+
+    Args:
+        base: (position (…, 3) [m], rotation world-from-base (…, 3, 3), velocity [m/s], acceleration [m/s²],
+            angular velocity ω [rad/s], angular acceleration ω̇ [rad/s²], each (…, 3)), world frame.
+        soles: sole position, velocity, acceleration (…, 2, 3) [m, m/s, m/s²] (left, right; flat soles).
+        hips: (2, 3) hip joint centres in the base frame [m]. ankle_height: ankle above the sole [m].
+        thigh, shank: link lengths [m].
+
+    The ankle target relative to the hip, in the base frame, is u = Rᵀ(s + h ẑ − p) − hip, with
+    u̇ = Rᵀ(ṡ − ṗ) − ω_b × u and ü = Rᵀ(s̈ − p̈) − ω_b × Rᵀ(ṡ − ṗ) − ω̇_b × u − ω_b × u̇ (ω_b = Rᵀω); the foot
+    twist relative to the base is (u̇, −ω_b). Then :func:`leg_ik_rates` per leg.
+
+    Raises:
+        numpy.linalg.LinAlgError: if a leg's Jacobian is exactly singular.
+    """
+    pos, rot, vel, acc, w, wd = base
+    shape = np.broadcast_shapes(pos.shape[:-1], rot.shape[:-2], soles[0].shape[:-2])
+    m = math.prod(shape)
+    ins = (_flat(pos, shape, m, 3), _flat(rot, shape, m, 3, 3), _flat(vel, shape, m, 3), _flat(acc, shape, m, 3),
+           _flat(w, shape, m, 3), _flat(wd, shape, m, 3), _flat(soles[0], shape, m, 2, 3),
+           _flat(soles[1], shape, m, 2, 3), _flat(soles[2], shape, m, 2, 3))
+    a, b = float(thigh), float(shank)
+    c_max, c_min = (a + b) * REACH, abs(a - b) + 1e-9 * (a + b)
+    q, qd, qdd = np.empty((2 * m, 6)), np.empty((2 * m, 6)), np.empty((2 * m, 6))
+    viol = np.empty(2 * m)
+    singular = np.zeros(2 * m, dtype=np.bool_)
+    args = (*ins, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, c_max, c_min,
+            q, qd, qdd, viol, singular)
+    n_chunks = min(numba.get_num_threads(), (2 * m) // PARALLEL_MIN_SAMPLES)
+    if n_chunks >= 2:
+        _motion_parallel(n_chunks, *args)
+    else:
+        _motion_range(0, m, *args)
+    if singular.any():
+        raise np.linalg.LinAlgError("Singular matrix")
+    return q.reshape(shape + (12,)), qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
+
+
+@njit(cache=True, error_model="numpy")
+def _phase_poly_rows(lo, hi, bounds, coef, tt, pos, vel, acc):  # pragma: no cover - numba
+    n_t = tt.shape[1]
+    n_inner = bounds.shape[1] - 2
+    deg = coef.shape[3]
+    for p in range(lo, hi):
+        for k in range(n_t):
+            t = tt[p, k]
+            ph = 0
+            for j in range(n_inner):  # a time on a boundary takes the later phase
+                if t >= bounds[p, j + 1]:
+                    ph += 1
+            t0 = bounds[p, ph]
+            dur = bounds[p, ph + 1] - t0
+            s = (t - t0) / dur
+            for ax in range(3):
+                # Horner for the value, the first derivative and half the second, in one pass
+                y = coef[p, ph, ax, deg - 1]
+                d1 = 0.0
+                d2 = 0.0
+                for j in range(deg - 2, -1, -1):
+                    d2 = d2 * s + d1
+                    d1 = d1 * s + y
+                    y = y * s + coef[p, ph, ax, j]
+                pos[p, k, ax] = y
+                vel[p, k, ax] = d1 / dur
+                acc[p, k, ax] = 2.0 * d2 / (dur * dur)
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _phase_poly_parallel(n_chunks, bounds, coef, tt, pos, vel, acc):  # pragma: no cover - numba
+    n = tt.shape[0]
+    step = (n + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):
+        _phase_poly_rows(ch * step, min(n, (ch + 1) * step), bounds, coef, tt, pos, vel, acc)
+
+
+def phase_polynomials(bounds: np.ndarray, coef: np.ndarray, t: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Piecewise polynomials in normalised phase time: value, d/dt and d²/dt² (N, T, 3) at times ``t`` (N, T) [s].
+
+    ``bounds`` (N, P + 1) are the phase boundaries [s] and ``coef`` (N, P, 3, D) the ascending coefficients of
+    each phase's polynomial in s = (t − t₀)/(t₁ − t₀); a time on a boundary takes the later phase.
+    """
+    bounds = np.ascontiguousarray(bounds, dtype=np.float64)
+    coef = np.ascontiguousarray(coef, dtype=np.float64)
+    tt = np.ascontiguousarray(t, dtype=np.float64)
+    n, n_t = tt.shape
+    if bounds.shape[0] != n or coef.shape[:2] != (n, bounds.shape[1] - 1) or coef.shape[2] != 3:
+        raise ValueError(f"inconsistent shapes: bounds {bounds.shape}, coef {coef.shape}, t {tt.shape}")
+    pos, vel, acc = (np.empty((n, n_t, 3)) for _ in range(3))
+    n_chunks = min(numba.get_num_threads(), n, (n * n_t) // PARALLEL_MIN_SAMPLES)
+    if n_chunks >= 2:
+        _phase_poly_parallel(n_chunks, bounds, coef, tt, pos, vel, acc)
+    else:
+        _phase_poly_rows(0, n, bounds, coef, tt, pos, vel, acc)
+    return pos, vel, acc

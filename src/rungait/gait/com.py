@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot import Robot
+from ._kernels import phase_polynomials
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, GaitOptions, Timeline
 
 __all__ = ["ComPlan", "DEGREE", "plan_com", "poly_value", "quintic_hermite", "standing_com_height", "standing_offset"]
@@ -119,20 +120,7 @@ class ComPlan:
         """
         n = self.bounds.shape[0]
         tt = np.broadcast_to(np.asarray(t, dtype=float), (n, np.shape(t)[-1]))
-        inner = self.bounds[:, 1:-1]
-        idx = (tt[:, :, None] >= inner[:, None, :]).sum(axis=-1)  # (N, T)
-        rows = np.arange(n)[:, None]
-        t0, t1 = self.bounds[rows, idx], self.bounds[rows, idx + 1]
-        dur = t1 - t0
-        s = (tt - t0) / dur
-        c = self.coef[rows, idx]  # (N, T, 3, D)
-        d1 = _deriv(c)
-        d2 = _deriv(d1)
-        s3 = s[..., None]
-        pos = poly_value(c, s3)
-        vel = poly_value(d1, s3) / dur[..., None]
-        acc = poly_value(d2, s3) / (dur**2)[..., None]
-        return pos, vel, acc
+        return phase_polynomials(self.bounds, self.coef, tt)
 
 
 def standing_com_height(robot: Robot, hip_height_ratio: float) -> float:

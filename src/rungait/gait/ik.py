@@ -16,11 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import leg_ik_rates
+
 __all__ = ["LegIK", "leg_chain", "leg_fk", "leg_ik", "leg_jacobian", "leg_link_frames", "rot_x", "rot_y", "rot_z"]
 
-# Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
-# |hip − ankle| ≤ (A + B)·_REACH; farther targets are projected onto it and reported.
-_REACH = 1.0 - 1e-6
 
 
 def rot_x(a: np.ndarray) -> np.ndarray:
@@ -66,8 +65,6 @@ def leg_ik(ankle: np.ndarray, foot_rot: np.ndarray, thigh: float, shank: float) 
     shell (so q stays finite) and the distance is returned in ``reach_violation``. The compiled kernel of
     :func:`rungait.gait._kernels.leg_ik_rates`, without the rates.
     """
-    from ._kernels import leg_ik_rates
-
     zero = np.zeros(np.shape(ankle)[:-1] + (6,))
     q, _, _, reach = leg_ik_rates(ankle, foot_rot, zero, zero, thigh, shank)
     return LegIK(q=q, reach_violation=reach)

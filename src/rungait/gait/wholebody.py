@@ -31,7 +31,7 @@ import numpy as np
 
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
-from ._kernels import leg_ik_rates, whole_body_com
+from ._kernels import leg_motion, whole_body_com
 from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
@@ -39,7 +39,7 @@ from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Tim
 
 __all__ = ["BaseMotion", "euler_motion", "joint_motion", "plan_nodes", "resolve_base", "nominal_orientation"]
 
-_BASE_ITERATIONS = 2  # fixed-point iterations of the base position per momentum iteration (first: twice as many)
+_BASE_ITERATIONS = 1  # fixed-point iterations of the base position per momentum iteration (first: twice as many)
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,26 +103,12 @@ def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
 def joint_motion(robot: Robot, base: BaseMotion, sole_pos: np.ndarray, sole_vel: np.ndarray, sole_acc: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Joint angles, rates and accelerations (…, 12) [rad, rad/s, rad/s²] and the reach violation (…, 2) [m] of
-    the legs for a base motion and flat soles (…, 2, 3) (world-fixed orientation: the identity)."""
-    rt = np.swapaxes(base.rot, -1, -2)[..., None, :, :]  # base-from-world, (…, 1, 3, 3)
-    w_b = _mv(rt[..., 0, :, :], base.ang_vel)[..., None, :]
-    wd_b = _mv(rt[..., 0, :, :], base.ang_acc)[..., None, :]
-    ankle = sole_pos + np.array([0.0, 0.0, robot.ankle_height])
-    rel = ankle - base.pos[..., None, :]
-    rel_d = sole_vel - base.vel[..., None, :]
-    rel_dd = sole_acc - base.acc[..., None, :]
-    u = _mv(rt, rel)
-    u_dw = _mv(rt, rel_d)
-    u_d = u_dw - np.cross(w_b, u)
-    u_dd = _mv(rt, rel_dd) - np.cross(w_b, u_dw) - np.cross(wd_b, u) - np.cross(w_b, u_d)
+    the legs for a base motion and flat soles (…, 2, 3) (world-fixed orientation: the identity); compiled
+    (:func:`rungait.gait._kernels.leg_motion`)."""
     hips = np.stack([robot.hip_offset("l"), robot.hip_offset("r")])
-    shape = u.shape
-    twist = np.concatenate([u_d, np.broadcast_to(-w_b, shape)], axis=-1)
-    rate = np.concatenate([u_dd, np.broadcast_to(-wd_b, shape)], axis=-1)
-    q, qd, qdd, reach = leg_ik_rates(u - hips, np.broadcast_to(rt, shape + (3,)), twist, rate, robot.thigh_length,
-                                     robot.shank_length)
-    lead = shape[:-2]
-    return q.reshape(lead + (12,)), qd.reshape(lead + (12,)), qdd.reshape(lead + (12,)), reach
+    return leg_motion((base.pos, base.rot, base.vel, base.acc, base.ang_vel, base.ang_acc),
+                      (sole_pos, sole_vel, sole_acc), hips, robot.ankle_height, robot.thigh_length,
+                      robot.shank_length)
 
 
 def nominal_orientation(t: np.ndarray, theta: np.ndarray, options: GaitOptions) -> tuple[np.ndarray, ...]:
@@ -186,29 +172,29 @@ def com_jacobian(robot: Robot, pos: np.ndarray, rot: np.ndarray, sole: np.ndarra
 
 
 def solve_base(robot: Robot, com: np.ndarray, rot: np.ndarray, sole: np.ndarray, guess: np.ndarray,
-               iterations: int, jac: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               iterations: int, inv: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Base positions (…, 3) [m] that put the whole-body CoM at ``com`` for the given trunk rotations and soles,
-    and the Jacobian used.
+    and the inverse Jacobian used.
 
-    Chord Newton: the 3 × 3 Jacobian ∂c/∂p (computed at the guess unless given) is reused by every iteration, so
-    the error shrinks by a constant factor ≪ 1 per iteration near the solution.
+    Chord Newton: the inverse of the 3 × 3 Jacobian ∂c/∂p (computed at the guess unless ``inv`` is given) is
+    reused by every iteration, so the error shrinks by a constant factor ≪ 1 per iteration near the solution.
     """
     p = guess.copy()
     c = _com(robot, p, rot, sole)
-    if jac is None:
+    if inv is None:
         jac = com_jacobian(robot, p, rot, sole, at=c)
-    # a configuration the legs cannot reach (a target far off the shell) has no usable Jacobian: fall back to the
-    # standing one's order of magnitude, so that such a gait is planned (and rejected by its constraints), never
-    # an exception
-    ok = np.isfinite(jac).all(axis=(-1, -2))
-    with np.errstate(all="ignore"):
-        ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], jac, np.eye(3)))) > 1e-9
-    inv = np.linalg.inv(np.where(ok[..., None, None], jac, 0.65 * np.eye(3)))
+        # a configuration the legs cannot reach (a target far off the shell) has no usable Jacobian: fall back to
+        # the standing one's order of magnitude, so that such a gait is planned (and rejected by its
+        # constraints), never an exception
+        ok = np.isfinite(jac).all(axis=(-1, -2))
+        with np.errstate(all="ignore"):
+            ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], jac, np.eye(3)))) > 1e-9
+        inv = np.linalg.inv(np.where(ok[..., None, None], jac, 0.65 * np.eye(3)))
     for it in range(iterations):
         if it:
             c = _com(robot, p, rot, sole)
         p = p + _mv(inv, com - c)
-    return p, jac
+    return p, inv
 
 
 def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarray) -> BaseMotion:
@@ -336,20 +322,28 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
     e = nominal_orientation(nodes, theta, options)[0]
     rot = euler_motion(e, np.zeros_like(e), np.zeros_like(e))[0]
     guess = c - np.array([0.0, 0.0, standing_offset(robot)])
-    p, jac = solve_base(robot, c, rot, soles[0], guess, 2 * _BASE_ITERATIONS)
+    p, inv = solve_base(robot, c, rot, soles[0], guess, 2 * _BASE_ITERATIONS)
     fl = np.nonzero(tl.kind[phase] == PHASE_FLIGHT)[0]
     fl_all = np.unique(np.concatenate([fl, fl + 1]))  # with the landing nodes
     fl_soles = tuple(x[:, fl_all] for x in soles[:3])
+    # the wrench map of each flight is taken at its middle node and serves all its nodes (and its landing node):
+    # it only sets the Newton step, not the fixed point W = 0, and it changes little over one flight
+    fl_phase = np.where(tl.kind[phase[fl_all]] == PHASE_FLIGHT, phase[fl_all], phase[fl_all] - 1)
+    flights = np.unique(fl_phase)
+    rep = np.array([np.nonzero(fl_phase == f)[0][np.count_nonzero(fl_phase == f) // 2] for f in flights])
+    owner = np.searchsorted(flights, fl_phase)  # position in fl_all → its flight's entry in rep
     a_inv = None
     for _ in range(options.momentum_iterations):
         motion = _spline_motion(nodes, p, e, nodes[:, fl_all])
         w = _flight_wrench(robot, motion, fl_soles)  # type: ignore[arg-type]
         if a_inv is None:  # quasi-Newton: the map of the first iteration serves them all
-            a = _wrench_map(robot, motion, fl_soles[0])
+            mid = BaseMotion(*(getattr(motion, f)[:, rep] for f in BaseMotion.__dataclass_fields__))
+            a = _wrench_map(robot, mid, fl_soles[0][:, rep])
             ok = np.isfinite(a).all(axis=(-1, -2))
             ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], a, np.eye(6)))) > 1e-12
-            # a node whose map is singular or non-finite (legs off their shell) gets no correction
+            # a flight whose map is singular or non-finite (legs off their shell) gets no correction
             a_inv = np.where(ok[..., None, None], np.linalg.inv(np.where(ok[..., None, None], a, np.eye(6))), 0.0)
+            a_inv = a_inv[:, owner]
         delta = -_mv(a_inv, w)
         dedd = np.zeros(nodes.shape + (3,))
         dedd[:, fl_all] = _euler_from_omega(e[:, fl_all], delta[..., 3:])
@@ -359,8 +353,8 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         step = np.where(np.isfinite(step).all(axis=(1, 2), keepdims=True), np.clip(step, -0.5, 0.5), 0.0)
         e = e + step
         rot = euler_motion(e, np.zeros_like(e), np.zeros_like(e))[0]
-        p, _ = solve_base(robot, c, rot, soles[0], p, 1, jac)
+        p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
     if options.momentum_iterations:  # polish the base for the final trunk angles
-        p, _ = solve_base(robot, c, rot, soles[0], p, 3, jac)
+        p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
     return _spline_motion(nodes, p, e, t), nodes, e
 
