@@ -56,14 +56,20 @@ def measured_peak_flops(n: int = 1200) -> float:
     return 2.0 * n**3 / best
 
 
-def best_of(fn, repeats: int) -> float:
+def best_of(fn, repeats: int, clock=time.perf_counter) -> float:
     fn()
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
+
+
+def cpu_best_of(fn, repeats: int) -> float:
+    """Best CPU time [s] of the process (all threads): on a shared machine, the work done, not the share of the
+    cores it got."""
+    return best_of(fn, repeats, clock=time.process_time)
 
 
 def pin_states(traj):
@@ -177,6 +183,16 @@ def main() -> None:
         print(f"speed-up at batch 40: full evaluation {t_pin / t_all40:.2f}x the reference loop (target >= 10x), "
               f"{t_bare / t_all40:.2f}x the bare loop (target >= 4x); dynamics + objectives alone "
               f"{t_pin / t_dyn40:.1f}x")
+        # the same in CPU time (the loops are single-threaded, rungait may use every thread): the work per gait,
+        # which a loaded machine distorts far less than wall time
+        x40 = np.vstack([nominal_params(robot), lo + (hi - lo) * rng.random((39, 6))])
+        c_all = cpu_best_of(lambda: evaluate_gaits(x40, robot), args.repeats) / 40
+        c_gen = cpu_best_of(lambda: generate_gaits(x40, robot), args.repeats) / 40
+        c_pin = cpu_best_of(run, args.repeats)
+        c_bare = cpu_best_of(bare_pinocchio_loop(traj, robot), args.repeats)
+        print(f"CPU time per gait at batch 40: full evaluation {c_all * 1e3:.3f} ms (gait generation "
+              f"{c_gen * 1e3:.3f} ms), reference loop {c_pin * 1e3:.3f} ms, bare loop {c_bare * 1e3:.3f} ms: "
+              f"{c_pin / c_all:.2f}x the reference loop, {c_bare / c_all:.2f}x the bare loop")
     except ImportError:
         print("\npinocchio not installed: reference loop skipped")
 

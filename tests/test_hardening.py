@@ -414,7 +414,9 @@ def test_dask_scheduler_without_workers_is_refused_before_writing(tmp_path):
     with distributed.LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address=None) as cluster:
         cfg = load_campaign_config(None, dict(problem="toy", algorithms=["pso"], trials=1, max_nfc=50,
                                               backend="dask", vtr={"value": 0.5},
-                                              dask={"address": cluster.scheduler_address, "timeout": 1.0}))
+                                              dask={"address": cluster.scheduler_address, "timeout": 5.0}))
+        # 5 s: long enough to connect on a loaded machine (1 s timed out at load 6), and the wait for workers
+        # then fails after the same 5 s
         with pytest.raises(ConfigError, match="has no workers"):
             run_campaign(cfg, tmp_path / "camp", progress=False)
     assert not (tmp_path / "camp").exists()
