@@ -16,7 +16,7 @@ EXPECTED: dict[str, dict[str, list[str]]] = {
     "run": {"--out": ["directory", "results"], "--seed": ["else 0"], "--max-nfc": ["[gait evaluations]", "3000"],
             "--robot": ["Table 1"]},
     "optimize": {"--out": ["directory"], "--seed": ["else 0"], "--max-nfc": ["[gait evaluations]", "2000"],
-                 "--algorithm": ["else oblpso"]},
+                 "--algorithm": ["else oblmopso"]},
     "compare": {"--out": ["directory"], "--max-nfc": ["[gait evaluations]", "2000"], "--seed": ["20150901"],
                 "--workers": ["[processes]", "else 1"], "--backend": ["else loky"], "--trials": ["60"]},
     "reproduce": {"--out": ["directory", "results/reproduce"], "--max-nfc": ["[gait evaluations]", "3000"],

@@ -20,11 +20,11 @@ def test_optimize_writes_result_front_and_figures(tmp_path):
     cfg = _config(tmp_path, "[problem]\nsample_rate = 25.0\nzmp_safety = 0.0\n"
                             "[settings]\nswarm_size = 12\narchive_size = 12\n")
     out = tmp_path / "run"
-    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblpso", "--seed", "2",
+    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblmopso", "--seed", "2",
                               "--max-nfc", "48", "--out", str(out), "--no-progress"])
     assert res.exit_code == 0, res.output
     doc = json.loads((out / "result.json").read_text())
-    assert doc["nfc"] == 48 and doc["seed"] == 2 and doc["algorithm"] == "oblpso"
+    assert doc["nfc"] == 48 and doc["seed"] == 2 and doc["algorithm"] == "oblmopso"
     assert doc["history"]["nfc"][-1] == 48
     best = doc["best_compromise"]
     assert set(best["objectives"]) == {"energy_W", "zmp_margin", "yaw_sq"}
@@ -78,3 +78,19 @@ def test_bad_config_exit_2(tmp_path, text, args, needles):
         assert n in res.output
     assert "Traceback" not in res.output
     assert not out.exists()
+
+
+@pytest.mark.parametrize(("old", "new"), [("oblpso", "oblmopso"), ("pso", "mopso")])
+def test_a_renamed_algorithm_exits_2_with_its_new_name(tmp_path, old, new):
+    res = runner.invoke(app, ["optimize", "--algorithm", old, "--max-nfc", "10", "--out", str(tmp_path / "o"),
+                              "--no-progress"])
+    assert res.exit_code == 2
+    assert f"renamed to {new!r}" in res.output and not (tmp_path / "o").exists()
+
+
+def test_a_renamed_algorithm_in_a_config_is_a_config_error(tmp_path):
+    from rungait.errors import ConfigError
+    from rungait.workflow import load_optimize_config
+
+    with pytest.raises(ConfigError, match="renamed to 'oblmopso'"):
+        load_optimize_config(_config(tmp_path, 'algorithm = "oblpso"\n'), {})

@@ -209,7 +209,7 @@ def reproduce(
     # one OBL-MOPSO run for the Pareto front
     log("OBL-MOPSO run for the Pareto front")
     front_cfg = OptimizeConfig.model_validate({
-        "algorithm": "oblpso", "seed": campaign.seed, "max_nfc": front_nfc,
+        "algorithm": "oblmopso", "seed": campaign.seed, "max_nfc": front_nfc,
         "problem": {k: v for k, v in opts.items() if k in ("sample_rate", "model", "friction_model")},
     })
     front = optimize_gait(front_cfg)

@@ -23,12 +23,12 @@ from .experiments.fitness import Fitness, ScalarizedProblem
 from .gait import PARAM_NAMES
 from .io import atomic_directory, check_output_dir, job_of, write_json, write_npz
 from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
-from .optim import GA, OBLMOPSO, PSO, Algorithm, OBLMOPSOSettings, Progress, Result, minimize
+from .optim import Algorithm, Progress, Result, minimize
+from .optim.registry import ALGORITHMS, algorithm_names, get_algorithm
 from .problems import GaitProblem, gait_problem
 from .robot import Robot
 
 __all__ = [
-    "ALGORITHMS",
     "MainJobOutcome",
     "critical_friction_coefficient",
     "friction_exceedances",
@@ -46,16 +46,6 @@ __all__ = [
 ]
 
 OBJECTIVE_LABELS = ("energy J_e [W]", "ZMP offset J_h [m]", "yaw J_v [N²·m²·s]")
-
-#: name -> (optimises the Pareto front?, needs pymoo?)
-ALGORITHMS: dict[str, tuple[bool, bool]] = {
-    "oblpso": (True, False),
-    "pso": (True, False),
-    "ga": (False, False),
-    "nsga2": (True, True),
-    "cmaes": (False, True),
-}
-
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -86,7 +76,7 @@ class FitnessSection(_Strict):
 class OptimizeConfig(_Strict):
     """``rungait optimize --config FILE`` (TOML). Command-line options override the file."""
 
-    algorithm: str = "oblpso"
+    algorithm: str = "oblmopso"
     seed: int = Field(0, ge=0, strict=True)
     max_nfc: int = Field(2000, ge=1, le=MAX_NFC_CAP, strict=True)
     robot: str | None = None
@@ -105,8 +95,10 @@ class OptimizeConfig(_Strict):
     @field_validator("algorithm")
     @classmethod
     def _known(cls, v: str) -> str:
-        if v not in ALGORITHMS:
-            raise ValueError(f"unknown algorithm (use one of {', '.join(ALGORITHMS)})")
+        try:
+            get_algorithm(v, where="optimize")
+        except KeyError:
+            raise ValueError(f"unknown algorithm (use one of {', '.join(algorithm_names('optimize'))})") from None
         return v
 
 
@@ -118,18 +110,8 @@ def load_optimize_config(path: str | Path | None, overrides: dict[str, Any]) -> 
 
 
 def _algorithm(cfg: OptimizeConfig) -> Algorithm:
-    pareto, needs_pymoo = ALGORITHMS[cfg.algorithm]
     try:
-        if cfg.algorithm == "oblpso":
-            return OBLMOPSO(OBLMOPSOSettings.paper(), **cfg.settings)  # the paper's preset
-        if cfg.algorithm == "pso":
-            return PSO(OBLMOPSOSettings.paper(), **cfg.settings)
-        if cfg.algorithm == "ga":
-            return GA(**cfg.settings)
-        from .optim import PymooCMAES, PymooNSGA2
-
-        cls = PymooNSGA2 if cfg.algorithm == "nsga2" else PymooCMAES
-        return cls(**cfg.settings)  # type: ignore[abstract]
+        return ALGORITHMS[cfg.algorithm].build(cfg.settings)
     except ImportError as exc:
         raise ConfigError([f"algorithm = {cfg.algorithm!r} needs pymoo: pip install 'rungait[baselines]' ({exc})"],
                           source="optimize options") from None
@@ -169,7 +151,7 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
     problem: GaitProblem = gait_problem(cfg.robot, **cfg.problem.model_dump(exclude_none=True))
     fitness = Fitness.for_problem(problem, weights=cfg.fitness.weights, names=OBJECTIVE_NAMES)
     algorithm = _algorithm(cfg)
-    pareto = ALGORITHMS[cfg.algorithm][0]
+    pareto = ALGORITHMS[cfg.algorithm].pareto
 
     def callback(p: Progress) -> None:
         if progress is not None:

@@ -2,7 +2,7 @@
 
 - :mod:`.fitness`: the scalar fitness behind BFV/VTR (normalised weighted sum, +inf when infeasible);
 - :mod:`.vtr`: the value to reach from pooled reference runs, cached;
-- :mod:`.variants`: named algorithm variants (OBL-PSO, its ablations, the baselines);
+- the algorithms are the entries of the one registry, :mod:`rungait.optim.registry` (here ``VARIANTS``);
 - :mod:`.campaign`: seeded tasks, joblib (loky or Dask), ``runs.jsonl``, resume, ``manifest.json``;
 - :mod:`.stats` and :mod:`.table`: stuck count, NFC, AAR with bootstrap CIs, MWU, A12; CSV and Markdown;
 - :mod:`.config`: the campaign config (pydantic, TOML).
@@ -12,6 +12,11 @@ See ``docs/experiments.md``. Nothing here imports the CLI or plotting.
 
 from __future__ import annotations
 
+from ..optim.registry import ALGORITHMS as VARIANTS
+from ..optim.registry import AlgorithmSpec as Variant
+from ..optim.registry import Family, Space
+from ..optim.registry import algorithm_names as variant_names
+from ..optim.registry import get_algorithm as get_variant
 from .campaign import (
     CampaignOutcome,
     CampaignPlan,
@@ -34,7 +39,6 @@ from .fitness import Fitness, ScalarizedProblem, first_column_fitness, reference
 from .problems import ToyGaitProblem, build_problem, get_problem, problem_names, register_problem
 from .stats import AlgorithmStats, Interval, RunOutcome, a12, convergence_matrix, mann_whitney_p, quantile, summarize
 from .table import table_csv, table_markdown, table_rows, write_tables
-from .variants import VARIANTS, Family, Space, Variant, get_variant, variant_names
 from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
 
 __all__ = [

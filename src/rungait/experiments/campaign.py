@@ -41,12 +41,13 @@ import numpy as np
 from ..errors import ConfigError
 from ..io import to_jsonable, write_json
 from ..optim import Problem, Result, minimize
+from ..optim.registry import Space
+from ..optim.registry import get_algorithm as get_variant
 from .config import CampaignConfig, identity_dict
 from .fitness import Fitness, ScalarizedProblem, first_column_fitness
 from .problems import build_problem, get_problem
 from .stats import AlgorithmStats, RunOutcome, summarize
 from .table import write_tables
-from .variants import Space, get_variant
 from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
 
 __all__ = [

@@ -53,7 +53,8 @@ from ..config import (
     validate_model,
 )
 from ..errors import ConfigError
-from .variants import FAMILIES, VARIANTS
+from ..optim.registry import ALGORITHMS as VARIANTS
+from ..optim.registry import FAMILIES
 
 __all__ = [
     "DEFAULT_ALGORITHMS",

@@ -35,9 +35,14 @@ from .pymoo_adapters import (
     reference_directions,
     to_pymoo_problem,
 )
+from .registry import ALGORITHMS, AlgorithmSpec, build_algorithm, get_algorithm
 from .result import HistoryEntry, LeastInfeasible, Progress, Result, Status
 
 __all__ = [
+    "ALGORITHMS",
+    "AlgorithmSpec",
+    "build_algorithm",
+    "get_algorithm",
     "GA",
     "OBLMOPSO",
     "PSO",
