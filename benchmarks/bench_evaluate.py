@@ -24,6 +24,7 @@ import time
 import numba
 import numpy as np
 
+from _harness import best_of
 from rungait.dynamics import analyse_motion, inverse_dynamics
 from rungait.gait import generate_gaits, nominal_params, param_bounds
 from rungait.objectives import evaluate_gaits, evaluate_trajectory
@@ -54,16 +55,6 @@ def measured_peak_flops(n: int = 1200) -> float:
         a @ a
         best = min(best, time.perf_counter() - t0)
     return 2.0 * n**3 / best
-
-
-def best_of(fn, repeats: int) -> float:
-    fn()
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def pin_states(traj):

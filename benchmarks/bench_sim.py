@@ -14,24 +14,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import time
 
 import mujoco
 import numpy as np
 
+from _harness import best_of
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
 from rungait.robot import default_robot
 from rungait.sim import Controller, Reference, SimOptions, build_model, reference_from_plan, replay
-
-
-def best_of(fn, repeats: int) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def bare_loop(m: mujoco.MjModel, ref: Reference, ctrl: np.ndarray, n: int) -> None:
@@ -64,7 +55,7 @@ def main() -> None:
         plan = evaluate_gaits(nominal_params(), robot, sample_rate=opts.sample_rate)
         ref = reference_from_plan(plan)
         rec = replay(ref, robot, opts)
-        t_replay = best_of(lambda ref=ref, opts=opts: replay(ref, robot, opts), args.repeats)
+        t_replay = best_of(lambda ref=ref, opts=opts: replay(ref, robot, opts), args.repeats, warmup=False)
         m = build_model(robot, opts)
         ctrl = ref.tau + opts.kp * ref.q + opts.kv * ref.qd
         steps = rec.t.shape[0] - 1
