@@ -15,7 +15,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -39,6 +39,7 @@ __all__ = [
     "check_output_file",
     "describe_os_error",
     "job_of",
+    "package_versions",
     "write_json",
     "write_npz",
     "write_text",
@@ -104,6 +105,26 @@ def write_npz(path: str | Path, **arrays: np.ndarray) -> Path:
         if np.asarray(a).dtype == object:
             raise TypeError(f"array {k!r} has dtype object; store strings as a unicode dtype")
     return atomic_write(path, lambda fh: np.savez(fh, **arrays))  # type: ignore[arg-type]
+
+
+#: the packages a result file names by default
+RESULT_PACKAGES = ("rungait", "numpy", "scipy", "numba", "pymoo")
+
+
+def package_versions(names: Sequence[str] = RESULT_PACKAGES, keep_missing: bool = False) -> dict[str, str | None]:
+    """Versions of Python and of the packages ``names``, for result files, manifests and reports. A package that
+    is not installed is left out, or with ``keep_missing`` given as None."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for pkg in names:
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            if keep_missing:
+                out[pkg] = None
+    return out
 
 
 def describe_os_error(exc: OSError) -> str:

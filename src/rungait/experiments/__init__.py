@@ -3,7 +3,8 @@
 - :mod:`.fitness`: the scalar fitness behind BFV/VTR (normalised weighted sum, +inf when infeasible);
 - :mod:`.vtr`: the value to reach from pooled reference runs, cached;
 - the algorithms are the entries of the one registry, :mod:`rungait.optim.registry` (here ``VARIANTS``);
-- :mod:`.campaign`: seeded tasks, joblib (loky or Dask), ``runs.jsonl``, resume, ``manifest.json``;
+- :mod:`.campaign`: the campaign (tasks, resume, the manifest's content), in parts: :mod:`.seeding` (the seeds),
+  :mod:`.store` (``runs.jsonl`` and ``manifest.json``), :mod:`.backends` (joblib on loky or Dask);
 - :mod:`.stats` and :mod:`.table`: stuck count, NFC, AAR with bootstrap CIs, MWU, A12; CSV and Markdown;
 - :mod:`.config`: the campaign config (pydantic, TOML).
 
@@ -20,24 +21,21 @@ from ..optim.registry import get_algorithm as get_variant
 from .campaign import (
     CampaignOutcome,
     CampaignPlan,
-    RunStore,
     RunTask,
-    Stage,
     campaign_tasks,
     execute_campaign,
     execute_task,
-    load_records,
     outcomes_from_records,
     prepare_campaign,
     rebuild_run,
-    reference_seed,
     run_campaign,
-    run_seed,
 )
 from .config import DEFAULT_ALGORITHMS, CampaignConfig, DaskConfig, FitnessConfig, VTRConfig, load_campaign_config
 from .fitness import Fitness, ScalarizedProblem, first_column_fitness, reference_point
 from .problems import ToyGaitProblem, build_problem, get_problem, problem_names, register_problem
+from .seeding import Stage, reference_seed, run_seed
 from .stats import AlgorithmStats, Interval, RunOutcome, a12, convergence_matrix, mann_whitney_p, quantile, summarize
+from .store import RunStore, load_records
 from .table import table_csv, table_markdown, table_rows, write_tables
 from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
 

@@ -1,19 +1,12 @@
 """Campaigns: many seeded runs of many algorithm variants, in parallel, streamed to a resumable JSON-lines file.
 
-- **One task is one run**: ``(algorithm, trial)``. Run ``i`` of every algorithm is seeded from
-  ``SeedSequence(root, spawn_key=(i,))`` (common random numbers, so runs pair by trial index), and any run can be
-  rebuilt alone with :func:`rebuild_run`. Reference runs for the VTR use ``spawn_key=(REFERENCE_KEY, j)``, a
-  different branch of the same root.
-- **Parallelism** is joblib's ``Parallel(return_as="generator_unordered")``: loky by default, or Dask
-  (``joblib.parallel_config(backend="dask")`` on a ``distributed.Client``: ``$DASK_SCHEDULER_ADDRESS`` or
-  ``[dask] address`` when set, else a LocalCluster on 127.0.0.1). The task code is the same for both.
-- **The parent is the only writer.** It appends one JSON line per finished run to ``runs.jsonl`` (flush + fsync),
-  so a crash loses at most the runs in flight. ``resume`` truncates a torn last line, then skips finished runs.
-- **Records are checked on resume.** Each record carries its ``task_key`` (a hash of the campaign identity in
-  ``manifest.json``, the stage, the algorithm and the trial) and a ``sha256`` of its own content. A record that was
-  edited (hash mismatch), duplicated (a second record of the same run) or made by another campaign (task key) is
-  refused, naming its line; nothing is run or written then.
+- **One task is one run**: ``(algorithm, trial)``, seeded as :mod:`.seeding` says; any run can be rebuilt alone
+  with :func:`rebuild_run`.
+- **Parallelism**: :mod:`.backends` (loky or Dask); **records and manifest**: :mod:`.store` (the parent is the only
+  writer; records are checked on resume, and a record that was edited, duplicated or made by another campaign is
+  refused, naming its line; nothing is run or written then).
 - Every whole-file artefact (``manifest.json``, ``vtr.json``, the tables) is written atomically.
+- The VTR (:mod:`.vtr`) and the statistics (:mod:`.stats`, :mod:`.table`) have modules of their own.
 
 Use :func:`run_campaign` (what ``rungait compare`` calls), or :func:`prepare_campaign` to validate everything
 (including the Dask connection) before anything in the output directory is touched.
@@ -30,78 +23,50 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from datetime import UTC, datetime
-from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import ConfigError
-from ..io import to_jsonable, write_json
+from ..io import package_versions, to_jsonable, write_json
 from ..optim import Problem, Result, minimize
 from ..optim.registry import Space
 from ..optim.registry import get_algorithm as get_variant
+from .backends import Backend, open_backend
 from .config import CampaignConfig, identity_dict
 from .fitness import Fitness, ScalarizedProblem, first_column_fitness
 from .problems import build_problem, get_problem
+from .seeding import SEEDING, Stage, spawn_key, stage_seed
 from .stats import AlgorithmStats, RunOutcome, summarize
+from .store import (
+    MANIFEST_FILE,
+    MANIFEST_FORMAT,
+    REFERENCE_FILE,
+    RUNS_FILE,
+    VTR_FILE,
+    RunStore,
+    canonical,
+    read_manifest,
+    task_key,
+)
 from .table import write_tables
 from .vtr import VTRInfo, load_vtr_cache, pooled_vtr, save_vtr_cache
 
 __all__ = [
-    "MANIFEST_FORMAT",
-    "REFERENCE_KEY",
     "CampaignOutcome",
     "CampaignPlan",
-    "RunStore",
     "RunTask",
-    "Stage",
     "campaign_tasks",
     "execute_campaign",
     "execute_task",
-    "load_records",
     "outcomes_from_records",
     "prepare_campaign",
     "rebuild_run",
-    "record_hash",
-    "reference_seed",
     "run_campaign",
-    "run_seed",
-    "task_key",
 ]
-
-MANIFEST_FORMAT = "rungait-campaign/1"
-# Spawn-key prefix of the VTR reference runs; campaign runs use 1-element keys (i,), so the two never coincide.
-REFERENCE_KEY = 2**31 - 1
-
-RUNS_FILE = "runs.jsonl"
-REFERENCE_FILE = "reference.jsonl"
-MANIFEST_FILE = "manifest.json"
-VTR_FILE = "vtr.json"
-
-
-class Stage(StrEnum):
-    """Which part of a campaign a run belongs to."""
-
-    REFERENCE = "reference"
-    CAMPAIGN = "campaign"
-
-
-def _seed_from(ss: np.random.SeedSequence) -> int:
-    # minimize() takes a non-negative int and builds SeedSequence(int) from it: 63 bits of the spawned state.
-    return int(ss.generate_state(1, dtype=np.uint64)[0] >> np.uint64(1))
-
-
-def run_seed(root: int, trial: int) -> int:
-    """The ``minimize`` seed of campaign trial ``trial``: from ``SeedSequence(root, spawn_key=(trial,))``."""
-    return _seed_from(np.random.SeedSequence(root, spawn_key=(trial,)))
-
-
-def reference_seed(root: int, index: int) -> int:
-    """The seed of VTR reference run ``index``: from ``SeedSequence(root, spawn_key=(REFERENCE_KEY, index))``."""
-    return _seed_from(np.random.SeedSequence(root, spawn_key=(REFERENCE_KEY, index)))
 
 
 @dataclass(frozen=True)
@@ -139,16 +104,11 @@ class RunTask:
 
     @property
     def spawn_key(self) -> tuple[int, ...]:
-        return (self.trial,) if self.stage is Stage.CAMPAIGN else (REFERENCE_KEY, self.trial)
+        return spawn_key(self.stage, self.trial)
 
     @property
     def seed(self) -> int:
-        f = run_seed if self.stage is Stage.CAMPAIGN else reference_seed
-        return f(self.root_seed, self.trial)
-
-
-def _canonical(obj: Any) -> str:
-    return json.dumps(to_jsonable(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
+        return stage_seed(self.stage, self.root_seed, self.trial)
 
 
 def _problem_for(task: RunTask) -> tuple[Problem, Problem, Callable[[Any, Any], Any]]:
@@ -230,246 +190,14 @@ def execute_task(task: RunTask) -> dict[str, Any]:
     )
 
 
-# -- the JSON-lines store -------------------------------------------------------------------------------------
-def task_key(identity_key: str, stage: Stage | str, algorithm: str, trial: int) -> str:
-    """The key binding a record to its campaign (the manifest's identity), stage, algorithm and trial."""
-    text = _canonical([identity_key, Stage(stage).value, algorithm, int(trial)])
-    return hashlib.sha256(text.encode()).hexdigest()[:32]
-
-
-#: the field of a record holding the sha256 of the rest of it
-HASH_FIELD = "sha256"
-
-
-def record_hash(rec: dict[str, Any]) -> str:
-    """sha256 of a record's canonical JSON, without its own :data:`HASH_FIELD`."""
-    return hashlib.sha256(_canonical({k: v for k, v in rec.items() if k != HASH_FIELD}).encode()).hexdigest()
-
-
-def _reject_constant(name: str) -> Any:
-    raise ValueError(f"non-finite number {name} (JSON has no NaN/Infinity)")
-
-
-class RunStore:
-    """An append-only JSON-lines file of run records, written by one process only.
-
-    A line is complete only with its newline: a crash mid-write leaves a "torn" last line without one, which
-    :meth:`read` ignores and :meth:`repair` truncates before anything is appended after it.
-    """
-
-    def __init__(self, path: str | Path) -> None:
-        self.path = Path(path)
-
-    def _data(self) -> bytes:
-        try:
-            return self.path.read_bytes()
-        except FileNotFoundError:
-            return b""
-
-    def torn_bytes(self) -> int:
-        """Length of the torn tail (bytes after the last newline)."""
-        data = self._data()
-        return len(data) - (data.rfind(b"\n") + 1)
-
-    def read(self) -> list[dict[str, Any]]:
-        """Every complete record; a malformed, edited or duplicated line raises :class:`ConfigError` naming it."""
-        return [rec for _, rec in self.read_numbered()]
-
-    def read_numbered(self) -> list[tuple[int, dict[str, Any]]]:
-        """``(line number, record)`` of every complete record, checked: each line is a JSON run record, its
-        ``sha256`` matches its content, and no run (stage, algorithm, trial) appears twice."""
-        data = self._data()
-        complete = data[: data.rfind(b"\n") + 1]
-        out = []
-        problems: list[str] = []
-        seen: dict[tuple[Any, str, int], int] = {}
-        fix = "(the file is damaged or was edited; move it away to start afresh)"
-        for no, raw in enumerate(complete.splitlines(), start=1):
-            if not raw.strip():
-                continue
-            try:
-                rec = json.loads(raw, parse_constant=_reject_constant)
-                if not isinstance(rec, dict) or not isinstance(rec.get("algorithm"), str) or not isinstance(
-                    rec.get("trial"), int
-                ) or isinstance(rec.get("trial"), bool):
-                    raise ValueError("not a run record (needs 'algorithm' and 'trial')")
-            except ValueError as exc:
-                problems.append(f"line {no}: {exc} {fix}")
-                continue
-            digest = rec.get(HASH_FIELD)
-            if not isinstance(digest, str):
-                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) has no "
-                                f"{HASH_FIELD} (not written by this version of rungait) {fix}")
-                continue
-            if digest != record_hash(rec):
-                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) was edited: its "
-                                f"{HASH_FIELD} does not match its content {fix}")
-                continue
-            run = (rec.get("stage"), rec["algorithm"], rec["trial"])
-            if run in seen:
-                problems.append(f"line {no}: duplicates the record of ({rec['algorithm']!r}, {rec['trial']}) on "
-                                f"line {seen[run]} {fix}")
-                continue
-            seen[run] = no
-            out.append((no, rec))
-        if problems:
-            raise ConfigError(problems, source=str(self.path))
-        return out
-
-    def check_campaign(self, identity_key: str) -> list[str]:
-        """Problems with the records for the campaign of ``identity_key``: damaged, edited or duplicated lines,
-        and records whose ``task_key`` was not made by this campaign (another manifest)."""
-        try:
-            numbered = self.read_numbered()
-        except ConfigError as exc:
-            return list(exc.problems)
-        problems = []
-        for no, rec in numbered:
-            try:
-                want = task_key(identity_key, rec.get("stage", ""), rec["algorithm"], rec["trial"])
-            except ValueError:
-                want = None
-            if rec.get("task_key") != want:
-                problems.append(f"line {no}: the record of ({rec['algorithm']!r}, {rec['trial']}) was not produced "
-                                "by the campaign of this manifest (its task_key does not match); move the file "
-                                "away or use the campaign's own directory")
-        return problems
-
-    def repair(self) -> int:
-        """Truncate a torn last line; returns the number of bytes removed."""
-        n = self.torn_bytes()
-        if n:
-            size = self.path.stat().st_size
-            with self.path.open("r+b") as fh:
-                fh.truncate(size - n)
-                fh.flush()
-                os.fsync(fh.fileno())
-        return n
-
-    @contextlib.contextmanager
-    def appender(self) -> Iterator[Callable[[dict[str, Any]], None]]:
-        """A function appending one record as one line, flushed and fsynced before it returns."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        if self.repair():
-            pass  # The torn record's run is simply not in the done set and is run again.
-        with self.path.open("ab") as fh:
-
-            def append(rec: dict[str, Any]) -> None:
-                rec = to_jsonable(rec)
-                rec[HASH_FIELD] = record_hash(rec)
-                line = json.dumps(rec, allow_nan=False, sort_keys=True, separators=(",", ":"))
-                fh.write(line.encode("utf-8") + b"\n")
-                fh.flush()
-                os.fsync(fh.fileno())
-
-            yield append
-
-
-# -- backends -----------------------------------------------------------------------------------------------
-@dataclass
-class _Backend:
-    """An open joblib backend (and, for Dask, its client and maybe a local cluster)."""
-
-    name: str
-    workers: int
-    stack: contextlib.ExitStack
-    client: Any = None
-    description: dict[str, Any] = field(default_factory=dict)
-
-    def imap_unordered(self, fn: Callable[[RunTask], dict[str, Any]], tasks: list[RunTask]) -> Iterator[Any]:
-        from joblib import Parallel, delayed, parallel_config
-
-        if not tasks:
-            return iter(())
-        if self.name == "dask":
-            # joblib's Dask backend refuses inner_max_num_threads; start remote workers with --nthreads 1 and
-            # OMP_NUM_THREADS=1 instead (see docs/experiments.md).
-            ctx = parallel_config(backend="dask", n_jobs=-1, client=self.client)
-        else:
-            n = min(self.workers, len(tasks))
-            ctx = parallel_config(backend="loky", n_jobs=n, inner_max_num_threads=1)
-
-        def gen() -> Iterator[Any]:
-            with ctx:
-                yield from Parallel(return_as="generator_unordered")(delayed(fn)(t) for t in tasks)
-
-        return gen()
-
-
-def _open_backend(cfg: CampaignConfig, stack: contextlib.ExitStack) -> _Backend:
-    if cfg.backend == "loky":
-        return _Backend("loky", cfg.workers, stack, description={"backend": "loky", "workers": cfg.workers})
-    try:
-        from distributed import Client, LocalCluster
-    except ImportError:
-        raise ConfigError(
-            ["backend = 'dask' needs dask[distributed] (pip install 'rungait[dask]')"], source="campaign config"
-        ) from None
-    address = cfg.dask.address or os.environ.get("DASK_SCHEDULER_ADDRESS") or None
-    if address:
-        from distributed.comm.addressing import get_address_host_port, parse_address
-        from distributed.comm.registry import get_backend
-
-        try:
-            # A malformed address is refused before a Client exists: a half-built Client hangs at exit.
-            get_backend(parse_address(address)[0])
-            get_address_host_port(address)
-        except ValueError as exc:
-            raise ConfigError([f"dask scheduler address {address!r} is malformed: {exc} (use tcp://host:port)"],
-                              source="campaign config") from None
-        try:
-            client = Client(address, timeout=cfg.dask.timeout, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise ConfigError(
-                [f"dask scheduler {address!r} is unreachable: {exc} (check the address, or unset "
-                 "DASK_SCHEDULER_ADDRESS to use a local cluster)"],
-                source="campaign config",
-            ) from None
-        stack.callback(client.close)
-        try:
-            # a scheduler without workers accepts the tasks and never runs them: check before anything is written
-            client.wait_for_workers(1, timeout=cfg.dask.timeout)
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(
-                [f"dask scheduler {address!r} has no workers (none joined within dask.timeout = "
-                 f"{cfg.dask.timeout:g} s: {type(exc).__name__}); start workers with 'dask worker {address} "
-                 "--nthreads 1', or unset DASK_SCHEDULER_ADDRESS to use a local cluster"],
-                source="campaign config",
-            ) from None
-        desc = {"backend": "dask", "scheduler": address, "local_cluster": False}
-    else:
-        kw: dict[str, Any] = {"host": "127.0.0.1"} if cfg.dask.processes else {}
-        cluster = LocalCluster(
-            n_workers=cfg.workers,
-            threads_per_worker=1,
-            processes=cfg.dask.processes,
-            dashboard_address=None,
-            **kw,
-        )
-        stack.callback(cluster.close)
-        client = Client(cluster, set_as_default=False)
-        stack.callback(client.close)
-        desc = {"backend": "dask", "scheduler": cluster.scheduler_address, "local_cluster": True,
-                "workers": cfg.workers, "processes": cfg.dask.processes}
-    return _Backend("dask", cfg.workers, stack, client=client, description=desc)
-
-
 # -- planning -----------------------------------------------------------------------------------------------
 def _versions(cfg: CampaignConfig, needs_pymoo: bool) -> dict[str, str | None]:
-    from importlib import metadata
-
     names = ["rungait", "numpy", "scipy", "joblib", "pydantic", "tqdm"]
     if cfg.backend == "dask":
         names += ["dask", "distributed"]
     if needs_pymoo:
         names += ["pymoo"]
-    out: dict[str, str | None] = {"python": platform.python_version()}
-    for n in names:
-        try:
-            out[n] = metadata.version(n)
-        except metadata.PackageNotFoundError:
-            out[n] = None
-    return out
+    return package_versions(names, keep_missing=True)
 
 
 def _git_revision() -> dict[str, Any]:
@@ -495,7 +223,7 @@ def campaign_tasks(cfg: CampaignConfig, fitness: Fitness, vtr: float | None, sta
         algs, n, budget, stop = cfg.algorithms, cfg.trials, cfg.max_nfc, cfg.stop_at_vtr
     else:
         algs, n, budget, stop = cfg.reference_algorithms, cfg.vtr.reference_trials, cfg.reference_max_nfc, False
-    opts = _canonical(cfg.problem_options)
+    opts = canonical(cfg.problem_options)
     out = []
     for i in range(n):
         for a in algs:
@@ -504,7 +232,7 @@ def campaign_tasks(cfg: CampaignConfig, fitness: Fitness, vtr: float | None, sta
                 RunTask(
                     stage=stage, algorithm=a, trial=i, root_seed=cfg.seed, problem=cfg.problem,
                     problem_options_json=opts, fitness=fitness, max_nfc=budget, vtr=vtr, stop_at_vtr=stop,
-                    settings_json=_canonical(cfg.optimizer.get(fam, {})),
+                    settings_json=canonical(cfg.optimizer.get(fam, {})),
                 )
             )
     return out
@@ -530,7 +258,7 @@ class CampaignPlan:
     identity: dict[str, Any]
     identity_key: str
     previous_manifest: dict[str, Any] | None
-    backend: _Backend
+    backend: Backend
     needs_pymoo: bool
 
 
@@ -549,17 +277,6 @@ def _resolve_fitness(cfg: CampaignConfig, problem: Problem) -> Fitness:
     if len(names) != problem.n_obj:
         names = ()
     return Fitness.for_problem(problem, weights, cfg.fitness.scales, names)
-
-
-def _read_manifest(path: Path) -> dict[str, Any]:
-    try:
-        m = json.loads(path.read_text(encoding="utf-8"), parse_constant=_reject_constant)
-    except (OSError, ValueError) as exc:
-        raise ConfigError([f"cannot read {path}: {exc}"], source=str(path)) from None
-    if not isinstance(m, dict) or m.get("format") != MANIFEST_FORMAT:
-        raise ConfigError([f"{path} is not a rungait campaign manifest (format {MANIFEST_FORMAT!r})"],
-                          source=str(path))
-    return m
 
 
 def _diff(a: Any, b: Any, prefix: str = "") -> list[str]:
@@ -614,7 +331,7 @@ def prepare_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = Fal
         problems.append(f"fitness: {exc}")
     previous = None
     identity = identity_dict(cfg) | {"fitness_resolved": fitness.as_dict() if fitness else None}
-    key = hashlib.sha256(_canonical(identity).encode()).hexdigest()
+    key = hashlib.sha256(canonical(identity).encode()).hexdigest()
     if out.exists() and not out.is_dir():
         problems.append(f"--out {str(out)!r} exists and is not a directory")
     elif out.is_dir():
@@ -628,7 +345,7 @@ def prepare_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = Fal
                                 "the same campaign")
             else:
                 try:
-                    previous = _read_manifest(out / MANIFEST_FILE)
+                    previous = read_manifest(out / MANIFEST_FILE)
                     if fitness is not None:
                         problems += [f"resume: {d}" for d in _diff(previous.get("identity"), identity)]
                 except ConfigError as exc:
@@ -639,7 +356,7 @@ def prepare_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = Fal
         raise ConfigError(problems, source="campaign config")
     assert fitness is not None
     with contextlib.ExitStack() as stack:
-        backend = _open_backend(cfg, stack)
+        backend = open_backend(cfg, stack)
         yield CampaignPlan(cfg, out, resume, fitness, identity, key, previous, backend, needs_pymoo)
 
 
@@ -725,14 +442,6 @@ def _compute_vtr(plan: CampaignPlan, progress: bool) -> VTRInfo:
     return info
 
 
-def load_records(out: str | Path, stage: Stage | str = Stage.CAMPAIGN) -> list[dict[str, Any]]:
-    """The complete records of a campaign directory (``runs.jsonl``, or ``reference.jsonl`` for the reference
-    stage), sorted by (algorithm, trial); a torn last line is ignored, the file is not modified."""
-    name = RUNS_FILE if Stage(stage) is Stage.CAMPAIGN else REFERENCE_FILE
-    recs = RunStore(Path(out) / name).read()
-    return sorted(recs, key=lambda r: (r["algorithm"], r["trial"]))
-
-
 def outcomes_from_records(records: Iterable[dict[str, Any]]) -> list[RunOutcome]:
     """The per-run numbers the statistics need, from ``runs.jsonl`` records."""
     out = []
@@ -760,9 +469,7 @@ def _manifest(plan: CampaignPlan, status: str, vtr: VTRInfo | None, extra: dict[
         "identity": plan.identity,
         "config": cfg.model_dump(mode="json"),
         "root_seed": cfg.seed,
-        "seeding": "run i of every algorithm: minimize(seed=s_i), s_i = first 63 bits of "
-                   "SeedSequence(root_seed, spawn_key=(i,)).generate_state(1, uint64); reference run j: "
-                   f"spawn_key=({REFERENCE_KEY}, j)",
+        "seeding": SEEDING,
         "fitness": plan.fitness.as_dict(),
         "vtr": None if vtr is None else vtr.as_dict(),
         "variants": variants,
