@@ -46,6 +46,11 @@ PROBLEM_SAMPLES_CAP = 20_000
 POPULATION_CAP = 100_000
 
 
+#: below this many samples per thread the compiled kernels (gait IK, Newton–Euler, post-processing, scores) run
+#: their serial loop: waking the thread pool costs more than it saves
+PARALLEL_MIN_SAMPLES = 4096
+
+
 def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 

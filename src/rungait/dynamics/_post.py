@@ -16,12 +16,10 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..config import PARALLEL_MIN_SAMPLES
 from .support import _distance_sample, _hull_sample
 
 __all__ = ["PARALLEL_MIN_SAMPLES", "postprocess", "series_sum"]
-
-#: batches smaller than this many samples per thread run on one thread
-PARALLEL_MIN_SAMPLES = 4096
 
 
 @njit(cache=True)

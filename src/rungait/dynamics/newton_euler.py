@@ -28,6 +28,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..config import PARALLEL_MIN_SAMPLES
 from ..errors import ConfigError
 from ..robot import Robot
 from .contact import double_support_share
@@ -35,8 +36,6 @@ from .kinematics import TreeArrays, tree_arrays
 
 __all__ = ["MotionLike", "InverseDynamics", "inverse_dynamics", "FZ_EPS", "PARALLEL_MIN_SAMPLES"]
 
-#: batches smaller than this many samples per thread run on one thread
-PARALLEL_MIN_SAMPLES = 4096
 #: normal force [N] below which the kernel does not divide by f_z (the split falls back to 50/50)
 FZ_EPS = 1e-9
 
