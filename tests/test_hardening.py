@@ -252,7 +252,7 @@ def test_optimize_full_disk_and_foreign_directory_leave_old_results(tmp_path, mo
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert "result.json" in before and ".rungait-job.json" in before
 
-    import rungait.workflow as wf
+    import rungait.pipelines.optimize as wf
 
     def full(path, **arrays):
         raise OSError(errno.ENOSPC, "No space left on device", str(path))
@@ -356,8 +356,8 @@ def test_limits_exit_2_before_any_work(tmp_path, args):
 # -- 6. simulate --result ----------------------------------------------------------------------------------------
 def _result_json(tmp_path, params=None, robot_override=None):
     from rungait.gait import PARAM_NAMES, nominal_params
+    from rungait.pipelines.results import robot_record
     from rungait.robot import default_robot
-    from rungait.workflow import robot_record
 
     x = nominal_params() if params is None else params
     rec = robot_record(default_robot())
@@ -395,8 +395,8 @@ def test_simulate_result_checks_params_and_robot(tmp_path):
 
 
 def test_result_json_stores_the_robot_content(tmp_path):
+    from rungait.pipelines.results import robot_from_record, robot_record
     from rungait.robot import default_robot
-    from rungait.workflow import robot_from_record, robot_record
 
     rec = json.loads(json.dumps(robot_record(default_robot())))
     rb = robot_from_record(rec)

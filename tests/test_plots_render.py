@@ -119,7 +119,7 @@ def test_mujoco_imported_with_glfw_and_no_display_does_not_abort(tmp_path):
         "import warnings, mujoco\n"
         "from rungait.gait import nominal_params\n"
         "from rungait.sim import SimOptions\n"
-        "from rungait.plots.replays import write_simulation\n"
+        "from rungait.pipelines.simulate import write_simulation\n"
         "from rungait.sim.run import simulate_gait\n"
         "sim = simulate_gait(nominal_params(), None, SimOptions())\n"
         "with warnings.catch_warnings(record=True) as w:\n"

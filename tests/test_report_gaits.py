@@ -89,7 +89,7 @@ def test_physics_verdict_from_the_replays():
 
 
 def test_speed_sentence_from_table2():
-    from rungait.reproduce import _aar_sentence
+    from rungait.pipelines.reproduce import aar_sentence as _aar_sentence
 
     md = ("Table 2 — problem `gait`\n\n| algorithm | stuck | mean NFC | AAR (mean of ratios) | AAR (ratio of means) |\n"
           "|---|---:|---:|---:|---:|\n| OBL-PSO (`oblpso`) | 0/60 | 357 | 3.93 [3.38, 4.50] | 3.10 |\n"

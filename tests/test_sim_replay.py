@@ -8,7 +8,7 @@ import pytest
 from rungait.errors import ConfigError
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
-from rungait.plots.replays import write_simulation
+from rungait.pipelines.simulate import write_simulation
 from rungait.robot import default_robot
 from rungait.sim import Controller, SimOptions, build_model, reference_from_plan, replay, standing_reference
 from rungait.sim.metrics import _cop_and_yaw, stance_phases

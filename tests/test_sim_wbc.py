@@ -13,7 +13,7 @@ from rungait.cli import app
 from rungait.errors import ConfigError
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
-from rungait.plots.replays import write_simulation
+from rungait.pipelines.simulate import write_simulation
 from rungait.robot import default_robot
 from rungait.sim import SimOptions, reference_from_plan, replay, standing_reference
 from rungait.sim.options import Perturbation, WbcSettings

@@ -1,7 +1,8 @@
 """Objectives and constraints of a batch of gaits: ``(N, 6)`` parameters → ``(N, 3)`` objectives and
 ``(N, m)`` constraints, in one vectorised pass (gait generation, then :mod:`rungait.dynamics`).
 
-Objectives (all minimised), in the order of :data:`OBJECTIVE_NAMES`:
+Objectives (all minimised), in the order of :data:`OBJECTIVES` (the table of their names, units and labels that
+reports, plots and commands read; :data:`OBJECTIVE_NAMES` are its names):
 
 0. ``energy_W`` — J_e, eq. 10: the mean absolute joint power (1/T) Σ_j ∫ |τ_j θ̇_j| dt over the whole
    procedure (trapezoid rule), T its duration [W].
@@ -40,6 +41,7 @@ objective :data:`OBJECTIVE_PENALTY`, and the gait is infeasible.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -60,7 +62,7 @@ from .dynamics import (
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
-from .gait import GaitOptions, GaitTrajectory, generate_gaits
+from .gait import PARAM_NAMES, GaitOptions, GaitTrajectory, generate_gaits
 from .gait.params import check_trajectory
 from .robot import Robot, default_robot
 
@@ -68,7 +70,13 @@ __all__ = [
     "BASE_CONSTRAINT_NAMES",
     "NORMAL_FORCE_TOL",
     "friction_ratio",
+    "OBJECTIVES",
     "OBJECTIVE_NAMES",
+    "Objective",
+    "critical_friction_coefficient",
+    "evaluation_summary",
+    "floor_mu",
+    "friction_exceedances",
     "OBJECTIVE_PENALTY",
     "VIOLATION_PENALTY",
     "EvaluationOptions",
@@ -78,7 +86,43 @@ __all__ = [
     "evaluate_trajectory",
 ]
 
-OBJECTIVE_NAMES = ("energy_W", "zmp_margin", "yaw_sq")
+
+
+@dataclass(frozen=True)
+class Objective:
+    """One objective of the gait problem, in the way pink lists its tasks: one row of :data:`OBJECTIVES`.
+
+    Attributes:
+        name: key in result files and JSON (``energy_W``). symbol: the paper's symbol (``J_e``).
+        label: what it measures, for tables and axes (``energy``). unit: its unit (``W``).
+        direction: ``"min"``: every objective is minimised.
+    """
+
+    name: str
+    symbol: str
+    label: str
+    unit: str
+    direction: str = "min"
+
+    @property
+    def title(self) -> str:
+        """``energy J_e``: label and symbol, for tables."""
+        return f"{self.label} {self.symbol}"
+
+    @property
+    def axis_label(self) -> str:
+        """``energy J_e [W]``: label, symbol and unit, for figure axes."""
+        return f"{self.title} [{self.unit}]"
+
+
+#: The objectives, in the column order of the compiled reduction (:func:`_score_range`). Adding an objective is a
+#: row here and its column in the reduction.
+OBJECTIVES: tuple[Objective, ...] = (
+    Objective("energy_W", "J_e", "energy", "W"),
+    Objective("zmp_margin", "J_h", "ZMP offset", "m"),
+    Objective("yaw_sq", "J_v", "yaw", "N²·m²·s"),
+)
+OBJECTIVE_NAMES = tuple(o.name for o in OBJECTIVES)
 BASE_CONSTRAINT_NAMES = (
     "zmp_support", "yaw_friction", "normal_force", "friction_cone", "joint_limits", "ik_reach", "swing_clearance",
     "finite",
@@ -299,6 +343,77 @@ class GaitEvaluation:
             "flight_moment_integral": np.array([f["moment_integral_Nms"] for f in fl]),
             "flight_momentum_change": np.array([f["momentum_change_Nms"] for f in fl]).reshape(-1, 3),
         }
+
+
+def friction_exceedances(ev: GaitEvaluation, i: int = 0) -> list[float]:
+    """Start times [s] of the intervals where the yaw moment of gait ``i`` leaves the friction bounds (the paper's
+    list of "t = 1.33 s, 1.82 s, …")."""
+    fr = ev.dynamics.friction
+    yaw = ev.yaw_moment[i]
+    with np.errstate(invalid="ignore"):
+        out = (yaw > fr.upper[i]) | (yaw < fr.lower[i])
+    out &= np.isfinite(yaw)
+    starts = np.flatnonzero(out & ~np.concatenate([[False], out[:-1]]))
+    return [round(float(ev.trajectory.t[k]), 4) for k in starts]
+
+
+def critical_friction_coefficient(ev: GaitEvaluation, i: int = 0) -> float:
+    """The smallest floor friction coefficient μ* at which gait ``i`` neither slides nor spins [-]
+    (:attr:`GaitEvaluation.critical_friction`)."""
+    return float(ev.critical_friction[i])
+
+
+def floor_mu(ev: GaitEvaluation) -> float:
+    """The floor friction coefficient the evaluation assumed [-]."""
+    return float(ev.options.mu if ev.options.mu is not None else ev.trajectory.robot.mu)
+
+
+def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
+    """Every field a summary of gait ``i`` can hold, each computed only when asked for."""
+    fl = ev.dynamics.flight
+    return {
+        "params": lambda: dict(zip(PARAM_NAMES, ev.trajectory.params[i].tolist(), strict=True)),
+        "model": lambda: ev.options.model,
+        "friction_model": lambda: ev.options.friction_model,
+        "objectives": lambda: dict(zip(ev.objective_names, ev.objectives[i].tolist(), strict=True)),
+        "constraints": lambda: ev.constraint_dict(i),
+        "feasible": lambda: bool(ev.feasible[i]),
+        "violated": lambda: ev.violated(i),
+        "max_abs_yaw_moment_Nm": lambda: float(ev.max_abs_yaw_moment[i]),
+        "min_friction_margin_Nm": lambda: float(ev.min_friction_margin[i]),
+        "min_zmp_margin_m": lambda: float(ev.min_zmp_margin[i]),
+        "zmp_inside_support": lambda: bool(ev.zmp_inside_support[i]),
+        "sample_rate_Hz": lambda: float(1.0 / ev.trajectory.dt),
+        "critical_friction": lambda: critical_friction_coefficient(ev, i),
+        "max_friction_ratio": lambda: float(np.nanmax(ev.friction_ratio[i])),
+        "flight_residual": lambda: {
+            "force_integral_Ns": float(fl.force_integral[i]),
+            "moment_integral_Nms": float(fl.moment_integral[i]),
+            "mean_body_weights": float(fl.relative[i]),
+            "flight_time_s": float(fl.flight_duration[i]),
+        },
+        "flights": lambda: ev.flight_phases(i),
+        "step_mismatch_m": lambda: float(np.asarray(ev.trajectory.step_mismatch)[i]),
+        "stance_dip_m": lambda: float(np.asarray(ev.trajectory.stance_dip)[i]),
+    }
+
+
+#: the fields of the short summary (``result.json``'s ``best_compromise`` and ``nominal_gait``), in order
+SUMMARY_FIELDS = ("params", "objectives", "constraints", "feasible", "violated", "max_abs_yaw_moment_Nm",
+                  "min_friction_margin_Nm", "min_zmp_margin_m")
+#: the fields of the detailed summary (``rungait evaluate --json``), in order
+DETAILED_SUMMARY_FIELDS = (
+    "params", "model", "friction_model", "objectives", "max_abs_yaw_moment_Nm", "min_friction_margin_Nm",
+    "min_zmp_margin_m", "zmp_inside_support", "feasible", "violated", "constraints", "sample_rate_Hz",
+    "critical_friction", "max_friction_ratio", "flight_residual", "flights", "step_mismatch_m", "stance_dip_m",
+)
+
+
+def evaluation_summary(ev: GaitEvaluation, i: int = 0, detailed: bool = False) -> dict[str, Any]:
+    """A JSON-able summary of gait ``i``: :data:`SUMMARY_FIELDS`, or with ``detailed`` the longer
+    :data:`DETAILED_SUMMARY_FIELDS` (the stability summary, the flights and the critical friction too)."""
+    fields = _summary_fields(ev, i)
+    return {k: fields[k]() for k in (DETAILED_SUMMARY_FIELDS if detailed else SUMMARY_FIELDS)}
 
 
 def _nanmax(x: np.ndarray) -> np.ndarray:

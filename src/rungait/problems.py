@@ -21,7 +21,7 @@ from scipy.stats import qmc
 
 from .errors import ConfigError
 from .gait import GaitOptions, nominal_params, param_bounds
-from .objectives import EvaluationOptions, constraint_names, evaluate_gaits
+from .objectives import OBJECTIVES, EvaluationOptions, constraint_names, evaluate_gaits
 from .optim import Problem
 from .robot import Robot, default_robot
 
@@ -93,7 +93,7 @@ class GaitProblem(Problem):
             lo[2] = max(lo[2], step_length * (1 - step_tolerance))
             hi[2] = min(hi[2], step_length * (1 + step_tolerance))
         _check_box_in_domain(lo, hi, self.gait.step_time, self.robot.gravity)
-        super().__init__(lo, hi, n_obj=3, n_constr=len(self.constraint_names), name="running-gait")
+        super().__init__(lo, hi, n_obj=len(OBJECTIVES), n_constr=len(self.constraint_names), name="running-gait")
         self._zmp = self.constraint_names.index("zmp_support")
         # the scalar fitness normalises each objective by its value on the nominal gait
         self.reference_x = nominal_params(self.robot, self.gait.step_time)

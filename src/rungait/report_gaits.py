@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .gait import PARAM_NAMES, PARAM_UNITS
-from .objectives import GaitEvaluation
+from .objectives import OBJECTIVES, GaitEvaluation
 
 __all__ = ["COMPARISON_HEADERS", "comparison_rows", "fmt", "interpretation", "percent_change", "physics_verdict"]
 
@@ -22,7 +22,6 @@ COMPARISON_HEADERS = ("quantity", "unit", "nominal", "optimised", "change")
 
 _PARAM_LABELS = {"d_xs": "stance start offset d_xs", "d_xe": "stance end offset d_xe", "D_s": "step length D_s",
                  "theta_trunk": "trunk lean θ_trunk", "H_f": "flight height H_f", "S_f": "flight speed S_f"}
-_OBJECTIVES = (("energy J_e", "W"), ("ZMP offset J_h", "m"), ("yaw J_v", "N²·m²·s"))
 
 
 def fmt(value: float, sig: int = 4) -> str:
@@ -63,8 +62,8 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
 
     for k, (name, unit) in enumerate(zip(PARAM_NAMES, PARAM_UNITS, strict=True)):
         num(_PARAM_LABELS.get(name, name), unit, a.trajectory.params[0, k], b.trajectory.params[0, k])
-    for k, (label, unit) in enumerate(_OBJECTIVES):
-        num(label, unit, a.objectives[0, k], b.objectives[0, k])
+    for k, o in enumerate(OBJECTIVES):
+        num(o.title, o.unit, a.objectives[0, k], b.objectives[0, k])
     if fitness is not None:
         num("scalar fitness (lower is better)", "-", float(fitness(a.objectives, a.constraints)[0]),
             float(fitness(b.objectives, b.constraints)[0]))
@@ -136,8 +135,8 @@ def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample
     else:
         out.append(f"The optimised gait is NOT feasible at {sample_rate:g} Hz: it violates "
                    f"{', '.join(b.violated(0))}; do not send it to a robot.")
-    changes = [f"{label} {percent_change(a.objectives[0, k], b.objectives[0, k]) or 'unchanged'}"
-               for k, (label, _) in enumerate(_OBJECTIVES)]
+    changes = [f"{o.title} {percent_change(a.objectives[0, k], b.objectives[0, k]) or 'unchanged'}"
+               for k, o in enumerate(OBJECTIVES)]
     out.append("Against the nominal (domain-knowledge) gait: " + ", ".join(changes) + " (lower is better for all "
                "three).")
     mu_a, mu_b = critical_mu(a), critical_mu(b)

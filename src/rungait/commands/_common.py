@@ -14,10 +14,12 @@ from ..errors import ConfigError
 if TYPE_CHECKING:
     import numpy as np
 
+    from ..optim import Progress
     from ..robot import Robot
+    from ..workflow import OptimizeConfig
 
 __all__ = ["ForceOpt", "OutDirOpt", "OutFileOpt", "OutOpt", "ParamsOpt", "RobotOpt", "collect", "fail_on",
-           "resolve_params", "user_errors"]
+           "resolve_params", "run_with_bar", "user_errors"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 T = TypeVar("T")
@@ -80,6 +82,37 @@ def user_errors(fn: F) -> F:
             raise typer.Exit(code=2) from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def run_with_bar(cfg: OptimizeConfig, show: bool,
+                 fn: Callable[[OptimizeConfig, Callable[[Progress], None]], T]) -> T:
+    """Run ``fn(cfg, on_progress)`` with a tqdm bar over the evaluation budget.
+
+    A cold run first compiles the numba kernels (one notice says so), so the bar is created only when the first
+    batch of evaluations has been counted: its rate and ETA measure evaluations, not the compilation.
+    """
+    from tqdm import tqdm
+
+    from ..compile_notice import announce_first_compile
+
+    announce_first_compile(lambda m: typer.echo(m, err=True))
+    bar: list[Any] = []
+
+    def update(p: Progress) -> None:
+        if not bar:
+            bar.append(tqdm(total=cfg.max_nfc, initial=p.nfc, unit="eval", desc=cfg.algorithm, disable=not show,
+                            dynamic_ncols=True))
+        else:
+            bar[0].update(p.nfc - bar[0].n)
+        bar[0].set_postfix(best=f"{p.best_scalar:.4g}", archive=p.archive_size, refresh=p.nfc >= p.max_nfc)
+        if p.nfc >= p.max_nfc:  # the budget is spent: close the bar before the caller prints what comes next
+            bar[0].close()
+
+    try:
+        return fn(cfg, update)
+    finally:
+        if bar:
+            bar[0].close()
 
 
 def resolve_params(text: str | None, robot: Robot | None = None) -> np.ndarray:

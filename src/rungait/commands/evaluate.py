@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 from typing import Annotated, Any
 
-import numpy as np
 import typer
 
 from ._common import ParamsOpt, RobotOpt, resolve_params, user_errors
@@ -33,8 +32,7 @@ def evaluate_cmd(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
-    from ..gait import PARAM_NAMES
-    from ..objectives import evaluate_gaits
+    from ..objectives import evaluate_gaits, evaluation_summary
     from ..robot import load_robot
 
     r = load_robot(robot)
@@ -47,7 +45,7 @@ def evaluate_cmd(
         raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, {SAMPLE_RATE_CAP:g}] Hz"],
                           source="evaluate")
     ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate)
-    summary = _summary(ev, PARAM_NAMES)
+    summary = evaluation_summary(ev, detailed=True)
     if as_json:
         from ..io import to_jsonable
 
@@ -56,37 +54,10 @@ def evaluate_cmd(
     typer.echo(_table(summary))
 
 
-def _summary(ev: Any, param_names: tuple[str, ...]) -> dict[str, Any]:
-    fl = ev.dynamics.flight
-    return {
-        "params": dict(zip(param_names, ev.trajectory.params[0].tolist(), strict=True)),
-        "model": ev.options.model,
-        "friction_model": ev.options.friction_model,
-        "objectives": dict(zip(ev.objective_names, ev.objectives[0].tolist(), strict=True)),
-        "max_abs_yaw_moment_Nm": float(ev.max_abs_yaw_moment[0]),
-        "min_friction_margin_Nm": float(ev.min_friction_margin[0]),
-        "min_zmp_margin_m": float(ev.min_zmp_margin[0]),
-        "zmp_inside_support": bool(ev.zmp_inside_support[0]),
-        "feasible": bool(ev.feasible[0]),
-        "violated": ev.violated(0),
-        "constraints": ev.constraint_dict(0),
-        "sample_rate_Hz": float(1.0 / ev.trajectory.dt),
-        "critical_friction": float(ev.critical_friction[0]),
-        "max_friction_ratio": float(np.nanmax(ev.friction_ratio[0])),
-        "flight_residual": {
-            "force_integral_Ns": float(fl.force_integral[0]),
-            "moment_integral_Nms": float(fl.moment_integral[0]),
-            "mean_body_weights": float(fl.relative[0]),
-            "flight_time_s": float(fl.flight_duration[0]),
-        },
-        "flights": ev.flight_phases(0),
-        "step_mismatch_m": float(ev.trajectory.step_mismatch[0]),
-        "stance_dip_m": float(ev.trajectory.stance_dip[0]),
-    }
-
-
 def _table(s: dict[str, Any]) -> str:
-    units = {"energy_W": "W", "zmp_margin": "m", "yaw_sq": "N²·m²·s"}
+    from ..objectives import OBJECTIVES
+
+    units = {o.name: o.unit for o in OBJECTIVES}
     lines = ["params: " + ", ".join(f"{k}={v:.4g}" for k, v in s["params"].items()),
              f"model: {s['model']} (friction: {s['friction_model']})", "", "objectives"]
     lines += [f"  {k:<24} {v:>12.6g} {units[k]}" for k, v in s["objectives"].items()]

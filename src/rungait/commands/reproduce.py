@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Annotated
 
@@ -37,24 +36,14 @@ def reproduce(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
-    from ..experiments import load_campaign_config
     from ..io import check_output_dir
-    from ..reproduce import REPRODUCE_ALGORITHMS
-    from ..reproduce import reproduce as run_reproduce
+    from ..pipelines.reproduce import reproduce as run_reproduce
+    from ..pipelines.reproduce import reproduce_config
 
     overrides: dict[str, object] = {"trials": trials, "max_nfc": max_nfc, "workers": workers, "backend": backend,
                                     "seed": seed}
-    if config is None:
-        defaults: dict[str, object] = {
-            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
-            "workers": min(os.cpu_count() or 1, 256),
-            "problem": "gait", "problem_options": {"sample_rate": 250.0},
-            # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
-            "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
-        }
-        overrides = {**defaults, **{k: v for k, v in overrides.items() if v is not None}}
     problems = check_output_dir(out)
-    cfg = collect(problems, lambda: load_campaign_config(config, overrides))
+    cfg = collect(problems, lambda: reproduce_config(config, overrides))
     fail_on(problems, "reproduce")
     assert cfg is not None
     res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
@@ -68,7 +57,6 @@ def reproduce(
                    f"{', '.join(f'{t:.2f}' for t in res.slippery['nominal']) or 'never'}; optimised at t = "
                    f"{', '.join(f'{t:.2f}' for t in res.slippery['optimised']) or 'never'}")
     typer.echo(f"wall time {res.wall_s:.0f} s; report: {res.report}")
-
 
 
 def register(app: typer.Typer) -> None:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import ForceOpt, RobotOpt, collect, fail_on, user_errors
+from ._common import ForceOpt, RobotOpt, collect, fail_on, run_with_bar, user_errors
 
 __all__ = ["register"]
 
@@ -29,15 +29,15 @@ def run(
     force: ForceOpt = False,
 ) -> None:
     """One OBL-MOPSO optimisation of the gait, then Fig. 5-10, the GIF, the exports and report.html in OUT."""
-    from ..workflow import check_job_output, run_main_job
-    from .optimize import _run_with_bar, load_job_config
+    from ..pipelines.output import check_job_output
+    from ..pipelines.run import load_run_config, run_main_job
 
     problems = check_job_output(out, "run", force)
-    overrides = {"seed": seed, "max_nfc": 3000 if max_nfc is None else max_nfc, "robot": str(robot) if robot else None}
-    cfg = collect(problems, lambda: load_job_config(config, overrides))
+    overrides = {"seed": seed, "max_nfc": max_nfc, "robot": str(robot) if robot else None}
+    cfg = collect(problems, lambda: load_run_config(config, overrides))
     fail_on(problems, "run")
     assert cfg is not None
-    outcome = _run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb, log=typer.echo, force=force))
+    outcome = run_with_bar(cfg, progress, lambda c, cb: run_main_job(out, c, cb, log=typer.echo, force=force))
     typer.echo(f"optimised gait feasible: {outcome.feasible}")
     typer.echo(f"|M_z| beyond the friction limit: without optimisation at t = {outcome.exceed_without or 'never'}; "
                f"optimised at t = {outcome.exceed_with or 'never'}")

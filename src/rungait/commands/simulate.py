@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -12,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ..errors import ConfigError
-from ._common import ParamsOpt, RobotOpt, resolve_params, user_errors
+from ._common import ParamsOpt, RobotOpt, collect, resolve_params, user_errors
 
 if TYPE_CHECKING:
     import numpy as np
@@ -35,66 +34,6 @@ def _grid(text: str, problems: list[str]) -> tuple[int, int] | None:
         problems.append(f"--sole-grid = {text!r}: needs at least one point per side")
         return None
     return nx, ny
-
-
-def _load_result(result: Path, robot: Robot | None, problems: list[str]) -> tuple[np.ndarray | None, Robot | None]:
-    """The best-compromise gait of ``result.json`` and the robot it was made with.
-
-    The parameters must be finite and inside the robot's bounds. The robot is the one the result stores (its
-    content, checked against its sha256); an explicit ``--robot`` must have the same content.
-    """
-    import numpy as np
-
-    from ..gait import PARAM_NAMES, PARAM_UNITS, param_bounds
-    from ..workflow import robot_from_record
-
-    flag = f"--result = {str(result)!r}"
-    try:
-        doc = json.loads(Path(result).read_bytes().decode("utf-8"))
-        params = doc["best_compromise"]["params"]
-        values = [params[n] for n in PARAM_NAMES]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        problems.append(f"{flag}: not a result.json of 'rungait optimize' or 'rungait run' "
-                        f"({type(exc).__name__}: {exc}); pass the file that command wrote")
-        return None, None
-    try:
-        stored = robot_from_record(doc.get("robot"))
-    except ConfigError as exc:
-        problems += [f"{flag}: {p}" for p in exc.problems]
-        return None, None
-    if robot is not None:
-        from ..workflow import robot_record
-
-        if robot_record(robot)["sha256"] != robot_record(stored)["sha256"]:
-            problems.append(f"{flag}: was made with the robot {stored.name!r} ({stored.source}), whose content differs "
-                            f"from --robot {robot.source!r}; drop --robot to use the result's robot, or pass the "
-                            "same robot file")
-            return None, None
-    bad = False
-    lo, hi = param_bounds(stored)
-    x = np.zeros(6)
-    for k, (name, v) in enumerate(zip(PARAM_NAMES, values, strict=True)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-            problems.append(f"{flag}: best_compromise.params.{name} = {v!r}: must be a finite number")
-            bad = True
-        elif not lo[k] <= v <= hi[k]:
-            problems.append(f"{flag}: best_compromise.params.{name} = {v!r}: outside the physical bounds "
-                            f"[{lo[k]:.4g}, {hi[k]:.4g}] {PARAM_UNITS[k]}")
-            bad = True
-        else:
-            x[k] = float(v)
-    return (None if bad else x), stored
-
-
-def _optimised_params(robot: Robot, seed: int) -> np.ndarray:
-    """The best-compromise gait of a fresh default optimisation."""
-    import numpy as np
-
-    from ..workflow import load_optimize_config, optimize_gait
-
-    typer.echo(f"optimising the gait first (oblpso, seed {seed}); pass --result FILE to reuse one")
-    cfg = load_optimize_config(None, {"seed": seed, "robot": robot.source if robot.source != "<memory>" else None})
-    return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
 
 
 @contextmanager
@@ -196,8 +135,11 @@ def simulate(
     except ConfigError as exc:
         problems += [f"--robot: {p}" for p in exc.problems]
     if result is not None and compare:
-        from_result, stored = _load_result(result, r if robot is not None else None, problems)
-        r = stored if stored is not None else r
+        from ..pipelines.results import read_result_gait
+
+        loaded = collect(problems, lambda: read_result_gait(result, r if robot is not None else None))
+        if loaded is not None:
+            from_result, r = loaded
     if r is not None:
         try:
             x = resolve_params(params, r)
@@ -217,7 +159,7 @@ def simulate(
 
         load_wbc(options.wbc.solver)  # fail fast, with the install command
     if not compare:
-        from ..plots.replays import write_simulation
+        from ..pipelines.simulate import write_simulation
         from ..sim.run import simulate_gait
 
         sim = simulate_gait(x, r, options)
@@ -283,41 +225,11 @@ def _as_flag(problem: str) -> str:
 
 def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, seed: int,
              figures: bool, render: bool) -> None:
-    from ..gait import nominal_params
-    from ..io import write_json, write_text
-    from ..objectives import evaluate_gaits
-    from ..plots.replays import compare_gaits
-    from ..workflow import critical_friction_coefficient
+    from ..pipelines.simulate import compare_job
 
-    gaits = {
-        "nominal": nominal_params(robot),
-        "optimised": optimised if optimised is not None else _optimised_params(robot, seed),
-    }
-    mu0 = robot.mu if options.friction is None else options.friction
-    critical = {name: critical_friction_coefficient(evaluate_gaits(x, robot, mu=mu0)) for name, x in gaits.items()}
-    floors = [mu0]
-    # The slippery floor sits halfway between the two gaits' critical friction: the plan says that on it the
-    # nominal gait spins and the optimised one does not (the Fig. 10 claim).
-    lo, hi = sorted(critical.values())
-    if lo < hi:
-        floors.append(round(0.5 * (lo + hi), 4))
-    controllers = ["pd"]
-    try:
-        from ..sim.wbc import load_wbc
-
-        load_wbc(options.wbc.solver)
-        controllers.append("wbc")
-    except ConfigError as exc:
-        typer.echo(f"wbc not compared: {exc.problems[0]}")
-    if options.controller.value not in controllers:
-        controllers.append(options.controller.value)
     with _render_warnings():
-        comparison = compare_gaits(gaits, floors, robot, options, out_dir=out, figures=figures, render=render,
-                                   controllers=tuple(controllers))
-    doc = comparison.as_dict() | {"critical_friction_planned": critical,
-                                  "gaits": {k: v.tolist() for k, v in gaits.items()}}
-    write_json(out / "compare.json", doc)
-    write_text(out / "compare.md", comparison.markdown() + "\n")
+        comparison, critical = compare_job(out, robot, options, optimised, seed, figures=figures, render=render,
+                                           log=typer.echo)
     typer.echo("planned critical floor friction: " + ", ".join(f"{k} {v:.3g}" for k, v in critical.items()))
     typer.echo(comparison.markdown())
     typer.echo(f"wrote {out / 'compare.json'} and {out / 'compare.md'}")

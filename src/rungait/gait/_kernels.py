@@ -9,7 +9,7 @@ one loop iteration that touches only scalars and a few scratch arrays allocated 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero pivot gives inf and is
 reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time.
 
-The arithmetic follows the reference line by line (same clipping to the reachable shell ``_REACH``, same
+The arithmetic follows the reference line by line (same clipping to the reachable shell ``REACH``, same
 ankle-roll wrapping, same chain of elementary rotations), without ``fastmath``, so results agree to rounding:
 the angles to ~1e-15 rad, the rates to about cond(J)·ε relative to their size. Samples are independent, so
 the parallel and the serial paths give bit-identical results for any thread count.
@@ -23,13 +23,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .ik import _REACH
+from ..config import PARALLEL_MIN_SAMPLES
 
-__all__ = ["leg_ik_rates", "PARALLEL_MIN_SAMPLES"]
+__all__ = ["leg_ik_rates", "PARALLEL_MIN_SAMPLES", "REACH"]
 
-#: below this many leg-samples per thread the serial loop is used: waking the thread pool costs more than it saves
-#: (the same threshold as the Newton–Euler kernel)
-PARALLEL_MIN_SAMPLES = 4096
+# Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
+# |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
+REACH = 1.0 - 1e-6
 
 
 @njit(cache=True, error_model="numpy")
@@ -332,7 +332,7 @@ def leg_ik_rates(
            _flat(twist_rate, shape, m, 6))
     a, b = float(thigh), float(shank)
     # the same shell as leg_ik, computed the same way
-    c_max, c_min = (a + b) * _REACH, abs(a - b) + 1e-9 * (a + b)
+    c_max, c_min = (a + b) * REACH, abs(a - b) + 1e-9 * (a + b)
     q, qd, qdd = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
     viol = np.empty(m)
     singular = np.zeros(m, dtype=np.bool_)
@@ -429,7 +429,7 @@ def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     out = np.empty((m, 3))
     reach = np.empty(m)
     a, b = float(thigh), float(shank)
-    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * _REACH,
+    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * REACH,
             abs(a - b) + 1e-9 * (a + b), *tree, out, reach)
     n_chunks = min(numba.get_num_threads(), m // 1024)
     if n_chunks >= 2:

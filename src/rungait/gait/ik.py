@@ -18,9 +18,6 @@ import numpy as np
 
 __all__ = ["LegIK", "leg_chain", "leg_fk", "leg_ik", "leg_jacobian", "leg_link_frames", "rot_x", "rot_y", "rot_z"]
 
-# Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
-# |hip − ankle| ≤ (A + B)·_REACH; farther targets are projected onto it and reported.
-_REACH = 1.0 - 1e-6
 
 
 def rot_x(a: np.ndarray) -> np.ndarray:

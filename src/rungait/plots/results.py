@@ -13,11 +13,12 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write
+from ..objectives import OBJECTIVES
 from ._mpl import legend_outside, pyplot
 
 __all__ = ["convergence_band", "plot_convergence", "plot_final_boxplots", "plot_pareto_front", "step_on_grid"]
 
-_DEFAULT_NAMES = ("energy J_e [W]", "ZMP margin J_h [m]", "yaw J_v [N²m²]")
+_DEFAULT_NAMES = tuple(o.axis_label for o in OBJECTIVES)
 
 
 def _save(fig: Any, path: str | Path) -> Path:

@@ -1,19 +1,17 @@
-"""One call from gait parameters to a measured replay, its data files, and the unoptimised-vs-optimised comparison.
+"""One call from gait parameters to a measured replay, and the unoptimised-vs-optimised comparison.
 
-This package never imports :mod:`rungait.plots`: the figures and GIFs of a replay are written by
-:mod:`rungait.plots.replays`."""
+This module writes nothing, and this package never imports :mod:`rungait.plots`: a replay's files, figures and
+GIFs are written by :mod:`rungait.pipelines.simulate`."""
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..io import write_json, write_npz
 from ..objectives import GaitEvaluation, evaluate_gaits
 from ..robot import Robot, default_robot
 from .metrics import Measurements, measure
@@ -28,7 +26,6 @@ __all__ = [
     "compare_rows",
     "replay_dir",
     "simulate_gait",
-    "write_simulation_data",
 ]
 
 
@@ -77,25 +74,6 @@ def simulate_gait(params: np.ndarray, robot: Robot | None = None, options: SimOp
     summary["plan_max_abs_yaw_moment_Nm"] = float(plan.max_abs_yaw_moment[0])
     return Simulation(plan=plan, reference=ref, record=rec, measurements=dataclasses.replace(meas, summary=summary),
                       options=opts, robot=rb)
-
-
-def write_simulation_data(sim: Simulation, out_dir: str | Path) -> list[Path]:
-    """Write ``sim.json`` (the summary) and ``sim.npz`` (the record and the measured arrays) into ``out_dir``.
-
-    The figures and GIFs are written above this layer: :func:`rungait.plots.replays.write_simulation` writes these
-    two files and then the figures.
-    """
-    out = Path(out_dir)
-    r, m = sim.record, sim.measurements
-    paths = [write_json(out / "sim.json", sim.summary)]
-    paths.append(write_npz(
-        out / "sim.npz", t=r.t, qpos=r.qpos, qvel=r.qvel, tau=r.tau, foot_wrench=r.foot_wrench, sole_pos=r.sole_pos,
-        sole_rot=r.sole_rot, trunk_rot=r.trunk_rot, contact=m.contact, cop=m.cop, planned_zmp=m.planned_zmp,
-        foot_yaw=m.foot_yaw, foot_moment=m.foot_moment, foot_limit=m.foot_limit, yaw_moment=m.yaw_moment,
-        planned_yaw_moment=m.planned_yaw_moment, q_error=m.q_error, q_ref=sim.reference.q[: r.t.shape[0]],
-        planned_base_pos=sim.reference.base_pos[: r.t.shape[0]], joint_names=np.array(sim.robot.joint_names),
-    ))
-    return paths
 
 
 _COMPARE_COLUMNS = (
@@ -193,8 +171,8 @@ def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robo
                   options: SimOptions | None = None, controllers: tuple[str, ...] | None = None,
                   write: Callable[[Simulation, str], object] | None = None) -> Comparison:
     """Replay every gait on every floor with every controller (default: ``options.controller``); with ``write``,
-    call ``write(sim, replay_dir(...))`` after each replay (:func:`rungait.plots.replays.compare_gaits` writes
-    each replay's files and figures that way)."""
+    call ``write(sim, replay_dir(...))`` after each replay (:func:`rungait.pipelines.simulate.compare_gaits`
+    writes each replay's files and figures that way)."""
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
     ctrls = controllers if controllers else (opts.controller.value,)

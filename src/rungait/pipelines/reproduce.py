@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,29 +26,49 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
-from .experiments import CampaignConfig, get_variant, load_records, run_campaign
-from .experiments.fitness import Fitness
-from .gait import PARAM_NAMES
-from .io import write_json
-from .objectives import OBJECTIVE_NAMES, GaitEvaluation, evaluate_gaits
-from .optim import constraint_violation
-from .problems import gait_problem
-from .workflow import (
-    OptimizeConfig,
+from ..errors import ConfigError
+from ..experiments import CampaignConfig, get_variant, load_campaign_config, load_records, run_campaign
+from ..experiments.fitness import Fitness
+from ..gait import PARAM_NAMES
+from ..io import package_versions, write_json
+from ..objectives import (
+    OBJECTIVE_NAMES,
+    GaitEvaluation,
     critical_friction_coefficient,
+    evaluate_gaits,
     friction_exceedances,
-    optimize_gait,
-    package_versions,
-    write_optimization,
 )
+from ..optim import constraint_violation
+from ..problems import gait_problem
+from ..workflow import OptimizeConfig, optimize_gait
+from .optimize import write_optimization
 
-__all__ = ["ReproduceOutcome", "random_start_gait", "reproduce"]
+__all__ = ["REPRODUCE_ALGORITHMS", "ReproduceOutcome", "aar_sentence", "random_start_gait", "reproduce",
+           "reproduce_config"]
 
 #: The rows of the reproduced Table 2: the paper's two methods, the ablations and the third-party baselines.
 REPRODUCE_ALGORITHMS = (
     "oblpso", "oblpso-noobl", "oblpso-nodk", "oblpso-select", "oblpso-dynamic", "pso", "ga", "pymoo-ga", "cmaes",
 )
+
+
+
+
+def reproduce_config(config: str | Path | None, overrides: dict[str, Any]) -> CampaignConfig:
+    """The campaign of ``reproduce``: the config file (as for ``compare``) if given, else the paper's experiment
+    (:data:`REPRODUCE_ALGORITHMS`, 60 trials of 3000 evaluations, every core, the VTR from reference runs); the
+    non-None ``overrides`` win either way."""
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if config is None:
+        defaults: dict[str, Any] = {
+            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
+            "workers": min(os.cpu_count() or 1, 256),
+            "problem": "gait", "problem_options": {"sample_rate": 250.0},
+            # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
+            "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
+        }
+        given = {**defaults, **given}
+    return load_campaign_config(config, given)
 
 
 @dataclass(frozen=True)
@@ -85,7 +106,7 @@ def _best_campaign_point(records: list[dict[str, Any]], algorithms: tuple[str, .
 def _sim_controllers() -> tuple[str, ...]:
     """``pd``, and ``wbc`` next to it when the whole-body controller's stack is installed."""
     try:
-        from .sim.wbc import load_wbc
+        from ..sim.wbc import load_wbc
 
         load_wbc()
     except ConfigError:
@@ -100,12 +121,12 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     report section and a one-sentence verdict for the summary."""
     import warnings
 
-    from .report import ReportFigure, ReportSection
-    from .report_gaits import physics_verdict
+    from ..report import ReportFigure, ReportSection
+    from ..report_gaits import physics_verdict
 
     try:
-        from .plots.replays import compare_gaits
-        from .sim.replay import load_mujoco
+        from ..sim.replay import load_mujoco
+        from .simulate import compare_gaits
 
         load_mujoco()
     except ConfigError as exc:
@@ -140,7 +161,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     return section, physics_verdict(summaries, floors)
 
 
-def _aar_sentence(table_md: str) -> str:
+def aar_sentence(table_md: str) -> str:
     """"OBL-PSO reached the VTR n× faster than the GA", read from Table 2's first row (empty if it cannot be read)."""
     rows = [ln for ln in table_md.splitlines() if ln.startswith("|") and "---" not in ln]
     if len(rows) < 2:
@@ -165,15 +186,15 @@ def reproduce(
     log: Callable[[str], None] = print,
 ) -> ReproduceOutcome:
     """Run the campaign and write every figure, table and the report into ``out_dir``."""
-    from .export import trajectory_arrays, write_trajectory_npz
-    from .io import write_text
-    from .plots.animation import write_gait_gif
-    from .plots.compare import plot_yaw_with_without
-    from .plots.gait import plot_gait
-    from .plots.results import plot_convergence, plot_final_boxplots
-    from .plots.stability import plot_stability
-    from .report import ReportFigure, ReportSection, ReportTable, write_report
-    from .report_gaits import COMPARISON_HEADERS, comparison_rows, interpretation
+    from ..export import trajectory_arrays, write_trajectory_npz
+    from ..io import write_text
+    from ..plots.animation import write_gait_gif
+    from ..plots.compare import plot_yaw_with_without
+    from ..plots.gait import plot_gait
+    from ..plots.results import plot_convergence, plot_final_boxplots
+    from ..plots.stability import plot_stability
+    from ..report import ReportFigure, ReportSection, ReportTable, write_report
+    from ..report_gaits import COMPARISON_HEADERS, comparison_rows, interpretation
 
     t0 = time.perf_counter()
     out = Path(out_dir)
@@ -276,7 +297,7 @@ def reproduce(
     table_md = (out / "campaign" / "table2.md").read_text()
     meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=floor_mu,
                              critical_mu=critical_friction_coefficient, physics=verdict)
-    speedup = _aar_sentence(table_md)
+    speedup = aar_sentence(table_md)
     sections = [
         ReportSection("What this means", text=meaning + (f"\n\n{speedup}" if speedup else "")),
         ReportSection("Nominal and optimised gait", text=(
