@@ -45,7 +45,7 @@ def test_progress_bar_starts_with_the_first_evaluations(monkeypatch: object) -> 
     """The bar (and so its rate and ETA) is created when the first batch is counted, not before compilation."""
     import tqdm as tqdm_module
 
-    from rungait.commands.optimize import _run_with_bar
+    from rungait.commands._common import run_with_bar
     from rungait.optim import Progress
     from rungait.workflow import load_optimize_config
 
@@ -65,6 +65,6 @@ def test_progress_bar_starts_with_the_first_evaluations(monkeypatch: object) -> 
             update(Progress(nfc, 120, nfc // 40, 1.0, 3, None))  # type: ignore[operator]
         return 7
 
-    assert _run_with_bar(cfg, False, job) == 7  # type: ignore[arg-type]
+    assert run_with_bar(cfg, False, job) == 7  # type: ignore[arg-type]
     assert len(created) == 1
     assert created[0]["initial"] == 40 and created[0]["total"] == 120

@@ -166,3 +166,13 @@ def test_single_sample_trajectory_is_scored():
     traj = standing_trajectory(t=1)
     ev = evaluate_trajectory(traj)
     assert np.all(np.isfinite(ev.objectives)) and ev.feasible[0]
+
+
+def test_the_objectives_table_names_every_column():
+    from rungait.objectives import OBJECTIVE_NAMES, OBJECTIVES
+    from rungait.problems import gait_problem
+
+    assert OBJECTIVE_NAMES == ("energy_W", "zmp_margin", "yaw_sq")
+    assert [o.axis_label for o in OBJECTIVES] == ["energy J_e [W]", "ZMP offset J_h [m]", "yaw J_v [N²·m²·s]"]
+    assert all(o.direction == "min" for o in OBJECTIVES)
+    assert gait_problem(sample_rate=25.0).n_obj == len(OBJECTIVES)

@@ -18,9 +18,9 @@ def optimize(
         "--config", help="TOML file with the optimisation settings; options given here override it. "
         "Default: none.")] = None,
     algorithm: Annotated[
-        str | None, typer.Option("--algorithm", help="oblmopso | mopso | ga | nsga2 | cmaes, or any "
-                                 "single-objective name of 'compare' (oblpso, pso, ...). Default: the --config "
-                                 "value, else oblmopso.")
+        str | None, typer.Option("--algorithm", help="oblmopso | mopso | ga | nsga2 | cmaes, or another "
+                                 "algorithm of 'compare' (docs/experiments.md; oblpso and pso are now called "
+                                 "oblmopso and mopso here). Default: the --config value, else oblmopso.")
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed. Default: the --config value, else 0.")] = None,
     max_nfc: Annotated[int | None, typer.Option(
