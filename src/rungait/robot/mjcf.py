@@ -25,7 +25,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 from scipy.optimize import brentq
 
-from .model import rectangle_mean_distance
+from .geometry import rectangle_mean_distance
 
 if TYPE_CHECKING:
     from .model import Robot

@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from ..config import load_toml, validate_model
 from ..errors import ConfigError
+from .geometry import rectangle_mean_distance
 
 __all__ = [
     "JOINT_TYPES",
@@ -203,14 +204,6 @@ class KinematicTree:
     @property
     def n_bodies(self) -> int:
         return int(self.parent.shape[0])
-
-
-def rectangle_mean_distance(half_x: float, half_y: float) -> float:
-    """Mean distance k [m] of the points of a 2X × 2Y rectangle from its centre:
-    k = (1/3)[d + X²/(2Y)·ln((Y + d)/X) + Y²/(2X)·ln((X + d)/Y)], d = √(X² + Y²)."""
-    a, b = float(half_x), float(half_y)
-    d = math.hypot(a, b)
-    return (d + a * a / (2 * b) * math.log((b + d) / a) + b * b / (2 * a) * math.log((a + d) / b)) / 3.0
 
 
 def _box_inertia(m: float, sx: float, sy: float, sz: float) -> np.ndarray:
