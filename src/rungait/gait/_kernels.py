@@ -23,15 +23,13 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-#: Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
-#: |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
-REACH = 1.0 - 1e-6
+from ..config import PARALLEL_MIN_SAMPLES
 
 __all__ = ["REACH", "leg_ik_rates", "leg_motion", "phase_polynomials", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
-#: below this many leg-samples per thread the serial loop is used: waking the thread pool costs more than it saves
-#: (the same threshold as the Newton–Euler kernel)
-PARALLEL_MIN_SAMPLES = 4096
+# Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
+# |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
+REACH = 1.0 - 1e-6
 
 
 @njit(cache=True, error_model="numpy")
