@@ -79,13 +79,15 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
 
 
 def test_standing_two_seconds_with_a_push_recovered(plan):
+    ref = standing_reference(plan, 2.0)
+    still = replay(ref, ROBOT, WBC)
+    assert not still.fell and np.ptp(still.qpos[:, 0]) < 1e-3  # unpushed, the trunk settles within 1 mm
     push = Perturbation(push_force=(6.0, 0.0, 0.0), push_time=0.5, push_duration=0.1)  # 0.6 N·s forward
-    opts = dataclasses.replace(WBC, perturbation=push)
-    rec = replay(standing_reference(plan, 2.0), ROBOT, opts)
+    rec = replay(ref, ROBOT, dataclasses.replace(WBC, perturbation=push))
     assert not rec.fell and rec.t[-1] == pytest.approx(2.0, abs=1e-9)
-    x = rec.qpos[:, 0] - rec.qpos[0, 0]
+    x = rec.qpos[:, 0] - still.qpos[:, 0]  # what the push did (the settling of the first contact taken out)
     assert x[600] > 2e-3  # the push moved the trunk …
-    assert abs(x[-1]) < 0.2 * x.max() and abs(x[-1]) < 2e-3  # … and the controller brought it back
+    assert abs(x[-1]) < 0.2 * x.max() and abs(x[-1]) < 1e-3  # … and the controller brought it back
     assert np.abs(rec.sole_pos[-1] - rec.sole_pos[0]).max() < 2e-3  # the feet stayed put
     total = rec.foot_wrench[-100:].sum(axis=1)
     np.testing.assert_allclose(total[:, 2], WEIGHT, rtol=5e-3)

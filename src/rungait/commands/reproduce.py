@@ -22,7 +22,7 @@ def reproduce(
     trials: Annotated[int | None, typer.Option(
         "--trials", help="Runs per algorithm, at most 1000. Default: 60.")] = None,
     max_nfc: Annotated[int | None, typer.Option(
-        "--max-nfc", help="Budget per run \\[gait evaluations], at most 1,000,000. Default: 3000.")] = None,
+        "--max-nfc", help="Budget per run \\[gait evaluations], at most 1,000,000. Default: 1500.")] = None,
     workers: Annotated[int | None, typer.Option(
         "--workers", help="Parallel workers \\[processes], at most 256 (a cap: never more are used than runs "
         "remain). Default: all cores.")] = None,

@@ -43,30 +43,31 @@ from ..problems import gait_problem
 from ..workflow import OptimizeConfig, optimize_gait
 from .optimize import write_optimization
 
-__all__ = ["REPRODUCE_ALGORITHMS", "ReproduceOutcome", "aar_sentence", "random_start_gait", "reproduce",
+__all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait", "reproduce",
            "reproduce_config"]
 
-#: The rows of the reproduced Table 2: the paper's two methods, the ablations and the third-party baselines.
-REPRODUCE_ALGORITHMS = (
-    "oblpso", "oblpso-noobl", "oblpso-nodk", "oblpso-select", "oblpso-dynamic", "pso", "ga", "pymoo-ga", "cmaes",
-)
+#: The rows of the reproduced Table 2: the paper's two methods (OBL-PSO and the GA), the two ablations of OBL-PSO
+#: (no opposition, no domain-knowledge start), plain PSO, and the third-party baselines NSGA-II and CMA-ES (pymoo).
+REPRODUCE_ALGORITHMS = ("oblpso", "oblpso-noobl", "oblpso-nodk", "pso", "ga", "nsga2", "cmaes")
 
-
+#: ``reproduce``'s campaign unless a config file is given (docs/experiments.md: measured wall times). The VTR is
+#: f* of 2 long runs (6000 evaluations) each of OBL-PSO, PSO and the GA, plus 5 %; a run is stuck when it has not
+#: reached the VTR after MAX_NFC = 1500 evaluations (OBL-PSO needs about 130 on average, the GA about 750).
+REPRODUCE_CAMPAIGN: dict[str, Any] = {
+    "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
+    "problem": "gait", "problem_options": {"sample_rate": 250.0},
+    "vtr": {"rel_tol": 0.05, "reference_trials": 2, "reference_max_nfc": 6000,
+            "reference_algorithms": ["oblpso", "pso", "ga"]},
+}
 
 
 def reproduce_config(config: str | Path | None, overrides: dict[str, Any]) -> CampaignConfig:
     """The campaign of ``reproduce``: the config file (as for ``compare``) if given, else the paper's experiment
-    (:data:`REPRODUCE_ALGORITHMS`, 60 trials of 3000 evaluations, every core, the VTR from reference runs); the
-    non-None ``overrides`` win either way."""
+    (:data:`REPRODUCE_CAMPAIGN`: :data:`REPRODUCE_ALGORITHMS`, 60 trials of 1500 evaluations, every core, the VTR
+    from reference runs); the non-None ``overrides`` win either way."""
     given = {k: v for k, v in overrides.items() if v is not None}
     if config is None:
-        defaults: dict[str, Any] = {
-            "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 3000,
-            "workers": min(os.cpu_count() or 1, 256),
-            "problem": "gait", "problem_options": {"sample_rate": 250.0},
-            # f* from 3 long runs (6000 evaluations) of every algorithm, VTR 5 % above it: see docs/experiments.md
-            "vtr": {"rel_tol": 0.05, "reference_trials": 3, "reference_max_nfc": 6000},
-        }
+        defaults: dict[str, Any] = {**REPRODUCE_CAMPAIGN, "workers": min(os.cpu_count() or 1, 256)}
         given = {**defaults, **given}
     return load_campaign_config(config, given)
 
