@@ -43,8 +43,8 @@ from ..problems import gait_problem
 from ..workflow import OptimizeConfig, optimize_gait
 from .optimize import write_optimization
 
-__all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait", "reproduce",
-           "reproduce_config"]
+__all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait",
+           "reproduce", "reproduce_config"]
 
 #: The rows of the reproduced Table 2: the paper's two methods (OBL-PSO and the GA), the two ablations of OBL-PSO
 #: (no opposition, no domain-knowledge start), plain PSO, and the third-party baselines NSGA-II and CMA-ES (pymoo).
