@@ -19,7 +19,7 @@ EXPECTED: dict[str, dict[str, list[str]]] = {
                  "--algorithm": ["else oblmopso"]},
     "compare": {"--out": ["directory"], "--max-nfc": ["[gait evaluations]", "2000"], "--seed": ["20150901"],
                 "--workers": ["[processes]", "else 1"], "--backend": ["else loky"], "--trials": ["60"]},
-    "reproduce": {"--out": ["directory", "results/reproduce"], "--max-nfc": ["[gait evaluations]", "3000"],
+    "reproduce": {"--out": ["directory", "results/reproduce"], "--max-nfc": ["[gait evaluations]", "1500"],
                   "--backend": ["loky"], "--seed": ["20150901"], "--workers": ["[processes]", "all cores"]},
     "evaluate": {"--params": ["[m, m, m, rad, m, m/s]", "nominal"], "--model": ["full"],
                  "--friction-model": ["pivot"]},
