@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
-from .support import _distance_sample, _hull_sample
+from .support import distance_sample, hull_sample
 
 __all__ = ["PARALLEL_MIN_SAMPLES", "postprocess", "series_sum"]
 
@@ -77,7 +77,7 @@ def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, c
                 upper[i] = nan
                 lower[i] = nan
         # support_polygon (hull and J_h centre) and signed_distance of the full ZMP
-        _hull_sample(i, sole_pos, sole_rot, local, contact, verts, count, pts, hull)
+        hull_sample(i, sole_pos, sole_rot, local, contact, verts, count, pts, hull)
         wl = 1.0 if cl else 0.0
         wr = 1.0 if cr else 0.0
         nc = wl + wr
@@ -87,7 +87,7 @@ def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, c
         else:
             center[i, 0] = (wl * solec[i, 0, 0] + wr * solec[i, 1, 0]) / nc
             center[i, 1] = (wl * solec[i, 0, 1] + wr * solec[i, 1, 1]) / nc
-        margin[i] = _distance_sample(verts, count, i, zx, zy)
+        margin[i] = distance_sample(verts, count, i, zx, zy)
         # flight_residual: ‖m(c̈ − g)‖ and ‖n_O − c × f‖ on flight samples
         if cl or cr:
             force[i] = 0.0

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["SupportPolygon", "support_polygon", "signed_distance", "MAX_VERTICES"]
+__all__ = ["SupportPolygon", "support_polygon", "signed_distance", "distance_sample", "hull_sample", "MAX_VERTICES"]
 
 MAX_VERTICES = 8
 
@@ -38,7 +38,7 @@ class SupportPolygon:
 
 
 @njit(cache=True)
-def _hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # pragma: no cover - numba
+def hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # pragma: no cover - numba
     """Support polygon of sample ``i`` into ``verts[i]``, ``count[i]``; ``pts`` (8, 2), ``hull`` (17, 2) scratch."""
     n = 0
     for s in range(2):
@@ -93,11 +93,11 @@ def _hull_kernel(sole_pos, sole_rot, local, use, verts, count):  # pragma: no co
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
     for i in range(sole_pos.shape[0]):
-        _hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull)
+        hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull)
 
 
 @njit(cache=True)
-def _distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
+def distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
     """Signed distance of (px, py) to the polygon of sample ``i`` (NaN if either is undefined)."""
     n = count[i]
     if n < 3 or not (np.isfinite(px) and np.isfinite(py)):
@@ -129,7 +129,7 @@ def _distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
 @njit(cache=True)
 def _distance_kernel(verts, count, point, out):  # pragma: no cover - numba
     for i in range(verts.shape[0]):
-        out[i] = _distance_sample(verts, count, i, point[i, 0], point[i, 1])
+        out[i] = distance_sample(verts, count, i, point[i, 0], point[i, 1])
 
 
 def support_polygon(
