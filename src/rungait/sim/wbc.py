@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..robot import Robot, rectangle_mean_distance
+from ..robot.mjcf import sole_contact
 from .options import SimOptions, WbcSettings
 
 __all__ = ["WBC_INSTALL", "PlanTargets", "WholeBodyController", "load_wbc", "plan_targets"]
@@ -171,6 +172,11 @@ class QPProblem:
     active: tuple[bool, ...]
 
 
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def _log3(rot: np.ndarray) -> np.ndarray:
     """Rotation vector of a rotation matrix."""
     c = np.clip(0.5 * (np.trace(rot) - 1.0), -1.0, 1.0)
@@ -195,7 +201,13 @@ class WholeBodyController:
         self.nv = self.model.nv
         self.mu = float(robot.mu if options.friction is None else options.friction) * self.settings.friction_margin
         self.k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
-        x0, x1, y0, y1 = robot.sole_rectangle
+        # the QP's support is the plant's: the hull of the sole's contact points (the sole inset by half a cell)
+        points = sole_contact(robot, options.sole_grid).points if options.sole_grid is not None else None
+        if points is None:
+            x0, x1, y0, y1 = robot.sole_rectangle
+        else:
+            x0, x1 = float(points[:, 0].min()), float(points[:, 0].max())
+            y0, y1 = float(points[:, 1].min()), float(points[:, 1].max())
         self.corners = np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
         self.centre = np.asarray(robot.sole_center, float)
         self.tau_max = options.torque_limit if options.torque_limit is not None else 1e6
@@ -211,7 +223,15 @@ class WholeBodyController:
             ok = idx < up.size
             nxt[ok, f] = up[idx[ok]]
         self.next_touchdown = nxt
+        # index of the latest planned touchdown at or before each sample (for a late touchdown)
+        last = np.zeros(contact.shape, dtype=np.int64)
+        for f in range(2):
+            up = np.concatenate([[0], np.flatnonzero(contact[1:, f] & ~contact[:-1, f]) + 1])
+            last[:, f] = up[np.searchsorted(up, np.arange(contact.shape[0]), side="right") - 1]
+        self.last_touchdown = last
         self.active = contact[0].copy()
+        self._held = (False, False)
+        self.hold: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         self.solve_times: list[float] = []
         self.last: QPProblem | None = None
         self.last_x: np.ndarray | None = None
@@ -236,6 +256,34 @@ class WholeBodyController:
             elif measured[f] and (plan[f] or soon):
                 self.active[f] = True
         return self.active
+
+    def _swing_height(self, s: int, f: int) -> tuple[float, float, float]:
+        """A swing sole's height target, its rate and acceleration, shaped to land on time.
+
+        The plan's sole reaches the floor with zero speed, so a tenth of a millimetre of tracking error would move
+        the touchdown by tens of milliseconds. Over the last ``touchdown_lead`` before a planned touchdown the
+        target blends (smoothstep b) from the plan's height z_p into a descent at ``touchdown_speed`` that reaches
+        the floor exactly at the planned touchdown, z = (1 − b) z_p + b v_td (t_td − t); a foot still in the air
+        after it (a late touchdown) keeps descending at that speed, down to ``late_touchdown_depth`` into the
+        floor.
+        """
+        st, tg = self.settings, self.targets
+        z, vz, az = (float(tg.sole_pos[s, f, 2]), float(tg.sole_vel[s, f, 2]), float(tg.sole_acc[s, f, 2]))
+        v_td = st.touchdown_speed
+        if self.planned[s, f]:
+            late = (s - self.last_touchdown[s, f]) * self.dt
+            if v_td * late >= st.late_touchdown_depth or v_td <= 0:
+                return -st.late_touchdown_depth, 0.0, 0.0
+            return -v_td * late, -v_td, 0.0
+        lead = st.touchdown_lead
+        left = (self.next_touchdown[s, f] - s) * self.dt
+        if lead <= 0 or left >= lead:
+            return z, vz, az
+        u = 1.0 - left / lead
+        b, db, ddb = u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u) / lead, (6.0 - 12.0 * u) / lead**2
+        line = v_td * left
+        return (z + b * (line - z), vz + db * (line - z) + b * (-v_td - vz),
+                az + ddb * (line - z) + 2.0 * db * (-v_td - vz) - b * az)
 
     # ---- the QP --------------------------------------------------------------------------------------------
     def build(self, q: np.ndarray, v: np.ndarray, s: int, active: np.ndarray) -> QPProblem:
@@ -262,6 +310,11 @@ class WholeBodyController:
         drift = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector.copy() for fid in self.frames]
         vel = [jac[f] @ v for f in range(2)]
         rot_b = _quat_matrix(q[3:7])
+        for f in range(2):  # where a newly held foot is held: its x, y and yaw as it touched down
+            if act[f] and not self._held[f]:
+                p, rot = poses[f]
+                self.hold[f] = (float(p[0]), float(p[1]), float(np.arctan2(rot[1, 0], rot[0, 0])))
+        self._held = act
 
         rows_a: list[np.ndarray] = []
         rows_b: list[np.ndarray] = []
@@ -295,10 +348,11 @@ class WholeBodyController:
                 continue
             p, rot = poses[f]
             target = tg.sole_pos[s, f].copy()
-            if self.planned[s, f]:  # late touchdown: press on towards the floor
-                target[2] -= st.late_touchdown_depth
+            v_ref = tg.sole_vel[s, f].copy()
+            a_ref = tg.sole_acc[s, f].copy()
+            target[2], v_ref[2], a_ref[2] = self._swing_height(s, f)
             e = np.concatenate([target - p, _log3(tg.sole_rot[s, f] @ rot.T)])
-            a_des = tg.sole_acc[s, f] + kp_f * e + kd_f * (tg.sole_vel[s, f] - vel[f]) - drift[f]
+            a_des = a_ref + kp_f * e + kd_f * (v_ref - vel[f]) - drift[f]
             task(jac[f], a_des, st.foot_weight)
         # posture
         kp_q, kd_q = st.posture_frequency**2, 2.0 * st.posture_frequency
@@ -365,6 +419,11 @@ class WholeBodyController:
             C[row + 1, cols] = -yaw - fz
             A[6 + 6 * k:12 + 6 * k, :nv] = jac[f]
             b[6 + 6 * k:12 + 6 * k] = -drift[f] - st.contact_damping * vel[f]
+            if st.contact_stiffness > 0:  # back to flat on the floor, where it touched down
+                hold = self.hold[f]
+                e_p = np.array([hold[0] - p[0], hold[1] - p[1], -p[2]])
+                flat = _rot_z(hold[2])
+                b[6 + 6 * k:12 + 6 * k] += st.contact_stiffness * np.concatenate([e_p, _log3(flat @ rot.T)])
             k += 1
         A[:6, :nv] = M[:6]
         A[:6, nv:] = -jc[:, :6].T
