@@ -63,11 +63,11 @@ class WbcSettings:
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
     """
 
-    com_frequency: float = 20.0
+    com_frequency: float = 10.0
     angular_momentum_gain: float = 5.0
-    trunk_frequency: float = 20.0
+    trunk_frequency: float = 10.0
     foot_frequency: float = 30.0
-    posture_frequency: float = 20.0
+    posture_frequency: float = 10.0
     com_weight: float = 10.0
     angular_momentum_weight: float = 1.0
     trunk_weight: float = 10.0

@@ -331,7 +331,7 @@ class WholeBodyController:
         acc_c = tg.com_acc[s] + kp_c * (tg.com[s] - com) + kd_c * (tg.com_vel[s] - cdot)
         lin = self.mass * acc_c - dhg_drift[:3]
         ang = tg.ang_mom_rate[s] + st.angular_momentum_gain * (tg.ang_mom[s] - hg[3:]) - dhg_drift[3:]
-        task(Ag[:3], lin / self.mass, st.com_weight)
+        task(Ag[:3] / self.mass, lin / self.mass, st.com_weight)
         task(Ag[3:], ang, st.angular_momentum_weight)
         # trunk orientation: world angular acceleration of the base = R ω̇_local
         kp_t, kd_t = st.trunk_frequency**2, 2.0 * st.trunk_frequency
