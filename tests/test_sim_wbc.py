@@ -78,6 +78,60 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
     assert checked == 4
 
 
+def test_the_first_step_lands_on_time_with_the_cop_on_the_plan(run):
+    """The first 0.9 s (start, double and single support, the first flight and the right foot's touchdown at 0.8 s)
+    against the issue's acceptance figures: touchdown within 5 ms, CoP − planned ZMP within 10 mm RMS (measured
+    9.4 mm), the stance yaw moment the planned one in size and shape."""
+    from rungait.sim.metrics import measure
+
+    ref, rec = run
+    s = measure(rec, ref, ROBOT, WBC).summary
+    assert len(s["touchdown_errors_ms"]) == 1 and abs(s["touchdown_errors_ms"][0]) <= 5.0
+    assert s["cop_error_rms_mm"] <= 10.0
+    assert 0.8 <= s["yaw_moment_ratio_rms"] <= 1.25 and s["yaw_moment_correlation"] >= 0.9
+    assert abs(s["distance_m"] / s["planned_distance_m"] - 1.0) <= 0.05
+
+
+def test_the_qp_support_is_the_plants_contact_hull(run):
+    """The corner forces sit on the hull of the MuJoCo sole's contact points (the sole inset by half a cell), so
+    the QP never asks for a CoP the plant cannot produce; with the box contact it is the whole sole."""
+    from rungait.robot.mjcf import sole_contact
+
+    ref, _ = run
+    pts = sole_contact(ROBOT, WBC.sole_grid).points
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    np.testing.assert_allclose(ctl.corners[:, 0], [pts[:, 0].min()] * 2 + [pts[:, 0].max()] * 2, atol=1e-15)
+    np.testing.assert_allclose(ctl.corners[:, 1], [pts[:, 1].min(), pts[:, 1].max()] * 2, atol=1e-15)
+    x0, x1, y0, y1 = ROBOT.sole_rectangle
+    assert x0 < ctl.corners[:, 0].min() and ctl.corners[:, 0].max() < x1  # strictly inside the sole
+    box = WholeBodyController(ROBOT, ref, dataclasses.replace(WBC, sole_grid=None))
+    np.testing.assert_allclose(box.corners[:, :2], [[x0, y0], [x0, y1], [x1, y0], [x1, y1]], atol=1e-15)
+
+
+def test_swing_height_reaches_the_floor_at_the_planned_touchdown(run):
+    """The swing sole's height target is the plan's until ``touchdown_lead`` before a planned touchdown, then
+    blends into a descent at ``touchdown_speed`` that is at the floor at the planned instant; its rate and
+    acceleration are the derivatives of the height (checked by finite differences), and a late foot keeps going
+    down to ``late_touchdown_depth``."""
+    ref, _ = run
+    st = WBC.wbc
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    td = 800  # the right foot's first planned touchdown [sample]
+    assert not ref.contact[td - 1, 1] and ref.contact[td, 1]
+    lead = int(round(st.touchdown_lead / WBC.timestep))
+    h = np.array([ctl._swing_height(s, 1) for s in range(td - lead - 20, td)])
+    plan_z = ctl.targets.sole_pos[td - lead - 20:td, 1, 2]
+    np.testing.assert_allclose(h[:21, 0], plan_z[:21], atol=1e-15)  # untouched before the blend
+    dt = WBC.timestep
+    np.testing.assert_allclose(np.gradient(h[:, 0], dt)[2:-2], h[2:-2, 1], atol=1e-3)
+    np.testing.assert_allclose(np.gradient(h[:, 1], dt)[2:-2], h[2:-2, 2], atol=0.2)
+    z, vz, _ = ctl._swing_height(td - 1, 1)
+    assert z == pytest.approx(st.touchdown_speed * dt, rel=0.05) and vz == pytest.approx(-st.touchdown_speed, rel=0.05)
+    late = [ctl._swing_height(td + k, 1) for k in (0, 10, 100)]
+    assert late[0][0] == 0.0 and late[1][0] == pytest.approx(-st.touchdown_speed * 10 * dt)
+    assert late[2] == (-st.late_touchdown_depth, 0.0, 0.0)
+
+
 def test_standing_two_seconds_with_a_push_recovered(plan):
     push = Perturbation(push_force=(6.0, 0.0, 0.0), push_time=0.5, push_duration=0.1)  # 0.6 N·s forward
     opts = dataclasses.replace(WBC, perturbation=push)

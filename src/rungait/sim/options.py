@@ -79,8 +79,8 @@ class WbcSettings:
     contact_stiffness: float = 100.0
     early_touchdown: float = 0.05
     late_touchdown_depth: float = 0.005
-    touchdown_lead: float = 0.03
-    touchdown_speed: float = 0.2
+    touchdown_lead: float = 0.04
+    touchdown_speed: float = 0.15
     friction_faces: int = 8
     friction_margin: float = 1.0
     solver: str = "daqp"

@@ -262,10 +262,10 @@ class WholeBodyController:
 
         The plan's sole reaches the floor with zero speed, so a tenth of a millimetre of tracking error would move
         the touchdown by tens of milliseconds. Over the last ``touchdown_lead`` before a planned touchdown the
-        target blends (smoothstep b) from the plan's height z_p into a descent at ``touchdown_speed`` that reaches
-        the floor exactly at the planned touchdown, z = (1 − b) z_p + b v_td (t_td − t); a foot still in the air
-        after it (a late touchdown) keeps descending at that speed, down to ``late_touchdown_depth`` into the
-        floor.
+        target blends (quintic smoothstep b) from the plan's height z_p into a descent at ``touchdown_speed`` that
+        reaches the floor exactly at the planned touchdown, z = (1 − b) z_p + b v_td (t_td − t); a foot still in
+        the air after it (a late touchdown) keeps descending at that speed, down to ``late_touchdown_depth`` into
+        the floor.
         """
         st, tg = self.settings, self.targets
         z, vz, az = (float(tg.sole_pos[s, f, 2]), float(tg.sole_vel[s, f, 2]), float(tg.sole_acc[s, f, 2]))
@@ -280,7 +280,10 @@ class WholeBodyController:
         if lead <= 0 or left >= lead:
             return z, vz, az
         u = 1.0 - left / lead
-        b, db, ddb = u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u) / lead, (6.0 - 12.0 * u) / lead**2
+        # quintic smoothstep: b, b', b'' continuous at both ends, so the reference acceleration does not jump
+        b = u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+        db = 30.0 * u * u * (1.0 - u) ** 2 / lead
+        ddb = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / lead**2
         line = v_td * left
         return (z + b * (line - z), vz + db * (line - z) + b * (-v_td - vz),
                 az + ddb * (line - z) + 2.0 * db * (-v_td - vz) - b * az)
