@@ -9,7 +9,7 @@ Two scans (``--scan gains|wbc|both``, default ``wbc``):
 
   Run: ``.venv/bin/python benchmarks/sim_robustness.py --scan gains [--seeds 6] [--gains 20,30,40,60]``.
 
-* ``wbc`` (about 6 minutes), the closed loop: the nominal gait and the optimised gait (seed 0) under
+* ``wbc`` (about 15 minutes on 2 shared cores), the closed loop: the nominal gait and the optimised gait (seed 0) under
   ``--controller wbc`` (and, where it applies, ``pd``), on the assumed floor, with the plant differing from the
   plan and the controller's model: trunk mass ×0.9 and ×1.1; every link's CoM moved 5 mm forward, backward,
   left; floor μ ×0.7 and ×1.3; joint-encoder noise (σ = 0.002 rad on the angles, 0.2 rad/s on the velocities);

@@ -55,9 +55,14 @@ class WbcSettings:
             [rad/s]. com_weight, angular_momentum_weight, trunk_weight, foot_weight, posture_weight,
             force_weight: task weights [-]. wrench_weight: weight of tracking each stance foot's planned
             contact wrench (pulls the CoP towards the planned ZMP) [-]. contact_damping: stance-foot velocity
-            damper k_c [1/s].
+            damper k_c [1/s]. contact_stiffness: spring K_c pulling a held foot back to flat, to its sole height 0
+            and to the x, y and yaw it touched down with [1/s²].
         early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
-        late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
+        touchdown_lead, touchdown_speed: over the last ``touchdown_lead`` [s] before a planned touchdown the swing
+            sole's height target blends into a descent at ``touchdown_speed`` [m/s] that is at the floor at the
+            planned instant (the plan's sole lands with zero speed).
+        late_touchdown_depth: a late swing foot keeps descending at ``touchdown_speed`` down to this far into the
+            floor [m].
         friction_faces: faces of the friction pyramid inscribed in each corner's friction cone (4 or more).
         friction_margin: the controller's μ (cone and yaw limit) is the plan's μ times this (0, 1] [-].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).

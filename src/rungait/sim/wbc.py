@@ -1,22 +1,26 @@
 """Whole-body controller: a task-space inverse-dynamics QP at every simulation step (``--controller wbc``).
 
 Model: the exported URDF in Pinocchio (floating base). Plant: the same robot's MJCF in MuJoCo. Decision variables
-``x = [v̇ (18), f (12 per active foot)]``, f the world forces at the four sole corners of each active foot.
+``x = [v̇ (18), f (12 per active foot)]``, f the world forces at the four corners of each active foot's support:
+the hull of the MuJoCo sole's contact points (the sole inset by half a cell), the whole sole for the box contact.
 
 * **Equalities:** the floating-base rows of the equations of motion ``M_u v̇ + h_u = Σ J_cuᵀ f``; each active foot
-  held (its 6D acceleration = −k_c · its velocity, i.e. zero contact acceleration up to a drift damper).
+  held (its 6D acceleration = −k_c · its velocity + K_c · its pose error to flat where it touched down, i.e. zero
+  contact acceleration up to a drift damper and a weak spring).
 * **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
   default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0`` (so the CoP stays in the sole); the foot's yaw
   moment about the sole centre inside the plan's uniform-pressure limit ``|τ_z| ≤ μ k F_z`` (together: a contact
   wrench cone); and ``|τ| ≤ τ_max`` on every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
-  ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]``; the trunk orientation (PD in SO(3)); each swing
-  sole's 6D pose; the joint posture; a small force regulariser. Starred quantities are computed by Pinocchio
-  from the planned q, v, v̇, so they follow whatever base motion the plan has (3D rotations included).
+  ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]`` (the linear rows divided by m); the trunk
+  orientation (PD in SO(3)); each swing sole's 6D pose, its height shaped to land on time
+  (:meth:`WholeBodyController._swing_height`); the joint posture; a small force regulariser. Starred quantities
+  are computed by Pinocchio from the planned q, v, v̇, so they follow whatever base motion the plan has (3D
+  rotations included).
 * **Contacts** switch by the plan *and* by measured contact: a foot is held once the plan has it down and the
-  floor pushes on it (a late touchdown keeps the swing task, whose target is on the floor, aimed
-  ``late_touchdown_depth`` into it), or as soon as the floor pushes on it within ``early_touchdown`` before a
-  planned touchdown (an early touchdown); it is released at the planned lift-off.
+  floor pushes on it (a late touchdown keeps the swing task, descending to ``late_touchdown_depth`` into the
+  floor), or as soon as the floor pushes on it within ``early_touchdown`` before a planned touchdown (an early
+  touchdown); it is released at the planned lift-off.
 
 Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
 """
