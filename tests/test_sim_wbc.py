@@ -216,8 +216,13 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
                 "yaw_moment_ratio_rms", "yaw_moment_correlation", "touchdown_error_ms_max"):
         assert key in doc, key
     assert doc["qp_solves"] == round(doc["simulated_s"] / doc["timestep_s"]) + 1 and doc["qp_failures"] == 0
-    assert 0 < doc["qp_solve_time_us_median"] < 5e3
-    assert doc["planned_distance_m"] > 0.4 and doc["yaw_moment_ratio_rms"] > 0
+    assert doc["qp_torque_limits_relaxed"] == 0 and doc["qp_solve_time_us_median"] > 0
+    # the whole nominal run against the acceptance (measured: 9.9 mm, 1 ms, +0.0 %, 1.03 / 0.96); the CoP
+    # bound has 0.5 mm of slack for numerical drift of the plan
+    assert not doc["fell"] and doc["planned_distance_m"] > 0.4
+    assert doc["cop_error_rms_mm"] <= 10.5 and doc["touchdown_error_ms_max"] <= 5.0
+    assert abs(doc["distance_m"] / doc["planned_distance_m"] - 1.0) <= 0.05
+    assert 0.8 <= doc["yaw_moment_ratio_rms"] <= 1.25 and doc["yaw_moment_correlation"] >= 0.9
 
 
 @pytest.mark.parametrize("module", ["daqp", "pinocchio"])
