@@ -78,6 +78,30 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
     assert checked == 4
 
 
+def test_a_foot_unloads_as_planned_before_its_lift_off(run):
+    """In the last ``unload_lead`` before a planned lift-off a held foot's normal force is bounded by the plan's plus
+    ``unload_margin`` of the weight (the right foot lifts off at 0.401 s); earlier it is not bounded."""
+    ref, rec = run
+    st = WBC.wbc
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    assert ref.contact[400, 1] and not ref.contact[401, 1]
+    for s, bounded in ((300, False), (361, False), (380, True), (395, True)):
+        measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
+        ctl.active = ref.contact[s - 1].copy()
+        ctl.torque(rec.qpos[s], rec.qvel[s], s, measured)
+        prob, x = ctl.last, ctl.last_x
+        assert prob.active == (True, True) and x is not None
+        fz_right = x[ctl.nv + 12:].reshape(4, 3)[:, 2].sum()
+        row = prob.C.shape[0] - 1  # the right foot's unloading row
+        np.testing.assert_array_equal(prob.C[row, ctl.nv + 12:][2::3], 1.0)
+        if bounded:
+            limit = ref.contact_wrench[s, 1, 2] + st.unload_margin * WEIGHT
+            assert prob.upper[row] == pytest.approx(limit) and fz_right <= limit + 1e-6
+            assert limit < 0.5 * WEIGHT
+        else:
+            assert prob.upper[row] == np.inf
+
+
 def test_the_first_step_lands_on_time_with_the_cop_on_the_plan(run):
     """The first 0.9 s (start, double and single support, the first flight and the right foot's touchdown at 0.8 s)
     against the issue's acceptance figures: touchdown within 5 ms, CoP − planned ZMP within 10 mm RMS (measured

@@ -63,6 +63,9 @@ class WbcSettings:
             planned instant (the plan's sole lands with zero speed).
         late_touchdown_depth: a late swing foot keeps descending at ``touchdown_speed`` down to this far into the
             floor [m].
+        unload_lead, unload_margin: over the last ``unload_lead`` [s] before a planned lift-off a held foot's
+            normal force is at most the plan's plus ``unload_margin`` of the weight [-] (it unloads as planned
+            instead of rocking on its toe).
         friction_faces: faces of the friction pyramid inscribed in each corner's friction cone (4 or more).
         friction_margin: the controller's μ (cone and yaw limit) is the plan's μ times this (0, 1] [-].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
@@ -86,6 +89,8 @@ class WbcSettings:
     late_touchdown_depth: float = 0.005
     touchdown_lead: float = 0.04
     touchdown_speed: float = 0.15
+    unload_lead: float = 0.04
+    unload_margin: float = 0.05
     friction_faces: int = 8
     friction_margin: float = 1.0
     solver: str = "daqp"

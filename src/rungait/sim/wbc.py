@@ -10,7 +10,8 @@ the hull of the MuJoCo sole's contact points (the sole inset by half a cell), th
 * **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
   default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0`` (so the CoP stays in the sole); the foot's yaw
   moment about the sole centre inside the plan's uniform-pressure limit ``|τ_z| ≤ μ k F_z`` (together: a contact
-  wrench cone); and ``|τ| ≤ τ_max`` on every joint.
+  wrench cone); in the last ``unload_lead`` before a planned lift-off the foot's normal force at most the plan's
+  plus ``unload_margin`` of the weight (unloading); and ``|τ| ≤ τ_max`` on every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
   ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]`` (the linear rows divided by m); the trunk
   orientation (PD in SO(3)); each swing sole's 6D pose, its height shaped to land on time
@@ -227,6 +228,14 @@ class WholeBodyController:
             ok = idx < up.size
             nxt[ok, f] = up[idx[ok]]
         self.next_touchdown = nxt
+        nxl = np.full(contact.shape, np.iinfo(np.int64).max // 2, dtype=np.int64)
+        for f in range(2):
+            down = np.flatnonzero(contact[:-1, f] & ~contact[1:, f]) + 1
+            idx = np.searchsorted(down, np.arange(contact.shape[0]))
+            ok = idx < down.size
+            nxl[ok, f] = down[idx[ok]]
+        self.next_liftoff = nxl
+        self.weight = robot.total_mass * robot.gravity
         # index of the latest planned touchdown at or before each sample (for a late touchdown)
         last = np.zeros(contact.shape, dtype=np.int64)
         for f in range(2):
@@ -378,14 +387,14 @@ class WholeBodyController:
         H[nv:, nv:] = st.force_weight * np.eye(nf)
 
         # constraints: [base dynamics (6); held feet (6 each)] = b; [torques (12); per foot: 4 corners x
-        # (4 pyramid + f_z >= 0) rows, 2 yaw rows] within [lower, upper]
+        # (faces + f_z >= 0) rows; per foot 2 yaw rows; per foot 1 unloading row] within [lower, upper]
         nfeet = sum(act)
         fixed = self._constant_rows(nfeet, nv)
         jc = np.zeros((nf, nv))
         A = np.zeros((6 + 6 * nfeet, n))
         b = np.zeros(6 + 6 * nfeet)
         nfr = fixed[0].shape[0]
-        C = np.zeros((12 + nfr + 2 * nfeet, n))
+        C = np.zeros((12 + nfr + 3 * nfeet, n))
         lower = np.full(C.shape[0], -np.inf)
         upper = np.zeros(C.shape[0])
         C[12:12 + nfr, nv:] = fixed[0]
@@ -424,6 +433,13 @@ class WholeBodyController:
             cols = slice(nv + 12 * k, nv + 12 * k + 12)
             C[row, cols] = yaw - fz
             C[row + 1, cols] = -yaw - fz
+            # unloading before a planned lift-off: the foot's normal force at most the plan's + a margin
+            unload = np.zeros(12)
+            unload[2::3] = 1.0
+            C[12 + nfr + 2 * nfeet + k, cols] = unload
+            left = (self.next_liftoff[s, f] - s) * self.dt
+            upper[12 + nfr + 2 * nfeet + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
+                                              if left < st.unload_lead else np.inf)
             A[6 + 6 * k:12 + 6 * k, :nv] = jac[f]
             b[6 + 6 * k:12 + 6 * k] = -drift[f] - st.contact_damping * vel[f]
             if st.contact_stiffness > 0:  # back to flat on the floor, where it touched down
