@@ -105,7 +105,7 @@ def test_a_foot_unloads_as_planned_before_its_lift_off(run):
 def test_the_first_step_lands_on_time_with_the_cop_on_the_plan(run):
     """The first 0.9 s (start, double and single support, the first flight and the right foot's touchdown at 0.8 s)
     against the issue's acceptance figures: touchdown within 5 ms, CoP − planned ZMP within 10 mm RMS (measured
-    9.4 mm), the stance yaw moment the planned one in size and shape."""
+    8.9 mm), the stance yaw moment the planned one in size and shape."""
     from rungait.sim.metrics import measure
 
     ref, rec = run
@@ -241,7 +241,7 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
         assert key in doc, key
     assert doc["qp_solves"] == round(doc["simulated_s"] / doc["timestep_s"]) + 1 and doc["qp_failures"] == 0
     assert doc["qp_torque_limits_relaxed"] == 0 and doc["qp_solve_time_us_median"] > 0
-    # the whole nominal run against the issue's acceptance (measured: 9.9 mm, 1 ms, +0.0 %, 1.03 / 0.96); the CoP
+    # the whole nominal run against the issue's acceptance (measured: 9.6 mm, 1 ms, +0.0 %, 1.02 / 0.96); the CoP
     # bound has 0.5 mm of slack for numerical drift of the plan
     assert not doc["fell"] and doc["planned_distance_m"] > 0.4
     assert doc["cop_error_rms_mm"] <= 10.5 and doc["touchdown_error_ms_max"] <= 5.0
