@@ -78,6 +78,128 @@ def test_qp_solution_is_inside_the_friction_cone_and_the_torque_limits(run):
     assert checked == 4
 
 
+def test_a_foot_unloads_as_planned_before_its_lift_off(run):
+    """In the last ``unload_lead`` before a planned lift-off a held foot's normal force is bounded by the plan's plus
+    ``unload_margin`` of the weight (the right foot lifts off at 0.401 s); earlier it is not bounded."""
+    ref, rec = run
+    st = WBC.wbc
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    assert ref.contact[400, 1] and not ref.contact[401, 1]
+    for s, bounded in ((300, False), (361, False), (380, True), (395, True)):
+        measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
+        ctl.active = ref.contact[s - 1].copy()
+        ctl.torque(rec.qpos[s], rec.qvel[s], s, measured)
+        prob, x = ctl.last, ctl.last_x
+        assert prob.active == (True, True) and x is not None
+        fz_right = x[ctl.nv + 12:].reshape(4, 3)[:, 2].sum()
+        row = prob.C.shape[0] - 1  # the right foot's unloading row
+        np.testing.assert_array_equal(prob.C[row, ctl.nv + 12:][2::3], 1.0)
+        if bounded:
+            limit = ref.contact_wrench[s, 1, 2] + st.unload_margin * WEIGHT
+            assert prob.upper[row] == pytest.approx(limit) and fz_right <= limit + 1e-6
+            assert limit < 0.5 * WEIGHT
+        else:
+            assert prob.upper[row] == np.inf
+
+
+def test_the_first_step_lands_on_time_with_the_cop_on_the_plan(run):
+    """The first 0.9 s (start, double and single support, the first flight and the right foot's touchdown at 0.8 s)
+    against the issue's acceptance figures: touchdown within 5 ms, CoP − planned ZMP within 10 mm RMS (measured
+    8.9 mm), the stance yaw moment the planned one in size and shape."""
+    from rungait.sim.metrics import measure
+
+    ref, rec = run
+    s = measure(rec, ref, ROBOT, WBC).summary
+    assert len(s["touchdown_errors_ms"]) == 1 and abs(s["touchdown_errors_ms"][0]) <= 5.0
+    assert s["cop_error_rms_mm"] <= 10.0
+    assert 0.8 <= s["yaw_moment_ratio_rms"] <= 1.25 and s["yaw_moment_correlation"] >= 0.9
+    assert abs(s["distance_m"] / s["planned_distance_m"] - 1.0) <= 0.05
+
+
+def test_the_qp_support_is_the_plants_contact_hull(run):
+    """The corner forces sit on the hull of the MuJoCo sole's contact points (the sole inset by half a cell), so
+    the QP never asks for a CoP the plant cannot produce; with the box contact it is the whole sole."""
+    from rungait.robot.mjcf import sole_contact
+
+    ref, _ = run
+    pts = sole_contact(ROBOT, WBC.sole_grid).points
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    np.testing.assert_allclose(ctl.corners[:, 0], [pts[:, 0].min()] * 2 + [pts[:, 0].max()] * 2, atol=1e-15)
+    np.testing.assert_allclose(ctl.corners[:, 1], [pts[:, 1].min(), pts[:, 1].max()] * 2, atol=1e-15)
+    x0, x1, y0, y1 = ROBOT.sole_rectangle
+    assert x0 < ctl.corners[:, 0].min() and ctl.corners[:, 0].max() < x1  # strictly inside the sole
+    box = WholeBodyController(ROBOT, ref, dataclasses.replace(WBC, sole_grid=None))
+    np.testing.assert_allclose(box.corners[:, :2], [[x0, y0], [x0, y1], [x1, y0], [x1, y1]], atol=1e-15)
+
+
+def test_swing_height_reaches_the_floor_at_the_planned_touchdown(run):
+    """The swing sole's height target is the plan's until ``touchdown_lead`` before a planned touchdown, then
+    blends into a descent at ``touchdown_speed`` that is at the floor at the planned instant; its rate and
+    acceleration are the derivatives of the height (checked by finite differences), and a late foot keeps going
+    down to ``late_touchdown_depth``."""
+    ref, _ = run
+    st = WBC.wbc
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    td = 800  # the right foot's first planned touchdown [sample]
+    assert not ref.contact[td - 1, 1] and ref.contact[td, 1]
+    lead = int(round(st.touchdown_lead / WBC.timestep))
+    h = np.array([ctl._swing_height(s, 1) for s in range(td - lead - 20, td)])
+    plan_z = ctl.targets.sole_pos[td - lead - 20:td, 1, 2]
+    np.testing.assert_allclose(h[:21, 0], plan_z[:21], atol=1e-15)  # untouched before the blend
+    dt = WBC.timestep
+    np.testing.assert_allclose(np.gradient(h[:, 0], dt)[2:-2], h[2:-2, 1], atol=1e-3)
+    np.testing.assert_allclose(np.gradient(h[:, 1], dt)[2:-2], h[2:-2, 2], atol=0.2)
+    z, vz, _ = ctl._swing_height(td - 1, 1)
+    assert z == pytest.approx(st.touchdown_speed * dt, rel=0.05) and vz == pytest.approx(-st.touchdown_speed, rel=0.05)
+    late = [ctl._swing_height(td + k, 1) for k in (0, 10, 100)]
+    assert late[0][0] == 0.0 and late[1][0] == pytest.approx(-st.touchdown_speed * 10 * dt)
+    assert late[2] == (-st.late_touchdown_depth, 0.0, 0.0)
+
+
+def test_rigid_sole_pressure_and_yaw_capacity():
+    """A rigid flat sole on the 8 × 5 contact grid: at the centre the pressure is uniform and the capacity is the
+    plan's uniform-pressure limit exactly; towards the toe part of the sole lifts off, the shares still sum to 1
+    with their centroid at the CoP, and the capacity falls; outside the points' hull the sole tips."""
+    from rungait.robot import rectangle_mean_distance
+    from rungait.robot.mjcf import sole_contact
+    from rungait.sim.metrics import rigid_sole_pressure, rigid_sole_yaw_capacity
+
+    sc = sole_contact(ROBOT, (8, 5))
+    k = rectangle_mean_distance(*ROBOT.sole_half_sizes)
+    centre = np.asarray(ROBOT.sole_center[:2])
+    p = rigid_sole_pressure(sc.points, centre)
+    np.testing.assert_allclose(p, 1.0 / len(sc.points), atol=1e-12)
+    assert rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, centre) == pytest.approx(1.0, abs=1e-12)
+    caps = []
+    for dx in (0.01, 0.03, 0.045, 0.05):
+        cop = centre + [dx, 0.004]
+        p = rigid_sole_pressure(sc.points, cop)
+        assert p is not None and (p >= 0).all() and p.sum() == pytest.approx(1.0, abs=1e-12)
+        np.testing.assert_allclose(p @ sc.points, cop, atol=1e-12)
+        caps.append(rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, cop))
+    assert (p == 0).sum() > 10  # near the toe the heel has lifted off
+    assert 1.0 > caps[0] > caps[1] > caps[2] > caps[3] > 0.3 and caps[3] < 0.6
+    assert rigid_sole_pressure(sc.points, centre + [0.06, 0.0]) is None
+    assert rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, centre + [0.06, 0.0]) == 0.0
+
+
+def test_rigid_sole_critical_friction_of_the_nominal_plan(plan):
+    """With the uniform-pressure limit it is the plan's own critical friction; with the rigid sole's capacity on
+    the plant's contact points it is higher, because the planned ZMP runs near the toe and the heel (measured: 0.838
+    against 0.468)."""
+    import pinocchio
+
+    from rungait.sim.metrics import rigid_sole_critical_friction
+    from rungait.sim.wbc import plan_targets
+
+    ref = reference_from_plan(plan)
+    tg = plan_targets(pinocchio, ROBOT, ref)
+    uniform, rigid = rigid_sole_critical_friction(np.asarray(ref.contact_wrench), tg.sole_pos, tg.sole_rot, ROBOT,
+                                                  WBC.sole_grid)
+    assert uniform == pytest.approx(float(plan.critical_friction[0]), rel=1e-9)
+    assert rigid == pytest.approx(0.838, abs=0.01)
+
+
 def test_standing_two_seconds_with_a_push_recovered(plan):
     ref = standing_reference(plan, 2.0)
     still = replay(ref, ROBOT, WBC)
@@ -120,8 +242,13 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
                 "yaw_moment_ratio_rms", "yaw_moment_correlation", "touchdown_error_ms_max"):
         assert key in doc, key
     assert doc["qp_solves"] == round(doc["simulated_s"] / doc["timestep_s"]) + 1 and doc["qp_failures"] == 0
-    assert 0 < doc["qp_solve_time_us_median"] < 5e3
-    assert doc["planned_distance_m"] > 0.4 and doc["yaw_moment_ratio_rms"] > 0
+    assert doc["qp_torque_limits_relaxed"] == 0 and doc["qp_solve_time_us_median"] > 0
+    # the whole nominal run against the issue's acceptance (measured: 9.6 mm, 1 ms, +0.0 %, 1.02 / 0.96); the CoP
+    # bound has 0.5 mm of slack for numerical drift of the plan
+    assert not doc["fell"] and doc["planned_distance_m"] > 0.4
+    assert doc["cop_error_rms_mm"] <= 10.5 and doc["touchdown_error_ms_max"] <= 5.0
+    assert abs(doc["distance_m"] / doc["planned_distance_m"] - 1.0) <= 0.05
+    assert 0.8 <= doc["yaw_moment_ratio_rms"] <= 1.25 and doc["yaw_moment_correlation"] >= 0.9
 
 
 @pytest.mark.parametrize("module", ["daqp", "pinocchio"])

@@ -55,29 +55,42 @@ class WbcSettings:
             [rad/s]. com_weight, angular_momentum_weight, trunk_weight, foot_weight, posture_weight,
             force_weight: task weights [-]. wrench_weight: weight of tracking each stance foot's planned
             contact wrench (pulls the CoP towards the planned ZMP) [-]. contact_damping: stance-foot velocity
-            damper k_c [1/s].
+            damper k_c [1/s]. contact_stiffness: spring K_c pulling a held foot back to flat, to its sole height 0
+            and to the x, y and yaw it touched down with [1/s²].
         early_touchdown: a measured contact this long before a planned touchdown is taken as the touchdown [s].
-        late_touchdown_depth: a late swing foot is aimed this far into the floor [m].
+        touchdown_lead, touchdown_speed: over the last ``touchdown_lead`` [s] before a planned touchdown the swing
+            sole's height target blends into a descent at ``touchdown_speed`` [m/s] that is at the floor at the
+            planned instant (the plan's sole lands with zero speed).
+        late_touchdown_depth: a late swing foot keeps descending at ``touchdown_speed`` down to this far into the
+            floor [m].
+        unload_lead, unload_margin: over the last ``unload_lead`` [s] before a planned lift-off a held foot's
+            normal force is at most the plan's plus ``unload_margin`` of the weight [-] (it unloads as planned
+            instead of rocking on its toe).
         friction_faces: faces of the friction pyramid inscribed in each corner's friction cone (4 or more).
         friction_margin: the controller's μ (cone and yaw limit) is the plan's μ times this (0, 1] [-].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
     """
 
-    com_frequency: float = 20.0
+    com_frequency: float = 10.0
     angular_momentum_gain: float = 5.0
-    trunk_frequency: float = 20.0
+    trunk_frequency: float = 10.0
     foot_frequency: float = 30.0
-    posture_frequency: float = 20.0
+    posture_frequency: float = 10.0
     com_weight: float = 10.0
     angular_momentum_weight: float = 1.0
     trunk_weight: float = 10.0
-    foot_weight: float = 100.0
-    posture_weight: float = 30.0  # 1.0 fell after 1.8 s on the momentum-consistent nominal plan; 10-100 do not
+    foot_weight: float = 1e4
+    posture_weight: float = 3.0
     force_weight: float = 1e-4
     wrench_weight: float = 0.0
     contact_damping: float = 10.0
+    contact_stiffness: float = 100.0
     early_touchdown: float = 0.05
     late_touchdown_depth: float = 0.005
+    touchdown_lead: float = 0.04
+    touchdown_speed: float = 0.15
+    unload_lead: float = 0.04
+    unload_margin: float = 0.05
     friction_faces: int = 8
     friction_margin: float = 1.0
     solver: str = "daqp"

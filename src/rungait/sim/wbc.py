@@ -1,22 +1,27 @@
 """Whole-body controller: a task-space inverse-dynamics QP at every simulation step (``--controller wbc``).
 
 Model: the exported URDF in Pinocchio (floating base). Plant: the same robot's MJCF in MuJoCo. Decision variables
-``x = [v̇ (18), f (12 per active foot)]``, f the world forces at the four sole corners of each active foot.
+``x = [v̇ (18), f (12 per active foot)]``, f the world forces at the four corners of each active foot's support:
+the hull of the MuJoCo sole's contact points (the sole inset by half a cell), the whole sole for the box contact.
 
 * **Equalities:** the floating-base rows of the equations of motion ``M_u v̇ + h_u = Σ J_cuᵀ f``; each active foot
-  held (its 6D acceleration = −k_c · its velocity, i.e. zero contact acceleration up to a drift damper).
+  held (its 6D acceleration = −k_c · its velocity + K_c · its pose error to flat where it touched down, i.e. zero
+  contact acceleration up to a drift damper and a weak spring).
 * **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
   default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0`` (so the CoP stays in the sole); the foot's yaw
   moment about the sole centre inside the plan's uniform-pressure limit ``|τ_z| ≤ μ k F_z`` (together: a contact
-  wrench cone); and ``|τ| ≤ τ_max`` on every joint.
+  wrench cone); in the last ``unload_lead`` before a planned lift-off the foot's normal force at most the plan's
+  plus ``unload_margin`` of the weight (unloading); and ``|τ| ≤ τ_max`` on every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
-  ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]``; the trunk orientation (PD in SO(3)); each swing
-  sole's 6D pose; the joint posture; a small force regulariser. Starred quantities are computed by Pinocchio
-  from the planned q, v, v̇, so they follow whatever base motion the plan has (3D rotations included).
+  ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]`` (the linear rows divided by m); the trunk
+  orientation (PD in SO(3)); each swing sole's 6D pose, its height shaped to land on time
+  (:meth:`WholeBodyController._swing_height`); the joint posture; a small force regulariser. Starred quantities
+  are computed by Pinocchio from the planned q, v, v̇, so they follow whatever base motion the plan has (3D
+  rotations included).
 * **Contacts** switch by the plan *and* by measured contact: a foot is held once the plan has it down and the
-  floor pushes on it (a late touchdown keeps the swing task, whose target is on the floor, aimed
-  ``late_touchdown_depth`` into it), or as soon as the floor pushes on it within ``early_touchdown`` before a
-  planned touchdown (an early touchdown); it is released at the planned lift-off.
+  floor pushes on it (a late touchdown keeps the swing task, descending to ``late_touchdown_depth`` into the
+  floor), or as soon as the floor pushes on it within ``early_touchdown`` before a planned touchdown (an early
+  touchdown); it is released at the planned lift-off.
 
 Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
 """
@@ -31,6 +36,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..robot import Robot, rectangle_mean_distance
+from ..robot.mjcf import sole_contact
 from .options import SimOptions, WbcSettings
 
 __all__ = ["WBC_INSTALL", "PlanTargets", "WholeBodyController", "load_wbc", "plan_targets"]
@@ -171,6 +177,11 @@ class QPProblem:
     active: tuple[bool, ...]
 
 
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def _log3(rot: np.ndarray) -> np.ndarray:
     """Rotation vector of a rotation matrix."""
     c = np.clip(0.5 * (np.trace(rot) - 1.0), -1.0, 1.0)
@@ -195,7 +206,13 @@ class WholeBodyController:
         self.nv = self.model.nv
         self.mu = float(robot.mu if options.friction is None else options.friction) * self.settings.friction_margin
         self.k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
-        x0, x1, y0, y1 = robot.sole_rectangle
+        # the QP's support is the plant's: the hull of the sole's contact points (the sole inset by half a cell)
+        points = sole_contact(robot, options.sole_grid).points if options.sole_grid is not None else None
+        if points is None:
+            x0, x1, y0, y1 = robot.sole_rectangle
+        else:
+            x0, x1 = float(points[:, 0].min()), float(points[:, 0].max())
+            y0, y1 = float(points[:, 1].min()), float(points[:, 1].max())
         self.corners = np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
         self.centre = np.asarray(robot.sole_center, float)
         self.tau_max = options.torque_limit if options.torque_limit is not None else 1e6
@@ -211,7 +228,23 @@ class WholeBodyController:
             ok = idx < up.size
             nxt[ok, f] = up[idx[ok]]
         self.next_touchdown = nxt
+        nxl = np.full(contact.shape, np.iinfo(np.int64).max // 2, dtype=np.int64)
+        for f in range(2):
+            down = np.flatnonzero(contact[:-1, f] & ~contact[1:, f]) + 1
+            idx = np.searchsorted(down, np.arange(contact.shape[0]))
+            ok = idx < down.size
+            nxl[ok, f] = down[idx[ok]]
+        self.next_liftoff = nxl
+        self.weight = robot.total_mass * robot.gravity
+        # index of the latest planned touchdown at or before each sample (for a late touchdown)
+        last = np.zeros(contact.shape, dtype=np.int64)
+        for f in range(2):
+            up = np.concatenate([[0], np.flatnonzero(contact[1:, f] & ~contact[:-1, f]) + 1])
+            last[:, f] = up[np.searchsorted(up, np.arange(contact.shape[0]), side="right") - 1]
+        self.last_touchdown = last
         self.active = contact[0].copy()
+        self._held = (False, False)
+        self.hold: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
         self.solve_times: list[float] = []
         self.last: QPProblem | None = None
         self.last_x: np.ndarray | None = None
@@ -236,6 +269,37 @@ class WholeBodyController:
             elif measured[f] and (plan[f] or soon):
                 self.active[f] = True
         return self.active
+
+    def _swing_height(self, s: int, f: int) -> tuple[float, float, float]:
+        """A swing sole's height target, its rate and acceleration, shaped to land on time.
+
+        The plan's sole reaches the floor with zero speed, so a tenth of a millimetre of tracking error would move
+        the touchdown by tens of milliseconds. Over the last ``touchdown_lead`` before a planned touchdown the
+        target blends (quintic smoothstep b) from the plan's height z_p into a descent at ``touchdown_speed`` that
+        reaches the floor exactly at the planned touchdown, z = (1 − b) z_p + b v_td (t_td − t); a foot still in
+        the air after it (a late touchdown) keeps descending at that speed, down to ``late_touchdown_depth`` into
+        the floor.
+        """
+        st, tg = self.settings, self.targets
+        z, vz, az = (float(tg.sole_pos[s, f, 2]), float(tg.sole_vel[s, f, 2]), float(tg.sole_acc[s, f, 2]))
+        v_td = st.touchdown_speed
+        if self.planned[s, f]:
+            late = (s - self.last_touchdown[s, f]) * self.dt
+            if v_td * late >= st.late_touchdown_depth or v_td <= 0:
+                return -st.late_touchdown_depth, 0.0, 0.0
+            return -v_td * late, -v_td, 0.0
+        lead = st.touchdown_lead
+        left = (self.next_touchdown[s, f] - s) * self.dt
+        if lead <= 0 or left >= lead:
+            return z, vz, az
+        u = 1.0 - left / lead
+        # quintic smoothstep: b, b', b'' continuous at both ends, so the reference acceleration does not jump
+        b = u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
+        db = 30.0 * u * u * (1.0 - u) ** 2 / lead
+        ddb = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / lead**2
+        line = v_td * left
+        return (z + b * (line - z), vz + db * (line - z) + b * (-v_td - vz),
+                az + ddb * (line - z) + 2.0 * db * (-v_td - vz) - b * az)
 
     # ---- the QP --------------------------------------------------------------------------------------------
     def build(self, q: np.ndarray, v: np.ndarray, s: int, active: np.ndarray) -> QPProblem:
@@ -262,6 +326,11 @@ class WholeBodyController:
         drift = [pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector.copy() for fid in self.frames]
         vel = [jac[f] @ v for f in range(2)]
         rot_b = _quat_matrix(q[3:7])
+        for f in range(2):  # where a newly held foot is held: its x, y and yaw as it touched down
+            if act[f] and not self._held[f]:
+                p, rot = poses[f]
+                self.hold[f] = (float(p[0]), float(p[1]), float(np.arctan2(rot[1, 0], rot[0, 0])))
+        self._held = act
 
         rows_a: list[np.ndarray] = []
         rows_b: list[np.ndarray] = []
@@ -278,7 +347,7 @@ class WholeBodyController:
         acc_c = tg.com_acc[s] + kp_c * (tg.com[s] - com) + kd_c * (tg.com_vel[s] - cdot)
         lin = self.mass * acc_c - dhg_drift[:3]
         ang = tg.ang_mom_rate[s] + st.angular_momentum_gain * (tg.ang_mom[s] - hg[3:]) - dhg_drift[3:]
-        task(Ag[:3], lin / self.mass, st.com_weight)
+        task(Ag[:3] / self.mass, lin / self.mass, st.com_weight)
         task(Ag[3:], ang, st.angular_momentum_weight)
         # trunk orientation: world angular acceleration of the base = R ω̇_local
         kp_t, kd_t = st.trunk_frequency**2, 2.0 * st.trunk_frequency
@@ -295,10 +364,11 @@ class WholeBodyController:
                 continue
             p, rot = poses[f]
             target = tg.sole_pos[s, f].copy()
-            if self.planned[s, f]:  # late touchdown: press on towards the floor
-                target[2] -= st.late_touchdown_depth
+            v_ref = tg.sole_vel[s, f].copy()
+            a_ref = tg.sole_acc[s, f].copy()
+            target[2], v_ref[2], a_ref[2] = self._swing_height(s, f)
             e = np.concatenate([target - p, _log3(tg.sole_rot[s, f] @ rot.T)])
-            a_des = tg.sole_acc[s, f] + kp_f * e + kd_f * (tg.sole_vel[s, f] - vel[f]) - drift[f]
+            a_des = a_ref + kp_f * e + kd_f * (v_ref - vel[f]) - drift[f]
             task(jac[f], a_des, st.foot_weight)
         # posture
         kp_q, kd_q = st.posture_frequency**2, 2.0 * st.posture_frequency
@@ -317,14 +387,14 @@ class WholeBodyController:
         H[nv:, nv:] = st.force_weight * np.eye(nf)
 
         # constraints: [base dynamics (6); held feet (6 each)] = b; [torques (12); per foot: 4 corners x
-        # (4 pyramid + f_z >= 0) rows, 2 yaw rows] within [lower, upper]
+        # (faces + f_z >= 0) rows; per foot 2 yaw rows; per foot 1 unloading row] within [lower, upper]
         nfeet = sum(act)
         fixed = self._constant_rows(nfeet, nv)
         jc = np.zeros((nf, nv))
         A = np.zeros((6 + 6 * nfeet, n))
         b = np.zeros(6 + 6 * nfeet)
         nfr = fixed[0].shape[0]
-        C = np.zeros((12 + nfr + 2 * nfeet, n))
+        C = np.zeros((12 + nfr + 3 * nfeet, n))
         lower = np.full(C.shape[0], -np.inf)
         upper = np.zeros(C.shape[0])
         C[12:12 + nfr, nv:] = fixed[0]
@@ -363,8 +433,20 @@ class WholeBodyController:
             cols = slice(nv + 12 * k, nv + 12 * k + 12)
             C[row, cols] = yaw - fz
             C[row + 1, cols] = -yaw - fz
+            # unloading before a planned lift-off: the foot's normal force at most the plan's + a margin
+            unload = np.zeros(12)
+            unload[2::3] = 1.0
+            C[12 + nfr + 2 * nfeet + k, cols] = unload
+            left = (self.next_liftoff[s, f] - s) * self.dt
+            upper[12 + nfr + 2 * nfeet + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
+                                              if left < st.unload_lead else np.inf)
             A[6 + 6 * k:12 + 6 * k, :nv] = jac[f]
             b[6 + 6 * k:12 + 6 * k] = -drift[f] - st.contact_damping * vel[f]
+            if st.contact_stiffness > 0:  # back to flat on the floor, where it touched down
+                hold = self.hold[f]
+                e_p = np.array([hold[0] - p[0], hold[1] - p[1], -p[2]])
+                flat = _rot_z(hold[2])
+                b[6 + 6 * k:12 + 6 * k] += st.contact_stiffness * np.concatenate([e_p, _log3(flat @ rot.T)])
             k += 1
         A[:6, :nv] = M[:6]
         A[:6, nv:] = -jc[:, :6].T
