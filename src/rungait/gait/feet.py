@@ -44,6 +44,13 @@ def _one_sole(tt: np.ndarray, contacts: tuple[ContactInterval, ...], lateral: fl
         dur = (nxt.start - prev.end)[:, None]
         u = (tt - prev.end[:, None]) / dur
         swing = (u > 0) & (u < 1)
+        pos[..., 0] = np.where(u >= 1, nxt.x[:, None], pos[..., 0])
+        # the swing's samples lie in one band of columns (times increase along them): work on that band only
+        cols = np.nonzero(swing.any(axis=0))[0]
+        if cols.size == 0:
+            continue
+        band = slice(cols[0], cols[-1] + 1)
+        tb, sw = tt[:, band], swing[:, band]
         dx = (nxt.x - prev.x)[:, None]
         # forward only between the flights that start and end the swing (the other foot's stance): in flight the
         # sole moves vertically, so the legs exchange no horizontal momentum with the trunk
@@ -53,23 +60,24 @@ def _one_sole(tt: np.ndarray, contacts: tuple[ContactInterval, ...], lateral: fl
         lead = np.maximum(lead0, 0.05 * dur)
         trail = np.where(_airborne(other, nxt.start, -1), flight, 0.0)[:, None]
         span = dur - lead - trail
-        wx, dwx, ddwx = _smoothstep(np.clip((tt - prev.end[:, None] - lead) / span, 0.0, 1.0))
-        pos[..., 0] = np.where(u >= 1, nxt.x[:, None], np.where(swing, prev.x[:, None] + dx * wx, pos[..., 0]))
-        vel[..., 0] = np.where(swing, dx * dwx / span, vel[..., 0])
-        acc[..., 0] = np.where(swing, dx * ddwx / span**2, acc[..., 0])
+        wx, dwx, ddwx = _smoothstep(np.clip((tb - prev.end[:, None] - lead) / span, 0.0, 1.0))
+        px, vx, ax = pos[:, band, 0], vel[:, band, 0], acc[:, band, 0]
+        pos[:, band, 0] = np.where(sw, prev.x[:, None] + dx * wx, px)
+        vel[:, band, 0] = np.where(sw, dx * dwx / span, vx)
+        acc[:, band, 0] = np.where(sw, dx * ddwx / span**2, ax)
         # vertical: up over the flight that starts the swing, down over the one that ends it; a swing end without
         # a flight (the start's first, the stop's last) takes a third of the swing: in single support a fast
         # vertical foot motion costs ZMP and yaw margin
         up = np.where(lead0[:, 0] > 0, flight, dur[:, 0] / 3)[:, None]
         down = np.where(trail[:, 0] > 0, flight, dur[:, 0] / 3)[:, None]
-        za, dza, ddza = _smoothstep(np.clip((tt - prev.end[:, None]) / up, 0.0, 1.0))
-        zb, dzb, ddzb = _smoothstep(np.clip((nxt.start[:, None] - tt) / down, 0.0, 1.0))
+        za, dza, ddza = _smoothstep(np.clip((tb - prev.end[:, None]) / up, 0.0, 1.0))
+        zb, dzb, ddzb = _smoothstep(np.clip((nxt.start[:, None] - tb) / down, 0.0, 1.0))
         h = za * zb
         dh = dza / up * zb - za * dzb / down
         ddh = ddza / up**2 * zb - 2 * dza * dzb / (up * down) + za * ddzb / down**2
-        pos[..., 2] = np.where(swing, swing_height * h, pos[..., 2])
-        vel[..., 2] = np.where(swing, swing_height * dh, vel[..., 2])
-        acc[..., 2] = np.where(swing, swing_height * ddh, acc[..., 2])
+        pos[:, band, 2] = np.where(sw, swing_height * h, pos[:, band, 2])
+        vel[:, band, 2] = np.where(sw, swing_height * dh, vel[:, band, 2])
+        acc[:, band, 2] = np.where(sw, swing_height * ddh, acc[:, band, 2])
     return pos, vel, acc, on
 
 

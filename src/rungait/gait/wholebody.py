@@ -37,7 +37,8 @@ from .feet import sole_motion
 from .spline import ClampedCubicSpline
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Timeline
 
-__all__ = ["BaseMotion", "euler_motion", "joint_motion", "plan_nodes", "resolve_base", "nominal_orientation"]
+__all__ = ["BaseMotion", "euler_motion", "euler_rotation", "joint_motion", "plan_nodes", "resolve_base",
+           "nominal_orientation"]
 
 _BASE_ITERATIONS = 1  # fixed-point iterations of the base position per momentum iteration (first: twice as many)
 
@@ -63,11 +64,8 @@ def euler_motion(e: np.ndarray, ed: np.ndarray, edd: np.ndarray) -> tuple[np.nda
     ph, th, ps = e[..., 0], e[..., 1], e[..., 2]
     dph, dth, dps = ed[..., 0], ed[..., 1], ed[..., 2]
     ddph, ddth, ddps = edd[..., 0], edd[..., 1], edd[..., 2]
-    cf, sf, ct, st, cp, sp = np.cos(ph), np.sin(ph), np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-    rot = np.empty(e.shape[:-1] + (3, 3))
-    rot[..., 0, 0], rot[..., 0, 1], rot[..., 0, 2] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
-    rot[..., 1, 0], rot[..., 1, 1], rot[..., 1, 2] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
-    rot[..., 2, 0], rot[..., 2, 1], rot[..., 2, 2] = -st, ct * sf, ct * cf
+    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
+    rot = euler_rotation(e)
     c1, s1, c2, s2, c3, s3 = np.cos(ph / 2), np.sin(ph / 2), np.cos(th / 2), np.sin(th / 2), np.cos(ps / 2), \
         np.sin(ps / 2)
     quat = np.stack([s1 * c2 * c3 - c1 * s2 * s3, c1 * s2 * c3 + s1 * c2 * s3, c1 * c2 * s3 - s1 * s2 * c3,
@@ -79,6 +77,18 @@ def euler_motion(e: np.ndarray, ed: np.ndarray, edd: np.ndarray) -> tuple[np.nda
         ddps - ct * dth * dph - st * ddph,
     ], axis=-1)
     return rot, quat, w, wd
+
+
+def euler_rotation(e: np.ndarray) -> np.ndarray:
+    """The rotation R = Rz(ψ)Ry(θ)Rx(φ) (…, 3, 3) of ZYX Euler angles e = (roll φ, pitch θ, yaw ψ) (…, 3) [rad]:
+    :func:`euler_motion`'s first output, without the rates."""
+    ph, th, ps = e[..., 0], e[..., 1], e[..., 2]
+    cf, sf, ct, st, cp, sp = np.cos(ph), np.sin(ph), np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
+    rot = np.empty(e.shape[:-1] + (3, 3))
+    rot[..., 0, 0], rot[..., 0, 1], rot[..., 0, 2] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
+    rot[..., 1, 0], rot[..., 1, 1], rot[..., 1, 2] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
+    rot[..., 2, 0], rot[..., 2, 1], rot[..., 2, 2] = -st, ct * sf, ct * cf
+    return rot
 
 
 def _euler_from_omega(e: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -320,7 +330,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
     c = com.evaluate(nodes)[0]
     soles = sole_motion(nodes, tl, robot.hip_width, options.swing_height)
     e = nominal_orientation(nodes, theta, options)[0]
-    rot = euler_motion(e, np.zeros_like(e), np.zeros_like(e))[0]
+    rot = euler_rotation(e)
     guess = c - np.array([0.0, 0.0, standing_offset(robot)])
     p, inv = solve_base(robot, c, rot, soles[0], guess, 2 * _BASE_ITERATIONS)
     fl = np.nonzero(tl.kind[phase] == PHASE_FLIGHT)[0]
@@ -352,7 +362,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         # blow up: such a step is dropped, the gait keeps its trunk, and the flight-residual constraint rejects it
         step = np.where(np.isfinite(step).all(axis=(1, 2), keepdims=True), np.clip(step, -0.5, 0.5), 0.0)
         e = e + step
-        rot = euler_motion(e, np.zeros_like(e), np.zeros_like(e))[0]
+        rot = euler_rotation(e)
         p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
     if options.momentum_iterations:  # polish the base for the final trunk angles
         p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
