@@ -96,7 +96,74 @@ def _dtlz7_front() -> np.ndarray:
     f1, f2 = (a.ravel() for a in np.meshgrid(u, u))
     h = 3.0 - (f1 / 2 * (1 + np.sin(3 * np.pi * f1)) + f2 / 2 * (1 + np.sin(3 * np.pi * f2)))
     F = np.column_stack([f1, f2, 2.0 * h])
-    return F[non_dominated_mask(F, np.zeros(len(F)))]
+    return F[_nd_chunked(F)]
+
+
+def _nd_chunked(F: np.ndarray, chunk: int = 500) -> np.ndarray:
+    """Non-dominated mask of a large set, ``chunk`` candidate rows at a time (the full matrix would not fit)."""
+    keep = np.ones(len(F), dtype=bool)
+    for i in range(0, len(F), chunk):
+        C = F[i : i + chunk]
+        le = np.all(F[:, None, :] <= C[None, :, :], axis=2)
+        lt = np.any(F[:, None, :] < C[None, :, :], axis=2)
+        keep[i : i + chunk] = ~np.any(le & lt, axis=0)
+    return keep
+
+
+def _nd_2d(F: np.ndarray) -> np.ndarray:
+    """The non-dominated rows of a large 2-objective set: sort by f1 (then f2), keep strict new minima of f2."""
+    F = F[np.lexsort((F[:, 1], F[:, 0]))]
+    prev = np.concatenate([[np.inf], np.minimum.accumulate(F[:, 1])[:-1]])
+    return F[F[:, 1] < prev]
+
+
+def _tnk_front() -> np.ndarray:
+    # TNK's front is the part of the boundary of its first constraint inside the second (f = x): a dense grid of
+    # feasible points, the non-dominated ones kept. Spacing 5e-4, well below the HV resolution that matters here.
+    from pymoo.problems import get_problem
+
+    u = np.linspace(1e-9, 1.2, 2401)
+    X = np.column_stack([a.ravel() for a in np.meshgrid(u, u)])
+    p = get_problem("tnk")
+    F, G = p.evaluate(X, return_values_of=["F", "G"])
+    return _nd_2d(F[np.all(G <= 0, axis=1)])
+
+
+def _osy_front() -> np.ndarray:
+    # Deb (2001), Sec. 8.x: the five segments of OSY's front, x4 = x6 = 0 throughout (evaluated with pymoo's OSY).
+    from pymoo.problems import get_problem
+
+    t = np.linspace(0.0, 1.0, 400)
+    one, zero = np.ones_like(t), np.zeros_like(t)
+    seg = [
+        np.column_stack([5 * one, one, 1 + 4 * t, zero, 5 * one, zero]),
+        np.column_stack([5 * one, one, 1 + 4 * t, zero, one, zero]),
+        np.column_stack([4.056 + (5 - 4.056) * t, (4.056 + (5 - 4.056) * t - 2) / 3, one, zero, one, zero]),
+        np.column_stack([zero, 2 * one, 1 + (3.732 - 1) * t, zero, one, zero]),
+        np.column_stack([t, 2 - t, one, zero, one, zero]),
+    ]
+    X = np.concatenate(seg)
+    p = get_problem("osy")
+    F, G = p.evaluate(X, return_values_of=["F", "G"])
+    return _nd_2d(F[np.all(G <= 1e-9, axis=1)])
+
+
+def _wfg_sphere_front(m: int) -> Callable[[], np.ndarray]:
+    """WFG4-9: the concave sphere sum_i (f_i / 2i)^2 = 1, f >= 0 (Huband et al. 2006). pymoo samples it with its
+    distance variables at 0.35, which is not optimal for WFG8 and WFG9, and WFG9's own front takes no point count."""
+
+    def front() -> np.ndarray:
+        from pymoo.util.ref_dirs import get_reference_directions
+
+        if m == 2:
+            t = np.linspace(0.0, np.pi / 2, 2000)
+            D = np.column_stack([np.cos(t), np.sin(t)])
+        else:
+            D = get_reference_directions("das-dennis", m, n_partitions=30)
+            D = D / np.linalg.norm(D, axis=1, keepdims=True)
+        return D * (2.0 * np.arange(1, m + 1))
+
+    return front
 
 
 def _native_front(p: Callable[[], Any], n: int) -> Callable[[], np.ndarray]:
@@ -135,13 +202,22 @@ def _suite() -> dict[str, list[Spec]]:
             ("MW2", _pymoo("mw2"), _pymoo_front("mw2")),
             ("MW3", _pymoo("mw3"), _pymoo_front("mw3")),
             ("MW4", _pymoo("mw4"), _pymoo_front("mw4")),
+            ("MW6", _pymoo("mw6"), _pymoo_front("mw6")),
+            ("MW8", _pymoo("mw8"), _pymoo_front("mw8")),
+            ("MW12", _pymoo("mw12"), _pymoo_front("mw12")),
             ("BNH", _pymoo("bnh"), _pymoo_front("bnh")),
             ("SRN", _pymoo("srn"), _pymoo_front("srn")),
+            ("TNK", _pymoo("tnk"), _tnk_front),
+            ("OSY", _pymoo("osy"), _osy_front),
         ],
     }
     for m in (2, 3):
         s[f"wfg{m}"] = [
-            (f"WFG{i}-{m}", _pymoo(f"wfg{i}", n_var=24, n_obj=m), _pymoo_front(f"wfg{i}", n_var=24, n_obj=m))
+            (
+                f"WFG{i}-{m}",
+                _pymoo(f"wfg{i}", n_var=24, n_obj=m),
+                _pymoo_front(f"wfg{i}", n_var=24, n_obj=m) if i <= 3 else _wfg_sphere_front(m),
+            )
             for i in range(1, 10)
         ]
     s["all"] = [x for key in ("multimodal", "tuned", "dtlz", "constrained", "wfg2", "wfg3") for x in s[key]]
@@ -200,7 +276,7 @@ def run_native(
     return out
 
 
-def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
+def run_smpso(problem: Problem, seed: int, budgets: tuple[int, ...] = BUDGETS) -> dict[int, np.ndarray]:
     """jMetalPy's SMPSO (swarm 100, archive 100, PM with probability 1/n and index 20), as published."""
     import logging
 
@@ -247,7 +323,7 @@ def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
     class Snap:
         def update(self, *args: Any, **kwargs: Any) -> None:
             ev = kwargs["EVALUATIONS"]
-            if ev in BUDGETS and ev not in snaps:
+            if ev in budgets and ev not in snaps:
                 sols = kwargs["SOLUTIONS"]
                 F = np.array([s.objectives for s in sols], dtype=float).reshape(len(sols), problem.n_obj)
                 cv = np.array([-sum(s.constraints) if problem.n_constr else 0.0 for s in sols])
@@ -262,7 +338,7 @@ def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
         mutation=PolynomialMutation(probability=1.0 / problem.n_var, distribution_index=20, rng=rng),
         leaders=CrowdingDistanceArchive(100, dominance_comparator=dom),
         dominance_comparator=dom,
-        termination_criterion=StoppingByEvaluations(max_evaluations=BUDGETS[-1]),
+        termination_criterion=StoppingByEvaluations(max_evaluations=budgets[-1]),
         swarm_evaluator=Batched(),
         rng=rng,
     )
@@ -280,18 +356,28 @@ def hv_of(F: np.ndarray, front: np.ndarray) -> float:
     return float(HV(ref_point=np.full(front.shape[1], 1.1))((F - ideal) / (nadir - ideal)))
 
 
-def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
-    name, make, front_fn = PROBLEMS[problem]
+_FRONTS: dict[str, np.ndarray] = {}
+
+
+def true_front(problem: str) -> np.ndarray:
+    """The true front of ``problem``, computed once per process (some take seconds)."""
+    if problem not in _FRONTS:
+        _FRONTS[problem] = PROBLEMS[problem][2]()
+    return _FRONTS[problem]
+
+
+def one_run(problem: str, algorithm: str, seed: int, budgets: tuple[int, ...] = BUDGETS) -> list[dict[str, Any]]:
+    name, make, _ = PROBLEMS[problem]
     p = make()
     t0 = time.perf_counter()
     if algorithm == "SMPSO (jMetalPy)":
-        answers = run_smpso(p, seed)
+        answers = run_smpso(p, seed, budgets)
     elif algorithm == TEN_K:
-        answers = run_native(p, OBLMOPSO(), seed, budgets=(BUDGETS[0],))
+        answers = run_native(p, OBLMOPSO(), seed, budgets=(budgets[0],))
     else:
-        answers = run_native(p, NATIVE[algorithm](), seed)
+        answers = run_native(p, NATIVE[algorithm](), seed, budgets)
     elapsed = time.perf_counter() - t0
-    front = front_fn()
+    front = true_front(problem)
     return [
         dict(problem=name, n_obj=p.n_obj, algorithm=algorithm, seed=seed, budget=b, hv=hv_of(F, front), n=len(F),
              seconds=elapsed)
@@ -301,7 +387,7 @@ def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
 
 # -- report -------------------------------------------------------------------------------------------------------
 def true_front_hv(problem: str) -> float:
-    front = PROBLEMS[problem][2]()
+    front = true_front(problem)
     return hv_of(front, front)
 
 
@@ -443,6 +529,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=21)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--budgets", default="10000,25000",
+                    help="comma-separated evaluation budgets, measured in one run of the largest (default 10000,25000)")
     ap.add_argument("--out", type=Path, default=Path("bench_moo.jsonl"))
     ap.add_argument("--report", action="store_true", help="only summarise --out")
     ap.add_argument("--more", type=Path, nargs="*", default=[], help="further JSON-lines files to summarise")
@@ -457,24 +545,25 @@ def main() -> None:
         unknown = [n for n in names if n not in PROBLEMS] + [a for a in algs if a not in ALGORITHMS]
         if unknown:
             raise SystemExit(f"unknown problem/algorithm: {unknown}")
+        budgets = tuple(sorted(int(b) for b in args.budgets.split(",")))
         done = set()
         if args.out.exists():
             for line in args.out.read_text().splitlines():
                 r = json.loads(line)
-                done.add((r["problem"], r["algorithm"], r["seed"]))
+                done.add((r["problem"], r["algorithm"], r["seed"], r["budget"]))
         # Problem by problem, so that a run stopped early leaves whole problems (all seeds) behind.
         jobs = [
             (pr, al, s)
             for pr in names
             for s in range(args.first_seed, args.first_seed + args.seeds)
             for al in algs
-            if (pr, al, s) not in done
+            if any((pr, al, s, b) not in done for b in budgets)
             and not (al == "NSGA-III" and PROBLEMS[pr][1]().n_obj < 3)
         ]
         t0 = time.perf_counter()
         with args.out.open("a") as fh:
             for rows in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
-                delayed(one_run)(*j) for j in jobs
+                delayed(one_run)(*j, budgets) for j in jobs
             ):
                 for r in rows:
                     fh.write(json.dumps(r) + "\n")
