@@ -454,6 +454,25 @@ def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
     return "\n".join(out)
 
 
+#: The held-out split. The general defaults were tuned on these problems (the earlier screening and issue 14's second
+#: round); every other problem of the suite is "unseen": its OBLMOPSO numbers were first computed for the table.
+TUNING = (
+    "ZDT1", "ZDT2", "ZDT3", "ZDT4", "ZDT6", "DTLZ1", "DTLZ2", "DTLZ3", "WFG1-2", "WFG4-2", "WFG4-3", "WFG9-2",
+    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2",
+)
+
+
+def report_split(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
+    """:func:`report_wide` for the tuning problems, then for the unseen ones, then the counts over both."""
+    tuned = [r for r in rows if r["problem"] in TUNING]
+    unseen = [r for r in rows if r["problem"] not in TUNING]
+    parts = []
+    for title, sub in (("Tuning problems", tuned), ("Unseen problems", unseen), ("All problems", rows)):
+        table = report_wide(sub, ours)
+        parts.append(f"#### {title}\n\n" + (table if title != "All problems" else table.rsplit("\n", 1)[-1]))
+    return "\n\n".join(parts)
+
+
 def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: str = "MOPSO (no OBL)") -> str:
     """The docs table: one row per (problem, budget); each cell "median (IQR) below", where "below" counts the runs
     under 0.9 x the best median of the row; then the Mann-Whitney U test of ``ours`` against the best peer, and of
@@ -480,6 +499,7 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
     head = ["problem", "budget", *algs, "best peer", f"{ours} vs best peer", "OBL effect (vs no OBL)"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     n_at = n_ok = n = 0
+    misses: list[str] = []
     for (pr, b), d in sorted(by.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
         hv = {a: np.asarray(v) for a, v in d.items()}
         med = {a: float(np.median(v)) for a, v in hv.items()}
@@ -502,6 +522,8 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
             ok = med[ours] >= 0.9 * med[bp]
             n_at += at
             n_ok += ok
+            if not ok:
+                misses.append(f"{pr} {b // 1000}k ({med[ours] / med[bp] if med[bp] > 0 else 0.0:.3f})")
             pv = _u(hv[ours], hv[bp], mannwhitneyu)
             verdict = f"{'at/above' if at else ('below' if ok else 'BELOW 0.9x')}, p = {pv}"
         mine = snap if snap in hv else ours
@@ -512,7 +534,8 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
     if n:
         out.append("")
         out.append(f"{ours} at or above the best peer's median: {n_at}/{n} settings ({100 * n_at / n:.0f} %); "
-                   f"at least 0.9x the best peer: {n_ok}/{n}.")
+                   f"at least 0.9x the best peer: {n_ok}/{n}" + (f"; below 0.9x: {', '.join(misses)}." if misses
+                                                                  else "."))
     return "\n".join(out)
 
 
@@ -536,6 +559,7 @@ def main() -> None:
     ap.add_argument("--more", type=Path, nargs="*", default=[], help="further JSON-lines files to summarise")
     ap.add_argument("--ours", default="OBLMOPSO")
     ap.add_argument("--wide", action="store_true", help="print the compact docs table instead")
+    ap.add_argument("--split", action="store_true", help="the docs tables, tuning and unseen problems apart")
     args = ap.parse_args()
     if not args.report:
         from joblib import Parallel, delayed
@@ -571,7 +595,10 @@ def main() -> None:
                 os.fsync(fh.fileno())
         print(f"# {len(jobs)} runs in {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
     rows = load_rows([args.out, *args.more])
-    print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
+    if args.split:
+        print(report_split(rows, args.ours))
+    else:
+        print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
 
 
 def load_rows(paths: list[Path]) -> list[dict[str, Any]]:

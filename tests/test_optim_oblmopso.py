@@ -264,3 +264,27 @@ def test_decaying_sign_share_follows_the_budget(hold: float, nfc: int, lo: float
     np.testing.assert_allclose(np.abs(chi), constriction_factor(np.array([4.5]))[0])
     # phi <= 4 has chi = 1 whatever the sign rule.
     assert np.all(alg._chi(np.full((100, 1), 3.9)) == 1.0)
+
+
+def _per_dim_rows(r: np.ndarray) -> np.ndarray:
+    """Rows of an (N, d) draw whose values differ across dimensions (per-dimension r) rather than repeat."""
+    return np.any(r != r[:, :1], axis=1)
+
+
+@pytest.mark.parametrize(("q", "nfc", "lo", "hi"), [(0.5, 0, 0.47, 0.53), (0.25, 0, 0.22, 0.28)])
+def test_r_share_draws_per_dimension_r_for_that_share_of_particles(q: float, nfc: int, lo: float, hi: float) -> None:
+    alg = OBLMOPSO(r_per_dimension=q)
+    alg.setup(ZDT1(5), seed=0, max_nfc=1000)
+    alg.nfc = nfc
+    r1, r2 = alg._r(20000, 5)
+    share = float(np.mean(_per_dim_rows(r1)))
+    assert lo <= share <= hi
+    # r1 and r2 are drawn per dimension for the same particles; the others repeat one value across the row.
+    np.testing.assert_array_equal(_per_dim_rows(r1), _per_dim_rows(r2))
+    assert r1.shape == (20000, 5) and np.all((r1 >= 0) & (r1 < 1))
+
+
+@pytest.mark.parametrize("bad", [1.5, -0.1, "time"])
+def test_r_share_is_validated(bad: object) -> None:
+    with pytest.raises(ValueError, match="r_per_dimension"):
+        OBLMOPSOSettings(r_per_dimension=bad)  # type: ignore[arg-type]

@@ -80,7 +80,11 @@ class OBLMOPSOSettings:
         c1, c2: cognitive and social coefficients, a float or a range ``(lo, hi)`` drawn per particle per iteration.
         constriction: multiply the new velocity by Clerc's chi(c1 + c2) = 2 / |2 - phi - sqrt(phi^2 - 4 phi)| when
             phi = c1 + c2 > 4 (chi = 1 otherwise).
-        r_per_dimension: draw r1, r2 per particle and dimension (paper eq. 12) rather than per particle.
+        r_per_dimension: draw r1, r2 per particle and dimension (True, paper eq. 12), per particle (False, as in
+            jMetal's SMPSO), or per dimension for a random share q in [0, 1] of the particles in each move and per
+            particle for the rest; ``None``: from the preset (0.5 for ``smpso``, True for ``clerc_kennedy``).
+            Per-particle r keeps the step on the line to pbest and leader, which is what converges the multimodal
+            distance variables of DTLZ1/DTLZ3; per-dimension r spreads the front (ZDT3, MW2); see docs/optim.md.
         signed_constriction: ``False``: Clerc's chi > 0; ``True``: jMetal's chi without the absolute value, < 0
             whenever phi > 4, which reverses the whole step of about half the particles each iteration and gets
             the swarm off local fronts (ZDT4, DTLZ1); ``decay`` (default): signed for a particle with probability
@@ -118,7 +122,7 @@ class OBLMOPSOSettings:
     c2: Coef | None = None
     constriction: bool | None = None
     vmax_fraction: float = 0.5
-    r_per_dimension: bool = True
+    r_per_dimension: bool | float | None = None
     signed_constriction: bool | str = "decay"
     bound_velocity: float | None = None
     mutation_fraction: float | None = None
@@ -166,6 +170,9 @@ class OBLMOPSOSettings:
             problems.append(f"epsilon_cp must be > 0, got {self.epsilon_cp}")
         if not 0.0 < self.epsilon_until <= 1.0:
             problems.append(f"epsilon_until must be in (0, 1], got {self.epsilon_until}")
+        q = self.r_per_dimension
+        if q is not None and not isinstance(q, bool) and not (isinstance(q, int | float) and 0.0 <= q <= 1.0):
+            problems.append(f"r_per_dimension must be True, False or a share in [0, 1], got {q!r}")
         if self.signed_constriction not in (False, True, "decay"):
             problems.append(f"signed_constriction must be False, True or 'decay', got {self.signed_constriction!r}")
         if self.screen_budget is not None and self.screen_budget < 0:
@@ -238,11 +245,12 @@ class _Resolved:
     constriction: bool
     bound_velocity: float
     mutation_fraction: float
+    r_per_dimension: bool | float
 
 
 _PRESETS = {
-    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15),
-    Velocity.CLERC_KENNEDY: _Resolved(0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0),
+    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15, 0.5),
+    Velocity.CLERC_KENNEDY: _Resolved(0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0, True),
 }
 
 
@@ -298,6 +306,7 @@ class OBLMOPSO(Algorithm):
             constriction=p.constriction if s.constriction is None else bool(s.constriction),
             bound_velocity=p.bound_velocity if s.bound_velocity is None else float(s.bound_velocity),
             mutation_fraction=p.mutation_fraction if s.mutation_fraction is None else float(s.mutation_fraction),
+            r_per_dimension=p.r_per_dimension if s.r_per_dimension is None else s.r_per_dimension,
         )
 
     def _setup(self) -> None:
@@ -381,9 +390,7 @@ class OBLMOPSO(Algorithm):
         c1 = rng.uniform(rp.c1[0], rp.c1[1], (N, 1)) if rp.c1[0] < rp.c1[1] else np.full((N, 1), rp.c1[0])
         c2 = rng.uniform(rp.c2[0], rp.c2[1], (N, 1)) if rp.c2[0] < rp.c2[1] else np.full((N, 1), rp.c2[0])
         chi = self._chi(c1 + c2) if rp.constriction else np.ones((N, 1))
-        shape = (N, d) if self.settings.r_per_dimension else (N, 1)
-        r1 = rng.random(shape)
-        r2 = rng.random(shape)
+        r1, r2 = self._r(N, d)
         # A particle without a valid pbest (only NaN so far) has no cognitive pull; without archive, no social pull.
         pb = np.where(self.pbest_valid[:, None], self.pbest_x, self.x)
         lead = self.leader_archive if self.leader_archive is not None and self.epsilon > 0 else self.archive
@@ -402,6 +409,19 @@ class OBLMOPSO(Algorithm):
             x = polynomial_mutation(x, p.xl, p.xu, rng, eta=self.settings.mutation_eta, rows=rows)
         self._next_v = v
         return x
+
+    def _r(self, N: int, d: int) -> tuple[FloatArray, FloatArray]:
+        """r1, r2 ~ U[0, 1]: per particle and dimension (True), per particle (False), or, for a share q in [0, 1],
+        per dimension for each particle with probability q in this move and per particle otherwise."""
+        rng = self.rng
+        q = self.params.r_per_dimension
+        if q is True or q is False:
+            shape = (N, d) if q else (N, 1)
+            return rng.random(shape), rng.random(shape)
+        per_dim = rng.random((N, 1)) < float(q)
+        r1 = np.where(per_dim, rng.random((N, d)), rng.random((N, 1)))
+        r2 = np.where(per_dim, rng.random((N, d)), rng.random((N, 1)))
+        return r1, r2
 
     def _chi(self, phi: FloatArray) -> FloatArray:
         """Constriction per particle: Clerc's |chi|, jMetal's signed chi, or (``decay``) signed with probability
