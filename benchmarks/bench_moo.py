@@ -96,18 +96,15 @@ def _dtlz7_front() -> np.ndarray:
     f1, f2 = (a.ravel() for a in np.meshgrid(u, u))
     h = 3.0 - (f1 / 2 * (1 + np.sin(3 * np.pi * f1)) + f2 / 2 * (1 + np.sin(3 * np.pi * f2)))
     F = np.column_stack([f1, f2, 2.0 * h])
-    return F[_nd_chunked(F)]
-
-
-def _nd_chunked(F: np.ndarray, chunk: int = 500) -> np.ndarray:
-    """Non-dominated mask of a large set, ``chunk`` candidate rows at a time (the full matrix would not fit)."""
-    keep = np.ones(len(F), dtype=bool)
-    for i in range(0, len(F), chunk):
-        C = F[i : i + chunk]
-        le = np.all(F[:, None, :] <= C[None, :, :], axis=2)
-        lt = np.any(F[:, None, :] < C[None, :, :], axis=2)
-        keep[i : i + chunk] = ~np.any(le & lt, axis=0)
-    return keep
+    # On the grid, f1 and f2 grow strictly along the axes, so a point is dominated exactly when some other point
+    # with f1' <= f1 and f2' <= f2 has f3' <= f3: compare f3 with the 2-D running minimum of its lower-left quadrant.
+    f3 = F[:, 2].reshape(len(u), len(u))
+    run = np.minimum.accumulate(np.minimum.accumulate(f3, axis=0), axis=1)
+    left = np.full_like(f3, np.inf)
+    left[:, 1:] = run[:, :-1]
+    below = np.full_like(f3, np.inf)
+    below[1:, :] = run[:-1, :]
+    return F[(np.minimum(left, below) > f3).ravel()]
 
 
 def _nd_2d(F: np.ndarray) -> np.ndarray:
