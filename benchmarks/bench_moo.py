@@ -5,21 +5,28 @@ Problems (``--suite``):
 - ``tuned``: the problems the paper preset was tuned on, ZDT1-3 (30 variables) and DTLZ2 (3 objectives, 12 var.);
 - ``multimodal``: ZDT4 (10 var.), ZDT6 (10 var.), DTLZ1 (7 var.), DTLZ3 (12 var.);
 - ``dtlz``: DTLZ4-7 (3 objectives; DTLZ5-7 fronts computed analytically, pymoo would download them);
-- ``wfg2``, ``wfg3``: WFG1-9 with 2 and 3 objectives (24 variables, pymoo's k = 4 and l = 20, its fronts);
-- ``constrained``: C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4 (3 objectives), MW1, MW2, MW3, MW4, BNH, SRN;
-- ``all``: everything above.
+- ``wfg2``, ``wfg3``: WFG1-9 with 2 and 3 objectives (24 variables, pymoo's k = 4 and l = 20; WFG1-3 fronts from
+  pymoo, WFG4-9 the analytic sphere sum (f_i / 2i)^2 = 1);
+- ``constrained``: C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4 (3 objectives), MW1-4, MW6, MW8, MW12, BNH, SRN, TNK and
+  OSY (TNK and OSY fronts computed here: pymoo would download them);
+- ``all``: everything above (45 problems).
 
-Each run spends exactly 25,000 evaluations; its state after exactly 10,000 is measured as well (the algorithm is
-copied before the batch that crosses 10,000 and told only the part of that batch that fits, which is what
-``minimize(max_nfc=10_000)`` does), so one run gives both budgets. pymoo's algorithms go through rungait's adapters;
-SMPSO is jMetalPy's (``[bench]`` extra), with a batched evaluator and a seeded ``Generator`` for every operator.
+``TUNING`` is the held-out split: the problems the general defaults were tuned on; ``--split`` reports them and the
+unseen rest apart.
+
+Each run spends exactly ``max(--budgets)`` evaluations (default 10,000 and 25,000); its state after exactly each
+smaller budget is measured as well (the algorithm is copied before the batch that crosses it and told only the part
+of that batch that fits, which is what ``minimize(max_nfc=...)`` does), so one run gives every budget. OBLMOPSO's
+sign rule follows the budget, so its rows should come from runs with one budget each (``--budgets 10000``, then
+``--budgets 25000``). pymoo's algorithms go through rungait's adapters; SMPSO is jMetalPy's (``[bench]`` extra),
+with a batched evaluator and a seeded ``Generator`` for every operator.
 
 Hypervolume: the feasible non-dominated output, normalised by the ideal and nadir of the true front, reference
 point 1.1 per objective (pymoo's ``HV``). Rows go to a JSON-lines file as they finish, so a long run can be
 stopped and summarised at any time (``--report``).
 
 Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_moo.py --suite all --seeds 21 --jobs 2 --out moo.jsonl``
-and ``... --report --out moo.jsonl``. Needs the ``[baselines]`` and ``[bench]`` extras. Not run in CI.
+and ``... --report --split --out moo.jsonl``. Needs the ``[baselines]`` and ``[bench]`` extras. Not run in CI.
 """
 
 from __future__ import annotations
