@@ -497,8 +497,10 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
     rows = relabel
     algs = [a for a in ALGORITHMS if any(r["algorithm"] == a for r in rows)]
     by: dict[tuple[str, int], dict[str, list[float]]] = {}
+    per_seed: dict[tuple[str, int, str], dict[int, float]] = {}
     for r in rows:
         by.setdefault((r["problem"], r["budget"]), {}).setdefault(r["algorithm"], []).append(r["hv"])
+        per_seed.setdefault((r["problem"], r["budget"], r["algorithm"]), {})[r["seed"]] = r["hv"]
     order = {name: i for i, name in enumerate(PROBLEMS)}
     head = ["problem", "budget", *algs, "best peer", f"{ours} vs best peer", "OBL effect (vs no OBL)"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -532,8 +534,13 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
             verdict = f"{'at/above' if at else ('below' if ok else 'BELOW 0.9x')}, p = {pv}"
         mine = snap if snap in hv else ours
         if ablation in hv and mine in hv:
-            diff = float(np.median(hv[mine])) - med[ablation]
-            effect = f"{diff:+.4f}, p = {_u(hv[mine], hv[ablation], mannwhitneyu)}"
+            # On the seeds both were run with (the ablation may have fewer).
+            a_s, m_s = per_seed[(pr, b, ablation)], per_seed[(pr, b, mine)]
+            common = sorted(set(a_s) & set(m_s))
+            x = np.array([m_s[k] for k in common])
+            y = np.array([a_s[k] for k in common])
+            diff = float(np.median(x)) - float(np.median(y))
+            effect = f"{diff:+.4f}, p = {_u(x, y, mannwhitneyu)} ({len(common)} seeds)"
         out.append(f"| {pr} | {b // 1000}k | " + " | ".join(cells) + f" | {bp or ''} | {verdict} | {effect} |")
     if n:
         out.append("")
