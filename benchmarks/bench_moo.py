@@ -5,21 +5,28 @@ Problems (``--suite``):
 - ``tuned``: the problems the paper preset was tuned on, ZDT1-3 (30 variables) and DTLZ2 (3 objectives, 12 var.);
 - ``multimodal``: ZDT4 (10 var.), ZDT6 (10 var.), DTLZ1 (7 var.), DTLZ3 (12 var.);
 - ``dtlz``: DTLZ4-7 (3 objectives; DTLZ5-7 fronts computed analytically, pymoo would download them);
-- ``wfg2``, ``wfg3``: WFG1-9 with 2 and 3 objectives (24 variables, pymoo's k = 4 and l = 20, its fronts);
-- ``constrained``: C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4 (3 objectives), MW1, MW2, MW3, MW4, BNH, SRN;
-- ``all``: everything above.
+- ``wfg2``, ``wfg3``: WFG1-9 with 2 and 3 objectives (24 variables, pymoo's k = 4 and l = 20; WFG1-3 fronts from
+  pymoo, WFG4-9 the analytic sphere sum (f_i / 2i)^2 = 1);
+- ``constrained``: C1-DTLZ1, C1-DTLZ3, C2-DTLZ2, C3-DTLZ4 (3 objectives), MW1-4, MW6, MW8, MW12, BNH, SRN, TNK and
+  OSY (TNK and OSY fronts computed here: pymoo would download them);
+- ``all``: everything above (45 problems).
 
-Each run spends exactly 25,000 evaluations; its state after exactly 10,000 is measured as well (the algorithm is
-copied before the batch that crosses 10,000 and told only the part of that batch that fits, which is what
-``minimize(max_nfc=10_000)`` does), so one run gives both budgets. pymoo's algorithms go through rungait's adapters;
-SMPSO is jMetalPy's (``[bench]`` extra), with a batched evaluator and a seeded ``Generator`` for every operator.
+``TUNING`` is the held-out split: the problems the general defaults were tuned on; ``--split`` reports them and the
+unseen rest apart.
+
+Each run spends exactly ``max(--budgets)`` evaluations (default 10,000 and 25,000); its state after exactly each
+smaller budget is measured as well (the algorithm is copied before the batch that crosses it and told only the part
+of that batch that fits, which is what ``minimize(max_nfc=...)`` does), so one run gives every budget. OBLMOPSO's
+sign rule follows the budget, so its rows should come from runs with one budget each (``--budgets 10000``, then
+``--budgets 25000``). pymoo's algorithms go through rungait's adapters; SMPSO is jMetalPy's (``[bench]`` extra),
+with a batched evaluator and a seeded ``Generator`` for every operator.
 
 Hypervolume: the feasible non-dominated output, normalised by the ideal and nadir of the true front, reference
 point 1.1 per objective (pymoo's ``HV``). Rows go to a JSON-lines file as they finish, so a long run can be
 stopped and summarised at any time (``--report``).
 
 Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_moo.py --suite all --seeds 21 --jobs 2 --out moo.jsonl``
-and ``... --report --out moo.jsonl``. Needs the ``[baselines]`` and ``[bench]`` extras. Not run in CI.
+and ``... --report --split --out moo.jsonl``. Needs the ``[baselines]`` and ``[bench]`` extras. Not run in CI.
 """
 
 from __future__ import annotations
@@ -96,7 +103,71 @@ def _dtlz7_front() -> np.ndarray:
     f1, f2 = (a.ravel() for a in np.meshgrid(u, u))
     h = 3.0 - (f1 / 2 * (1 + np.sin(3 * np.pi * f1)) + f2 / 2 * (1 + np.sin(3 * np.pi * f2)))
     F = np.column_stack([f1, f2, 2.0 * h])
-    return F[non_dominated_mask(F, np.zeros(len(F)))]
+    # On the grid, f1 and f2 grow strictly along the axes, so a point is dominated exactly when some other point
+    # with f1' <= f1 and f2' <= f2 has f3' <= f3: compare f3 with the 2-D running minimum of its lower-left quadrant.
+    f3 = F[:, 2].reshape(len(u), len(u))
+    run = np.minimum.accumulate(np.minimum.accumulate(f3, axis=0), axis=1)
+    left = np.full_like(f3, np.inf)
+    left[:, 1:] = run[:, :-1]
+    below = np.full_like(f3, np.inf)
+    below[1:, :] = run[:-1, :]
+    return F[(np.minimum(left, below) > f3).ravel()]
+
+
+def _nd_2d(F: np.ndarray) -> np.ndarray:
+    """The non-dominated rows of a large 2-objective set: sort by f1 (then f2), keep strict new minima of f2."""
+    F = F[np.lexsort((F[:, 1], F[:, 0]))]
+    prev = np.concatenate([[np.inf], np.minimum.accumulate(F[:, 1])[:-1]])
+    return F[F[:, 1] < prev]
+
+
+def _tnk_front() -> np.ndarray:
+    # TNK's front is the part of the boundary of its first constraint inside the second (f = x): a dense grid of
+    # feasible points, the non-dominated ones kept. Spacing 5e-4, well below the HV resolution that matters here.
+    from pymoo.problems import get_problem
+
+    u = np.linspace(1e-9, 1.2, 2401)
+    X = np.column_stack([a.ravel() for a in np.meshgrid(u, u)])
+    p = get_problem("tnk")
+    F, G = p.evaluate(X, return_values_of=["F", "G"])
+    return _nd_2d(F[np.all(G <= 0, axis=1)])
+
+
+def _osy_front() -> np.ndarray:
+    # Deb (2001), Sec. 8.x: the five segments of OSY's front, x4 = x6 = 0 throughout (evaluated with pymoo's OSY).
+    from pymoo.problems import get_problem
+
+    t = np.linspace(0.0, 1.0, 400)
+    one, zero = np.ones_like(t), np.zeros_like(t)
+    seg = [
+        np.column_stack([5 * one, one, 1 + 4 * t, zero, 5 * one, zero]),
+        np.column_stack([5 * one, one, 1 + 4 * t, zero, one, zero]),
+        np.column_stack([4.056 + (5 - 4.056) * t, (4.056 + (5 - 4.056) * t - 2) / 3, one, zero, one, zero]),
+        np.column_stack([zero, 2 * one, 1 + (3.732 - 1) * t, zero, one, zero]),
+        np.column_stack([t, 2 - t, one, zero, one, zero]),
+    ]
+    X = np.concatenate(seg)
+    p = get_problem("osy")
+    F, G = p.evaluate(X, return_values_of=["F", "G"])
+    return _nd_2d(F[np.all(G <= 1e-9, axis=1)])
+
+
+def _wfg_sphere_front(m: int) -> Callable[[], np.ndarray]:
+    """WFG4-9: the concave sphere sum_i (f_i / 2i)^2 = 1, f >= 0 (Huband et al. 2006). pymoo samples it with its
+    distance variables at 0.35, which is not optimal for WFG8 and WFG9, and WFG9's own front takes no point count."""
+
+    def front() -> np.ndarray:
+        from pymoo.util.ref_dirs import get_reference_directions
+
+        if m == 2:
+            t = np.linspace(0.0, np.pi / 2, 2000)
+            D = np.column_stack([np.cos(t), np.sin(t)])
+        else:
+            D = get_reference_directions("das-dennis", m, n_partitions=30)
+            D = D / np.linalg.norm(D, axis=1, keepdims=True)
+        return D * (2.0 * np.arange(1, m + 1))
+
+    return front
 
 
 def _native_front(p: Callable[[], Any], n: int) -> Callable[[], np.ndarray]:
@@ -135,13 +206,22 @@ def _suite() -> dict[str, list[Spec]]:
             ("MW2", _pymoo("mw2"), _pymoo_front("mw2")),
             ("MW3", _pymoo("mw3"), _pymoo_front("mw3")),
             ("MW4", _pymoo("mw4"), _pymoo_front("mw4")),
+            ("MW6", _pymoo("mw6"), _pymoo_front("mw6")),
+            ("MW8", _pymoo("mw8"), _pymoo_front("mw8")),
+            ("MW12", _pymoo("mw12"), _pymoo_front("mw12")),
             ("BNH", _pymoo("bnh"), _pymoo_front("bnh")),
             ("SRN", _pymoo("srn"), _pymoo_front("srn")),
+            ("TNK", _pymoo("tnk"), _tnk_front),
+            ("OSY", _pymoo("osy"), _osy_front),
         ],
     }
     for m in (2, 3):
         s[f"wfg{m}"] = [
-            (f"WFG{i}-{m}", _pymoo(f"wfg{i}", n_var=24, n_obj=m), _pymoo_front(f"wfg{i}", n_var=24, n_obj=m))
+            (
+                f"WFG{i}-{m}",
+                _pymoo(f"wfg{i}", n_var=24, n_obj=m),
+                _pymoo_front(f"wfg{i}", n_var=24, n_obj=m) if i <= 3 else _wfg_sphere_front(m),
+            )
             for i in range(1, 10)
         ]
     s["all"] = [x for key in ("multimodal", "tuned", "dtlz", "constrained", "wfg2", "wfg3") for x in s[key]]
@@ -200,7 +280,7 @@ def run_native(
     return out
 
 
-def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
+def run_smpso(problem: Problem, seed: int, budgets: tuple[int, ...] = BUDGETS) -> dict[int, np.ndarray]:
     """jMetalPy's SMPSO (swarm 100, archive 100, PM with probability 1/n and index 20), as published."""
     import logging
 
@@ -247,7 +327,7 @@ def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
     class Snap:
         def update(self, *args: Any, **kwargs: Any) -> None:
             ev = kwargs["EVALUATIONS"]
-            if ev in BUDGETS and ev not in snaps:
+            if ev in budgets and ev not in snaps:
                 sols = kwargs["SOLUTIONS"]
                 F = np.array([s.objectives for s in sols], dtype=float).reshape(len(sols), problem.n_obj)
                 cv = np.array([-sum(s.constraints) if problem.n_constr else 0.0 for s in sols])
@@ -262,7 +342,7 @@ def run_smpso(problem: Problem, seed: int) -> dict[int, np.ndarray]:
         mutation=PolynomialMutation(probability=1.0 / problem.n_var, distribution_index=20, rng=rng),
         leaders=CrowdingDistanceArchive(100, dominance_comparator=dom),
         dominance_comparator=dom,
-        termination_criterion=StoppingByEvaluations(max_evaluations=BUDGETS[-1]),
+        termination_criterion=StoppingByEvaluations(max_evaluations=budgets[-1]),
         swarm_evaluator=Batched(),
         rng=rng,
     )
@@ -280,18 +360,28 @@ def hv_of(F: np.ndarray, front: np.ndarray) -> float:
     return float(HV(ref_point=np.full(front.shape[1], 1.1))((F - ideal) / (nadir - ideal)))
 
 
-def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
-    name, make, front_fn = PROBLEMS[problem]
+_FRONTS: dict[str, np.ndarray] = {}
+
+
+def true_front(problem: str) -> np.ndarray:
+    """The true front of ``problem``, computed once per process (some take seconds)."""
+    if problem not in _FRONTS:
+        _FRONTS[problem] = PROBLEMS[problem][2]()
+    return _FRONTS[problem]
+
+
+def one_run(problem: str, algorithm: str, seed: int, budgets: tuple[int, ...] = BUDGETS) -> list[dict[str, Any]]:
+    name, make, _ = PROBLEMS[problem]
     p = make()
     t0 = time.perf_counter()
     if algorithm == "SMPSO (jMetalPy)":
-        answers = run_smpso(p, seed)
+        answers = run_smpso(p, seed, budgets)
     elif algorithm == TEN_K:
-        answers = run_native(p, OBLMOPSO(), seed, budgets=(BUDGETS[0],))
+        answers = run_native(p, OBLMOPSO(), seed, budgets=(budgets[0],))
     else:
-        answers = run_native(p, NATIVE[algorithm](), seed)
+        answers = run_native(p, NATIVE[algorithm](), seed, budgets)
     elapsed = time.perf_counter() - t0
-    front = front_fn()
+    front = true_front(problem)
     return [
         dict(problem=name, n_obj=p.n_obj, algorithm=algorithm, seed=seed, budget=b, hv=hv_of(F, front), n=len(F),
              seconds=elapsed)
@@ -301,7 +391,7 @@ def one_run(problem: str, algorithm: str, seed: int) -> list[dict[str, Any]]:
 
 # -- report -------------------------------------------------------------------------------------------------------
 def true_front_hv(problem: str) -> float:
-    front = PROBLEMS[problem][2]()
+    front = true_front(problem)
     return hv_of(front, front)
 
 
@@ -368,6 +458,25 @@ def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
     return "\n".join(out)
 
 
+#: The held-out split. The general defaults were tuned on these problems (the earlier screening and issue 14's second
+#: round); every other problem of the suite is "unseen": its OBLMOPSO numbers were first computed for the table.
+TUNING = (
+    "ZDT1", "ZDT2", "ZDT3", "ZDT4", "ZDT6", "DTLZ1", "DTLZ2", "DTLZ3", "WFG1-2", "WFG4-2", "WFG4-3", "WFG9-2",
+    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2",
+)
+
+
+def report_split(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
+    """:func:`report_wide` for the tuning problems, then for the unseen ones, then the counts over both."""
+    tuned = [r for r in rows if r["problem"] in TUNING]
+    unseen = [r for r in rows if r["problem"] not in TUNING]
+    parts = []
+    for title, sub in (("Tuning problems", tuned), ("Unseen problems", unseen), ("All problems", rows)):
+        table = report_wide(sub, ours)
+        parts.append(f"#### {title}\n\n" + (table if title != "All problems" else table.rsplit("\n", 1)[-1]))
+    return "\n\n".join(parts)
+
+
 def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: str = "MOPSO (no OBL)") -> str:
     """The docs table: one row per (problem, budget); each cell "median (IQR) below", where "below" counts the runs
     under 0.9 x the best median of the row; then the Mann-Whitney U test of ``ours`` against the best peer, and of
@@ -388,12 +497,15 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
     rows = relabel
     algs = [a for a in ALGORITHMS if any(r["algorithm"] == a for r in rows)]
     by: dict[tuple[str, int], dict[str, list[float]]] = {}
+    per_seed: dict[tuple[str, int, str], dict[int, float]] = {}
     for r in rows:
         by.setdefault((r["problem"], r["budget"]), {}).setdefault(r["algorithm"], []).append(r["hv"])
+        per_seed.setdefault((r["problem"], r["budget"], r["algorithm"]), {})[r["seed"]] = r["hv"]
     order = {name: i for i, name in enumerate(PROBLEMS)}
     head = ["problem", "budget", *algs, "best peer", f"{ours} vs best peer", "OBL effect (vs no OBL)"]
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     n_at = n_ok = n = 0
+    misses: list[str] = []
     for (pr, b), d in sorted(by.items(), key=lambda kv: (order.get(kv[0][0], 99), kv[0][1])):
         hv = {a: np.asarray(v) for a, v in d.items()}
         med = {a: float(np.median(v)) for a, v in hv.items()}
@@ -416,17 +528,25 @@ def report_wide(rows: list[dict[str, Any]], ours: str = "OBLMOPSO", ablation: st
             ok = med[ours] >= 0.9 * med[bp]
             n_at += at
             n_ok += ok
+            if not ok:
+                misses.append(f"{pr} {b // 1000}k ({med[ours] / med[bp] if med[bp] > 0 else 0.0:.3f})")
             pv = _u(hv[ours], hv[bp], mannwhitneyu)
             verdict = f"{'at/above' if at else ('below' if ok else 'BELOW 0.9x')}, p = {pv}"
         mine = snap if snap in hv else ours
         if ablation in hv and mine in hv:
-            diff = float(np.median(hv[mine])) - med[ablation]
-            effect = f"{diff:+.4f}, p = {_u(hv[mine], hv[ablation], mannwhitneyu)}"
+            # On the seeds both were run with (the ablation may have fewer).
+            a_s, m_s = per_seed[(pr, b, ablation)], per_seed[(pr, b, mine)]
+            common = sorted(set(a_s) & set(m_s))
+            x = np.array([m_s[k] for k in common])
+            y = np.array([a_s[k] for k in common])
+            diff = float(np.median(x)) - float(np.median(y))
+            effect = f"{diff:+.4f}, p = {_u(x, y, mannwhitneyu)} ({len(common)} seeds)"
         out.append(f"| {pr} | {b // 1000}k | " + " | ".join(cells) + f" | {bp or ''} | {verdict} | {effect} |")
     if n:
         out.append("")
         out.append(f"{ours} at or above the best peer's median: {n_at}/{n} settings ({100 * n_at / n:.0f} %); "
-                   f"at least 0.9x the best peer: {n_ok}/{n}.")
+                   f"at least 0.9x the best peer: {n_ok}/{n}" + (f"; below 0.9x: {', '.join(misses)}." if misses
+                                                                  else "."))
     return "\n".join(out)
 
 
@@ -443,11 +563,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=21)
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--budgets", default="10000,25000",
+                    help="comma-separated evaluation budgets, measured in one run of the largest (default 10000,25000)")
     ap.add_argument("--out", type=Path, default=Path("bench_moo.jsonl"))
     ap.add_argument("--report", action="store_true", help="only summarise --out")
     ap.add_argument("--more", type=Path, nargs="*", default=[], help="further JSON-lines files to summarise")
     ap.add_argument("--ours", default="OBLMOPSO")
     ap.add_argument("--wide", action="store_true", help="print the compact docs table instead")
+    ap.add_argument("--split", action="store_true", help="the docs tables, tuning and unseen problems apart")
     args = ap.parse_args()
     if not args.report:
         from joblib import Parallel, delayed
@@ -457,24 +580,25 @@ def main() -> None:
         unknown = [n for n in names if n not in PROBLEMS] + [a for a in algs if a not in ALGORITHMS]
         if unknown:
             raise SystemExit(f"unknown problem/algorithm: {unknown}")
+        budgets = tuple(sorted(int(b) for b in args.budgets.split(",")))
         done = set()
         if args.out.exists():
             for line in args.out.read_text().splitlines():
                 r = json.loads(line)
-                done.add((r["problem"], r["algorithm"], r["seed"]))
+                done.add((r["problem"], r["algorithm"], r["seed"], r["budget"]))
         # Problem by problem, so that a run stopped early leaves whole problems (all seeds) behind.
         jobs = [
             (pr, al, s)
             for pr in names
             for s in range(args.first_seed, args.first_seed + args.seeds)
             for al in algs
-            if (pr, al, s) not in done
+            if any((pr, al, s, b) not in done for b in budgets)
             and not (al == "NSGA-III" and PROBLEMS[pr][1]().n_obj < 3)
         ]
         t0 = time.perf_counter()
         with args.out.open("a") as fh:
             for rows in Parallel(n_jobs=args.jobs, return_as="generator_unordered")(
-                delayed(one_run)(*j) for j in jobs
+                delayed(one_run)(*j, budgets) for j in jobs
             ):
                 for r in rows:
                     fh.write(json.dumps(r) + "\n")
@@ -482,7 +606,10 @@ def main() -> None:
                 os.fsync(fh.fileno())
         print(f"# {len(jobs)} runs in {time.perf_counter() - t0:.0f} s on {args.jobs} jobs")
     rows = load_rows([args.out, *args.more])
-    print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
+    if args.split:
+        print(report_split(rows, args.ours))
+    else:
+        print(report_wide(rows, args.ours) if args.wide else report(rows, args.ours))
 
 
 def load_rows(paths: list[Path]) -> list[dict[str, Any]]:
