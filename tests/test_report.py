@@ -104,3 +104,9 @@ def test_markdown_fallback_and_bad_figure(tmp_path):
     seeds = list(range(60))
     out = write_report(tmp_path / "r.html", title="t", sections=[], settings={}, versions={}, seeds=seeds)
     assert _parse(out.read_text()).errors == []
+
+
+def test_markdown_inline_code_becomes_code_and_html_stays_escaped():
+    out = markdown_table_to_html("runs of `oblpso` <b>\n| algorithm | NFC |\n|---|---:|\n| OBL-PSO (`oblpso`) | 105 |")
+    assert "<p>runs of <code>oblpso</code> &lt;b&gt;</p>" in out
+    assert "<td>OBL-PSO (<code>oblpso</code>)</td>" in out and "`" not in out

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,6 +82,14 @@ def _e(x: Any) -> str:
     return html.escape(str(x), quote=True)
 
 
+_CODE = re.compile(r"`([^`\n]+)`")
+
+
+def _md(x: Any) -> str:
+    """Escaped text with markdown inline code (a name in backticks) as ``<code>``: tables and notes are markdown."""
+    return _CODE.sub(r"<code>\1</code>", _e(x))
+
+
 def _data_uri(path: str | Path) -> str:
     p = Path(path)
     raw = p.read_bytes()
@@ -103,7 +112,7 @@ def _is_number(s: str) -> bool:
 def _cell(tag: str, value: Any) -> str:
     text = str(value)
     cls = ' class="num"' if tag == "td" and _is_number(text.strip()) else ""
-    return f"<{tag}{cls}>{_e(text)}</{tag}>"
+    return f"<{tag}{cls}>{_md(text)}</{tag}>"
 
 
 def _table_html(rows: Sequence[Sequence[Any]], headers: Sequence[Any] | None = None, caption: str = "") -> str:
@@ -160,9 +169,9 @@ def markdown_table_to_html(md: str, caption: str = "") -> str:
             body = [(r + [""] * width)[:width] for r in body]
             before = [ln for ln in lines[: idx[0]] if ln.strip()]
             after = [ln for ln in lines[idx[-1] + 1 :] if ln.strip()]
-            parts = [f"<p>{_e(ln)}</p>" for ln in before]
+            parts = [f"<p>{_md(ln)}</p>" for ln in before]
             parts.append(_table_html(body, header, caption))
-            parts += [f"<p>{_e(ln)}</p>" for ln in after]
+            parts += [f"<p>{_md(ln)}</p>" for ln in after]
             return "\n".join(parts)
     cap = f"<p><strong>{_e(caption)}</strong></p>\n" if caption else ""
     return f"{cap}<pre>{_e(md)}</pre>"
@@ -191,7 +200,7 @@ def _seeds_html(seeds: Mapping[str, Any] | Sequence[Any]) -> str:
 
 def _text_html(text: str) -> str:
     paras = [p.strip() for p in text.strip().split("\n\n") if p.strip()]
-    return "\n".join("<p>" + _e(p).replace("\n", "<br>\n") + "</p>" for p in paras)
+    return "\n".join("<p>" + _md(p).replace("\n", "<br>\n") + "</p>" for p in paras)
 
 
 def _anchor(i: int) -> str:
