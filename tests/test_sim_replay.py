@@ -178,4 +178,7 @@ def test_options_report_every_problem():
     assert len(exc.value.problems) == 8
     with pytest.raises(ConfigError, match="whole number of steps per second"):
         SimOptions(timestep=7e-4)
+    for tiny_or_huge in (1e-9, 0.02):  # 3.2e9 steps would hang; 20 ms steps do not resolve the contacts
+        with pytest.raises(ConfigError, match=r"timestep = .*must lie in \[1e-05, 0.005\] s"):
+            SimOptions(timestep=tiny_or_huge)
     assert SimOptions(sole_grid=(np.int64(4), 3)).sole_grid == (4, 3)

@@ -15,6 +15,9 @@ from ..robot.mjcf import DEFAULT_SOLE_GRID
 
 __all__ = ["Controller", "Perturbation", "SimOptions", "WbcSettings"]
 
+#: the MuJoCo step accepted [s]: 10 µs (320,000 steps for the default run) to 5 ms
+MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 5e-3
+
 
 class Controller(StrEnum):
     """How the joints follow the plan.
@@ -215,7 +218,11 @@ class SimOptions:
             if v is None or v <= 0:
                 problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number > 0")
         v = number("timestep")
-        if v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
+        if v is not None and v > 0 and not MIN_TIMESTEP <= v <= MAX_TIMESTEP:
+            problems.append(f"timestep = {v!r}: must lie in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s (a 3.2 s run at "
+                            f"{MIN_TIMESTEP:g} s is {3.2 / MIN_TIMESTEP:,.0f} steps; above {MAX_TIMESTEP:g} s the "
+                            "contacts are not resolved)")
+        elif v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
             problems.append(f"timestep = {v!r}: 1/timestep must be a whole number of steps per second "
                             "(e.g. 0.001, 0.0005, 0.00025)")
         for name in ("kp", "kv", "ct_frequency", "ct_damping"):
