@@ -178,6 +178,10 @@ def test_options_report_every_problem():
     assert len(exc.value.problems) == 8
     with pytest.raises(ConfigError, match="whole number of steps per second"):
         SimOptions(timestep=7e-4)
+    with pytest.raises(ConfigError) as exc:  # each problem also carries its field, so no caller parses the text
+        SimOptions(timestep=0, kp=-1)
+    assert [(f.field, f.value) for f in exc.value.fields] == [("timestep", 0), ("kp", -1)]
+    assert exc.value.problems[1] == "kp = -1: must be a finite number >= 0"
     for tiny_or_huge in (1e-9, 0.02):  # 3.2e9 steps would hang; 20 ms steps do not resolve the contacts
         with pytest.raises(ConfigError, match=r"timestep = .*must lie in \[1e-05, 0.005\] s"):
             SimOptions(timestep=tiny_or_huge)

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from ..errors import ConfigError
+from ..errors import ConfigError, FieldProblem
 from ._common import ParamsOpt, RobotOpt, collect, resolve_params, user_errors
 
 if TYPE_CHECKING:
@@ -150,7 +150,7 @@ def simulate(
                              friction=mu, torque_limit=torque_limit if torque_limit > 0 else None, sole_grid=grid,
                              **({"wbc": wbc_settings} if wbc_settings is not None else {}))
     except ConfigError as exc:
-        problems += [_as_flag(p) for p in exc.problems]
+        problems += [_as_flag(d) if d is not None else p for p, d in zip(exc.problems, exc.fields, strict=True)]
     if problems:
         raise ConfigError(problems, source="simulate")
     assert r is not None and x is not None and options is not None
@@ -208,19 +208,17 @@ def _wbc_settings(items: list[str], problems: list[str]) -> Any:
         return None
     bad = WbcSettings(**values).problems()
     if bad:
-        problems += [_as_flag(p) for p in bad]
+        problems += [_as_flag(d) for d in bad]
         return None
     return WbcSettings(**values)
 
 
-def _as_flag(problem: str) -> str:
+def _as_flag(problem: FieldProblem) -> str:
     """A :class:`SimOptions` problem, named by its command-line option."""
-    if problem.startswith("wbc."):
-        key, _, rest = problem[4:].partition(" = ")
-        value, _, why = rest.partition(": ")
-        return f"--wbc {key}={value}: {why}"
-    field = problem.split(" ", 1)[0]
-    return (_FLAGS[field] + problem[len(field):]).replace(", or None", "") if field in _FLAGS else problem
+    if problem.field.startswith("wbc."):
+        return f"--wbc {problem.field[4:]}={problem.value!r}: {problem.why}"
+    flag = _FLAGS.get(problem.field)
+    return f"{flag} = {problem.value!r}: {problem.why}" if flag else str(problem)
 
 
 def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, seed: int,

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, FieldProblem
 from ..robot.mjcf import DEFAULT_SOLE_GRID
 
 __all__ = ["Controller", "Perturbation", "SimOptions", "WbcSettings"]
@@ -98,24 +98,24 @@ class WbcSettings:
     friction_margin: float = 1.0
     solver: str = "daqp"
 
-    def problems(self) -> list[str]:
-        out = []
+    def problems(self) -> list[FieldProblem]:
+        out: list[FieldProblem] = []
         for f in dataclasses.fields(self):
             if f.name == "solver":
                 continue
             v = getattr(self, f.name)
             if not _finite(v) or v < 0:
-                out.append(f"wbc.{f.name} = {v!r}: must be a finite number >= 0")
+                out.append(FieldProblem(f"wbc.{f.name}", v, "must be a finite number >= 0"))
         for name in ("com_weight", "trunk_weight", "foot_weight"):
             v = getattr(self, name)
             if _finite(v) and v <= 0:
-                out.append(f"wbc.{name} = {v!r}: must be > 0")
+                out.append(FieldProblem(f"wbc.{name}", v, "must be > 0"))
         if not (_finite(self.friction_faces) and float(self.friction_faces).is_integer() and self.friction_faces >= 4):
-            out.append(f"wbc.friction_faces = {self.friction_faces!r}: must be a whole number >= 4")
+            out.append(FieldProblem("wbc.friction_faces", self.friction_faces, "must be a whole number >= 4"))
         if _finite(self.friction_margin) and not 0 < self.friction_margin <= 1:
-            out.append(f"wbc.friction_margin = {self.friction_margin!r}: must lie in (0, 1]")
+            out.append(FieldProblem("wbc.friction_margin", self.friction_margin, "must lie in (0, 1]"))
         if self.solver not in WBC_SOLVERS:
-            out.append(f"wbc.solver = {self.solver!r}: use one of {', '.join(WBC_SOLVERS)}")
+            out.append(FieldProblem("wbc.solver", self.solver, f"use one of {', '.join(WBC_SOLVERS)}"))
         return out
 
 
@@ -147,20 +147,20 @@ class Perturbation:
     def any(self) -> bool:
         return self != Perturbation()
 
-    def problems(self) -> list[str]:
-        out = []
+    def problems(self) -> list[FieldProblem]:
+        out: list[FieldProblem] = []
         for name in ("trunk_mass_scale", "floor_friction_scale"):
             v = getattr(self, name)
             if not _finite(v) or v <= 0:
-                out.append(f"perturbation.{name} = {v!r}: must be a finite number > 0")
+                out.append(FieldProblem(f"perturbation.{name}", v, "must be a finite number > 0"))
         for name in ("encoder_noise", "latency", "push_time", "push_duration"):
             v = getattr(self, name)
             if not _finite(v) or v < 0:
-                out.append(f"perturbation.{name} = {v!r}: must be a finite number >= 0")
+                out.append(FieldProblem(f"perturbation.{name}", v, "must be a finite number >= 0"))
         for name in ("com_offset", "push_force"):
             v = getattr(self, name)
             if len(tuple(v)) != 3 or not all(_finite(c) for c in v):
-                out.append(f"perturbation.{name} = {v!r}: needs three finite numbers")
+                out.append(FieldProblem(f"perturbation.{name}", v, "needs three finite numbers"))
         return out
 
 
@@ -200,12 +200,12 @@ class SimOptions:
     perturbation: Perturbation = field(default_factory=Perturbation)
 
     def __post_init__(self) -> None:
-        problems = []
+        problems: list[FieldProblem] = []
         try:
             object.__setattr__(self, "controller", Controller(self.controller))
         except ValueError:
             choices = ", ".join(c.value for c in Controller)
-            problems.append(f"controller = {self.controller!r}: use one of {choices}")
+            problems.append(FieldProblem("controller", self.controller, f"use one of {choices}"))
 
         def number(name: str) -> float | None:
             v = getattr(self, name)
@@ -216,29 +216,29 @@ class SimOptions:
         for name in ("timestep", "min_stance"):
             v = number(name)
             if v is None or v <= 0:
-                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number > 0")
+                problems.append(FieldProblem(name, getattr(self, name), "must be a finite number > 0"))
         v = number("timestep")
         if v is not None and v > 0 and not MIN_TIMESTEP <= v <= MAX_TIMESTEP:
-            problems.append(f"timestep = {v!r}: must lie in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s (a 3.2 s run at "
-                            f"{MIN_TIMESTEP:g} s is {3.2 / MIN_TIMESTEP:,.0f} steps; above {MAX_TIMESTEP:g} s the "
-                            "contacts are not resolved)")
+            problems.append(FieldProblem("timestep", v, f"must lie in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s (a 3.2 s "
+                                         f"run at {MIN_TIMESTEP:g} s is {3.2 / MIN_TIMESTEP:,.0f} steps; above "
+                                         f"{MAX_TIMESTEP:g} s the contacts are not resolved)"))
         elif v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
-            problems.append(f"timestep = {v!r}: 1/timestep must be a whole number of steps per second "
-                            "(e.g. 0.001, 0.0005, 0.00025)")
+            problems.append(FieldProblem("timestep", v, "1/timestep must be a whole number of steps per second "
+                                         "(e.g. 0.001, 0.0005, 0.00025)"))
         for name in ("kp", "kv", "ct_frequency", "ct_damping"):
             v = number(name)
             if v is None or v < 0:
-                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number >= 0")
+                problems.append(FieldProblem(name, getattr(self, name), "must be a finite number >= 0"))
         for name in ("torque_limit", "friction"):
             if getattr(self, name) is not None and ((v := number(name)) is None or v <= 0):
-                problems.append(f"{name} = {getattr(self, name)!r}: must be a finite number > 0, or None")
+                problems.append(FieldProblem(name, getattr(self, name), "must be a finite number > 0, or None"))
         for name in ("fall_height", "contact_threshold"):
             v = number(name)
             if v is None or not 0 < v < 1:
-                problems.append(f"{name} = {getattr(self, name)!r}: must lie strictly between 0 and 1")
+                problems.append(FieldProblem(name, getattr(self, name), "must lie strictly between 0 and 1"))
         v = number("fall_tilt")
         if v is None or not 0 < v <= math.pi:
-            problems.append(f"fall_tilt = {self.fall_tilt!r}: must lie in (0, pi] [rad]")
+            problems.append(FieldProblem("fall_tilt", self.fall_tilt, "must lie in (0, pi] [rad]"))
         g = self.sole_grid
         if g is not None:
             ok = isinstance(g, (tuple, list)) and len(g) == 2 and all(
@@ -246,12 +246,14 @@ class SimOptions:
             if ok:
                 object.__setattr__(self, "sole_grid", (int(g[0]), int(g[1])))
             else:
-                problems.append(f"sole_grid = {g!r}: needs two integers >= 1, e.g. (8, 5), or None for the box")
-        problems += self.wbc.problems() if isinstance(self.wbc, WbcSettings) else ["wbc: not a WbcSettings"]
+                problems.append(FieldProblem("sole_grid", g, "needs two integers >= 1, e.g. (8, 5), or None for the "
+                                             "box"))
+        problems += (self.wbc.problems() if isinstance(self.wbc, WbcSettings)
+                     else [FieldProblem("wbc", self.wbc, "not a WbcSettings")])
         if isinstance(self.perturbation, Perturbation):
             problems += self.perturbation.problems()
         else:
-            problems.append("perturbation: not a Perturbation")
+            problems.append(FieldProblem("perturbation", self.perturbation, "not a Perturbation"))
         if problems:
             raise ConfigError(problems, source="simulation options")
 
