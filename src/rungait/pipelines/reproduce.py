@@ -52,7 +52,7 @@ REPRODUCE_ALGORITHMS = ("oblpso", "oblpso-noobl", "oblpso-nodk", "pso", "ga", "n
 
 #: ``reproduce``'s campaign unless a config file is given (docs/experiments.md: measured wall times). The VTR is
 #: f* of 2 long runs (6000 evaluations) each of OBL-PSO, PSO and the GA, plus 5 %; a run is stuck when it has not
-#: reached the VTR after MAX_NFC = 1500 evaluations (OBL-PSO needs about 130 on average, the GA about 750).
+#: reached the VTR after MAX_NFC = 1500 evaluations (OBL-PSO needs 105 on average, the GA 731: docs/experiments.md).
 REPRODUCE_CAMPAIGN: dict[str, Any] = {
     "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
     "problem": "gait", "problem_options": {"sample_rate": 250.0},
