@@ -17,7 +17,7 @@ from numba import njit
 from ..errors import ConfigError
 from ..robot import Robot
 
-__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "forward_kinematics", "SOLE_SIDES"]
+__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses", "forward_kinematics", "SOLE_SIDES"]
 
 SOLE_SIDES = ("l", "r")
 
@@ -104,29 +104,37 @@ class BodyPoses:
 
 
 @njit(cache=True)
+def tree_poses(parent, axis, origin, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
+    """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
+    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares."""
+    nb = parent.shape[0]
+    for r in range(3):
+        pos[0, r] = base_pos[r]
+        for c in range(3):
+            rot[0, r, c] = base_rot[r, c]
+    for b in range(1, nb):
+        pp = parent[b]
+        k = axis[b]
+        ci = (k + 1) % 3
+        cj = (k + 2) % 3
+        sq = np.sin(q[b - 1])
+        cq = np.cos(q[b - 1])
+        for r in range(3):
+            pos[b, r] = (pos[pp, r] + rot[pp, r, 0] * origin[b, 0] + rot[pp, r, 1] * origin[b, 1]
+                         + rot[pp, r, 2] * origin[b, 2])
+            ri = rot[pp, r, ci]
+            rj = rot[pp, r, cj]
+            rot[b, r, k] = rot[pp, r, k]
+            rot[b, r, ci] = cq * ri + sq * rj
+            rot[b, r, cj] = -sq * ri + cq * rj
+
+
+@njit(cache=True)
 def _fk_kernel(parent, axis, origin, com, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover - numba
     m_samples = q.shape[0]
     nb = parent.shape[0]
     for i in range(m_samples):
-        for r in range(3):
-            pos[i, 0, r] = base_pos[i, r]
-            for c in range(3):
-                rot[i, 0, r, c] = base_rot[i, r, c]
-        for b in range(1, nb):
-            pp = parent[b]
-            k = axis[b]
-            ci = (k + 1) % 3
-            cj = (k + 2) % 3
-            sq = np.sin(q[i, b - 1])
-            cq = np.cos(q[i, b - 1])
-            for r in range(3):
-                pos[i, b, r] = (pos[i, pp, r] + rot[i, pp, r, 0] * origin[b, 0] + rot[i, pp, r, 1] * origin[b, 1]
-                                + rot[i, pp, r, 2] * origin[b, 2])
-                ri = rot[i, pp, r, ci]
-                rj = rot[i, pp, r, cj]
-                rot[i, b, r, k] = rot[i, pp, r, k]
-                rot[i, b, r, ci] = cq * ri + sq * rj
-                rot[i, b, r, cj] = -sq * ri + cq * rj
+        tree_poses(parent, axis, origin, base_pos[i], base_rot[i], q[i], rot[i], pos[i])
         for b in range(nb):
             for r in range(3):
                 cpos[i, b, r] = (pos[i, b, r] + rot[i, b, r, 0] * com[b, 0] + rot[i, b, r, 1] * com[b, 1]

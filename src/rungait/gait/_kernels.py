@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
+from ..dynamics.kinematics import tree_poses
 
 __all__ = ["REACH", "leg_ik_rates", "leg_motion", "phase_polynomials", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
@@ -362,7 +363,7 @@ def _com_parallel(n_chunks, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max
 def _com_range(lo, hi, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min, parent, axis, origin, com, mass,
                out, reach):  # pragma: no cover - numba
     """Whole-body CoM (M, 3) of base poses with flat soles at ``sole`` (M, 2, 3), rows lo … hi − 1: leg IK, then the
-    tree's forward kinematics (the recursion of :func:`rungait.dynamics.kinematics.forward_kinematics`)."""
+    tree's forward kinematics (:func:`rungait.dynamics.kinematics.tree_poses`)."""
     nb = parent.shape[0]
     ank = np.empty((1, 3))
     fr = np.empty((1, 3, 3))
@@ -387,27 +388,9 @@ def _com_range(lo, hi, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_m
             q[6 * f], q[6 * f + 1], q[6 * f + 2], q[6 * f + 3], q[6 * f + 4], q[6 * f + 5] = y, rl, p, k, ap, ar
             worst = max(worst, v)
         reach[i] = worst
+        tree_poses(parent, axis, origin, base_pos[i], base_rot[i], q, rot, pos)
         cx, cy, cz = 0.0, 0.0, 0.0
-        for r in range(3):
-            pos[0, r] = base_pos[i, r]
-            for c in range(3):
-                rot[0, r, c] = base_rot[i, r, c]
         for bb in range(nb):
-            if bb > 0:
-                pp = parent[bb]
-                k = axis[bb]
-                ci = (k + 1) % 3
-                cj = (k + 2) % 3
-                sq = math.sin(q[bb - 1])
-                cq = math.cos(q[bb - 1])
-                for r in range(3):
-                    pos[bb, r] = (pos[pp, r] + rot[pp, r, 0] * origin[bb, 0] + rot[pp, r, 1] * origin[bb, 1]
-                                  + rot[pp, r, 2] * origin[bb, 2])
-                    ri = rot[pp, r, ci]
-                    rj = rot[pp, r, cj]
-                    rot[bb, r, k] = rot[pp, r, k]
-                    rot[bb, r, ci] = cq * ri + sq * rj
-                    rot[bb, r, cj] = -sq * ri + cq * rj
             mb = mass[bb]
             k0, k1, k2 = com[bb, 0], com[bb, 1], com[bb, 2]
             cx += mb * (pos[bb, 0] + rot[bb, 0, 0] * k0 + rot[bb, 0, 1] * k1 + rot[bb, 0, 2] * k2)
