@@ -7,11 +7,10 @@ Run: ``.venv/bin/python benchmarks/sim_friction_sweep.py [--controllers pd,wbc] 
 
 The optimised gait is the best compromise of the default OBL-MOPSO run (seed 0), as in
 ``rungait simulate --compare``. Each gait is replayed with the default simulation options (and the given
-controller) on floors of friction μ, plus a floor of 1.1× its own planned critical friction μ* (below μ* the planned
-yaw moment exceeds the uniform-pressure limit; the issue's acceptance floor) and a floor of 1.1× its rigid-sole
-critical friction μ*_rigid (:func:`rungait.sim.metrics.rigid_sole_critical_friction`: the same planned yaw moments
-against what a rigid flat sole on the plant's contact points holds at the planned CoP, which is less than the
-uniform-pressure limit when the CoP is off the sole's centre; from the plan at 1 kHz). Per floor: whether it fell,
+controller) on floors of friction μ, plus a floor of 1.1× its own planned critical friction μ* (``evaluate --json``
+``critical_friction``, the default rigid-sole model at 1 kHz: below μ* the planned yaw moment exceeds what a rigid
+flat sole on the plant's contact points holds at the planned CoP; the issue's acceptance floor) and a floor of
+1.1× the critical friction with the uniform-pressure (``pivot``) limit, μ*_pivot. Per floor: whether it fell,
 the total foot yaw slip (sum over stance phases of |yaw change|) and the largest |yaw| excursion of a stance foot
 within one stance phase (``max_abs_foot_yaw_deg``). The floor μ is also the μ of the plan's and the controller's
 friction limit.
@@ -27,10 +26,8 @@ import numpy as np
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
 from rungait.robot import default_robot
-from rungait.sim import SimOptions, reference_from_plan
-from rungait.sim.metrics import rigid_sole_critical_friction
+from rungait.sim import SimOptions
 from rungait.sim.run import simulate_gait
-from rungait.sim.wbc import load_wbc, plan_targets
 from rungait.workflow import critical_friction_coefficient, load_optimize_config, optimize_gait
 
 FLOORS = (0.08, 0.1, 0.12, 0.14, 0.16, 0.2, 0.25, 0.3, 0.4, 0.6, 1.0)
@@ -45,22 +42,19 @@ def main() -> None:
     opt = (np.array([float(v) for v in args.optimised.split(",")]) if args.optimised
            else np.asarray(optimize_gait(load_optimize_config(None, {})).best.trajectory.params[0]))
     gaits = {"nominal": nominal_params(), "optimised": opt}
-    critical = {n: critical_friction_coefficient(evaluate_gaits(x)) for n, x in gaits.items()}
-    print("planned critical friction: " + ", ".join(f"{n} {v:.3f}" for n, v in critical.items()))
-    robot, pin = default_robot(), load_wbc()[0]
-    rigid = {}
-    for n, x in gaits.items():
-        ref = reference_from_plan(evaluate_gaits(x, robot, sample_rate=SimOptions().sample_rate))
-        tg = plan_targets(pin, robot, ref)
-        rigid[n] = rigid_sole_critical_friction(ref.contact_wrench, tg.sole_pos, tg.sole_rot, robot,
-                                                SimOptions().sole_grid)[1]
-    print("rigid-sole critical friction: " + ", ".join(f"{n} {v:.3f}" for n, v in rigid.items()))
+    robot = default_robot()
+    rate = SimOptions().sample_rate
+    critical = {n: critical_friction_coefficient(evaluate_gaits(x, robot, sample_rate=rate)) for n, x in gaits.items()}
+    print("planned critical friction (rigid sole, 1 kHz): " + ", ".join(f"{n} {v:.3f}" for n, v in critical.items()))
+    pivot = {n: critical_friction_coefficient(evaluate_gaits(x, robot, sample_rate=rate, friction_model="pivot"))
+             for n, x in gaits.items()}
+    print("uniform-pressure critical friction: " + ", ".join(f"{n} {v:.3f}" for n, v in pivot.items()))
     controllers = args.controllers.split(",")
     table: dict[tuple[str, str], list[tuple[float, bool, float, float]]] = {}
     for ctrl in controllers:
         print(f"\ncontroller {ctrl}")
         print(f"{'mu':>6} " + " ".join(f"{n + ': fell, total, max/stance [deg]':>42}" for n in gaits))
-        floors = sorted(set(FLOORS) | {round(1.1 * c, 4) for c in (*critical.values(), *rigid.values())})
+        floors = sorted(set(FLOORS) | {round(1.1 * c, 4) for c in (*critical.values(), *pivot.values())})
         for mu in floors:
             cells = []
             for name, x in gaits.items():
@@ -68,7 +62,7 @@ def main() -> None:
                 row = (mu, bool(s["fell"]), float(s["total_abs_foot_yaw_deg"]), float(s["max_abs_foot_yaw_deg"]))
                 table.setdefault((ctrl, name), []).append(row)
                 tag = (" <- 1.1 mu*" if abs(mu - round(1.1 * critical[name], 4)) < 1e-9 else
-                       " <- 1.1 mu*_rigid" if abs(mu - round(1.1 * rigid[name], 4)) < 1e-9 else "")
+                       " <- 1.1 mu*_pivot" if abs(mu - round(1.1 * pivot[name], 4)) < 1e-9 else "")
                 cells.append(f"{'yes' if row[1] else 'no':>4} {row[2]:>8.1f} {row[3]:>8.1f}{tag}")
             print(f"{mu:>6g} " + " ".join(f"{c:>42}" for c in cells), flush=True)
     if args.figure is not None:
@@ -89,9 +83,9 @@ def main() -> None:
                     ax.plot(*zip(*fell, strict=True), "x", color="tab:red", ms=10, mew=2, ls="none",
                             label=f"{name}: fell")
                 ax.axvline(critical[name], color=colour, ls=":", lw=1.5,
-                           label=f"{name}: planned μ* = {critical[name]:.3f}")
-                ax.axvline(rigid[name], color=colour, ls="--", lw=1.0,
-                           label=f"{name}: rigid-sole μ* = {rigid[name]:.3f}")
+                           label=f"{name}: planned μ* = {critical[name]:.3f} (rigid sole)")
+                ax.axvline(pivot[name], color=colour, ls="--", lw=1.0,
+                           label=f"{name}: uniform-pressure μ* = {pivot[name]:.3f}")
             ax.axhline(1.0, color="k", lw=0.8, ls="-.", label="1° (acceptance)")
             ax.set_xscale("log")
             ax.set_yscale("symlog", linthresh=1.0)

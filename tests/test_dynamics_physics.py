@@ -145,9 +145,16 @@ def test_friction_limit_of_a_centred_vertical_load():
 
 
 def test_yaw_slip_is_reported_against_the_limit():
-    dyn = analyse_motion(sagittal_motion(np.linspace(0, 1, 50)), ROBOT, dt=0.02)
+    dyn = analyse_motion(sagittal_motion(np.linspace(0, 1, 50)), ROBOT, dt=0.02, friction_model="pivot")
     margin = dyn.friction.margin(dyn.yaw_moment)
     np.testing.assert_allclose(margin, dyn.friction.limit - np.abs(dyn.yaw_moment), atol=1e-15)
+    rigid = analyse_motion(sagittal_motion(np.linspace(0, 1, 50)), ROBOT, dt=0.02)  # the default
+    assert rigid.friction.model == "rigid"
+    fr = rigid.friction
+    np.testing.assert_allclose(fr.margin(rigid.yaw_moment),
+                               np.minimum(fr.upper - rigid.yaw_moment, rigid.yaw_moment - fr.lower), atol=1e-15)
+    ok = np.isfinite(fr.limit)
+    assert ok.any() and (fr.limit[ok] <= dyn.friction.limit[ok] * (1 + 1e-12)).all()  # never above the pivot one
 
 
 def _polygon(sole_xy, contact):

@@ -75,12 +75,13 @@ for g in (1e30, 1e-30, float("nan"), -9.81):
         raise SystemExit(f"accepted gravity {g}")
 # a trajectory edited by hand: wrong shapes are refused; non-finite poses or rates are scored infeasible
 import dataclasses
-from rungait.objectives import evaluate_trajectory
+from rungait.objectives import EvaluationOptions, evaluate_trajectory
+FLOOR = EvaluationOptions(mu=0.9)  # the nominal gait's yaw moment needs mu >= 0.84 (rigid sole)
 tr = rungait.generate_gaits(x0[None].repeat(2, 0))
 for field in ("base_pos", "base_rot", "base_quat", "q", "sole_pos", "qd", "qdd", "base_lin_acc"):
     for step, value in ((1, np.nan), (7, np.nan), (1, 1e300), (3, -np.inf)):
         a = getattr(tr, field).copy(); a[1].reshape(-1)[::step] = value
-        ev = evaluate_trajectory(dataclasses.replace(tr, **{field: a}))
+        ev = evaluate_trajectory(dataclasses.replace(tr, **{field: a}), FLOOR)
         assert ev.feasible.tolist() == [True, False] and np.isfinite(ev.objectives).all(), (field, ev.feasible)
 for bad in (dict(q=tr.q[:, :, :10]), dict(t=tr.t * np.nan), dict(contact=tr.contact.astype(float))):
     try:
@@ -90,7 +91,7 @@ for bad in (dict(q=tr.q[:, :, :10]), dict(t=tr.t * np.nan), dict(contact=tr.cont
     else:
         raise SystemExit(f"accepted {list(bad)}")
 a = tr.qdd.copy(); a[1] = np.nan
-ev = evaluate_trajectory(dataclasses.replace(tr, qdd=a))
+ev = evaluate_trajectory(dataclasses.replace(tr, qdd=a), FLOOR)
 assert ev.feasible.tolist() == [True, False], ev.feasible
 # finite extremes inside the domain are planned and scored, never crash
 ext = np.array([[1e300, -1e300, 1e300, 1.5, 0.015, -1e300], [0, 0, 1e-300, -1.5, 1.3e-6, 0],

@@ -22,7 +22,7 @@ def two_gaits():
     x = nominal_params()
     y = x.copy()
     y[3] += 0.03  # lean the trunk a little more: a different, still feasible gait
-    return evaluate_gaits(x), evaluate_gaits(y)
+    return evaluate_gaits(x, mu=0.9), evaluate_gaits(y, mu=0.9)  # (the nominal gait needs μ ≥ 0.84)
 
 
 def test_fmt_and_percent():
@@ -57,7 +57,7 @@ def test_one_table_with_units_and_change(two_gaits):
 
 def test_paragraph_follows_the_numbers(two_gaits):
     a, b = two_gaits
-    text = interpretation(a, b, sample_rate=100, floor_mu=0.6, critical_mu=critical_friction_coefficient)
+    text = interpretation(a, b, sample_rate=100, floor_mu=0.9, critical_mu=critical_friction_coefficient)
     assert text.startswith("The optimised gait is feasible (checked at 100 Hz)")
     assert f"{fmt(1e3 * b.min_zmp_margin[0], 2)} mm to spare" in text
     assert f"μ* = {fmt(critical_friction_coefficient(b), 3)}" in text

@@ -156,50 +156,6 @@ def test_swing_height_reaches_the_floor_at_the_planned_touchdown(run):
     assert late[2] == (-st.late_touchdown_depth, 0.0, 0.0)
 
 
-def test_rigid_sole_pressure_and_yaw_capacity():
-    """A rigid flat sole on the 8 × 5 contact grid: at the centre the pressure is uniform and the capacity is the
-    plan's uniform-pressure limit exactly; towards the toe part of the sole lifts off, the shares still sum to 1
-    with their centroid at the CoP, and the capacity falls; outside the points' hull the sole tips."""
-    from rungait.robot import rectangle_mean_distance
-    from rungait.robot.mjcf import sole_contact
-    from rungait.sim.metrics import rigid_sole_pressure, rigid_sole_yaw_capacity
-
-    sc = sole_contact(ROBOT, (8, 5))
-    k = rectangle_mean_distance(*ROBOT.sole_half_sizes)
-    centre = np.asarray(ROBOT.sole_center[:2])
-    p = rigid_sole_pressure(sc.points, centre)
-    np.testing.assert_allclose(p, 1.0 / len(sc.points), atol=1e-12)
-    assert rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, centre) == pytest.approx(1.0, abs=1e-12)
-    caps = []
-    for dx in (0.01, 0.03, 0.045, 0.05):
-        cop = centre + [dx, 0.004]
-        p = rigid_sole_pressure(sc.points, cop)
-        assert p is not None and (p >= 0).all() and p.sum() == pytest.approx(1.0, abs=1e-12)
-        np.testing.assert_allclose(p @ sc.points, cop, atol=1e-12)
-        caps.append(rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, cop))
-    assert (p == 0).sum() > 10  # near the toe the heel has lifted off
-    assert 1.0 > caps[0] > caps[1] > caps[2] > caps[3] > 0.3 and caps[3] < 0.6
-    assert rigid_sole_pressure(sc.points, centre + [0.06, 0.0]) is None
-    assert rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, centre + [0.06, 0.0]) == 0.0
-
-
-def test_rigid_sole_critical_friction_of_the_nominal_plan(plan):
-    """With the uniform-pressure limit it is the plan's own critical friction; with the rigid sole's capacity on
-    the plant's contact points it is higher, because the planned ZMP runs near the toe and the heel (measured: 0.838
-    against 0.468)."""
-    import pinocchio
-
-    from rungait.sim.metrics import rigid_sole_critical_friction
-    from rungait.sim.wbc import plan_targets
-
-    ref = reference_from_plan(plan)
-    tg = plan_targets(pinocchio, ROBOT, ref)
-    uniform, rigid = rigid_sole_critical_friction(np.asarray(ref.contact_wrench), tg.sole_pos, tg.sole_rot, ROBOT,
-                                                  WBC.sole_grid)
-    assert uniform == pytest.approx(float(plan.critical_friction[0]), rel=1e-9)
-    assert rigid == pytest.approx(0.838, abs=0.01)
-
-
 def test_standing_two_seconds_with_a_push_recovered(plan):
     ref = standing_reference(plan, 2.0)
     still = replay(ref, ROBOT, WBC)

@@ -144,7 +144,7 @@ class EvaluationOptions:
     Attributes:
         model: ``"full"`` (default; multibody ZMP and M_z) or ``"pointmass"`` (the paper's eq. 1, 2) for J_h, J_v
             and the ZMP / yaw constraints.
-        friction_model: ``"pivot"`` (default) or ``"cwc"``, see :mod:`rungait.dynamics.friction`.
+        friction_model: ``"rigid"`` (default), ``"pivot"`` or ``"cwc"``, see :mod:`rungait.dynamics.friction`.
         mu: friction coefficient [-] (default ``robot.mu``).
         zmp_weights: (a, b) of eq. 8, a + b = 1 (default Y/(X+Y), X/(X+Y)).
         fz_min_fraction: ZMP masking threshold, fraction of m g [-].
@@ -278,11 +278,13 @@ class GaitEvaluation:
     @property
     def critical_friction(self) -> np.ndarray:
         """(N,) the smallest floor friction coefficient at which the gait neither slides nor spins [-]: the larger of
-        max |f_xy|/f_z and μ·max |M_z|/limit (the friction-moment limit is proportional to μ; exact for the pivot
-        model, an estimate for the CWC)."""
+        max |f_xy|/f_z and μ·max |M_z − m|/h, with m = (upper + lower)/2 and h = (upper − lower)/2 the centre and
+        half width of the friction bounds (for the rigid and pivot models m does not depend on μ and h is
+        proportional to it, so this is exact; for the CWC an estimate)."""
         mu = self.options.mu if self.options.mu is not None else self.trajectory.robot.mu
+        fr = self.dynamics.friction
         with np.errstate(invalid="ignore", divide="ignore"):
-            spin = mu * _nanmax(np.abs(self._yaw) / self.dynamics.friction.limit)
+            spin = mu * _nanmax(np.abs(self._yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower)))
         return np.fmax(spin, _nanmax(self.friction_ratio))
 
     def flight_phases(self, i: int = 0) -> list[dict[str, Any]]:

@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, check_algorithm_settings, load_toml, validate_model
+from .dynamics.friction import DEFAULT_FRICTION_MODEL
 from .errors import ConfigError
 from .experiments.fitness import Fitness, ScalarizedProblem
 from .objectives import (  # the two friction analyses are re-exported: benchmarks and scripts import them here
@@ -51,7 +52,7 @@ class ProblemSection(_Strict):
 
     sample_rate: float = Field(250.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
     model: str = "full"
-    friction_model: str = "pivot"
+    friction_model: str = DEFAULT_FRICTION_MODEL
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
     # the optimised gait keeps 5 mm between its ZMP and the sole's edge, verified at 1 kHz
     zmp_safety: float = Field(0.005, ge=0, lt=0.05, allow_inf_nan=False, strict=True)

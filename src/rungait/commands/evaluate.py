@@ -21,8 +21,9 @@ def evaluate_cmd(
         str, typer.Option("--model", help="'full' multibody ZMP and yaw moment, or the paper's 'pointmass'.")
     ] = "full",
     friction_model: Annotated[
-        str, typer.Option("--friction-model", help="Yaw friction limit: 'pivot' (uniform pressure) or 'cwc'.")
-    ] = "pivot",
+        str, typer.Option("--friction-model", help="Yaw friction limit: 'rigid' (a rigid sole on its contact "
+                                                          "points), 'pivot' (uniform pressure) or 'cwc'.")
+    ] = "rigid",
     sample_rate: Annotated[
         float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz], at most 10000; "
                                                   "the optimisation's and the report's rate by default.")

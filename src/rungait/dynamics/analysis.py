@@ -4,10 +4,12 @@ bounds, support polygons and the flight residual. :mod:`rungait.objectives` redu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ..robot import Robot
+from ..robot.mjcf import SoleContact, sole_contact
 from ._post import postprocess
 from .contact import FlightResidual
 from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit, pivot_radius
@@ -68,6 +70,12 @@ class GaitDynamics:
         return self.inverse.abs_power
 
 
+@lru_cache(maxsize=8)
+def _sole_contact(robot: Robot) -> SoleContact:
+    """The robot's floor contact points (a Robot is immutable and hashed by identity)."""
+    return sole_contact(robot)
+
+
 def analyse_motion(
     motion: MotionLike,
     robot: Robot,
@@ -83,7 +91,8 @@ def analyse_motion(
     Args:
         motion: a GaitTrajectory (or any object with its fields), shapes (N, T, …).
         robot: the robot. dt: sample period [s].
-        friction_model: ``"pivot"`` (default) or ``"cwc"``. mu: friction coefficient (default ``robot.mu``).
+        friction_model: ``"rigid"`` (default), ``"pivot"`` or ``"cwc"`` (:mod:`rungait.dynamics.friction`).
+        mu: friction coefficient (default ``robot.mu``).
         fz_min_fraction: ZMP masking threshold as a fraction of m·g.
     """
     inv = inverse_dynamics(motion, robot, tree)
@@ -103,7 +112,9 @@ def analyse_motion(
         fric = FrictionBounds(lower=o["lower"], upper=upper, limit=np.minimum(upper, -o["lower"]), model="pivot")
     else:
         fric = friction_moment_limit(inv.contact_wrench, inv.sole_center, inv.sole_rot, zmp, mu_,
-                                     robot.sole_half_sizes, friction_model)
+                                     robot.sole_half_sizes, friction_model, sole_origin=inv.sole_pos,
+                                     contact=_sole_contact(robot),
+                                     sole_rectangle=robot.sole_rectangle)
     poly = SupportPolygon(o["vertices"], o["count"], o["center"])
     fl = FlightResidual(o["force"], o["moment"], o["force_integral"], o["moment_integral"], o["flight_duration"],
                         o["relative"])

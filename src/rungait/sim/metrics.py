@@ -13,8 +13,7 @@ from ..robot import Robot, rectangle_mean_distance
 from .options import SimOptions
 from .replay import Reference, SimRecord
 
-__all__ = ["Measurements", "measure", "rigid_sole_critical_friction", "rigid_sole_pressure", "rigid_sole_yaw_capacity",
-           "stance_phases"]
+__all__ = ["Measurements", "measure", "stance_phases"]
 
 
 def stance_phases(contact: np.ndarray, dt: float, min_duration: float,
@@ -101,84 +100,6 @@ def yaw_moment_agreement(measured: np.ndarray, planned: np.ndarray, mask: np.nda
     ratio = float(np.sqrt(np.mean(a**2)) / rms_b) if rms_b > 0 else None
     corr = float(np.corrcoef(a, b)[0, 1]) if a.std() > 0 and b.std() > 0 else None
     return ratio, corr
-
-
-def rigid_sole_pressure(points: np.ndarray, cop: np.ndarray) -> np.ndarray | None:
-    """Normal-force shares (P,) of a rigid flat sole pressed onto an elastic floor at contact points ``points``
-    (P, 2) [m], for a centre of pressure ``cop`` (2,) [m] in the same frame: the shares are linear in the position,
-    p_i = max(0, a + b x_i + c y_i) (a rigid plate on equal springs; points of negative pressure lift off), sum to
-    1 and have their centroid at the CoP. None if the CoP is outside the points' hull (the sole tips over).
-    """
-    pts = np.asarray(points, float)
-    c = np.asarray(cop, float)
-    if not (pts[:, 0].min() - 1e-12 <= c[0] <= pts[:, 0].max() + 1e-12
-            and pts[:, 1].min() - 1e-12 <= c[1] <= pts[:, 1].max() + 1e-12):
-        return None
-    act = np.ones(len(pts), bool)
-    p = np.zeros(len(pts))
-    for _ in range(4 * len(pts)):
-        a = np.c_[np.ones(int(act.sum())), pts[act]]
-        try:
-            coef = np.linalg.solve(a.T @ a, np.r_[1.0, c])
-        except np.linalg.LinAlgError:
-            return None
-        lin = np.c_[np.ones(len(pts)), pts] @ coef
-        p = np.where(act, lin, 0.0)
-        neg = act & (lin < -1e-12)
-        if neg.any():  # lift the most negative point off and solve again
-            act[np.argmin(np.where(neg, lin, np.inf))] = False
-            continue
-        back = ~act & (lin > 1e-12)
-        if not back.any():
-            return np.clip(p, 0.0, None)
-        act[np.argmax(np.where(back, lin, -np.inf))] = True
-    return np.clip(p, 0.0, None)
-
-
-def rigid_sole_yaw_capacity(points: np.ndarray, torsion_length: float, k: float, cop: np.ndarray) -> float:
-    """The largest yaw moment about ``cop`` that the contact points of a rigid flat sole hold before it spins, over
-    the uniform-pressure limit μ F_z k used by the plan [-]: Σ p_i √(|r_i − cop|² + k_t²) / k with the shares p_i
-    of :func:`rigid_sole_pressure` (each point of MuJoCo's elliptic cone resists spinning about the CoP with its
-    sliding friction at lever |r_i − cop| and its torsional friction μ k_t). Exactly 1 for a CoP at the centre of a
-    grid (by the choice of k_t); less towards the edges, where part of the sole lifts off; 0 outside the hull.
-    """
-    p = rigid_sole_pressure(points, cop)
-    if p is None:
-        return 0.0
-    r2 = np.sum((np.asarray(points, float) - np.asarray(cop, float)) ** 2, axis=1)
-    return float(np.sum(p * np.sqrt(r2 + torsion_length**2)) / k)
-
-
-def rigid_sole_critical_friction(contact_wrench: np.ndarray, sole_pos: np.ndarray, sole_rot: np.ndarray,
-                                 robot: Robot, sole_grid: tuple[int, int] | None,
-                                 min_load: float = 0.05) -> tuple[float, float]:
-    """The planned critical friction with the plan's uniform-pressure yaw limit, and with the rigid-sole capacity of
-    :func:`rigid_sole_yaw_capacity` on the plant's contact points [-], from the planned per-foot contact wrenches
-    (S, 2, 6) ``[f, n_O]`` and sole poses (S, 2, 3), (S, 2, 3, 3): the largest over the samples where a foot
-    carries more than ``min_load`` of the weight of |M_z about the foot's CoP| / (F_z k) and of that over the
-    capacity, with a CoP outside the points' hull moved onto it. (The first and last milliseconds of a stance,
-    where the plan's CoP sits on the sole's edge under a few newtons, would otherwise decide it: measured on the
-    nominal gait, 3.5 with every sample, 0.838 from 2 % to 20 % of the weight. The sliding limit |f_xy| ≤ μ f_z is
-    not included.)
-    """
-    from ..robot.mjcf import sole_contact
-
-    sc = sole_contact(robot, sole_grid)
-    k = rectangle_mean_distance(*robot.sole_half_sizes)
-    lo, hi = sc.points.min(axis=0), sc.points.max(axis=0)
-    uniform = rigid = 0.0
-    fz_min = max(min_load * robot.total_mass * robot.gravity, 1e-9)
-    for s, f in zip(*np.nonzero(contact_wrench[..., 2] > fz_min), strict=True):
-        w = contact_wrench[s, f]
-        fz = float(w[2])
-        cop = np.array([-w[4] / fz, w[3] / fz, 0.0])
-        mz = abs(float(w[5] - (cop[0] * w[1] - cop[1] * w[0])))
-        local = np.clip((sole_rot[s, f].T @ (cop - sole_pos[s, f]))[:2], lo, hi)  # (onto the hull if outside)
-        need = mz / (fz * k)
-        cap = rigid_sole_yaw_capacity(sc.points, sc.torsion_length, k, local)
-        uniform = max(uniform, need)
-        rigid = max(rigid, need / cap if cap > 0 else np.inf)
-    return float(uniform), float(rigid)
 
 
 def _nan_stat(fn: Any, a: np.ndarray) -> float | None:
