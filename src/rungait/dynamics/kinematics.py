@@ -9,7 +9,9 @@ callers that want every body's pose (plots, tests) rather than wrenches.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -22,9 +24,9 @@ __all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses", "forward_kine
 SOLE_SIDES = ("l", "r")
 
 
-@dataclass(frozen=True, eq=False)
-class TreeArrays:
-    """The robot flattened into the contiguous arrays the numba kernels take.
+class TreeArrays(NamedTuple):
+    """The robot flattened into the contiguous, read-only arrays the numba kernels take: one argument (numba types
+    a named tuple of arrays), built once per :class:`~rungait.robot.Robot` by :func:`tree_arrays`.
 
     Attributes:
         parent, axis: (B,) int64 parent index (-1 root) and joint axis 0/1/2 (-1 root).
@@ -34,7 +36,7 @@ class TreeArrays:
         chain: (2, B) bool, ``chain[s, b]``: body b lies on the path from the root (excluded) to foot s, i.e.
             joint b-1 carries a wrench applied to that foot.
         sole_offset: (3,) sole-frame origin in the foot frame [m]. sole_center: (3,) sole centre in the sole
-            frame [m]. gravity: g [m/s²], pointing along -z.
+            frame [m]. gravity: g [m/s²], pointing along -z. total_mass: Σ mass [kg].
     """
 
     parent: np.ndarray
@@ -48,14 +50,24 @@ class TreeArrays:
     sole_offset: np.ndarray
     sole_center: np.ndarray
     gravity: float
+    total_mass: float
 
-    @property
-    def total_mass(self) -> float:
-        return float(self.mass.sum())
+
+_TREES: weakref.WeakKeyDictionary[Robot, TreeArrays] = weakref.WeakKeyDictionary()
+
+
+def _frozen(x: np.ndarray | list[float], dtype: type) -> np.ndarray:
+    out: np.ndarray = np.array(x, dtype=dtype, order="C")  # a copy: the robot's own arrays stay untouched
+    out.flags.writeable = False
+    return out
 
 
 def tree_arrays(robot: Robot) -> TreeArrays:
-    """Pack ``robot.tree`` for the kernels (checks that parents precede children, which the recursions need)."""
+    """Pack ``robot.tree`` for the kernels (checks that parents precede children, which the recursions need).
+    Built once per robot (the robot is immutable) and cached; the arrays are read-only."""
+    cached = _TREES.get(robot)
+    if cached is not None:
+        return cached
     t = robot.tree
     parent = np.ascontiguousarray(t.parent, dtype=np.int64)
     if np.any(parent[1:] >= np.arange(1, parent.size)) or parent[0] != -1:
@@ -68,19 +80,23 @@ def tree_arrays(robot: Robot) -> TreeArrays:
         while b > 0:
             chain[s, b] = True
             b = parent[b]
-    return TreeArrays(
-        parent=parent,
-        axis=np.ascontiguousarray(t.joint_axis, dtype=np.int64),
-        origin=np.ascontiguousarray(t.joint_origin, dtype=np.float64),
-        mass=np.ascontiguousarray(t.mass, dtype=np.float64),
-        com=np.ascontiguousarray(t.com, dtype=np.float64),
-        inertia=np.ascontiguousarray(t.inertia, dtype=np.float64),
-        foot=foot,
-        chain=chain,
-        sole_offset=np.array([0.0, 0.0, -robot.ankle_height]),
-        sole_center=np.ascontiguousarray(robot.sole_center, dtype=np.float64),
+    mass = _frozen(t.mass, np.float64)
+    out = TreeArrays(
+        parent=_frozen(parent, np.int64),
+        axis=_frozen(t.joint_axis, np.int64),
+        origin=_frozen(t.joint_origin, np.float64),
+        mass=mass,
+        com=_frozen(t.com, np.float64),
+        inertia=_frozen(t.inertia, np.float64),
+        foot=_frozen(foot, np.int64),
+        chain=_frozen(chain, np.bool_),
+        sole_offset=_frozen([0.0, 0.0, -robot.ankle_height], np.float64),
+        sole_center=_frozen(robot.sole_center, np.float64),
         gravity=float(robot.gravity),
+        total_mass=float(mass.sum()),
     )
+    _TREES[robot] = out
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,10 +119,12 @@ class BodyPoses:
     sole_center: np.ndarray
 
 
-@njit(cache=True)
-def tree_poses(parent, axis, origin, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
+@njit(cache=True, inline="always")
+def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
     """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
-    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares."""
+    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares
+    (inlined into them: a call passing arrays costs reference counting on each)."""
+    parent, axis, origin = tree.parent, tree.axis, tree.origin
     nb = parent.shape[0]
     for r in range(3):
         pos[0, r] = base_pos[r]
@@ -130,11 +148,12 @@ def tree_poses(parent, axis, origin, base_pos, base_rot, q, rot, pos):  # pragma
 
 
 @njit(cache=True)
-def _fk_kernel(parent, axis, origin, com, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover - numba
+def _fk_kernel(tree, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover - numba
     m_samples = q.shape[0]
-    nb = parent.shape[0]
+    nb = tree.parent.shape[0]
+    com = tree.com
     for i in range(m_samples):
-        tree_poses(parent, axis, origin, base_pos[i], base_rot[i], q[i], rot[i], pos[i])
+        tree_poses(tree, base_pos[i], base_rot[i], q[i], rot[i], pos[i])
         for b in range(nb):
             for r in range(3):
                 cpos[i, b, r] = (pos[i, b, r] + rot[i, b, r, 0] * com[b, 0] + rot[i, b, r, 1] * com[b, 1]
@@ -158,7 +177,7 @@ def forward_kinematics(robot: Robot, base_pos: np.ndarray, base_rot: np.ndarray,
     rot = np.empty((m, nb, 3, 3))
     pos = np.empty((m, nb, 3))
     cpos = np.empty((m, nb, 3))
-    _fk_kernel(tree.parent, tree.axis, tree.origin, tree.com, bp, br, qq, rot, pos, cpos)
+    _fk_kernel(tree, bp, br, qq, rot, pos, cpos)
     total_com = np.einsum("b,mbk->mk", tree.mass, cpos) / tree.total_mass
     frot = rot[:, tree.foot]
     sole_pos = pos[:, tree.foot] + frot @ tree.sole_offset

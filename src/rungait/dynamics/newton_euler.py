@@ -111,11 +111,18 @@ class InverseDynamics:
 
 
 @njit(cache=True, fastmath={"contract", "nsz", "arcp"})
-def _ne_range(lo, hi, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-               base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-               R, P, W, DW, A, Z, F,
-               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
-    """Samples lo..hi-1. One call per chunk: a call per sample, passing ~40 arrays, cost as much as the sample."""
+def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
+    """Samples lo..hi-1. One call per chunk: a call per sample cost as much as the sample.
+
+    ``tree`` is the robot's :class:`~rungait.dynamics.kinematics.TreeArrays`; ``ins`` = (base_pos, base_rot,
+    base_w, base_a, base_dw, q, qd, qdd, contact) (M, …); ``scratch`` = (R, P, W, DW, A, Z, F), one sample's
+    per-body work arrays; ``outs`` = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow) (M, …).
+    """
+    parent, axis, origin, mass, com, inertia = tree.parent, tree.axis, tree.origin, tree.mass, tree.com, tree.inertia
+    chain, foot, sole_off, sole_c, g = tree.chain, tree.foot, tree.sole_offset, tree.sole_center, tree.gravity
+    base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact = ins
+    R, P, W, DW, A, Z, F = scratch
+    tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow = outs
     nb = parent.shape[0]
     mt = 0.0
     for b in range(nb):
@@ -326,46 +333,26 @@ def _ne_range(lo, hi, parent, axis, origin, mass, com, inertia, chain, foot, sol
 
 
 @njit(cache=True)
-def _ne_serial(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-               base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-               tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
-    nb = parent.shape[0]
+def _ne_scratch(nb):  # pragma: no cover - numba
+    """One sample's per-body work arrays (R, P, W, DW, A, Z, F) for :func:`_ne_range`."""
+    return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)),
+            np.zeros((nb, 3)), np.empty((nb, 6)))
+
+
+@njit(cache=True)
+def _ne_serial(tree, ins, outs):  # pragma: no cover - numba
     # scratch, once per call: the per-sample loop allocates nothing
-    R = np.empty((nb, 3, 3))
-    P = np.empty((nb, 3))
-    W = np.empty((nb, 3))
-    DW = np.empty((nb, 3))
-    A = np.empty((nb, 3))
-    Z = np.zeros((nb, 3))
-    F = np.empty((nb, 6))
-    _ne_range(0, q.shape[0], parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-              base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-              R, P, W, DW, A, Z, F,
-              tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
+    _ne_range(0, ins[5].shape[0], tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
 
 
 @njit(cache=True, parallel=True)
-def _ne_parallel(parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-                 base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact, n_chunks,
-                 tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow):  # pragma: no cover - numba
-    m_samples = q.shape[0]
-    nb = parent.shape[0]
+def _ne_parallel(tree, ins, n_chunks, outs):  # pragma: no cover - numba
+    m_samples = ins[5].shape[0]
     step = (m_samples + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
-        # scratch, once per chunk
-        R = np.empty((nb, 3, 3))
-        P = np.empty((nb, 3))
-        W = np.empty((nb, 3))
-        DW = np.empty((nb, 3))
-        A = np.empty((nb, 3))
-        Z = np.zeros((nb, 3))
-        F = np.empty((nb, 6))
+        # scratch, once per chunk; each sample writes only its own rows, so the split cannot change results
         lo = ch * step
-        hi = min(m_samples, lo + step)
-        _ne_range(lo, hi, parent, axis, origin, mass, com, inertia, chain, foot, sole_off, sole_c, g,
-                  base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact,
-                  R, P, W, DW, A, Z, F,
-                  tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
+        _ne_range(lo, min(m_samples, lo + step), tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
 
 
 def _flat(x: np.ndarray, m: int, *tail: int) -> np.ndarray:
@@ -398,18 +385,16 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     soler = np.empty((m, 2, 3, 3))
     solec = np.empty((m, 2, 3))
     apow = np.empty(m)
-    ins = (tr.parent, tr.axis, tr.origin, tr.mass, tr.com, tr.inertia, tr.chain, tr.foot, tr.sole_offset,
-           tr.sole_center, tr.gravity,
-           _flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
+    ins = (_flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
            _flat(motion.base_lin_acc, m, 3), _flat(motion.base_ang_acc, m, 3),
            _flat(motion.q, m, nj), _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact)
     outs = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
     # one chunk per thread; below PARALLEL_MIN_SAMPLES waking the thread pool costs more than it saves
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
-        _ne_parallel(*ins, n_chunks, *outs)
+        _ne_parallel(tr, ins, n_chunks, outs)
     else:
-        _ne_serial(*ins, *outs)
+        _ne_serial(tr, ins, outs)
     return InverseDynamics(
         tau=tau.reshape(*shape, nj),
         ground_wrench=wrench.reshape(*shape, 6),

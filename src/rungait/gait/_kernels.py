@@ -18,36 +18,68 @@ the parallel and the serial paths give bit-identical results for any thread coun
 from __future__ import annotations
 
 import math
+import weakref
+from typing import NamedTuple
 
 import numba
 import numpy as np
 from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
-from ..dynamics.kinematics import tree_poses
+from ..dynamics.kinematics import TreeArrays, tree_poses
+from ..robot import Robot
 
-__all__ = ["REACH", "leg_ik_rates", "leg_motion", "phase_polynomials", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+__all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "leg_arrays", "leg_ik_rates", "leg_motion", "phase_polynomials",
+           "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
 REACH = 1.0 - 1e-6
 
 
-@njit(cache=True, error_model="numpy")
-def _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-                q, qd, qdd, viol, singular, ax, pt, lu, piv, y):  # pragma: no cover - numba
-    """One leg-sample: q, q̇, q̈ and the reach violation into row ``i`` of the outputs.
+class LegArrays(NamedTuple):
+    """The legs' geometry as the kernels take it (one argument; numba types a named tuple).
 
-    ``ax``, ``pt`` (6, 3), ``lu`` (6, 6), ``piv`` (6,) int and ``y`` (6,) are scratch owned by the caller.
+    Attributes:
+        hips: (2, 3) hip joint centres in the base frame, left then right [m]. ankle_height: ankle above the
+            sole [m]. thigh, shank: link lengths A and B [m]. c_max, c_min: the reachable shell of the
+            hip–ankle distance, (A + B)·REACH and |A − B| + 10⁻⁹(A + B) [m].
     """
-    _leg_sample_io(i, i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-                   q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+
+    hips: np.ndarray
+    ankle_height: float
+    thigh: float
+    shank: float
+    c_max: float
+    c_min: float
 
 
-@njit(cache=True, error_model="numpy")
-def _leg_angles(i, ankle, foot_rot, a, b, c_max, c_min):  # pragma: no cover - numba
+def _leg_tuple(hips: np.ndarray, ankle_height: float, thigh: float, shank: float) -> LegArrays:
+    a, b = float(thigh), float(shank)
+    h = np.array(hips, dtype=np.float64, order="C")
+    h.flags.writeable = False  # always read-only: one numba type
+    return LegArrays(h, float(ankle_height), a, b, (a + b) * REACH, abs(a - b) + 1e-9 * (a + b))
+
+
+_LEGS: weakref.WeakKeyDictionary[Robot, LegArrays] = weakref.WeakKeyDictionary()
+
+
+def leg_arrays(robot: Robot) -> LegArrays:
+    """The robot's :class:`LegArrays`, built once per robot (it is immutable) and cached."""
+    out = _LEGS.get(robot)
+    if out is None:
+        out = _leg_tuple(np.stack([robot.hip_offset("l"), robot.hip_offset("r")]), robot.ankle_height,
+                         robot.thigh_length, robot.shank_length)
+        _LEGS[robot] = out
+    return out
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _leg_angles(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     """Inverse kinematics (leg_ik) of row ``i``: the six joint angles [rad], the reach violation [m] and
-    cos/sin of the hip yaw (the Jacobian reuses them)."""
+    cos/sin of the hip yaw (the Jacobian reuses them). Inlined into every caller, as are the other per-sample
+    helpers: a call that passes arrays costs their reference counting, ~40 % of a leg-sample."""
+    a, b, c_max, c_min = leg.thigh, leg.shank, leg.c_max, leg.c_min
     # r = foot_rotᵀ (−ankle): the hip seen from the ankle, in the foot frame. Negate before the products, as numpy
     # does, so that even the signed zeros of a target exactly at the hip match.
     x0, x1, x2 = -ankle[i, 0], -ankle[i, 1], -ankle[i, 2]
@@ -90,13 +122,18 @@ def _leg_angles(i, ankle, foot_rot, a, b, c_max, c_min):  # pragma: no cover - n
     return hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz
 
 
-@njit(cache=True, error_model="numpy")
-def _leg_sample_io(i, o, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-                   q, qd, qdd, viol, singular, ax, pt, lu, piv, y):  # pragma: no cover - numba
-    """:func:`_leg_sample` reading row ``i`` of the inputs and writing row ``o`` of the outputs, so that a fused
-    caller can pass one-row scratch inputs and write straight into its (N·T·2, …) outputs."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
+    """One leg-sample: q, q̇, q̈ and the reach violation, reading row ``i`` of ``ins`` = (ankle (M, 3), foot_rot
+    (M, 3, 3), twist (M, 6), twist_rate (M, 6)) and writing row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol
+    (M',), singular (M',) bool), so that a fused caller can pass one-row inputs and write straight into its
+    (N·T·2, …) outputs. ``scratch`` = (ax, pt (6, 3), lu (6, 6), piv (6,) int, y (6,)) is the caller's."""
+    ankle, foot_rot, twist, twist_rate = ins
+    q, qd, qdd, viol, singular = outs
+    ax, pt, lu, piv, y = scratch
+    a, b = leg.thigh, leg.shank
     hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz = _leg_angles(
-        i, ankle, foot_rot, a, b, c_max, c_min)
+        i, ankle, foot_rot, leg)
     viol[o] = violation
     q[o, 0] = hip_yaw
     q[o, 1] = hip_roll
@@ -227,9 +264,9 @@ def _leg_sample_io(i, o, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
         qdd[o, r] = y[r]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _lu_solve(lu, piv, y):  # pragma: no cover - numba
-    """Solve (P L U) x = y in place for the 6×6 factorisation of :func:`_leg_sample`."""
+    """Solve (P L U) x = y in place for the 6×6 factorisation of :func:`_leg_sample_io`."""
     for k in range(6):  # the row swaps, in the order they were made
         p = piv[k]
         if p != k:
@@ -249,34 +286,28 @@ def _lu_solve(lu, piv, y):  # pragma: no cover - numba
 
 
 @njit(cache=True, error_model="numpy")
-def _serial(ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-            q, qd, qdd, viol, singular):  # pragma: no cover - numba
+def _leg_scratch():  # pragma: no cover - numba
+    """(ax, pt, lu, piv, y): one leg-sample's work arrays for :func:`_leg_sample_io`."""
+    return np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6)
+
+
+@njit(cache=True, error_model="numpy")
+def _serial(ins, leg, outs):  # pragma: no cover - numba
     # scratch, once per call: the per-sample loop allocates nothing
-    ax = np.empty((6, 3))
-    pt = np.empty((6, 3))
-    lu = np.empty((6, 6))
-    piv = np.empty(6, dtype=np.int64)
-    y = np.empty(6)
-    for i in range(ankle.shape[0]):
-        _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-                    q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+    scratch = _leg_scratch()
+    for i in range(ins[0].shape[0]):
+        _leg_sample_io(i, i, ins, leg, outs, scratch)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _parallel(ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min, n_chunks,
-              q, qd, qdd, viol, singular):  # pragma: no cover - numba
-    m = ankle.shape[0]
+def _parallel(ins, leg, n_chunks, outs):  # pragma: no cover - numba
+    m = ins[0].shape[0]
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
         # scratch, once per chunk; each sample writes only its own output rows, so the split cannot change results
-        ax = np.empty((6, 3))
-        pt = np.empty((6, 3))
-        lu = np.empty((6, 6))
-        piv = np.empty(6, dtype=np.int64)
-        y = np.empty(6)
+        scratch = _leg_scratch()
         for i in range(ch * step, min(m, (ch + 1) * step)):
-            _leg_sample(i, ankle, foot_rot, twist, twist_rate, a, b, c_max, c_min,
-                        q, qd, qdd, viol, singular, ax, pt, lu, piv, y)
+            _leg_sample_io(i, i, ins, leg, outs, scratch)
 
 
 def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarray:
@@ -331,9 +362,8 @@ def leg_ik_rates(
     m = math.prod(shape)
     ins = (_flat(ankle, shape, m, 3), _flat(foot_rot, shape, m, 3, 3), _flat(twist, shape, m, 6),
            _flat(twist_rate, shape, m, 6))
-    a, b = float(thigh), float(shank)
     # the same shell as leg_ik, computed the same way
-    c_max, c_min = (a + b) * REACH, abs(a - b) + 1e-9 * (a + b)
+    leg = _leg_tuple(np.zeros((2, 3)), 0.0, thigh, shank)
     q, qd, qdd = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
     viol = np.empty(m)
     singular = np.zeros(m, dtype=np.bool_)
@@ -341,101 +371,209 @@ def leg_ik_rates(
     # one chunk per thread; below PARALLEL_MIN_SAMPLES the serial loop is faster
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
-        _parallel(*ins, a, b, c_max, c_min, n_chunks, *outs)
+        _parallel(ins, leg, n_chunks, outs)
     else:
-        _serial(*ins, a, b, c_max, c_min, *outs)
+        _serial(ins, leg, outs)
     if singular.any():
         raise np.linalg.LinAlgError("Singular matrix")
     return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
 
 
+@njit(cache=True, error_model="numpy")
+def _com_scratch(nb):  # pragma: no cover - numba
+    """(ank, fr, q, rot, pos): one node's work arrays for :func:`_com_at`."""
+    return np.empty((1, 3)), np.empty((1, 3, 3)), np.empty(nb - 1), np.empty((nb, 3, 3)), np.empty((nb, 3))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover - numba
+    """Whole-body CoM (x, y, z) [m] and the worst leg's reach violation [m] of one base pose (3,), (3, 3) with flat
+    soles at ``sole`` (2, 3): leg IK, then the tree's forward kinematics
+    (:func:`rungait.dynamics.kinematics.tree_poses`)."""
+    ank, fr, q, rot, pos = scratch
+    hips, ankle_h = leg.hips, leg.ankle_height
+    mass, com = tree.mass, tree.com
+    nb = mass.shape[0]
+    for r in range(3):
+        for c in range(3):
+            fr[0, r, c] = base_rot[c, r]  # Rᵀ: the flat sole's orientation in the base frame
+    worst = 0.0
+    for f in range(2):
+        d0 = sole[f, 0] - base_pos[0]
+        d1 = sole[f, 1] - base_pos[1]
+        d2 = sole[f, 2] + ankle_h - base_pos[2]
+        for r in range(3):
+            ank[0, r] = fr[0, r, 0] * d0 + fr[0, r, 1] * d1 + fr[0, r, 2] * d2 - hips[f, r]
+        y, rl, p, k, ap, ar, v, _, _ = _leg_angles(0, ank, fr, leg)
+        q[6 * f], q[6 * f + 1], q[6 * f + 2], q[6 * f + 3], q[6 * f + 4], q[6 * f + 5] = y, rl, p, k, ap, ar
+        worst = max(worst, v)
+    tree_poses(tree, base_pos, base_rot, q, rot, pos)
+    cx, cy, cz = 0.0, 0.0, 0.0
+    for bb in range(nb):
+        mb = mass[bb]
+        k0, k1, k2 = com[bb, 0], com[bb, 1], com[bb, 2]
+        cx += mb * (pos[bb, 0] + rot[bb, 0, 0] * k0 + rot[bb, 0, 1] * k1 + rot[bb, 0, 2] * k2)
+        cy += mb * (pos[bb, 1] + rot[bb, 1, 0] * k0 + rot[bb, 1, 1] * k1 + rot[bb, 1, 2] * k2)
+        cz += mb * (pos[bb, 2] + rot[bb, 2, 0] * k0 + rot[bb, 2, 1] * k1 + rot[bb, 2, 2] * k2)
+    total = tree.total_mass
+    return cx / total, cy / total, cz / total, worst
+
+
+@njit(cache=True, error_model="numpy")
+def _com_range(lo, hi, base_pos, base_rot, sole, leg, tree, out, reach):  # pragma: no cover - numba
+    """Rows lo … hi − 1 of :func:`whole_body_com`."""
+    scratch = _com_scratch(tree.parent.shape[0])
+    for i in range(lo, hi):
+        out[i, 0], out[i, 1], out[i, 2], reach[i] = _com_at(base_pos[i], base_rot[i], sole[i], leg, tree, scratch)
+
+
 @njit(cache=True, parallel=True, error_model="numpy")
-def _com_parallel(n_chunks, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min, parent, axis, origin, com,
-                  mass, out, reach):  # pragma: no cover - numba
+def _com_parallel(n_chunks, base_pos, base_rot, sole, leg, tree, out, reach):  # pragma: no cover - numba
     m = base_pos.shape[0]
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):  # each node writes only its own row: the same bits for any split
-        _com_range(ch * step, min(m, (ch + 1) * step), base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min,
-                   parent, axis, origin, com, mass, out, reach)
+        _com_range(ch * step, min(m, (ch + 1) * step), base_pos, base_rot, sole, leg, tree, out, reach)
 
 
-@njit(cache=True, error_model="numpy")
-def _com_range(lo, hi, base_pos, base_rot, sole, hips, ankle_h, a, b, c_max, c_min, parent, axis, origin, com, mass,
-               out, reach):  # pragma: no cover - numba
-    """Whole-body CoM (M, 3) of base poses with flat soles at ``sole`` (M, 2, 3), rows lo … hi − 1: leg IK, then the
-    tree's forward kinematics (:func:`rungait.dynamics.kinematics.tree_poses`)."""
-    nb = parent.shape[0]
-    ank = np.empty((1, 3))
-    fr = np.empty((1, 3, 3))
-    q = np.empty(nb - 1)
-    rot = np.empty((nb, 3, 3))
-    pos = np.empty((nb, 3))
-    total = 0.0
-    for bb in range(nb):
-        total += mass[bb]
-    for i in range(lo, hi):
-        for r in range(3):
-            for c in range(3):
-                fr[0, r, c] = base_rot[i, c, r]  # Rᵀ: the flat sole's orientation in the base frame
-        worst = 0.0
-        for f in range(2):
-            d0 = sole[i, f, 0] - base_pos[i, 0]
-            d1 = sole[i, f, 1] - base_pos[i, 1]
-            d2 = sole[i, f, 2] + ankle_h - base_pos[i, 2]
-            for r in range(3):
-                ank[0, r] = fr[0, r, 0] * d0 + fr[0, r, 1] * d1 + fr[0, r, 2] * d2 - hips[f, r]
-            y, rl, p, k, ap, ar, v, _, _ = _leg_angles(0, ank, fr, a, b, c_max, c_min)
-            q[6 * f], q[6 * f + 1], q[6 * f + 2], q[6 * f + 3], q[6 * f + 4], q[6 * f + 5] = y, rl, p, k, ap, ar
-            worst = max(worst, v)
-        reach[i] = worst
-        tree_poses(parent, axis, origin, base_pos[i], base_rot[i], q, rot, pos)
-        cx, cy, cz = 0.0, 0.0, 0.0
-        for bb in range(nb):
-            mb = mass[bb]
-            k0, k1, k2 = com[bb, 0], com[bb, 1], com[bb, 2]
-            cx += mb * (pos[bb, 0] + rot[bb, 0, 0] * k0 + rot[bb, 0, 1] * k1 + rot[bb, 0, 2] * k2)
-            cy += mb * (pos[bb, 1] + rot[bb, 1, 0] * k0 + rot[bb, 1, 1] * k1 + rot[bb, 1, 2] * k2)
-            cz += mb * (pos[bb, 2] + rot[bb, 2, 0] * k0 + rot[bb, 2, 1] * k1 + rot[bb, 2, 2] * k2)
-        out[i, 0], out[i, 1], out[i, 2] = cx / total, cy / total, cz / total
-
-
-def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray, hips: np.ndarray,
-                   ankle_height: float, thigh: float, shank: float, tree: tuple[np.ndarray, ...]
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Whole-body CoM (…, 3) [m] and the worst leg's reach violation (…) [m] for base poses (…, 3), (…, 3, 3) and
-    flat soles (…, 2, 3) [m]; ``tree`` = (parent, axis, origin, com, mass) of the kinematic tree."""
+def _nodes(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray) -> tuple[tuple[int, ...], int, np.ndarray,
+                                                                                   np.ndarray, np.ndarray]:
     shape = base_pos.shape[:-1]
     m = math.prod(shape)
-    bp = np.ascontiguousarray(base_pos, dtype=np.float64).reshape(m, 3)
-    br = np.ascontiguousarray(np.broadcast_to(base_rot, shape + (3, 3)), dtype=np.float64).reshape(m, 3, 3)
-    so = np.ascontiguousarray(np.broadcast_to(sole, shape + (2, 3)), dtype=np.float64).reshape(m, 2, 3)
+    return (shape, m, _flat(base_pos, shape, m, 3), _flat(base_rot, shape, m, 3, 3), _flat(sole, shape, m, 2, 3))
+
+
+def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray, leg: LegArrays, tree: TreeArrays
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Whole-body CoM (…, 3) [m] and the worst leg's reach violation (…) [m] for base poses (…, 3), (…, 3, 3) and
+    flat soles (…, 2, 3) [m]; ``leg`` and ``tree`` are the robot's :func:`leg_arrays` and
+    :func:`~rungait.dynamics.kinematics.tree_arrays`."""
+    shape, m, bp, br, so = _nodes(base_pos, base_rot, sole)
     out = np.empty((m, 3))
     reach = np.empty(m)
-    a, b = float(thigh), float(shank)
-    args = (bp, br, so, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, (a + b) * REACH,
-            abs(a - b) + 1e-9 * (a + b), *tree, out, reach)
     n_chunks = min(numba.get_num_threads(), m // 1024)
     if n_chunks >= 2:
-        _com_parallel(n_chunks, *args)
+        _com_parallel(n_chunks, bp, br, so, leg, tree, out, reach)
     else:
-        _com_range(0, m, *args)
+        _com_range(0, m, bp, br, so, leg, tree, out, reach)
     return out.reshape(shape + (3,)), reach.reshape(shape)
 
 
+#: forward-difference step of the CoM Jacobian ∂c/∂p [m]
+JACOBIAN_STEP = 1e-5
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _inverse_jacobian(j, inv):  # pragma: no cover - numba
+    """``inv`` ← j⁻¹ for the 3 × 3 CoM Jacobian ``j``; a Jacobian that is not finite or has |det| ≤ 10⁻⁹ (legs the
+    IK cannot follow) is replaced by 0.65·I, the standing one's order of magnitude, so that such a gait is planned
+    (and rejected by its constraints), never an exception."""
+    finite = True
+    for r in range(3):
+        for c in range(3):
+            if not math.isfinite(j[r, c]):
+                finite = False
+    c00 = j[1, 1] * j[2, 2] - j[1, 2] * j[2, 1]
+    c01 = j[1, 2] * j[2, 0] - j[1, 0] * j[2, 2]
+    c02 = j[1, 0] * j[2, 1] - j[1, 1] * j[2, 0]
+    det = j[0, 0] * c00 + j[0, 1] * c01 + j[0, 2] * c02
+    if not finite or not abs(det) > 1e-9:
+        for r in range(3):
+            for c in range(3):
+                inv[r, c] = 1.0 / 0.65 if r == c else 0.0
+        return
+    inv[0, 0] = c00 / det
+    inv[1, 0] = c01 / det
+    inv[2, 0] = c02 / det
+    inv[0, 1] = (j[0, 2] * j[2, 1] - j[0, 1] * j[2, 2]) / det
+    inv[1, 1] = (j[0, 0] * j[2, 2] - j[0, 2] * j[2, 0]) / det
+    inv[2, 1] = (j[0, 1] * j[2, 0] - j[0, 0] * j[2, 1]) / det
+    inv[0, 2] = (j[0, 1] * j[1, 2] - j[0, 2] * j[1, 1]) / det
+    inv[1, 2] = (j[0, 2] * j[1, 0] - j[0, 0] * j[1, 2]) / det
+    inv[2, 2] = (j[0, 0] * j[1, 1] - j[0, 1] * j[1, 0]) / det
+
+
 @njit(cache=True, error_model="numpy")
-def _motion_range(lo, hi, bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h, a, b, c_max, c_min,
-                  q, qd, qdd, viol, singular):  # pragma: no cover - numba
+def _solve_range(lo, hi, target, base_rot, sole, guess, iterations, fresh, leg, tree, pos, inv
+                 ):  # pragma: no cover - numba
+    """Rows lo … hi − 1 of :func:`solve_base_nodes`."""
+    scratch = _com_scratch(tree.parent.shape[0])
+    p = np.empty(3)
+    d = np.empty(3)
+    jac = np.empty((3, 3))
+    h = JACOBIAN_STEP
+    for i in range(lo, hi):
+        for r in range(3):
+            p[r] = guess[i, r]
+        c0, c1, c2, _ = _com_at(p, base_rot[i], sole[i], leg, tree, scratch)
+        if fresh:  # ∂c/∂p by forward differences at the guess
+            for a in range(3):
+                for r in range(3):
+                    d[r] = p[r] + (h if r == a else 0.0)
+                e0, e1, e2, _ = _com_at(d, base_rot[i], sole[i], leg, tree, scratch)
+                jac[0, a] = (e0 - c0) / h
+                jac[1, a] = (e1 - c1) / h
+                jac[2, a] = (e2 - c2) / h
+            _inverse_jacobian(jac, inv[i])
+        for it in range(iterations):
+            if it:
+                c0, c1, c2, _ = _com_at(p, base_rot[i], sole[i], leg, tree, scratch)
+            v0, v1, v2 = target[i, 0] - c0, target[i, 1] - c1, target[i, 2] - c2
+            for r in range(3):
+                p[r] = p[r] + (inv[i, r, 0] * v0 + inv[i, r, 1] * v1 + inv[i, r, 2] * v2)
+        for r in range(3):
+            pos[i, r] = p[r]
+
+
+@njit(cache=True, parallel=True, error_model="numpy")
+def _solve_parallel(n_chunks, target, base_rot, sole, guess, iterations, fresh, leg, tree, pos, inv
+                    ):  # pragma: no cover - numba
+    m = target.shape[0]
+    step = (m + n_chunks - 1) // n_chunks
+    for ch in prange(n_chunks):  # each node writes only its own rows: the same bits for any split
+        _solve_range(ch * step, min(m, (ch + 1) * step), target, base_rot, sole, guess, iterations, fresh, leg, tree,
+                     pos, inv)
+
+
+def solve_base_nodes(target: np.ndarray, base_rot: np.ndarray, sole: np.ndarray, guess: np.ndarray, iterations: int,
+                     leg: LegArrays, tree: TreeArrays, inv: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Base positions (…, 3) [m] that put the whole-body CoM at ``target`` (…, 3) for trunk rotations (…, 3, 3)
+    and flat soles (…, 2, 3), and the inverse Jacobian (…, 3, 3) used: ``iterations`` chord-Newton steps
+    p ← p + K⁻¹(c_target − c(p)) from ``guess``, in one compiled pass per node.
+
+    K = ∂c/∂p (soles held) is taken by forward differences of :data:`JACOBIAN_STEP` at the guess unless ``inv``
+    (K⁻¹ from an earlier call) is given; a Jacobian that is not finite or singular becomes 0.65·I (the gait is
+    planned and its constraints reject it, never an exception).
+    """
+    shape, m, tg, br, so = _nodes(target, base_rot, sole)
+    gs = _flat(guess, shape, m, 3)
+    pos = np.empty((m, 3))
+    fresh = inv is None
+    k_inv = np.empty((m, 3, 3)) if inv is None else np.array(np.broadcast_to(inv, shape + (3, 3)),
+                                                              dtype=np.float64).reshape(m, 3, 3)
+    n_chunks = min(numba.get_num_threads(), m // 1024)
+    args = (tg, br, so, gs, int(iterations), fresh, leg, tree, pos, k_inv)
+    if n_chunks >= 2:
+        _solve_parallel(n_chunks, *args)
+    else:
+        _solve_range(0, m, *args)
+    return pos.reshape(shape + (3,)), k_inv.reshape(shape + (3, 3))
+
+
+@njit(cache=True, error_model="numpy")
+def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
     """Rows lo … hi − 1 of :func:`leg_motion`: the ankle target and its twist in the base frame from the base and
-    sole motion (world frame), then :func:`_leg_sample_io` for each leg."""
+    sole motion (world frame), then :func:`_leg_sample_io` for each leg. ``base`` = (position, rotation, velocity,
+    acceleration, ω, ω̇), ``soles`` = (position, velocity, acceleration), ``outs`` as for :func:`_leg_sample_io`."""
+    bp, br, bv, ba, bw, bwd = base
+    sp, sv, sa = soles
+    hips, ankle_h = leg.hips, leg.ankle_height
     ank = np.empty((1, 3))
     fr = np.empty((1, 3, 3))
     tw = np.empty((1, 6))
     tr = np.empty((1, 6))
-    ax = np.empty((6, 3))
-    pt = np.empty((6, 3))
-    lu = np.empty((6, 6))
-    piv = np.empty(6, dtype=np.int64)
-    y = np.empty(6)
+    ins = (ank, fr, tw, tr)
+    scratch = _leg_scratch()
     for i in range(lo, hi):
         for r in range(3):
             for c in range(3):
@@ -472,22 +610,18 @@ def _motion_range(lo, hi, bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h, a,
             ank[0, 0], ank[0, 1], ank[0, 2] = u0 - hips[f, 0], u1 - hips[f, 1], u2 - hips[f, 2]
             tw[0, 0], tw[0, 1], tw[0, 2], tw[0, 3], tw[0, 4], tw[0, 5] = ud0, ud1, ud2, -w0, -w1, -w2
             tr[0, 0], tr[0, 1], tr[0, 2], tr[0, 3], tr[0, 4], tr[0, 5] = a0, a1, a2, -e0, -e1, -e2
-            _leg_sample_io(0, 2 * i + f, ank, fr, tw, tr, a, b, c_max, c_min, q, qd, qdd, viol, singular,
-                           ax, pt, lu, piv, y)
+            _leg_sample_io(0, 2 * i + f, ins, leg, outs, scratch)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def _motion_parallel(n_chunks, bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h, a, b, c_max, c_min,
-                     q, qd, qdd, viol, singular):  # pragma: no cover - numba
-    m = bp.shape[0]
+def _motion_parallel(n_chunks, base, soles, leg, outs):  # pragma: no cover - numba
+    m = base[0].shape[0]
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):  # each sample writes only its own rows: the same bits for any split
-        _motion_range(ch * step, min(m, (ch + 1) * step), bp, br, bv, ba, bw, bwd, sp, sv, sa, hips, ankle_h,
-                      a, b, c_max, c_min, q, qd, qdd, viol, singular)
+        _motion_range(ch * step, min(m, (ch + 1) * step), base, soles, leg, outs)
 
 
-def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray, np.ndarray], hips: np.ndarray,
-               ankle_height: float, thigh: float, shank: float
+def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray, np.ndarray], leg: LegArrays
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Both legs' joint angles, rates and accelerations (…, 12) [rad, rad/s, rad/s²] and reach violation (…, 2)
     [m] for a base motion and flat soles (world frame), compiled in one pass.
@@ -496,8 +630,7 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
         base: (position (…, 3) [m], rotation world-from-base (…, 3, 3), velocity [m/s], acceleration [m/s²],
             angular velocity ω [rad/s], angular acceleration ω̇ [rad/s²], each (…, 3)), world frame.
         soles: sole position, velocity, acceleration (…, 2, 3) [m, m/s, m/s²] (left, right; flat soles).
-        hips: (2, 3) hip joint centres in the base frame [m]. ankle_height: ankle above the sole [m].
-        thigh, shank: link lengths [m].
+        leg: the legs' geometry (:func:`leg_arrays`).
 
     The ankle target relative to the hip, in the base frame, is u = Rᵀ(s + h ẑ − p) − hip, with
     u̇ = Rᵀ(ṡ − ṗ) − ω_b × u and ü = Rᵀ(s̈ − p̈) − ω_b × Rᵀ(ṡ − ṗ) − ω̇_b × u − ω_b × u̇ (ω_b = Rᵀω); the foot
@@ -509,21 +642,18 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     pos, rot, vel, acc, w, wd = base
     shape = np.broadcast_shapes(pos.shape[:-1], rot.shape[:-2], soles[0].shape[:-2])
     m = math.prod(shape)
-    ins = (_flat(pos, shape, m, 3), _flat(rot, shape, m, 3, 3), _flat(vel, shape, m, 3), _flat(acc, shape, m, 3),
-           _flat(w, shape, m, 3), _flat(wd, shape, m, 3), _flat(soles[0], shape, m, 2, 3),
-           _flat(soles[1], shape, m, 2, 3), _flat(soles[2], shape, m, 2, 3))
-    a, b = float(thigh), float(shank)
-    c_max, c_min = (a + b) * REACH, abs(a - b) + 1e-9 * (a + b)
+    bases = (_flat(pos, shape, m, 3), _flat(rot, shape, m, 3, 3), _flat(vel, shape, m, 3), _flat(acc, shape, m, 3),
+             _flat(w, shape, m, 3), _flat(wd, shape, m, 3))
+    sole = (_flat(soles[0], shape, m, 2, 3), _flat(soles[1], shape, m, 2, 3), _flat(soles[2], shape, m, 2, 3))
     q, qd, qdd = np.empty((2 * m, 6)), np.empty((2 * m, 6)), np.empty((2 * m, 6))
     viol = np.empty(2 * m)
     singular = np.zeros(2 * m, dtype=np.bool_)
-    args = (*ins, np.ascontiguousarray(hips, dtype=np.float64), float(ankle_height), a, b, c_max, c_min,
-            q, qd, qdd, viol, singular)
+    outs = (q, qd, qdd, viol, singular)
     n_chunks = min(numba.get_num_threads(), (2 * m) // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
-        _motion_parallel(n_chunks, *args)
+        _motion_parallel(n_chunks, bases, sole, leg, outs)
     else:
-        _motion_range(0, m, *args)
+        _motion_range(0, m, bases, sole, leg, outs)
     if singular.any():
         raise np.linalg.LinAlgError("Singular matrix")
     return q.reshape(shape + (12,)), qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))

@@ -29,9 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamics.kinematics import tree_arrays
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
-from ._kernels import leg_motion, whole_body_com
+from ._kernels import leg_arrays, leg_motion, solve_base_nodes
 from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
@@ -115,10 +116,8 @@ def joint_motion(robot: Robot, base: BaseMotion, sole_pos: np.ndarray, sole_vel:
     """Joint angles, rates and accelerations (…, 12) [rad, rad/s, rad/s²] and the reach violation (…, 2) [m] of
     the legs for a base motion and flat soles (…, 2, 3) (world-fixed orientation: the identity); compiled
     (:func:`rungait.gait._kernels.leg_motion`)."""
-    hips = np.stack([robot.hip_offset("l"), robot.hip_offset("r")])
     return leg_motion((base.pos, base.rot, base.vel, base.acc, base.ang_vel, base.ang_acc),
-                      (sole_pos, sole_vel, sole_acc), hips, robot.ankle_height, robot.thigh_length,
-                      robot.shank_length)
+                      (sole_pos, sole_vel, sole_acc), leg_arrays(robot))
 
 
 def nominal_orientation(t: np.ndarray, theta: np.ndarray, options: GaitOptions) -> tuple[np.ndarray, ...]:
@@ -158,53 +157,16 @@ def plan_nodes(tl: Timeline, options: GaitOptions) -> tuple[np.ndarray, np.ndarr
     return np.concatenate(times, axis=1), np.array(phase, dtype=np.int64)
 
 
-def _com(robot: Robot, pos: np.ndarray, rot: np.ndarray, sole: np.ndarray) -> np.ndarray:
-    """Whole-body CoM (…, 3) [m] for base poses and flat soles (compiled: leg IK and forward kinematics)."""
-    tree = robot.tree
-    hips = np.stack([robot.hip_offset("l"), robot.hip_offset("r")])
-    arrays = (tree.parent, tree.joint_axis, tree.joint_origin, tree.com, tree.mass)
-    return whole_body_com(pos, rot, sole, hips, robot.ankle_height, robot.thigh_length, robot.shank_length,
-                          arrays)[0]
-
-
-def com_jacobian(robot: Robot, pos: np.ndarray, rot: np.ndarray, sole: np.ndarray,
-                 at: np.ndarray | None = None) -> np.ndarray:
-    """∂c/∂p (…, 3, 3): how the whole-body CoM moves with the base position when the soles are held (forward
-    differences of 10 µm; ``at`` is the CoM at ``pos`` if known)."""
-    h = 1e-5
-    c0 = _com(robot, pos, rot, sole) if at is None else at
-    jac = np.empty(pos.shape + (3,))
-    for a in range(3):
-        d = np.zeros(3)
-        d[a] = h
-        jac[..., a] = (_com(robot, pos + d, rot, sole) - c0) / h
-    return jac
-
-
 def solve_base(robot: Robot, com: np.ndarray, rot: np.ndarray, sole: np.ndarray, guess: np.ndarray,
                iterations: int, inv: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Base positions (…, 3) [m] that put the whole-body CoM at ``com`` for the given trunk rotations and soles,
     and the inverse Jacobian used.
 
-    Chord Newton: the inverse of the 3 × 3 Jacobian ∂c/∂p (computed at the guess unless ``inv`` is given) is
-    reused by every iteration, so the error shrinks by a constant factor ≪ 1 per iteration near the solution.
+    Chord Newton: the inverse of the 3 × 3 Jacobian ∂c/∂p (forward differences at the guess unless ``inv`` is
+    given) is reused by every iteration, so the error shrinks by a constant factor < 1 per iteration near the
+    solution. Compiled, one node per loop iteration (:func:`rungait.gait._kernels.solve_base_nodes`).
     """
-    p = guess.copy()
-    c = _com(robot, p, rot, sole)
-    if inv is None:
-        jac = com_jacobian(robot, p, rot, sole, at=c)
-        # a configuration the legs cannot reach (a target far off the shell) has no usable Jacobian: fall back to
-        # the standing one's order of magnitude, so that such a gait is planned (and rejected by its
-        # constraints), never an exception
-        ok = np.isfinite(jac).all(axis=(-1, -2))
-        with np.errstate(all="ignore"):
-            ok &= np.abs(np.linalg.det(np.where(ok[..., None, None], jac, np.eye(3)))) > 1e-9
-        inv = np.linalg.inv(np.where(ok[..., None, None], jac, 0.65 * np.eye(3)))
-    for it in range(iterations):
-        if it:
-            c = _com(robot, p, rot, sole)
-        p = p + _mv(inv, com - c)
-    return p, inv
+    return solve_base_nodes(com, rot, sole, guess, iterations, leg_arrays(robot), tree_arrays(robot), inv)
 
 
 def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarray) -> BaseMotion:

@@ -1,0 +1,134 @@
+"""The compiled planning kernels (gait/_kernels.py) against independent references: Pinocchio's centre of mass of
+the configuration the leg IK gives, and central differences of it."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from rungait.dynamics import tree_arrays
+from rungait.gait import generate_gaits, leg_ik, nominal_params
+from rungait.gait._kernels import leg_arrays, solve_base_nodes, whole_body_com
+from rungait.robot import default_robot
+
+pin = pytest.importorskip("pinocchio")
+ROBOT = default_robot()
+
+
+@pytest.fixture(scope="module")
+def model():
+    m = pin.buildModelFromXML(ROBOT.to_urdf(), pin.JointModelFreeFlyer())
+    return m, m.createData()
+
+
+@pytest.fixture(scope="module")
+def nodes():
+    """Base poses and soles of the nominal gait at 20 of its samples (a real, reachable plan), and its CoM."""
+    tr = generate_gaits(nominal_params(), ROBOT)
+    k = np.linspace(0, tr.t.size - 1, 20).astype(int)
+    return tr.base_pos[0, k], tr.base_rot[0, k], tr.sole_pos[0, k], tr.com_pos[0, k]
+
+
+def pin_com(model, pos, rot, sole):
+    """Pinocchio's whole-body CoM, the legs from the IK (gait.ik.leg_ik, tested against FK in test_gait_ik)."""
+    m, d = model
+    q = np.empty(12)
+    for f, side in enumerate("lr"):
+        ankle = rot.T @ (sole[f] + [0.0, 0.0, ROBOT.ankle_height] - pos) - ROBOT.hip_offset(side)
+        q[6 * f:6 * f + 6] = leg_ik(ankle, rot.T, ROBOT.thigh_length, ROBOT.shank_length).q
+    cfg = np.concatenate([pos, Rotation.from_matrix(rot).as_quat(), q])
+    return pin.centerOfMass(m, d, cfg).copy()
+
+
+def test_whole_body_com_matches_pinocchio(model, nodes):
+    pos, rot, sole, _ = nodes
+    com, reach = whole_body_com(pos, rot, sole, leg_arrays(ROBOT), tree_arrays(ROBOT))
+    ref = np.array([pin_com(model, pos[i], rot[i], sole[i]) for i in range(pos.shape[0])])
+    np.testing.assert_allclose(com, ref, rtol=0, atol=1e-12)
+    assert np.all(reach == 0.0)
+
+
+def test_solve_base_puts_the_com_on_target_and_its_jacobian_is_the_com_sensitivity(model, nodes):
+    pos, rot, sole, target = nodes
+    rng = np.random.default_rng(3)
+    guess = pos + rng.normal(scale=0.01, size=pos.shape)  # 1 cm off
+    leg, tree = leg_arrays(ROBOT), tree_arrays(ROBOT)
+    p, inv = solve_base_nodes(target, rot, sole, guess, 40, leg, tree)
+    got = np.array([pin_com(model, p[i], rot[i], sole[i]) for i in range(p.shape[0])])
+    np.testing.assert_allclose(got, target, rtol=0, atol=1e-11)
+    # the inverse Jacobian used is that of ∂c/∂p at the guess (forward differences of 10 µm), against central
+    # differences of 1 µm of Pinocchio's CoM
+    h = 1e-6
+    for i in (0, 7, 13):
+        jac = np.empty((3, 3))
+        for a in range(3):
+            dp = np.zeros(3)
+            dp[a] = h
+            jac[:, a] = (pin_com(model, guess[i] + dp, rot[i], sole[i])
+                         - pin_com(model, guess[i] - dp, rot[i], sole[i])) / (2 * h)
+        np.testing.assert_allclose(inv[i] @ jac, np.eye(3), rtol=0, atol=1e-4)  # forward differences: O(h)
+    # a given inverse is used as it is, and one chord step with it is p + K⁻¹(c* − c(p))
+    p1, inv1 = solve_base_nodes(target, rot, sole, guess, 1, leg, tree, inv)
+    np.testing.assert_array_equal(inv1, inv)
+    c0, _ = whole_body_com(guess, rot, sole, leg, tree)
+    np.testing.assert_allclose(p1, guess + np.einsum("nij,nj->ni", inv, target - c0), rtol=0, atol=1e-15)
+
+
+def test_a_node_without_a_finite_jacobian_gets_the_standing_one(nodes):
+    pos, rot, sole, target = nodes
+    bad = sole.copy()
+    bad[::2, 0, 2] = np.nan  # the left leg of every other node has no target: its Jacobian is not finite
+    p, inv = solve_base_nodes(target, rot, bad, pos, 1, leg_arrays(ROBOT), tree_arrays(ROBOT))
+    np.testing.assert_array_equal(inv[::2], np.broadcast_to(np.eye(3) / 0.65, inv[::2].shape))
+    assert np.isnan(p[::2]).all() and np.isfinite(p[1::2]).all() and np.isfinite(inv[1::2]).all()
+    assert np.abs(inv[1::2] - np.eye(3) / 0.65).max() > 0.1
+
+
+def test_base_solve_is_bit_identical_for_any_thread_count(nodes):
+    pos, rot, sole, target = nodes
+    reps = 200  # 4000 nodes: above the threaded path's threshold of 1024 per thread
+    args = (np.tile(target, (reps, 1)), np.tile(rot, (reps, 1, 1)), np.tile(sole, (reps, 1, 1)),
+            np.tile(pos, (reps, 1)) + 1e-3)
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        serial = solve_base_nodes(*args, 3, leg_arrays(ROBOT), tree_arrays(ROBOT))
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        threaded = solve_base_nodes(*args, 3, leg_arrays(ROBOT), tree_arrays(ROBOT))
+    finally:
+        numba.set_num_threads(before)
+    for a, b in zip(serial, threaded, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_robot_arrays_are_built_once_and_read_only():
+    assert tree_arrays(ROBOT) is tree_arrays(ROBOT)
+    assert leg_arrays(ROBOT) is leg_arrays(ROBOT)
+    tree, leg = tree_arrays(ROBOT), leg_arrays(ROBOT)
+    assert tree.total_mass == pytest.approx(ROBOT.total_mass, abs=1e-12)
+    assert leg.hips.tolist() == [[0.0, 0.5 * ROBOT.hip_width, 0.0], [0.0, -0.5 * ROBOT.hip_width, 0.0]]
+    for a in (*tree[:10], leg.hips):
+        assert not a.flags.writeable
+
+
+def test_a_second_process_loads_the_kernels_from_the_cache():
+    """cache=True holds with the named-tuple arguments: a second process compiles nothing."""
+    code = textwrap.dedent("""
+        from rungait.gait import generate_gaits, nominal_params
+        from rungait.gait import _kernels as k
+        generate_gaits(nominal_params())
+        fns = [k._solve_range, k._motion_range, k._phase_poly_rows]
+        print(sum(len(f.stats.cache_misses) for f in fns), sum(len(f.stats.cache_hits) for f in fns))
+    """)
+    for _ in range(2):
+        env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env)
+        assert res.returncode == 0, res.stderr[-2000:]
+    misses, hits = map(int, res.stdout.split())
+    assert misses == 0 and hits >= 2, res.stdout
