@@ -43,7 +43,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -507,29 +507,63 @@ def _nan_max_update(m, v):  # pragma: no cover - numba
     return v if (v > m or v != v) else m
 
 
+class ScoreInputs(NamedTuple):
+    """What the compiled reduction of :func:`_score` reads, per gait and sample (one argument; numba types a named
+    tuple). N gaits, T samples, J joints.
+
+    Attributes:
+        power: (N, T) Σ_j |τ_j θ̇_j| [W]. zmp: (N, T, 2) the evaluated ZMP [m]. center: (N, T, 2) the J_h support
+            centre [m]. valid: (N, T) bool, the ZMP is defined. yaw: (N, T) the evaluated M_z [N·m].
+        margin: (N, T) signed distance of the ZMP to the support edge [m]. upper, lower: (N, T) friction bounds
+            on M_z [N·m]. contact: (N, T, 2) bool. fz: (N, T) ground normal force [N].
+        q: (N, T, J) joint angles [rad]. q_mid, q_half, q_span: (J,) middle, half range and range of the joint
+            limits [rad]. reach: (N, R) IK reach violations [m]. sole_z: (N, T, 2) planned sole heights [m].
+        fz_bound: lowest allowed f_z, −tolerance·m g [N]. z_bound: lowest allowed swing-sole height [m].
+    """
+
+    power: np.ndarray
+    zmp: np.ndarray
+    center: np.ndarray
+    valid: np.ndarray
+    yaw: np.ndarray
+    margin: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+    contact: np.ndarray
+    fz: np.ndarray
+    q: np.ndarray
+    q_mid: np.ndarray
+    q_half: np.ndarray
+    q_span: np.ndarray
+    reach: np.ndarray
+    sole_z: np.ndarray
+    fz_bound: float
+    z_bound: float
+
+
 @njit(cache=True)
-def _score_sums(p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach, sole_z,
-                fz_c, clear_c, out):  # pragma: no cover - numba
-    _score_range(0, p.shape[0], p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span,
-                 reach, sole_z, fz_c, clear_c, np.empty(p.shape[1]), out)
+def _score_sums(ins, out):  # pragma: no cover - numba
+    _score_range(0, ins.power.shape[0], ins, np.empty(ins.power.shape[1]), out)
 
 
 @njit(cache=True, parallel=True)
-def _score_sums_parallel(n_chunks, p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span,
-                         reach, sole_z, fz_c, clear_c, out):  # pragma: no cover - numba
-    n = p.shape[0]
+def _score_sums_parallel(n_chunks, ins, out):  # pragma: no cover - numba
+    n = ins.power.shape[0]
     step = (n + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):  # each gait's reductions are its own: the split cannot change a bit
-        _score_range(ch * step, min(n, (ch + 1) * step), p, zmp, center, valid, yaw, margin, upper, lower, contact,
-                     fz, q, mid, half, span, reach, sole_z, fz_c, clear_c, np.empty(p.shape[1]), out)
+        _score_range(ch * step, min(n, (ch + 1) * step), ins, np.empty(ins.power.shape[1]), out)
 
 
 @njit(cache=True)
-def _score_range(lo, hi, p, zmp, center, valid, yaw, margin, upper, lower, contact, fz, q, mid, half, span, reach,
-                 sole_z, fz_c, clear_c, buf, out):  # pragma: no cover - numba
-    """Per gait (row of p, (N, T)): the time reductions of :func:`_score` (sums in sample order, NaN-propagating
-    maxima). out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z²,
-    nanmin margin, nanmax yaw excess, max normal-force term, max joint term, max reach, max clearance term."""
+def _score_range(lo, hi, ins, buf, out):  # pragma: no cover - numba
+    """Per gait g in [lo, hi) of :class:`ScoreInputs` ``ins`` (p = ``ins.power``, (N, T)): the time reductions of
+    :func:`_score` (sums in sample order, NaN-propagating maxima); ``buf`` (T,) is the caller's scratch.
+    out (N, 12): Σp, p_0 + p_{T−1}, Σ_valid |r_x|, Σ_valid |r_y|, n_valid, Σ_valid M_z², nanmin margin,
+    nanmax yaw excess, max normal-force term, max joint term, max reach, max clearance term."""
+    p, zmp, center, valid, yaw, margin = ins.power, ins.zmp, ins.center, ins.valid, ins.yaw, ins.margin
+    upper, lower, contact, fz, q = ins.upper, ins.lower, ins.contact, ins.fz, ins.q
+    mid, half, span, reach, sole_z = ins.q_mid, ins.q_half, ins.q_span, ins.reach, ins.sole_z
+    fz_c, clear_c = ins.fz_bound, ins.z_bound
     n_t = p.shape[1]
     nj = q.shape[2]
     for g in range(lo, hi):
@@ -647,16 +681,19 @@ def _score(
     # one compiled pass for every reduction over time
     r = np.empty((n, 12))
     n_chunks = min(numba.get_num_threads(), (n * n_t) // PARALLEL_MIN_SAMPLES, n)
-    args = (c(dyn.abs_power, n, n_t), c(zmp, n, n_t, 2), c(dyn.support.center, n, n_t, 2),
-            c(dyn.zmp_valid, n, n_t, dtype=np.bool_), c(yaw, n, n_t), c(margin, n, n_t), c(fr.upper, n, n_t),
-            c(fr.lower, n, n_t), c(traj.contact, n, n_t, 2, dtype=np.bool_), c(dyn.ground_wrench[..., 2], n, n_t),
-            c(traj.q, n, n_t, nq), c(mid, nq), c(half, nq), c(hi - lo, nq), c(traj.reach_violation, n, -1),
-            c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), -NORMAL_FORCE_TOL * weight,
-            opts.min_clearance - _FLOOR_TOL, r)
+    ins = ScoreInputs(
+        power=c(dyn.abs_power, n, n_t), zmp=c(zmp, n, n_t, 2), center=c(dyn.support.center, n, n_t, 2),
+        valid=c(dyn.zmp_valid, n, n_t, dtype=np.bool_), yaw=c(yaw, n, n_t), margin=c(margin, n, n_t),
+        upper=c(fr.upper, n, n_t), lower=c(fr.lower, n, n_t), contact=c(traj.contact, n, n_t, 2, dtype=np.bool_),
+        fz=c(dyn.ground_wrench[..., 2], n, n_t), q=c(traj.q, n, n_t, nq), q_mid=c(mid, nq), q_half=c(half, nq),
+        q_span=c(hi - lo, nq), reach=c(traj.reach_violation, n, -1),
+        sole_z=c(np.asarray(traj.sole_pos)[..., 2], n, n_t, 2), fz_bound=float(-NORMAL_FORCE_TOL * weight),
+        z_bound=float(opts.min_clearance - _FLOOR_TOL),
+    )
     if n_chunks >= 2:
-        _score_sums_parallel(n_chunks, *args)
+        _score_sums_parallel(n_chunks, ins, r)
     else:
-        _score_sums(*args)
+        _score_sums(ins, r)
 
     # J_e, eq. 10: trapezoid rule over the whole procedure
     if duration > 0:

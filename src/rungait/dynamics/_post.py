@@ -12,6 +12,8 @@ invariants (tests/test_dynamics_physics.py), not against a second implementation
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 from numba import njit, prange
@@ -19,7 +21,7 @@ from numba import njit, prange
 from ..config import PARALLEL_MIN_SAMPLES
 from .support import distance_sample, hull_sample
 
-__all__ = ["PARALLEL_MIN_SAMPLES", "postprocess", "series_sum"]
+__all__ = ["PARALLEL_MIN_SAMPLES", "FlightSums", "PostInputs", "PostOutputs", "postprocess", "series_sum"]
 
 
 @njit(cache=True)
@@ -31,10 +33,78 @@ def series_sum(a, s, n):  # pragma: no cover - numba
     return r
 
 
+class PostInputs(NamedTuple):
+    """What the post-processing kernel reads, flattened to ``m`` samples (one argument; numba types a named tuple).
+
+    Attributes:
+        wrench: (m, 6) ground wrench [f, n] about the origin [N, N·m]. rotm: (m, 3) rotational moment, the full
+            minus the point-mass moment [N·m]. cwrench: (m, 2, 6) per-foot contact wrench [N, N·m].
+        com: (m, 3) whole-body CoM [m]. sole_pos: (m, 2, 3) sole-frame origins [m]. sole_rot: (m, 2, 3, 3)
+            their rotations. sole_center: (m, 2, 3) sole centres [m]. contact: (m, 2) bool, left and right.
+        local: (4, 3) sole-rectangle corners in the sole frame [m]. fz_min: ZMP masking threshold on f_z [N].
+        fric_scale: μ k of the pivot model [m] (0 when ``pivot`` is False). pivot: compute the pivot bounds.
+    """
+
+    wrench: np.ndarray
+    rotm: np.ndarray
+    cwrench: np.ndarray
+    com: np.ndarray
+    sole_pos: np.ndarray
+    sole_rot: np.ndarray
+    sole_center: np.ndarray
+    contact: np.ndarray
+    local: np.ndarray
+    fz_min: float
+    fric_scale: float
+    pivot: bool
+
+
+class PostOutputs(NamedTuple):
+    """What the post-processing kernel writes, one row per sample (the field names are the keys
+    :func:`postprocess` returns).
+
+    Attributes:
+        valid: (m,) bool, the ZMP is defined. zmp, zmp_pm: (m, 2) full and point-mass ZMP [m].
+        yaw, yaw_pm: (m,) yaw moments about them [N·m]. upper, lower: (m,) pivot friction bounds [N·m], or (0,)
+            when not asked for. vertices: (m, 8, 2) support polygon [m]. vertex_count: (m,) int64 its vertex count.
+        center: (m, 2) J_h support centre [m]. margin: (m,) signed distance of the full ZMP to the polygon [m].
+        force, moment: (m,) flight residual norms, 0 on contact samples [N, N·m].
+    """
+
+    valid: np.ndarray
+    zmp: np.ndarray
+    zmp_pm: np.ndarray
+    yaw: np.ndarray
+    yaw_pm: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+    vertices: np.ndarray
+    vertex_count: np.ndarray
+    center: np.ndarray
+    margin: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+
+
+class FlightSums(NamedTuple):
+    """Per gait (G,): ∫ force dt [N·s], ∫ moment dt [N·m·s], flight duration [s], relative residual [-]."""
+
+    force_integral: np.ndarray
+    moment_integral: np.ndarray
+    flight_duration: np.ndarray
+    relative: np.ndarray
+
+
 @njit(cache=True)
-def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min, fric_scale,
-                pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force, moment,
-                pts, hull):  # pragma: no cover - numba
+def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
+    """Samples ``lo`` to ``hi`` of :class:`PostInputs` ``ins`` into :class:`PostOutputs` ``outs``; ``pts``
+    (8, 2) and ``hull`` (17, 2) are the caller's scratch."""
+    wrench, rotm, cwrench, com = ins.wrench, ins.rotm, ins.cwrench, ins.com
+    sole_pos, sole_rot, solec, contact, local = ins.sole_pos, ins.sole_rot, ins.sole_center, ins.contact, ins.local
+    fz_min, fric_scale, pivot = ins.fz_min, ins.fric_scale, ins.pivot
+    valid, zmp, zmp_pm, yaw, yaw_pm = outs.valid, outs.zmp, outs.zmp_pm, outs.yaw, outs.yaw_pm
+    upper, lower, verts, count, center = outs.upper, outs.lower, outs.vertices, outs.vertex_count, outs.center
+    margin, force, moment = outs.margin, outs.force, outs.moment
     nan = np.nan
     for i in range(lo, hi):
         cl = contact[i, 0]
@@ -104,35 +174,28 @@ def _post_range(lo, hi, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, c
 
 
 @njit(cache=True)
-def _post_serial(wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min, fric_scale, pivot,
-                 valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force,
-                 moment):  # pragma: no cover - numba
+def _post_serial(ins, outs):  # pragma: no cover - numba
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
-    _post_range(0, wrench.shape[0], wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min,
-                fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin, force,
-                moment, pts, hull)
+    _post_range(0, ins.wrench.shape[0], ins, outs, pts, hull)
 
 
 @njit(cache=True, parallel=True)
-def _post_parallel(n_chunks, wrench, rotm, cwrench, com, sole_pos, sole_rot, solec, contact, local, fz_min,
-                   fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts, count, center, margin,
-                   force, moment):  # pragma: no cover - numba
-    m = wrench.shape[0]
+def _post_parallel(n_chunks, ins, outs):  # pragma: no cover - numba
+    m = ins.wrench.shape[0]
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
         # scratch, once per chunk; each sample writes only its own output rows
         pts = np.empty((8, 2))
         hull = np.empty((17, 2))
-        _post_range(ch * step, min(m, (ch + 1) * step), wrench, rotm, cwrench, com, sole_pos, sole_rot, solec,
-                    contact, local, fz_min, fric_scale, pivot, valid, zmp, zmp_pm, yaw, yaw_pm, upper, lower, verts,
-                    count, center, margin, force, moment, pts, hull)
+        _post_range(ch * step, min(m, (ch + 1) * step), ins, outs, pts, hull)
 
 
 @njit(cache=True)
-def _flight_sums(force, moment, contact, n_t, dt, weight, fi, mi, dur, rel):  # pragma: no cover - numba
-    """Per gait (rows of ``n_t`` samples): ∫ force and moment dt over the flight samples (rectangle rule), flight
-    duration, relative residual."""
+def _flight_sums(force, moment, contact, n_t, dt, weight, sums):  # pragma: no cover - numba
+    """Per gait (rows of ``n_t`` samples) into :class:`FlightSums` ``sums``: ∫ force and moment dt over the flight
+    samples (rectangle rule), flight duration, relative residual."""
+    fi, mi, dur, rel = sums.force_integral, sums.moment_integral, sums.flight_duration, sums.relative
     for p in range(fi.shape[0]):
         s = p * n_t
         nf = 0
@@ -161,33 +224,33 @@ def postprocess(
     n_t = int(shape[-1])
     x0, x1, y0, y1 = rectangle
     local = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]])
-    o = {
-        "valid": np.empty(m, dtype=np.bool_), "zmp": np.empty((m, 2)), "zmp_pm": np.empty((m, 2)),
-        "yaw": np.empty(m), "yaw_pm": np.empty(m), "upper": np.empty(m if fric_scale is not None else 0),
-        "lower": np.empty(m if fric_scale is not None else 0), "vertices": np.empty((m, 8, 2)),
-        "count": np.empty(m, dtype=np.int64), "center": np.empty((m, 2)), "margin": np.empty(m),
-        "force": np.empty(m), "moment": np.empty(m),
-    }
+    n_pivot = m if fric_scale is not None else 0
+    outs = PostOutputs(
+        valid=np.empty(m, dtype=np.bool_), zmp=np.empty((m, 2)), zmp_pm=np.empty((m, 2)), yaw=np.empty(m),
+        yaw_pm=np.empty(m), upper=np.empty(n_pivot), lower=np.empty(n_pivot), vertices=np.empty((m, 8, 2)),
+        vertex_count=np.empty(m, dtype=np.int64), center=np.empty((m, 2)), margin=np.empty(m), force=np.empty(m),
+        moment=np.empty(m),
+    )
 
     def flat(x: np.ndarray, *tail: int) -> np.ndarray:
         return np.ascontiguousarray(x, dtype=np.float64).reshape(m, *tail)
 
     use = np.ascontiguousarray(contact, dtype=np.bool_).reshape(m, 2)
-    ins = (flat(wrench, 6), flat(rotm, 3), flat(cwrench, 2, 6), flat(com, 3), flat(sole_pos, 2, 3),
-           flat(sole_rot, 2, 3, 3), flat(sole_center, 2, 3), use, local, float(fz_min),
-           0.0 if fric_scale is None else float(fric_scale), fric_scale is not None)
-    outs = tuple(o[k] for k in ("valid", "zmp", "zmp_pm", "yaw", "yaw_pm", "upper", "lower", "vertices", "count",
-                                "center", "margin", "force", "moment"))
+    ins = PostInputs(
+        wrench=flat(wrench, 6), rotm=flat(rotm, 3), cwrench=flat(cwrench, 2, 6), com=flat(com, 3),
+        sole_pos=flat(sole_pos, 2, 3), sole_rot=flat(sole_rot, 2, 3, 3), sole_center=flat(sole_center, 2, 3),
+        contact=use, local=local, fz_min=float(fz_min), fric_scale=0.0 if fric_scale is None else float(fric_scale),
+        pivot=fric_scale is not None,
+    )
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
-        _post_parallel(n_chunks, *ins, *outs)
+        _post_parallel(n_chunks, ins, outs)
     else:
-        _post_serial(*ins, *outs)
+        _post_serial(ins, outs)
     g = m // n_t
-    sums = {k: np.empty(g) for k in ("force_integral", "moment_integral", "flight_duration", "relative")}
-    _flight_sums(o["force"], o["moment"], use, n_t, float(dt), float(weight), sums["force_integral"],
-                 sums["moment_integral"], sums["flight_duration"], sums["relative"])
+    sums = FlightSums(np.empty(g), np.empty(g), np.empty(g), np.empty(g))
+    _flight_sums(outs.force, outs.moment, use, n_t, float(dt), float(weight), sums)
     tails = {"zmp": (2,), "zmp_pm": (2,), "vertices": (8, 2), "center": (2,)}
-    res = {k: v.reshape(*shape, *tails.get(k, ())) for k, v in o.items() if v.size or m == 0}
-    res.update({k: v.reshape(shape[:-1]) for k, v in sums.items()})
+    res = {k: v.reshape(*shape, *tails.get(k, ())) for k, v in outs._asdict().items() if v.size or m == 0}
+    res.update({k: v.reshape(shape[:-1]) for k, v in sums._asdict().items()})
     return res

@@ -115,7 +115,7 @@ def analyse_motion(
                                      robot.sole_half_sizes, friction_model, sole_origin=inv.sole_pos,
                                      contact=_sole_contact(robot),
                                      sole_rectangle=robot.sole_rectangle)
-    poly = SupportPolygon(o["vertices"], o["count"], o["center"])
+    poly = SupportPolygon(o["vertices"], o["vertex_count"], o["center"])
     fl = FlightResidual(o["force"], o["moment"], o["force_integral"], o["moment_integral"], o["flight_duration"],
                         o["relative"])
     return GaitDynamics(inv, o["valid"], zmp, o["zmp_pm"], o["yaw"], o["yaw_pm"], fric, poly, o["margin"],
