@@ -24,6 +24,16 @@ def _has_wbc():
     return True
 
 
+def test_slippery_floor_is_below_the_assumed_floor_when_it_can_be():
+    from rungait.pipelines.simulate import slippery_floor
+
+    assert slippery_floor({"a": 0.4, "b": 0.84}, 0.6) == 0.5  # b already spins on 0.6: test below it
+    assert slippery_floor({"a": 0.3, "b": 0.5}, 0.6) == 0.4  # both hold on 0.6: halfway between them
+    assert slippery_floor({"a": 0.3, "b": 0.5}) == 0.4
+    assert slippery_floor({"a": 0.7, "b": 0.9}, 0.6) == 0.8  # both spin on 0.6
+    assert slippery_floor({"a": 0.5, "b": 0.5}, 0.6) is None
+
+
 def test_simulate_writes_json_and_npz(tmp_path):
     res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--no-figures"])
     assert res.exit_code == 0, res.output
@@ -61,9 +71,11 @@ def test_simulate_compare_table(tmp_path):
                                                                                  rel=1e-12)
             assert row[f"peak M_z/limit to {window:.2f} s"] == pytest.approx(sim["peak_moment_over_limit"],
                                                                             rel=1e-12)
-    # the flatter trunk tolerates less friction, so there is a slippery floor halfway between the two
+    # the flatter trunk needs less friction, so there is a floor on which the one gait spins and the other does not
     assert len(doc["floors"]) == 2
-    assert doc["floors"][1] == pytest.approx(0.5 * sum(doc["critical_friction_planned"].values()), abs=1e-4)
+    lo, hi = sorted(doc["critical_friction_planned"].values())
+    top = doc["floors"][0] if lo < doc["floors"][0] < hi else hi
+    assert doc["floors"][1] == pytest.approx(0.5 * (lo + top), abs=1e-4) and lo < doc["floors"][1] < hi
     table = (tmp_path / "compare.md").read_text().splitlines()
     assert table[0].startswith("| gait | controller | floor mu |") and len(table) == 2 + len(doc["rows"])
     assert len({line.count(" | ") for line in table if not line.startswith("|---")}) == 1  # same cells per row

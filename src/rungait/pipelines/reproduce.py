@@ -42,6 +42,7 @@ from ..optim import constraint_violation
 from ..problems import gait_problem
 from ..workflow import OptimizeConfig, optimize_gait
 from .optimize import write_optimization
+from .simulate import slippery_floor
 
 __all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait",
            "reproduce", "reproduce_config"]
@@ -281,11 +282,12 @@ def reproduce(
     evs = {"optimised": best, "nominal (DK start)": nominal, "best of random start": random_best}
     mu_star = {name: critical_friction_coefficient(ev) for name, ev in evs.items()}
     floor_mu = ev_opts.mu if ev_opts.mu is not None else problem.robot.mu
-    # Fig. 10 as the paper shows it needs a floor on which the unoptimised gait spins: halfway between the two
-    # gaits' critical friction coefficients, the nominal gait slips and the optimised one does not.
+    # Fig. 10 as the paper shows it needs a floor on which the unoptimised gait spins and the optimised one does not
+    # (pipelines.simulate.slippery_floor, the same floor as the MuJoCo section's).
     slippery: dict[str, Any] = {}
-    if mu_star["optimised"] < mu_star["nominal (DK start)"]:
-        mu_demo = round(0.5 * (mu_star["optimised"] + mu_star["nominal (DK start)"]), 3)
+    mu_slip = slippery_floor({k: mu_star[k] for k in ("optimised", "nominal (DK start)")}, floor_mu)
+    if mu_star["optimised"] < mu_star["nominal (DK start)"] and mu_slip is not None:
+        mu_demo = mu_slip
         slip_opts = dataclasses.replace(ev_opts, mu=mu_demo)
         nom_s = evaluate_gaits(problem.reference_x, problem.robot, slip_opts, **rate)
         best_s = evaluate_gaits(best_x, problem.robot, slip_opts, **rate)

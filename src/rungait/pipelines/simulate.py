@@ -90,11 +90,15 @@ def optimised_params(robot: Robot, seed: int, log: Callable[[str], None] = print
     return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
 
 
-def slippery_floor(critical: dict[str, float]) -> float | None:
-    """The slippery test floor of the comparison: halfway between the two gaits' critical friction coefficients,
-    where the plan says that the gait needing more friction spins and the other does not (the Fig. 10 claim);
-    None when both need the same."""
+def slippery_floor(critical: dict[str, float], floor: float | None = None) -> float | None:
+    """The slippery test floor of the comparison (and of the report's Fig. 10) [-]: a floor on which the plan says
+    that the gait needing more friction spins and the other does not (the Fig. 10 claim). Halfway between the
+    smaller critical friction μ*_lo and the larger μ*_hi, or, when μ*_hi is above the assumed ``floor`` (the first
+    gait already spins there), halfway between μ*_lo and ``floor``, so that the test floor is slipperier than the
+    assumed one. None when both gaits need the same, or when μ*_lo is not below ``floor``'s cap."""
     lo, hi = sorted(critical.values())
+    if floor is not None and lo < floor < hi:
+        hi = floor
     return round(0.5 * (lo + hi), 4) if lo < hi else None
 
 
@@ -118,7 +122,7 @@ def compare_job(out: str | Path, robot: Robot, options: SimOptions, optimised: n
     mu0 = robot.mu if options.friction is None else options.friction
     critical = {name: critical_friction_coefficient(evaluate_gaits(x, robot, mu=mu0)) for name, x in gaits.items()}
     floors = [mu0]
-    slippery = slippery_floor(critical)
+    slippery = slippery_floor(critical, mu0)
     if slippery is not None:
         floors.append(slippery)
     controllers = ["pd"]
