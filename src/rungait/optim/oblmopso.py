@@ -6,6 +6,10 @@ One iteration (see ``docs/optim.md`` for sources and the reasoning behind each d
    particle and dimension), clamped to ``+-vmax_fraction * (xu - xl)``; position ``x += v`` (eq. 13); a coordinate
    that leaves the box is put on the wall and its velocity multiplied by ``bound_velocity``;
 2. polynomial mutation of a random ``mutation_fraction`` of the particles (SMPSO's turbulence);
+   archive recombination: a random share of the particles (``recombination_share``, rising with the budget spent)
+   takes instead an SBX + polynomial-mutation child of two archive leaders; while a constrained problem has no
+   feasible point yet (``feasibility_first``), the parents are pbests chosen by tournament on violation and every
+   moved particle is mutated;
 3. the whole swarm is evaluated in one batch; pbest is replaced unless it constraint-dominates the new point;
    the bounded crowding archive is updated; leaders are drawn from it by binary tournament on crowding;
 4. with probability ``1 - jcr`` (the paper's ``rand(0,1) > jcr``) the ``n_op`` worst particles are reflected to
@@ -27,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .base import Algorithm
-from .operators import polynomial_mutation
+from .operators import polynomial_mutation, sbx_crossover
 from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
 from .pareto import Archive, dominates, rank_crowding_order
 
@@ -111,6 +115,20 @@ class OBLMOPSOSettings:
         epsilon_theta: eps0 is the violation of the ``ceil(theta N)``-th least violated particle of the start swarm.
         epsilon_cp: the exponent cp of the schedule.
         epsilon_until: T_c as a fraction of the budget.
+        recombination_share: the largest share of the particles that, in a move, take an archive-recombination
+            child instead of the velocity step: SBX (Deb & Agrawal 1995, ``recombination_eta``, probability 0.9 per
+            pair and 0.5 per variable) of two leaders drawn like the velocity's leaders, then polynomial mutation
+            (1 / n per variable); the particle's velocity is set to 0. ``None``: from the preset (0.7 for ``smpso``,
+            0 for ``clerc_kennedy``). It refines the distance variables the velocity step converges slowly on
+            (WFG, DTLZ3; see docs/optim.md).
+        recombination_schedule: ``rise`` (default): the share grows as ``recombination_share * t / T`` over the
+            budget T (half of it without a budget), so the swarm explores first and recombines at the end;
+            ``constant``: always ``recombination_share``.
+        recombination_eta: the SBX distribution index (15, as in NSGA-II's and pymoo's defaults).
+        feasibility_first: while a constrained problem has no feasible point in the archive, every moved particle
+            gets polynomial mutation and the full ``recombination_share`` recombines pbests picked by binary
+            tournament on violation, instead of following the single least violated archive point; ``None``: from
+            the preset (on for ``smpso``, off for ``clerc_kennedy``).
     """
 
     swarm_size: int = 40
@@ -139,6 +157,10 @@ class OBLMOPSOSettings:
     epsilon_theta: float = 0.2
     epsilon_cp: float = 5.0
     epsilon_until: float = 0.8
+    recombination_share: float | None = None
+    recombination_schedule: str = "rise"
+    recombination_eta: float = 15.0
+    feasibility_first: bool | None = None
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
@@ -170,6 +192,12 @@ class OBLMOPSOSettings:
             problems.append(f"epsilon_cp must be > 0, got {self.epsilon_cp}")
         if not 0.0 < self.epsilon_until <= 1.0:
             problems.append(f"epsilon_until must be in (0, 1], got {self.epsilon_until}")
+        if self.recombination_share is not None and not 0.0 <= self.recombination_share <= 1.0:
+            problems.append(f"recombination_share must be in [0, 1], got {self.recombination_share}")
+        if self.recombination_schedule not in ("rise", "constant"):
+            problems.append(f"recombination_schedule must be 'rise' or 'constant', got {self.recombination_schedule!r}")
+        if not self.recombination_eta >= 0.0:
+            problems.append(f"recombination_eta must be >= 0, got {self.recombination_eta}")
         q = self.r_per_dimension
         if q is not None and not isinstance(q, bool) and not (isinstance(q, int | float) and 0.0 <= q <= 1.0):
             problems.append(f"r_per_dimension must be True, False or a share in [0, 1], got {q!r}")
@@ -234,6 +262,10 @@ PAPER_SETTINGS: dict[str, Any] = {
     "epsilon_theta": 0.2,
     "epsilon_cp": 5.0,
     "epsilon_until": 0.8,
+    "recombination_share": 0.0,
+    "recombination_schedule": "rise",
+    "recombination_eta": 15.0,
+    "feasibility_first": False,
 }
 
 
@@ -246,11 +278,15 @@ class _Resolved:
     bound_velocity: float
     mutation_fraction: float
     r_per_dimension: bool | float
+    recombination_share: float
+    feasibility_first: bool
 
 
 _PRESETS = {
-    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15, 0.5),
-    Velocity.CLERC_KENNEDY: _Resolved(0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0, True),
+    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15, 0.5, 0.7, True),
+    Velocity.CLERC_KENNEDY: _Resolved(
+        0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0, True, 0.0, False
+    ),
 }
 
 
@@ -307,6 +343,10 @@ class OBLMOPSO(Algorithm):
             bound_velocity=p.bound_velocity if s.bound_velocity is None else float(s.bound_velocity),
             mutation_fraction=p.mutation_fraction if s.mutation_fraction is None else float(s.mutation_fraction),
             r_per_dimension=p.r_per_dimension if s.r_per_dimension is None else s.r_per_dimension,
+            recombination_share=(
+                p.recombination_share if s.recombination_share is None else float(s.recombination_share)
+            ),
+            feasibility_first=p.feasibility_first if s.feasibility_first is None else bool(s.feasibility_first),
         )
 
     def _setup(self) -> None:
@@ -331,6 +371,7 @@ class OBLMOPSO(Algorithm):
         self.n_screen_evals = 0
         self.n_opposition_evals = 0
         self.n_opposition_steps = 0
+        self.n_recombined = 0
         self._first_init = True
         self.x = np.zeros((0, p.n_var))
         self.nfc = 0
@@ -404,11 +445,59 @@ class OBLMOPSO(Algorithm):
         hit = (x < p.xl) | (x > p.xu)
         x = np.clip(x, p.xl, p.xu)
         v = np.where(hit, rp.bound_velocity * v, v)
-        if rp.mutation_fraction > 0:
-            rows = rng.random(N) < rp.mutation_fraction
+        # Feasibility first: while nothing feasible is known, every moved particle is mutated.
+        infeasible = rp.feasibility_first and p.n_constr > 0 and not np.any(self.archive.cv == 0)
+        if rp.mutation_fraction > 0 or infeasible:
+            rows = rng.random(N) < (1.0 if infeasible else rp.mutation_fraction)
             x = polynomial_mutation(x, p.xl, p.xu, rng, eta=self.settings.mutation_eta, rows=rows)
+        q = self._recombination_share(infeasible)
+        if q > 0.0:
+            x, v = self._recombine(x, v, q, infeasible)
         self._next_v = v
         return x
+
+    def _recombination_share(self, infeasible: bool) -> float:
+        """The share of particles recombined in this move: ``recombination_share`` times t / T (``rise``; 1/2
+        without a budget) or times 1 (``constant``, and always in the feasibility-first phase)."""
+        q = self.params.recombination_share
+        if q <= 0.0 or infeasible or self.settings.recombination_schedule == "constant":
+            return q
+        return q * min(1.0, self.nfc / self._max_nfc) if self._max_nfc else 0.5 * q
+
+    def _recombine(self, x: FloatArray, v: FloatArray, q: float, infeasible: bool) -> tuple[FloatArray, FloatArray]:
+        """Replace a random share q of the moved particles by SBX + polynomial-mutation children: of two archive
+        leaders (crowding tournaments), or, in the feasibility-first phase, of two pbests picked by binary
+        tournament on violation. Nothing happens while the parents' source has fewer than 2 members."""
+        p = self.problem
+        assert p is not None
+        rng = self.rng
+        N = x.shape[0]
+        rows = np.flatnonzero(rng.random(N) < q)
+        n = len(rows)
+        if n == 0:
+            return x, v
+        if infeasible:
+            cv = np.where(self.pbest_valid, self.pbest_cv, np.inf)
+
+            def tournament() -> NDArray[np.intp]:
+                a, b = rng.integers(0, N, n), rng.integers(0, N, n)
+                return np.where(cv[a] <= cv[b], a, b)
+
+            P1, P2 = self.pbest_x[tournament()], self.pbest_x[tournament()]
+        else:
+            if len(self.archive) < 2:
+                return x, v
+            P1 = self.archive.X[self.archive.select_leaders(rng, n)]
+            P2 = self.archive.X[self.archive.select_leaders(rng, n)]
+        C1, C2 = sbx_crossover(P1, P2, p.xl, p.xu, rng, eta=self.settings.recombination_eta)
+        child = np.where(rng.random((n, 1)) < 0.5, C1, C2)
+        child = polynomial_mutation(child, p.xl, p.xu, rng, eta=self.settings.mutation_eta)
+        x = x.copy()
+        v = v.copy()
+        x[rows] = child
+        v[rows] = 0.0  # a child has no motion history, like a particle after an opposition jump
+        self.n_recombined += n
+        return x, v
 
     def _r(self, N: int, d: int) -> tuple[FloatArray, FloatArray]:
         """r1, r2 ~ U[0, 1]: per particle and dimension (True), per particle (False), or, for a share q in [0, 1],

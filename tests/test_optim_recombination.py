@@ -1,0 +1,147 @@
+"""OBLMOPSO's archive recombination and feasibility-first phase (issue 14, third round).
+
+The values asserted here were measured with the code they test (docs/optim.md, "Tuning record ... third round"):
+- WFG4 (2 objectives, 24 variables), 5,000 evaluations, HV of F / (2, 4) at (1.1, 1.1): defaults 0.3631, 0.3623,
+  0.3692 for seeds 0-2; without recombination 0.3455, 0.3386, 0.3438.
+- MW1, 5,000 evaluations, seeds 0-3: smallest violation 0, 0.652, 0.089, 0 with the defaults (two runs feasible);
+  4.69, 3.98, 2.71, 1.86 without the feasibility-first phase (none feasible).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+
+import numpy as np
+import pytest
+
+from rungait.optim import OBLMOPSO, OBLMOPSOSettings, hypervolume, minimize
+from rungait.optim.testproblems import ZDT1, ConstrainedSphere, Sphere
+
+
+def test_paper_preset_and_one_objective_have_neither_mechanism() -> None:
+    s = OBLMOPSOSettings.paper()
+    assert s.recombination_share == 0.0 and s.feasibility_first is False
+    r = OBLMOPSO.paper()
+    minimize(ZDT1(10), r, max_nfc=2000, seed=0)
+    assert r.n_recombined == 0
+    # One objective: the clerc_kennedy preset switches both off, so OBL-PSO's defaults are what they were.
+    for problem in (Sphere(5), ConstrainedSphere(5)):
+        a = minimize(problem, OBLMOPSO(), max_nfc=2000, seed=4)
+        b = minimize(problem, OBLMOPSO(recombination_share=0.0, feasibility_first=False), max_nfc=2000, seed=4)
+        for field in ("X", "F", "G", "history_array"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    alg = OBLMOPSO()
+    alg.setup(Sphere(5), seed=0, max_nfc=1000)
+    assert alg.params.recombination_share == 0.0 and alg.params.feasibility_first is False
+
+
+@pytest.mark.parametrize(
+    ("schedule", "budget", "nfc", "infeasible", "share"),
+    [
+        ("rise", 1000, 0, False, 0.0),
+        ("rise", 1000, 500, False, 0.35),
+        ("rise", 1000, 1000, False, 0.7),
+        ("rise", None, 500, False, 0.35),
+        ("rise", 1000, 100, True, 0.7),
+        ("constant", 1000, 100, False, 0.7),
+    ],
+)
+def test_recombination_share_follows_the_schedule(
+    schedule: str, budget: int | None, nfc: int, infeasible: bool, share: float
+) -> None:
+    alg = OBLMOPSO(recombination_schedule=schedule)
+    alg.setup(ZDT1(5), seed=0, max_nfc=budget)
+    alg.nfc = nfc
+    assert alg._recombination_share(infeasible) == pytest.approx(share)
+
+
+def test_share_of_recombined_particles_over_a_run() -> None:
+    # Rising as 0.7 t / T, the share averages 0.35 over the run; constant, 0.7.
+    for schedule, lo, hi in (("rise", 0.32, 0.38), ("constant", 0.67, 0.73)):
+        alg = OBLMOPSO(recombination_schedule=schedule)
+        minimize(ZDT1(), alg, max_nfc=10_000, seed=1)
+        moves = alg.n_iter * alg.settings.swarm_size
+        assert lo <= alg.n_recombined / moves <= hi
+    alg = OBLMOPSO(recombination_share=0.0)
+    minimize(ZDT1(), alg, max_nfc=2000, seed=1)
+    assert alg.n_recombined == 0
+
+
+def test_recombination_raises_hv_on_wfg4() -> None:
+    pytest.importorskip("pymoo")
+    from pymoo.problems import get_problem
+
+    from rungait.optim import from_pymoo
+
+    with_r, without = [], []
+    for seed in range(3):
+        for out, kw in ((with_r, {}), (without, {"recombination_share": 0.0})):
+            r = minimize(from_pymoo(get_problem("wfg4", n_var=24, n_obj=2)), OBLMOPSO(**kw), max_nfc=5000, seed=seed)
+            out.append(hypervolume(r.F / [2.0, 4.0], [1.1, 1.1]))
+    assert min(with_r) >= 0.36
+    assert max(without) <= 0.35
+
+
+def test_feasibility_first_gets_closer_to_mw1s_feasible_region() -> None:
+    pytest.importorskip("pymoo")
+    from pymoo.problems import get_problem
+
+    from rungait.optim import from_pymoo
+
+    ff, plain = [], []
+    for seed in range(4):
+        a = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(), max_nfc=5000, seed=seed)
+        b = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(feasibility_first=False), max_nfc=5000, seed=seed)
+        ff.append(a)
+        plain.append(b)
+    assert max(r.min_violation for r in ff) < 0.7 < 1.8 < min(r.min_violation for r in plain)
+    assert sum(len(r.F) > 0 for r in ff) == 2 and all(len(r.F) == 0 for r in plain)
+    for r in ff:
+        assert (r.least_infeasible is None) == (len(r.F) > 0)
+
+
+def _constrained_run(seed: int) -> object:
+    from pymoo.problems import get_problem
+
+    from rungait.optim import from_pymoo
+
+    return minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(), max_nfc=2000, seed=seed)
+
+
+def test_feasibility_first_run_is_identical_in_a_spawned_process() -> None:
+    pytest.importorskip("pymoo")
+    here = _constrained_run(3)
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(1) as pool:
+        there = pool.apply(_constrained_run, (3,))
+    assert here.same_as(there)  # type: ignore[attr-defined]
+    assert not here.same_as(_constrained_run(4))  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"recombination_share": 1.5}, "recombination_share"),
+        ({"recombination_share": -0.1}, "recombination_share"),
+        ({"recombination_schedule": "fall"}, "recombination_schedule"),
+        ({"recombination_eta": -1.0}, "recombination_eta"),
+    ],
+)
+def test_recombination_settings_are_validated(kw: dict[str, object], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        OBLMOPSOSettings(**kw)  # type: ignore[arg-type]
+
+
+def test_children_stay_in_the_box_and_have_no_velocity() -> None:
+    p = ZDT1(6)
+    for share, moving in ((1.0, False), (0.0, True)):
+        alg = OBLMOPSO(recombination_schedule="constant", recombination_share=share)
+        alg.setup(p, seed=2, max_nfc=5000)
+        for _ in range(30):
+            X = alg.ask()
+            assert np.all((X >= p.xl) & (X <= p.xu))
+            F, G = p.evaluate(X)
+            alg.tell(F, G)
+        # With share 1 every moved particle is a child, which has no motion history; without, particles move.
+        assert bool(np.any(alg.v != 0.0)) is moving
+        assert (alg.n_recombined > 0) is not moving
