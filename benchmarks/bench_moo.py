@@ -458,11 +458,13 @@ def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
     return "\n".join(out)
 
 
-#: The held-out split. The general defaults were tuned on these problems (the earlier screening and issue 14's second
-#: round); every other problem of the suite is "unseen": its OBLMOPSO numbers were first computed for the table.
+#: The held-out split. The general defaults were tuned on these problems (the earlier screening, issue 14's second
+#: round, and in its third round the eight of ``TUNING_ROUND3``, which had been unseen until then); every other
+#: problem of the suite is "unseen": no setting was chosen on it.
+TUNING_ROUND3 = ("DTLZ4", "WFG8-2", "WFG3-3", "WFG5-3", "WFG7-3", "MW1", "MW4", "MW8")
 TUNING = (
     "ZDT1", "ZDT2", "ZDT3", "ZDT4", "ZDT6", "DTLZ1", "DTLZ2", "DTLZ3", "WFG1-2", "WFG4-2", "WFG4-3", "WFG9-2",
-    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2",
+    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2", *TUNING_ROUND3,
 )
 
 
