@@ -13,11 +13,11 @@ from rungait.optim import OBLMOPSO, PSO, CountingProblem, FunctionProblem, OBLMO
 from rungait.optim.oblmopso import Phase, constriction_factor
 from rungait.optim.testproblems import ZDT1, ConstrainedSphere, Sphere
 
-# Documented in docs/optim.md: with the defaults, 4000 evaluations on ZDT1 reach HV >= 0.78 at (1.1, 1.1) for
-# seeds 0-2 (0.8686, 0.8648, 0.8669; over seeds 0-19: median 0.868, but one run at 0.633, the next lowest 0.852;
-# the paper preset: minimum 0.816, median about 0.84; pymoo NSGA-II about 0.53). 10,000 evaluations reach
-# >= 0.870 (seeds 0-4: 0.8720 each).
-ZDT1_HV_4000 = 0.78
+# Documented in docs/optim.md: with the defaults, 4000 evaluations on ZDT1 reach HV >= 0.85 at (1.1, 1.1) for
+# seeds 0-2 (0.8718, 0.8597, 0.8709; over seeds 0-19: median 0.8704, minimum 0.8597; the second round's defaults
+# had one run at 0.633; the paper preset: minimum 0.816, median about 0.84; pymoo NSGA-II about 0.53). 10,000
+# evaluations reach >= 0.870 (seeds 0-4: 0.8720-0.8721).
+ZDT1_HV_4000 = 0.85
 
 
 def test_constriction_factor_values() -> None:
