@@ -163,7 +163,7 @@ def test_the_plans_critical_friction_under_the_rigid_and_pivot_models():
     assert rigid.options.friction_model == "rigid"
     assert pivot.critical_friction[0] == pytest.approx(0.469, abs=0.003)
     assert rigid.critical_friction[0] == pytest.approx(0.838, abs=0.005)
-    assert rigid.constraint_dict()["yaw_friction"] > 0.1 > 0 > pivot.constraint_dict()["yaw_friction"]
+    assert rigid.constraint_dict()["yaw_friction"] > 0.1 and pivot.constraint_dict()["yaw_friction"] < 0
     assert "yaw_friction" in rigid.violated() and "yaw_friction" not in pivot.violated()
     # the rigid limit is at most the pivot one wherever the ZMP is defined, and equal with the CoP at the centre
     ok = np.isfinite(rigid.friction_moment_limit[0])

@@ -1,7 +1,7 @@
 """Compiled post-processing of the Newton–Euler results: the work of :func:`~rungait.dynamics.analyse_motion`
 after the kernel, in one loop over the flattened samples.
 
-One pass computes the ZMP (full and point-mass, masked), the yaw moment about it, the pivot friction bounds, the
+One pass computes the ZMP (full and point-mass, masked), the yaw moment about it, the
 support polygon and the ZMP's signed distance to it, and the flight residual: every sample is one loop iteration
 over scalars, writing each output once. This is the only implementation of these quantities.
 
@@ -38,16 +38,14 @@ class PostInputs(NamedTuple):
 
     Attributes:
         wrench: (m, 6) ground wrench [f, n] about the origin [N, N·m]. rotm: (m, 3) rotational moment, the full
-            minus the point-mass moment [N·m]. cwrench: (m, 2, 6) per-foot contact wrench [N, N·m].
+            minus the point-mass moment [N·m].
         com: (m, 3) whole-body CoM [m]. sole_pos: (m, 2, 3) sole-frame origins [m]. sole_rot: (m, 2, 3, 3)
             their rotations. sole_center: (m, 2, 3) sole centres [m]. contact: (m, 2) bool, left and right.
         local: (4, 3) sole-rectangle corners in the sole frame [m]. fz_min: ZMP masking threshold on f_z [N].
-        fric_scale: μ k of the pivot model [m] (0 when ``pivot`` is False). pivot: compute the pivot bounds.
     """
 
     wrench: np.ndarray
     rotm: np.ndarray
-    cwrench: np.ndarray
     com: np.ndarray
     sole_pos: np.ndarray
     sole_rot: np.ndarray
@@ -55,8 +53,6 @@ class PostInputs(NamedTuple):
     contact: np.ndarray
     local: np.ndarray
     fz_min: float
-    fric_scale: float
-    pivot: bool
 
 
 class PostOutputs(NamedTuple):
@@ -65,8 +61,8 @@ class PostOutputs(NamedTuple):
 
     Attributes:
         valid: (m,) bool, the ZMP is defined. zmp, zmp_pm: (m, 2) full and point-mass ZMP [m].
-        yaw, yaw_pm: (m,) yaw moments about them [N·m]. upper, lower: (m,) pivot friction bounds [N·m], or (0,)
-            when not asked for. vertices: (m, 8, 2) support polygon [m]. vertex_count: (m,) int64 its vertex count.
+        yaw, yaw_pm: (m,) yaw moments about them [N·m]. vertices: (m, 8, 2) support polygon [m]. vertex_count:
+            (m,) int64 its vertex count.
         center: (m, 2) J_h support centre [m]. margin: (m,) signed distance of the full ZMP to the polygon [m].
         force, moment: (m,) flight residual norms, 0 on contact samples [N, N·m].
     """
@@ -76,8 +72,6 @@ class PostOutputs(NamedTuple):
     zmp_pm: np.ndarray
     yaw: np.ndarray
     yaw_pm: np.ndarray
-    upper: np.ndarray
-    lower: np.ndarray
     vertices: np.ndarray
     vertex_count: np.ndarray
     center: np.ndarray
@@ -99,11 +93,11 @@ class FlightSums(NamedTuple):
 def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
     """Samples ``lo`` to ``hi`` of :class:`PostInputs` ``ins`` into :class:`PostOutputs` ``outs``; ``pts``
     (8, 2) and ``hull`` (17, 2) are the caller's scratch."""
-    wrench, rotm, cwrench, com = ins.wrench, ins.rotm, ins.cwrench, ins.com
+    wrench, rotm, com = ins.wrench, ins.rotm, ins.com
     sole_pos, sole_rot, solec, contact, local = ins.sole_pos, ins.sole_rot, ins.sole_center, ins.contact, ins.local
-    fz_min, fric_scale, pivot = ins.fz_min, ins.fric_scale, ins.pivot
+    fz_min = ins.fz_min
     valid, zmp, zmp_pm, yaw, yaw_pm = outs.valid, outs.zmp, outs.zmp_pm, outs.yaw, outs.yaw_pm
-    upper, lower, verts, count, center = outs.upper, outs.lower, outs.vertices, outs.vertex_count, outs.center
+    verts, count, center = outs.vertices, outs.vertex_count, outs.center
     margin, force, moment = outs.margin, outs.force, outs.moment
     nan = np.nan
     for i in range(lo, hi):
@@ -131,21 +125,6 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
         zmp_pm[i, 1] = py
         yaw[i] = wrench[i, 5] - zx * fy + zy * fx
         yaw_pm[i] = (wrench[i, 5] - rotm[i, 2]) - px * fy + py * fx
-        # friction_moment_limit, pivot model (clip of each foot's f_z at 0, summed over the feet)
-        if pivot:
-            if ok:
-                fl = cwrench[i, 0, 2]
-                if fl < 0.0:
-                    fl = 0.0
-                fr = cwrench[i, 1, 2]
-                if fr < 0.0:
-                    fr = 0.0
-                u = fric_scale * ((0.0 + fl) + fr)
-                upper[i] = u
-                lower[i] = -u
-            else:
-                upper[i] = nan
-                lower[i] = nan
         # support_polygon (hull and J_h centre) and signed_distance of the full ZMP
         hull_sample(i, sole_pos, sole_rot, local, contact, verts, count, pts, hull)
         wl = 1.0 if cl else 0.0
@@ -210,24 +189,22 @@ def _flight_sums(force, moment, contact, n_t, dt, weight, sums):  # pragma: no c
 
 
 def postprocess(
-    wrench: np.ndarray, rotm: np.ndarray, cwrench: np.ndarray, com: np.ndarray, sole_pos: np.ndarray,
+    wrench: np.ndarray, rotm: np.ndarray, com: np.ndarray, sole_pos: np.ndarray,
     sole_rot: np.ndarray, sole_center: np.ndarray, contact: np.ndarray, rectangle: tuple[float, float, float, float],
-    fz_min: float, fric_scale: float | None, dt: float, weight: float,
+    fz_min: float, dt: float, weight: float,
 ) -> dict[str, np.ndarray]:
-    """Every per-sample quantity of ``analyse_motion`` after the kernel, for samples of shape ``contact.shape[:-1]``.
-
-    ``fric_scale`` = μ k of the pivot model, or None (the friction bounds are then left to the caller: ``upper`` and
-    ``lower`` are not returned). Time is the last sample axis (the flight sums reduce over it).
+    """Every per-sample quantity of ``analyse_motion`` after the kernel but the friction bounds
+    (:func:`rungait.dynamics.friction.friction_moment_limit`), for samples of shape ``contact.shape[:-1]``. Time is
+    the last sample axis (the flight sums reduce over it).
     """
     shape = contact.shape[:-1]
     m = int(np.prod(shape))
     n_t = int(shape[-1])
     x0, x1, y0, y1 = rectangle
     local = np.array([[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]])
-    n_pivot = m if fric_scale is not None else 0
     outs = PostOutputs(
         valid=np.empty(m, dtype=np.bool_), zmp=np.empty((m, 2)), zmp_pm=np.empty((m, 2)), yaw=np.empty(m),
-        yaw_pm=np.empty(m), upper=np.empty(n_pivot), lower=np.empty(n_pivot), vertices=np.empty((m, 8, 2)),
+        yaw_pm=np.empty(m), vertices=np.empty((m, 8, 2)),
         vertex_count=np.empty(m, dtype=np.int64), center=np.empty((m, 2)), margin=np.empty(m), force=np.empty(m),
         moment=np.empty(m),
     )
@@ -237,11 +214,9 @@ def postprocess(
 
     use = np.ascontiguousarray(contact, dtype=np.bool_).reshape(m, 2)
     ins = PostInputs(
-        wrench=flat(wrench, 6), rotm=flat(rotm, 3), cwrench=flat(cwrench, 2, 6), com=flat(com, 3),
+        wrench=flat(wrench, 6), rotm=flat(rotm, 3), com=flat(com, 3),
         sole_pos=flat(sole_pos, 2, 3), sole_rot=flat(sole_rot, 2, 3, 3), sole_center=flat(sole_center, 2, 3),
-        contact=use, local=local, fz_min=float(fz_min), fric_scale=0.0 if fric_scale is None else float(fric_scale),
-        pivot=fric_scale is not None,
-    )
+        contact=use, local=local, fz_min=float(fz_min))
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
         _post_parallel(n_chunks, ins, outs)

@@ -12,7 +12,7 @@ from ..robot import Robot
 from ..robot.mjcf import SoleContact, sole_contact
 from ._post import postprocess
 from .contact import FlightResidual
-from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit, pivot_radius
+from .friction import DEFAULT_FRICTION_MODEL, FrictionBounds, friction_moment_limit
 from .kinematics import TreeArrays
 from .newton_euler import InverseDynamics, MotionLike, inverse_dynamics
 from .support import SupportPolygon
@@ -99,22 +99,14 @@ def analyse_motion(
     contact = np.asarray(motion.contact, dtype=bool)
     weight = inv.total_mass * inv.gravity
     mu_ = robot.mu if mu is None else mu
-    X, Y = robot.sole_half_sizes
-    pivot = friction_model == "pivot"
-    # one compiled pass (rungait.dynamics._post): ZMPs, yaw moments, pivot friction bounds, support polygons, the
-    # signed distance and the flight residual
-    o = postprocess(inv.ground_wrench, inv.rotational_moment, inv.contact_wrench, inv.com, inv.sole_pos, inv.sole_rot,
-                    inv.sole_center, contact, robot.sole_rectangle, fz_min_fraction * weight,
-                    mu_ * pivot_radius(X, Y) if pivot else None, dt, weight)
+    # one compiled pass (rungait.dynamics._post): ZMPs, yaw moments, support polygons, the signed distance and the
+    # flight residual; then the friction bounds of the chosen model (rungait.dynamics.friction)
+    o = postprocess(inv.ground_wrench, inv.rotational_moment, inv.com, inv.sole_pos, inv.sole_rot, inv.sole_center,
+                    contact, robot.sole_rectangle, fz_min_fraction * weight, dt, weight)
     zmp = o["zmp"]
-    if pivot:
-        upper = o["upper"]
-        fric = FrictionBounds(lower=o["lower"], upper=upper, limit=np.minimum(upper, -o["lower"]), model="pivot")
-    else:
-        fric = friction_moment_limit(inv.contact_wrench, inv.sole_center, inv.sole_rot, zmp, mu_,
-                                     robot.sole_half_sizes, friction_model, sole_origin=inv.sole_pos,
-                                     contact=_sole_contact(robot),
-                                     sole_rectangle=robot.sole_rectangle)
+    fric = friction_moment_limit(inv.contact_wrench, inv.sole_center, inv.sole_rot, zmp, mu_, robot.sole_half_sizes,
+                                 friction_model, sole_origin=inv.sole_pos, contact=_sole_contact(robot),
+                                 sole_rectangle=robot.sole_rectangle)
     poly = SupportPolygon(o["vertices"], o["vertex_count"], o["center"])
     fl = FlightResidual(o["force"], o["moment"], o["force_integral"], o["moment_integral"], o["flight_duration"],
                         o["relative"])

@@ -14,8 +14,9 @@
 
       |M_z about the foot's CoP| ≤ μ F_z κ(c),   κ(c) = Σ p_i √(|r_i − c|² + k_t²),
 
-  κ = k (37.1 mm for the default robot) at the centre, falling to about 0.5 k 40 mm ahead of it and to 0 at the
-  points' hull, beyond which the sole tips. This is the model of the physics engine's plant and of a rubber pad
+  κ = k (37.1 mm for the default robot) at the centre, falling to 0.57 k at (40, 10) mm from it and to 0.49 k in the
+  middle of the front row of points; a CoP between the points' hull and the sole's edge is taken on the hull, and
+  outside the sole κ = 0 (it tips). This is the model of the physics engine's plant and of a rubber pad
   under a stiff foot, and the one the optimiser uses: the pivot model below over-estimates the limit by up to 2×
   just where running gaits need it, with the ZMP near the toe (docs/simulation.md).
 * ``"pivot"`` — **uniform pressure, pivoting about the sole centre**. With the normal force F_z spread
@@ -183,11 +184,9 @@ def _shares(points, cx, cy, lam, p):  # pragma: no cover - numba
 
 
 @njit(cache=True)
-def _yaw_radius(points, kt, box, cx, cy, lam, p):  # pragma: no cover - numba
-    """κ(c) = Σ p_i √(|r_i − c|² + k_t²) [m] for the CoP (cx, cy) in the sole frame: 0 outside the sole (box[4:8]);
-    a CoP between the points' hull (box[0:4]) and the sole's edge is taken on the hull."""
-    if not (box[4] - 1e-12 <= cx <= box[5] + 1e-12 and box[6] - 1e-12 <= cy <= box[7] + 1e-12):
-        return 0.0
+def _onto_hull(box, cx, cy):  # pragma: no cover - numba
+    """The CoP (cx, cy) [m] moved into the points' box ``box[0:4]``, _INSET inside its edges (on a box of zero
+    width, its middle)."""
     if box[1] - box[0] > 4.0 * _INSET:
         cx = min(max(cx, box[0] + _INSET), box[1] - _INSET)
     else:
@@ -196,6 +195,16 @@ def _yaw_radius(points, kt, box, cx, cy, lam, p):  # pragma: no cover - numba
         cy = min(max(cy, box[2] + _INSET), box[3] - _INSET)
     else:
         cy = 0.5 * (box[2] + box[3])
+    return cx, cy
+
+
+@njit(cache=True)
+def _yaw_radius(points, kt, box, cx, cy, lam, p):  # pragma: no cover - numba
+    """κ(c) = Σ p_i √(|r_i − c|² + k_t²) [m] for the CoP (cx, cy) in the sole frame: 0 outside the sole (box[4:8]);
+    a CoP between the points' hull (box[0:4]) and the sole's edge is taken on the hull."""
+    if not (box[4] - 1e-12 <= cx <= box[5] + 1e-12 and box[6] - 1e-12 <= cy <= box[7] + 1e-12):
+        return 0.0
+    cx, cy = _onto_hull(box, cx, cy)
     if points.shape[0] == 1:
         return kt
     _shares(points, cx, cy, lam, p)
@@ -267,24 +276,26 @@ def _points_box(points: np.ndarray, rectangle: tuple[float, float, float, float]
     return np.array(b + (b if rectangle is None else [float(v) for v in rectangle]), dtype=np.float64)
 
 
+def _contact_points(points: np.ndarray) -> np.ndarray:
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
+        raise ValueError(f"points: expected shape (P, 2), got {pts.shape}")
+    return pts
+
+
 def rigid_sole_pressure(points: np.ndarray, cop: np.ndarray) -> np.ndarray | None:
     """Normal-force shares (P,) [-] of a rigid flat sole on the contact points ``points`` (P, 2) [m] (a rectangular
     grid, sole frame) for a centre of pressure ``cop`` (2,) [m]: p_i = max(0, λ₀ + λ_x x_i + λ_y y_i), Σ p_i = 1,
     Σ p_i r_i = cop. None if the CoP is outside the points' hull (the sole tips over); a CoP on the hull is moved
     0.1 µm inside it."""
-    pts = np.ascontiguousarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
-        raise ValueError(f"points: expected shape (P, 2), got {pts.shape}")
+    pts = _contact_points(points)
     box = _points_box(pts)
     cx, cy = (float(v) for v in np.asarray(cop, dtype=np.float64)[:2])
     if not (box[0] - 1e-12 <= cx <= box[1] + 1e-12 and box[2] - 1e-12 <= cy <= box[3] + 1e-12):
         return None
     if pts.shape[0] == 1:
         return np.ones(1)
-    if box[1] - box[0] > 4.0 * _INSET:
-        cx = min(max(cx, box[0] + _INSET), box[1] - _INSET)
-    if box[3] - box[2] > 4.0 * _INSET:
-        cy = min(max(cy, box[2] + _INSET), box[3] - _INSET)
+    cx, cy = _onto_hull(box, cx, cy)
     lam = np.array([1.0 / len(pts), 0.0, 0.0])
     p = np.empty(len(pts))
     _shares(pts, cx, cy, lam, p)
@@ -299,9 +310,7 @@ def rigid_sole_yaw_radius(points: np.ndarray, torsion_length: float, cop: np.nda
     ``sole_contact``'s grid; less off the centre. ``sole_rectangle`` (x_min, x_max, y_min, y_max) [m] is the sole
     (default: the points' box): a CoP between the points' hull and the sole's edge is taken on the hull (the grid
     discretises the sole; there the edge row carries the load), and outside the sole κ = 0 (it tips)."""
-    pts = np.ascontiguousarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 1:
-        raise ValueError(f"points: expected shape (P, 2), got {pts.shape}")
+    pts = _contact_points(points)
     if not (math.isfinite(torsion_length) and torsion_length >= 0.0):
         raise ValueError(f"torsion_length = {torsion_length!r}: must be finite and >= 0")
     c = np.asarray(cop, dtype=np.float64)

@@ -95,7 +95,7 @@ def slippery_floor(critical: dict[str, float], floor: float | None = None) -> fl
     that the gait needing more friction spins and the other does not (the Fig. 10 claim). Halfway between the
     smaller critical friction μ*_lo and the larger μ*_hi, or, when μ*_hi is above the assumed ``floor`` (the first
     gait already spins there), halfway between μ*_lo and ``floor``, so that the test floor is slipperier than the
-    assumed one. None when both gaits need the same, or when μ*_lo is not below ``floor``'s cap."""
+    assumed one. None when both gaits need the same."""
     lo, hi = sorted(critical.values())
     if floor is not None and lo < floor < hi:
         hi = floor
