@@ -29,8 +29,8 @@ from ..config import PARALLEL_MIN_SAMPLES
 from ..dynamics.kinematics import TreeArrays, tree_poses
 from ..robot import Robot
 
-__all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "leg_arrays", "leg_ik_rates", "leg_motion", "phase_polynomials",
-           "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+__all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "leg_arrays", "leg_ik_rates", "leg_motion",
+           "phase_polynomials", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -716,3 +716,51 @@ def phase_polynomials(bounds: np.ndarray, coef: np.ndarray, t: np.ndarray
     else:
         _phase_poly_rows(0, n, bounds, coef, tt, pos, vel, acc)
     return pos, vel, acc
+
+
+@njit(cache=True, error_model="numpy")
+def _euler_rows(e, ed, edd, rates, rot, quat, w, wd):  # pragma: no cover - numba
+    """Rows of :func:`euler_kinematics`: R (and with ``rates`` the quaternion, ω, ω̇) of ZYX angles, row by row."""
+    for i in range(e.shape[0]):
+        ph, th, ps = e[i, 0], e[i, 1], e[i, 2]
+        cf, sf, ct, st, cp, sp = math.cos(ph), math.sin(ph), math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+        rot[i, 0, 0], rot[i, 0, 1], rot[i, 0, 2] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
+        rot[i, 1, 0], rot[i, 1, 1], rot[i, 1, 2] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
+        rot[i, 2, 0], rot[i, 2, 1], rot[i, 2, 2] = -st, ct * sf, ct * cf
+        if not rates:
+            continue
+        dph, dth, dps = ed[i, 0], ed[i, 1], ed[i, 2]
+        ddph, ddth, ddps = edd[i, 0], edd[i, 1], edd[i, 2]
+        c1, s1, c2, s2 = math.cos(ph / 2), math.sin(ph / 2), math.cos(th / 2), math.sin(th / 2)
+        c3, s3 = math.cos(ps / 2), math.sin(ps / 2)
+        quat[i, 0] = s1 * c2 * c3 - c1 * s2 * s3
+        quat[i, 1] = c1 * s2 * c3 + s1 * c2 * s3
+        quat[i, 2] = c1 * c2 * s3 - s1 * s2 * c3
+        quat[i, 3] = c1 * c2 * c3 + s1 * s2 * s3
+        w[i, 0] = -sp * dth + cp * ct * dph
+        w[i, 1] = cp * dth + sp * ct * dph
+        w[i, 2] = dps - st * dph
+        wd[i, 0] = -cp * dps * dth - sp * ddth - sp * dps * ct * dph - cp * st * dth * dph + cp * ct * ddph
+        wd[i, 1] = -sp * dps * dth + cp * ddth + cp * dps * ct * dph - sp * st * dth * dph + sp * ct * ddph
+        wd[i, 2] = ddps - ct * dth * dph - st * ddph
+
+
+def euler_kinematics(e: np.ndarray, ed: np.ndarray | None = None, edd: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, ...]:
+    """ZYX Euler angles e = (roll φ, pitch θ, yaw ψ) (…, 3) [rad] → R = Rz(ψ)Ry(θ)Rx(φ) (…, 3, 3); with the rates
+    ė [rad/s] and ë [rad/s²] (…, 3) also the unit quaternion ``x y z w`` (…, 4), the world angular velocity ω
+    (…, 3) [rad/s] and acceleration ω̇ (…, 3) [rad/s²]. Compiled, one row per loop iteration."""
+    e = np.asarray(e, dtype=np.float64)
+    shape = e.shape[:-1]
+    m = math.prod(shape)
+    ee = _flat(e, shape, m, 3)
+    rates = ed is not None and edd is not None
+    eds = _flat(ed, shape, m, 3) if ed is not None and edd is not None else ee
+    edds = _flat(edd, shape, m, 3) if ed is not None and edd is not None else ee
+    rot = np.empty((m, 3, 3))
+    quat, w, wd = (np.empty((m, 4)), np.empty((m, 3)), np.empty((m, 3))) if rates else \
+        (np.empty((0, 4)), np.empty((0, 3)), np.empty((0, 3)))
+    _euler_rows(ee, eds, edds, rates, rot, quat, w, wd)
+    if not rates:
+        return (rot.reshape(shape + (3, 3)),)
+    return rot.reshape(shape + (3, 3)), quat.reshape(shape + (4,)), w.reshape(shape + (3,)), wd.reshape(shape + (3,))

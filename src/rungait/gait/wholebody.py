@@ -32,7 +32,7 @@ import numpy as np
 from ..dynamics.kinematics import tree_arrays
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
-from ._kernels import leg_arrays, leg_motion, solve_base_nodes
+from ._kernels import euler_kinematics, leg_arrays, leg_motion, solve_base_nodes
 from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
@@ -61,35 +61,16 @@ class BaseMotion:
 def euler_motion(e: np.ndarray, ed: np.ndarray, edd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                                           np.ndarray]:
     """ZYX Euler angles e = (roll φ, pitch θ, yaw ψ) with rates: rotation R = Rz(ψ)Ry(θ)Rx(φ) (…, 3, 3), unit
-    quaternion ``x y z w`` (…, 4), world angular velocity ω (…, 3) [rad/s] and acceleration ω̇ (…, 3) [rad/s²]."""
-    ph, th, ps = e[..., 0], e[..., 1], e[..., 2]
-    dph, dth, dps = ed[..., 0], ed[..., 1], ed[..., 2]
-    ddph, ddth, ddps = edd[..., 0], edd[..., 1], edd[..., 2]
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-    rot = euler_rotation(e)
-    c1, s1, c2, s2, c3, s3 = np.cos(ph / 2), np.sin(ph / 2), np.cos(th / 2), np.sin(th / 2), np.cos(ps / 2), \
-        np.sin(ps / 2)
-    quat = np.stack([s1 * c2 * c3 - c1 * s2 * s3, c1 * s2 * c3 + s1 * c2 * s3, c1 * c2 * s3 - s1 * s2 * c3,
-                     c1 * c2 * c3 + s1 * s2 * s3], axis=-1)
-    w = np.stack([-sp * dth + cp * ct * dph, cp * dth + sp * ct * dph, dps - st * dph], axis=-1)
-    wd = np.stack([
-        -cp * dps * dth - sp * ddth - sp * dps * ct * dph - cp * st * dth * dph + cp * ct * ddph,
-        -sp * dps * dth + cp * ddth + cp * dps * ct * dph - sp * st * dth * dph + sp * ct * ddph,
-        ddps - ct * dth * dph - st * ddph,
-    ], axis=-1)
+    quaternion ``x y z w`` (…, 4), world angular velocity ω (…, 3) [rad/s] and acceleration ω̇ (…, 3) [rad/s²]
+    (compiled: :func:`rungait.gait._kernels.euler_kinematics`)."""
+    rot, quat, w, wd = euler_kinematics(e, ed, edd)
     return rot, quat, w, wd
 
 
 def euler_rotation(e: np.ndarray) -> np.ndarray:
     """The rotation R = Rz(ψ)Ry(θ)Rx(φ) (…, 3, 3) of ZYX Euler angles e = (roll φ, pitch θ, yaw ψ) (…, 3) [rad]:
     :func:`euler_motion`'s first output, without the rates."""
-    ph, th, ps = e[..., 0], e[..., 1], e[..., 2]
-    cf, sf, ct, st, cp, sp = np.cos(ph), np.sin(ph), np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-    rot = np.empty(e.shape[:-1] + (3, 3))
-    rot[..., 0, 0], rot[..., 0, 1], rot[..., 0, 2] = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
-    rot[..., 1, 0], rot[..., 1, 1], rot[..., 1, 2] = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
-    rot[..., 2, 0], rot[..., 2, 1], rot[..., 2, 2] = -st, ct * sf, ct * cf
-    return rot
+    return euler_kinematics(e)[0]
 
 
 def _euler_from_omega(e: np.ndarray, w: np.ndarray) -> np.ndarray:

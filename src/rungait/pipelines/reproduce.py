@@ -129,7 +129,8 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
 
     try:
         from ..sim.replay import load_mujoco
-        from .simulate import compare_gaits
+        from ..sim.run import replay_dir
+        from .simulate import compare_gaits, render_simulation
 
         load_mujoco()
     except ConfigError as exc:
@@ -138,8 +139,13 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     log("MuJoCo replays of the nominal and the optimised gait (and MuJoCo's rendering of them)")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RuntimeWarning)
+        # the replays on every core; MuJoCo renders (seconds each) only the two the report shows, here, so that
+        # a warning saying why it cannot render reaches the report
         comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out,
-                                   render=True, controllers=_sim_controllers())
+                                   controllers=_sim_controllers(), workers=os.cpu_count() or 1)
+        for gait in ("nominal", "optimised"):
+            shown = replay_dir(gait, "pd", floors[-1])
+            render_simulation(comparison.sims[f"{gait} pd mu={floors[-1]:g}"], out / shown)
     render_notes = sorted({str(w.message) for w in caught if "sim_render.gif" in str(w.message)})
     for note in render_notes:
         log(f"warning: {note}")
@@ -147,7 +153,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     figures = [ReportFigure(out / f"{gait}_mu{floor:g}" / name, f"{gait}, floor μ = {floor:g}")
                for floor in floors for gait in ("nominal", "optimised")
                for name in ("sim_foot_yaw.png", "sim_trunk_path.png")]
-    rendered = [ReportFigure(out / f"{gait}_mu{floors[-1]:g}" / "sim_render.gif",
+    rendered = [ReportFigure(out / replay_dir(gait, "pd", floors[-1]) / "sim_render.gif",
                              f"MuJoCo's rendering of the {gait} gait on the floor of μ = {floors[-1]:g}")
                 for gait in ("nominal", "optimised")]
     rendered = [f for f in rendered if Path(f.path).exists()]

@@ -5,7 +5,7 @@ slippery one. :mod:`rungait.sim` is the library that plans, replays and measures
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +19,7 @@ from ..sim.run import Comparison, Simulation
 from ..sim.run import compare_gaits as compare_replays
 
 __all__ = [
+    "render_simulation",
     "compare_gaits",
     "compare_job",
     "optimised_params",
@@ -56,29 +57,41 @@ def write_simulation(sim: Simulation, out_dir: str | Path, figures: bool = True,
 
         paths += plot_simulation(sim, out)
     if render:
-        from ..plots.render import RenderUnavailable, write_rendered_gif
-
-        try:
-            paths.append(write_rendered_gif(sim, out / "sim_render.gif"))
-        except RenderUnavailable as exc:
-            warnings.warn(f"sim_render.gif not written: {exc}", RuntimeWarning, stacklevel=2)
+        paths += render_simulation(sim, out)
     return paths
+
+
+def render_simulation(sim: Simulation, out_dir: str | Path) -> list[Path]:
+    """Write ``sim_render.gif``, MuJoCo's own offscreen rendering of the replay, into ``out_dir`` (the path in a
+    list); where MuJoCo cannot render, warn why and return an empty list."""
+    from ..plots.render import RenderUnavailable, write_rendered_gif
+
+    try:
+        return [write_rendered_gif(sim, Path(out_dir) / "sim_render.gif")]
+    except RenderUnavailable as exc:
+        warnings.warn(f"sim_render.gif not written: {exc}", RuntimeWarning, stacklevel=2)
+        return []
 
 
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
                   options: SimOptions | None = None, out_dir: str | Path | None = None,
-                  figures: bool = True, render: bool = False,
-                  controllers: tuple[str, ...] | None = None) -> Comparison:
+                  figures: bool = True, render: bool | Collection[str] = False,
+                  controllers: tuple[str, ...] | None = None, workers: int = 1) -> Comparison:
     """:func:`rungait.sim.run.compare_gaits` (every gait on every floor with every controller); with ``out_dir``,
-    write each replay with :func:`write_simulation` to ``out_dir/<replay_dir(...)>/`` as soon as it has run."""
+    write each replay with :func:`write_simulation` to ``out_dir/<replay_dir(...)>/`` as soon as it has run.
+
+    ``render``: True renders every replay with MuJoCo (seconds per replay), a collection of replay directory names
+    (:func:`rungait.sim.run.replay_dir`) renders only those. ``workers`` > 1 replays (and writes) in that many
+    processes."""
     if out_dir is None:
-        return compare_replays(gaits, floors, robot, options, controllers=controllers)
+        return compare_replays(gaits, floors, robot, options, controllers=controllers, workers=workers)
     root = Path(out_dir)
 
     def write(sim: Simulation, name: str) -> None:
-        write_simulation(sim, root / name, figures=figures, render=render)
+        write_simulation(sim, root / name, figures=figures,
+                         render=render if isinstance(render, bool) else name in render)
 
-    return compare_replays(gaits, floors, robot, options, controllers=controllers, write=write)
+    return compare_replays(gaits, floors, robot, options, controllers=controllers, write=write, workers=workers)
 
 
 def optimised_params(robot: Robot, seed: int, log: Callable[[str], None] = print) -> np.ndarray:

@@ -169,21 +169,35 @@ def replay_dir(gait: str, controller: str, floor: float) -> str:
 
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
                   options: SimOptions | None = None, controllers: tuple[str, ...] | None = None,
-                  write: Callable[[Simulation, str], object] | None = None) -> Comparison:
+                  write: Callable[[Simulation, str], object] | None = None, workers: int = 1) -> Comparison:
     """Replay every gait on every floor with every controller (default: ``options.controller``); with ``write``,
     call ``write(sim, replay_dir(...))`` after each replay (:func:`rungait.pipelines.simulate.compare_gaits`
-    writes each replay's files and figures that way)."""
+    writes each replay's files and figures that way).
+
+    ``workers`` > 1 runs the replays (and ``write``) in that many processes (joblib's loky, one thread each); a
+    replay is a pure function of its gait, floor and options, so the results are the same as in one process.
+    """
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
     ctrls = controllers if controllers else (opts.controller.value,)
-    sims = {}
-    for floor in floors:
-        for ctrl in ctrls:
-            floor_opts = dataclasses.replace(opts, friction=float(floor), controller=Controller(ctrl))
-            for name, x in gaits.items():
-                sim = simulate_gait(x, rb, floor_opts)
-                if write is not None:
-                    write(sim, replay_dir(name, ctrl, floor))
-                sims[f"{name} {ctrl} mu={floor:g}"] = sim
+    tasks = [(f"{name} {ctrl} mu={floor:g}", replay_dir(name, ctrl, floor), x,
+              dataclasses.replace(opts, friction=float(floor), controller=Controller(ctrl)))
+             for floor in floors for ctrl in ctrls for name, x in gaits.items()]
+
+    def one(where: str, x: np.ndarray, run_opts: SimOptions) -> Simulation:
+        sim = simulate_gait(x, rb, run_opts)
+        if write is not None:
+            write(sim, where)
+        return sim
+
+    n_jobs = min(int(workers), len(tasks))
+    if n_jobs > 1:
+        from joblib import Parallel, delayed, parallel_config
+
+        with parallel_config(backend="loky", n_jobs=n_jobs, inner_max_num_threads=1):
+            done = Parallel()(delayed(one)(where, x, o) for _, where, x, o in tasks)
+    else:
+        done = [one(where, x, o) for _, where, x, o in tasks]
+    sims = {key: sim for (key, *_), sim in zip(tasks, done, strict=True)}
     header, rows, window = compare_rows(sims)
     return Comparison(sims=sims, floors=[float(f) for f in floors], header=header, rows=rows, window=window)
