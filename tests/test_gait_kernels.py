@@ -132,3 +132,15 @@ def test_a_second_process_loads_the_kernels_from_the_cache():
         assert res.returncode == 0, res.stderr[-2000:]
     misses, hits = map(int, res.stdout.split())
     assert misses == 0 and hits >= 2, res.stdout
+
+
+def test_matvec_matches_einsum_and_is_shape_independent():
+    from rungait.gait._kernels import matvec
+
+    rng = np.random.default_rng(11)
+    m, v = rng.normal(size=(3, 7, 6, 6)), rng.normal(size=(3, 7, 6))
+    out = matvec(m, v)
+    assert out.shape == (3, 7, 6)
+    np.testing.assert_allclose(out, np.einsum("...rc,...c->...r", m, v), rtol=1e-13, atol=1e-13)
+    # a row gives the same bits alone as in the batch
+    assert np.array_equal(matvec(m[1, 2], v[1, 2]), out[1, 2])

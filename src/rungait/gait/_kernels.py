@@ -30,7 +30,7 @@ from ..dynamics.kinematics import TreeArrays, tree_poses
 from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "leg_arrays", "leg_ik_rates", "leg_motion",
-           "phase_polynomials", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+           "matvec", "phase_polynomials", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -764,3 +764,24 @@ def euler_kinematics(e: np.ndarray, ed: np.ndarray | None = None, edd: np.ndarra
     if not rates:
         return (rot.reshape(shape + (3, 3)),)
     return rot.reshape(shape + (3, 3)), quat.reshape(shape + (4,)), w.reshape(shape + (3,)), wd.reshape(shape + (3,))
+
+
+@njit(cache=True, error_model="numpy")
+def _matvec_rows(m, v, out):  # pragma: no cover - numba
+    for i in range(m.shape[0]):
+        for r in range(m.shape[1]):
+            s = m[i, r, 0] * v[i, 0]
+            for k in range(1, m.shape[2]):
+                s = s + m[i, r, k] * v[i, k]
+            out[i, r] = s
+
+
+def matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Matrix (…, r, c) times vector (…, c) → (…, r), one row per loop iteration, the products summed left to
+    right (the same bits whatever the leading shape, unlike a BLAS or SIMD path chosen by shape and alignment)."""
+    shape = np.broadcast_shapes(m.shape[:-2], v.shape[:-1])
+    n_r, n_c = m.shape[-2:]
+    rows = math.prod(shape)
+    out = np.empty((rows, n_r))
+    _matvec_rows(_flat(m, shape, rows, n_r, n_c), _flat(v, shape, rows, n_c), out)
+    return out.reshape(shape + (n_r,))

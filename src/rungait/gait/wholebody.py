@@ -32,7 +32,7 @@ import numpy as np
 from ..dynamics.kinematics import tree_arrays
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
-from ._kernels import euler_kinematics, leg_arrays, leg_motion, solve_base_nodes
+from ._kernels import euler_kinematics, leg_arrays, leg_motion, matvec, solve_base_nodes
 from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
@@ -81,15 +81,6 @@ def _euler_from_omega(e: np.ndarray, w: np.ndarray) -> np.ndarray:
     dth = -sp * w[..., 0] + cp * w[..., 1]
     dps = w[..., 2] + st * dph
     return np.stack([dph, dth, dps], axis=-1)
-
-
-def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Matrix (…, r, c) times vector (…, c) as explicit elementwise products, left to right: the same bits whatever
-    the leading shape (einsum may pick a BLAS or SIMD path by shape and alignment)."""
-    out = m[..., :, 0] * v[..., None, 0]
-    for k in range(1, m.shape[-1]):
-        out = out + m[..., :, k] * v[..., None, k]
-    return out
 
 
 def joint_motion(robot: Robot, base: BaseMotion, sole_pos: np.ndarray, sole_vel: np.ndarray, sole_acc: np.ndarray
@@ -297,7 +288,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
             # a flight whose map is singular or non-finite (legs off their shell) gets no correction
             a_inv = np.where(ok[..., None, None], np.linalg.inv(np.where(ok[..., None, None], a, np.eye(6))), 0.0)
             a_inv = a_inv[:, owner]
-        delta = -_mv(a_inv, w)
+        delta = -matvec(a_inv, w)
         dedd = np.zeros(nodes.shape + (3,))
         dedd[:, fl_all] = _euler_from_omega(e[:, fl_all], delta[..., 3:])
         step = _correction(tl, nodes, phase, dedd)
