@@ -59,6 +59,30 @@ def test_seeds_come_from_spawned_seed_sequences_and_runs_rebuild_alone():
     assert execute_task(t) == rec
 
 
+def test_a_record_spends_exactly_its_nfc_and_reports_its_best_points_own_objectives(monkeypatch):
+    """The record's best objectives are the run's own evaluation of its best point: the problem is evaluated
+    for exactly ``nfc`` rows, no extra report-only evaluation outside the count."""
+    from rungait.experiments import Fitness, ToyGaitProblem
+
+    calls: list[int] = []
+    original = ToyGaitProblem.evaluate
+
+    def counted(self, X):
+        calls.append(int(np.shape(X)[0]))
+        return original(self, X)
+
+    monkeypatch.setattr(ToyGaitProblem, "evaluate", counted)
+    cfg = _cfg()
+    for alg in ("oblpso", "ga"):
+        task = next(t for t in campaign_tasks(cfg, Fitness.for_problem(ToyGaitProblem()), 0.9, Stage.CAMPAIGN)
+                    if t.algorithm == alg)
+        calls.clear()
+        rec = execute_task(task)
+        assert sum(calls) == rec["nfc"] > 0
+        F, _ = ToyGaitProblem().evaluate(np.asarray(rec["best_x"])[None, :])
+        np.testing.assert_allclose(rec["best_objectives"], F[0], rtol=1e-12)
+
+
 def test_runstore_repairs_a_torn_last_line(tmp_path):
     store = RunStore(tmp_path / "runs.jsonl")
     with store.appender() as append:

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..io import package_versions, to_jsonable, write_json
-from ..optim import Problem, Result, minimize
+from ..optim import CountingProblem, Problem, Result, minimize
 from ..optim.registry import Space
 from ..optim.registry import get_algorithm as get_variant
 from .backends import Backend, open_backend
@@ -111,20 +111,20 @@ class RunTask:
         return stage_seed(self.stage, self.root_seed, self.trial)
 
 
-def _problem_for(task: RunTask) -> tuple[Problem, Problem, Callable[[Any, Any], Any]]:
-    """(inner problem, the problem the algorithm sees, the BFV scalarisation handed to minimize)."""
-    inner = get_problem(task.problem, task.problem_options_json)
+def _problem_for(task: RunTask) -> tuple[CountingProblem, Problem, Callable[[Any, Any], Any]]:
+    """(inner problem with a log of every evaluated row, the problem the algorithm sees, the BFV scalarisation
+    handed to minimize)."""
+    inner = CountingProblem(get_problem(task.problem, task.problem_options_json))
     if get_variant(task.algorithm).space is Space.SCALAR:
         return inner, ScalarizedProblem(inner, task.fitness), first_column_fitness
     return inner, inner, task.fitness
 
 
-def rebuild_run(task: RunTask) -> Result:
-    """Run one task and return the full :class:`~rungait.optim.Result` (what :func:`execute_task` summarises)."""
+def _run(task: RunTask) -> tuple[Result, CountingProblem]:
     variant = get_variant(task.algorithm)
-    _, problem, scal = _problem_for(task)
+    inner, problem, scal = _problem_for(task)
     algorithm = variant.build(json.loads(task.settings_json))
-    return minimize(
+    res = minimize(
         problem,
         algorithm,
         max_nfc=task.max_nfc,
@@ -133,6 +133,12 @@ def rebuild_run(task: RunTask) -> Result:
         scalarize=scal,
         stop_at_vtr=task.stop_at_vtr,
     )
+    return res, inner
+
+
+def rebuild_run(task: RunTask) -> Result:
+    """Run one task and return the full :class:`~rungait.optim.Result` (what :func:`execute_task` summarises)."""
+    return _run(task)[0]
 
 
 def _improvements(res: Result) -> tuple[list[int], list[float | None]]:
@@ -158,13 +164,12 @@ def execute_task(task: RunTask) -> dict[str, Any]:
     The record is a pure function of the task: no timings, host names or dates, so that a resumed or
     differently-parallelised campaign writes the very same records.
     """
-    res = rebuild_run(task)
-    inner, _, _ = _problem_for(task)
+    res, log = _run(task)
     best_obj = None
     if res.best_x is not None:
-        # One extra evaluation, for the report only (not part of the run, not counted in its NFC).
-        F, _ = inner.evaluate(res.best_x[None, :])
-        best_obj = np.asarray(F, dtype=float).reshape(-1)
+        # the objectives of the best point as the run evaluated it (no extra evaluation outside the NFC)
+        row = np.flatnonzero((log.X_log == res.best_x).all(axis=1))[0]
+        best_obj = np.asarray(log.F_log[row], dtype=float)
     h_nfc, h_best = _improvements(res)
     return to_jsonable(
         {
