@@ -92,7 +92,7 @@ def test_a_foot_unloads_as_planned_before_its_lift_off(run):
         prob, x = ctl.last, ctl.last_x
         assert prob.active == (True, True) and x is not None
         fz_right = x[ctl.nv + 12:].reshape(4, 3)[:, 2].sum()
-        row = prob.C.shape[0] - 1  # the right foot's unloading row
+        row = prob.rows["unload"] + 1  # the right foot's unloading row
         np.testing.assert_array_equal(prob.C[row, ctl.nv + 12:][2::3], 1.0)
         if bounded:
             limit = ref.contact_wrench[s, 1, 2] + st.unload_margin * WEIGHT
@@ -130,6 +130,78 @@ def test_the_qp_support_is_the_plants_contact_hull(run):
     assert x0 < ctl.corners[:, 0].min() and ctl.corners[:, 0].max() < x1  # strictly inside the sole
     box = WholeBodyController(ROBOT, ref, dataclasses.replace(WBC, sole_grid=None))
     np.testing.assert_allclose(box.corners[:, :2], [[x0, y0], [x0, y1], [x1, y0], [x1, y1]], atol=1e-15)
+
+
+def _qp_cops(ctl, s, rec, ref):
+    """Solve the QP at the recorded state of step ``s`` (a fresh hold); the CoP [m] of each held foot's corner
+    forces, in its sole frame, and the bounds its four CoP rows put on it ``(x_lo, x_hi, y_lo, y_hi)``."""
+    measured = rec.foot_wrench[s - 1, :, 2] > 0.01 * WEIGHT
+    ctl.active = ref.contact[s - 1].copy()
+    ctl.torque(rec.qpos[s], rec.qvel[s], s, measured)
+    prob, x = ctl.last, ctl.last_x
+    assert x is not None and len(prob.active) == 2
+    cx, cy = ctl.corners[:, 0], ctl.corners[:, 1]
+    out = {}
+    for k, f in enumerate(i for i in range(2) if prob.active[i]):
+        fz = x[ctl.nv + 12 * k:ctl.nv + 12 * k + 12][2::3]
+        rows = prob.C[prob.rows["cop"] + 4 * k:prob.rows["cop"] + 4 * k + 4, ctl.nv + 12 * k + 2:ctl.nv + 12 * k + 12:3]
+        # the rows are sum_i f_z,i (x_i - x_lo) >= 0, sum_i f_z,i (x_hi - x_i) >= 0, and the same in y
+        np.testing.assert_allclose(rows[0] - cx, rows[0, 0] - cx[0], atol=1e-15)
+        bounds = (cx[0] - rows[0, 0], cx[0] + rows[1, 0], cy[0] - rows[2, 0], cy[0] + rows[3, 0])
+        np.testing.assert_allclose(rows, [cx - bounds[0], bounds[1] - cx, cy - bounds[2], bounds[3] - cy], atol=1e-15)
+        assert (prob.lower[prob.rows["cop"] + 4 * k:][:4] == 0).all()
+        out[f] = (np.array([fz @ cx, fz @ cy]) / fz.sum(), bounds)
+    return out
+
+
+def test_the_cop_stays_a_margin_inside_the_support_unless_the_plan_is_closer_to_the_edge(run):
+    """The feedback keeps a held foot's CoP ``cop_margin`` (7 mm) inside the contact points' hull; where the plan's
+    own CoP of that foot is closer to the edge, the bound is the plan's CoP. Real states of the nominal run: at
+    0.06 s (double support, the plan's CoP 36 mm behind the ankle, 0.6 mm beyond the inset hull) the QP's CoP sits on
+    the plan's; at 0.3 s (double support) the feedback pushes a foot's CoP sideways onto the 7 mm margin, and
+    without the margin all the way to the hull's edge, where the soft contact lets the sole rock onto one row."""
+    ref, rec = run
+    m = WBC.wbc.cop_margin
+    assert m == 0.007
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    x0, x1, y0, y1 = ctl.box
+    for s in (60, 300, 600):
+        for f, (cop, (lo_x, hi_x, lo_y, hi_y)) in _qp_cops(WholeBodyController(ROBOT, ref, WBC), s, rec, ref).items():
+            assert lo_x - 1e-9 <= cop[0] <= hi_x + 1e-9 and lo_y - 1e-9 <= cop[1] <= hi_y + 1e-9
+            w = ref.contact_wrench[s, f]  # the plan's CoP of this foot, in the measured sole frame
+            plan = (rec.sole_rot[s, f].T @ (np.array([-w[4] / w[2], w[3] / w[2], 0.0]) - rec.sole_pos[s, f]))[:2]
+            want = (max(x0, min(x0 + m, plan[0])), min(x1, max(x1 - m, plan[0])),
+                    max(y0, min(y0 + m, plan[1])), min(y1, max(y1 - m, plan[1])))
+            np.testing.assert_allclose((lo_x, hi_x, lo_y, hi_y), want, atol=2e-5)  # MuJoCo's sole vs Pinocchio's
+    early = _qp_cops(WholeBodyController(ROBOT, ref, WBC), 60, rec, ref)
+    for cop, bounds in early.values():
+        assert x0 < bounds[0] < x0 + m - 5e-4  # the plan's CoP is the bound ...
+        assert cop[0] == pytest.approx(bounds[0], abs=1e-6)  # ... and the QP's CoP is on it
+    lateral = _qp_cops(WholeBodyController(ROBOT, ref, WBC), 300, rec, ref)
+    assert max(abs(c[1]) for c, _ in lateral.values()) == pytest.approx(y1 - m, abs=1e-6)
+    free = dataclasses.replace(WBC, wbc=dataclasses.replace(WBC.wbc, cop_margin=0.0))
+    edge = _qp_cops(WholeBodyController(ROBOT, ref, free), 300, rec, ref)
+    assert max(abs(c[1]) for c, _ in edge.values()) == pytest.approx(y1, abs=1e-6)
+
+
+def test_a_cop_margin_that_leaves_no_support_is_refused(run, tmp_path):
+    """``cop_margin`` must be >= 0 and less than half the support's shorter side (the hull is 105 x 56 mm, so
+    28 mm): the settings, the controller and the command line refuse it, naming the setting."""
+    from rungait.sim.wbc import settings_problems
+
+    ref, _ = run
+    assert [p.field for p in WbcSettings(cop_margin=-0.001).problems()] == ["wbc.cop_margin"]
+    assert settings_problems(WbcSettings(cop_margin=0.0279), ROBOT, WBC.sole_grid) == []
+    bad = settings_problems(WbcSettings(cop_margin=0.0281), ROBOT, WBC.sole_grid)
+    assert [p.field for p in bad] == ["wbc.cop_margin"] and "0.028 m" in bad[0].why and "0.105 x 0.056" in bad[0].why
+    box = settings_problems(WbcSettings(cop_margin=0.03), ROBOT, None)  # the box contact: the whole 12 x 7 cm sole
+    assert box == [] and settings_problems(WbcSettings(cop_margin=0.035), ROBOT, None) != []
+    with pytest.raises(ConfigError, match="wbc.cop_margin"):
+        WholeBodyController(ROBOT, ref, dataclasses.replace(WBC, wbc=WbcSettings(cop_margin=0.03)))
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc", "--wbc", "cop_margin=0.03"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert "--wbc cop_margin=0.03" in res.output and "half the support's shorter side" in res.output
+    assert not any(tmp_path.iterdir())
 
 
 def test_swing_height_reaches_the_floor_at_the_planned_touchdown(run):
@@ -199,12 +271,29 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
         assert key in doc, key
     assert doc["qp_solves"] == round(doc["simulated_s"] / doc["timestep_s"]) + 1 and doc["qp_failures"] == 0
     assert doc["qp_torque_limits_relaxed"] == 0 and doc["qp_solve_time_us_median"] > 0
-    # the whole nominal run against the issue's acceptance (measured: 9.6 mm, 1 ms, +0.0 %, 1.02 / 0.96); the CoP
-    # bound has 0.5 mm of slack for numerical drift of the plan
+    # the whole nominal run against the issue's acceptance (measured: 8.9 mm, 1 ms, +0.0 %, 1.02 / 0.97; without
+    # the CoP margin 10.3 mm)
     assert not doc["fell"] and doc["planned_distance_m"] > 0.4
-    assert doc["cop_error_rms_mm"] <= 10.5 and doc["touchdown_error_ms_max"] <= 5.0
+    assert doc["cop_error_rms_mm"] <= 10.0 and doc["touchdown_error_ms_max"] <= 5.0
     assert abs(doc["distance_m"] / doc["planned_distance_m"] - 1.0) <= 0.05
     assert 0.8 <= doc["yaw_moment_ratio_rms"] <= 1.25 and doc["yaw_moment_correlation"] >= 0.9
+
+
+def test_the_nominal_gait_on_its_slippery_floor(plan):
+    """The whole nominal run on a floor of 1.1x its planned critical friction (0.922): the CoP criterion is met
+    (measured 9.0 mm; 9.7 mm without the CoP margin), the 1 deg foot-turn criterion is not (measured 1.03 deg,
+    0.90-1.11 deg on floors 0.003-0.008 away; 1.38 deg without the margin): the bound here guards against a
+    regression, it is not the criterion."""
+    from rungait.objectives import critical_friction_coefficient
+    from rungait.sim.run import simulate_gait
+
+    mu = 1.1 * float(critical_friction_coefficient(plan))
+    assert mu == pytest.approx(0.9223, abs=1e-4)
+    s = simulate_gait(nominal_params(), ROBOT, dataclasses.replace(WBC, friction=mu)).summary
+    assert not s["fell"] and s["touchdown_error_ms_max"] <= 5.0
+    assert s["cop_error_rms_mm"] <= 10.0
+    assert s["max_abs_foot_yaw_deg"] <= 1.5
+    assert 0.8 <= s["yaw_moment_ratio_rms"] <= 1.25 and s["yaw_moment_correlation"] >= 0.9
 
 
 @pytest.mark.parametrize("module", ["daqp", "pinocchio"])

@@ -151,6 +151,10 @@ def simulate(
                              **({"wbc": wbc_settings} if wbc_settings is not None else {}))
     except ConfigError as exc:
         problems += [_as_flag(d) if d is not None else p for p, d in zip(exc.problems, exc.fields, strict=True)]
+    if r is not None and options is not None:  # the wbc settings that depend on the robot (--compare runs wbc too)
+        from ..sim.wbc import settings_problems
+
+        problems += [_as_flag(d) for d in settings_problems(options.wbc, r, options.sole_grid)]
     if problems:
         raise ConfigError(problems, source="simulate")
     assert r is not None and x is not None and options is not None

@@ -69,6 +69,10 @@ class WbcSettings:
         unload_lead, unload_margin: over the last ``unload_lead`` [s] before a planned lift-off a held foot's
             normal force is at most the plan's plus ``unload_margin`` of the weight [-] (it unloads as planned
             instead of rocking on its toe).
+        cop_margin: the feedback keeps each held foot's CoP this far inside the support (the contact points'
+            hull) [m], except where the plan's own CoP of that foot lies closer to the edge: there the bound is
+            the plan's CoP (or the hull, if the plan's CoP is outside it). 0 lets the CoP reach the hull's edge.
+            Must be less than half the support's shorter side.
         friction_faces: faces of the friction pyramid inscribed in each corner's friction cone (4 or more).
         friction_margin: the controller's μ (cone and yaw limit) is the plan's μ times this (0, 1] [-].
         solver: ``daqp`` (default, in the ``[sim]`` extra) or ``proxsuite`` (``pip install proxsuite``).
@@ -94,6 +98,7 @@ class WbcSettings:
     touchdown_speed: float = 0.15
     unload_lead: float = 0.04
     unload_margin: float = 0.05
+    cop_margin: float = 0.007
     friction_faces: int = 8
     friction_margin: float = 1.0
     solver: str = "daqp"

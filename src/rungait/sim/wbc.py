@@ -10,8 +10,10 @@ the hull of the MuJoCo sole's contact points (the sole inset by half a cell), th
 * **Inequalities:** every corner force inside a friction pyramid inscribed in the cone (``friction_faces`` faces,
   default 8: ``n_j · f_xy ≤ μ cos(π/8) f_z``) with ``f_z ≥ 0`` (so the CoP stays in the sole); the foot's yaw
   moment about the sole centre inside the plan's uniform-pressure limit ``|τ_z| ≤ μ k F_z`` (together: a contact
-  wrench cone); in the last ``unload_lead`` before a planned lift-off the foot's normal force at most the plan's
-  plus ``unload_margin`` of the weight (unloading); and ``|τ| ≤ τ_max`` on every joint.
+  wrench cone); the foot's CoP ``cop_margin`` inside the support, or as close to its edge as the plan's own CoP of
+  that foot (:meth:`WholeBodyController._cop_box`); in the last ``unload_lead`` before a planned lift-off the
+  foot's normal force at most the plan's plus ``unload_margin`` of the weight (unloading); and ``|τ| ≤ τ_max`` on
+  every joint.
 * **Tasks** (weighted least squares): the centroidal momentum rate ``A_g v̇ + Ȧ_g v`` against
   ``[m(c̈* + K_p(c* − c) + K_d(ċ* − ċ)), L̇* + K_L(L* − L)]`` (the linear rows divided by m); the trunk
   orientation (PD in SO(3)); each swing sole's 6D pose, its height shaped to land on time
@@ -29,17 +31,18 @@ Pinocchio and the QP solver are imported here, lazily, by :func:`load_wbc`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, FieldProblem
 from ..robot import Robot, rectangle_mean_distance
 from ..robot.mjcf import sole_contact
 from .options import SimOptions, WbcSettings
 
-__all__ = ["WBC_INSTALL", "PlanTargets", "WholeBodyController", "load_wbc", "plan_targets"]
+__all__ = ["WBC_INSTALL", "PlanTargets", "WholeBodyController", "load_wbc", "plan_targets", "settings_problems",
+           "support_box"]
 
 WBC_INSTALL = "pip install 'rungait[sim]'"
 
@@ -63,6 +66,27 @@ def load_wbc(solver: str = "daqp") -> tuple[Any, Any]:
         how = "pip install proxsuite" if missing == ["proxsuite"] else f"install the [sim] extra ({WBC_INSTALL})"
         raise ConfigError([f"--controller wbc needs {', '.join(missing)}: {how}"], source="simulate")
     return pin, qp
+
+
+def support_box(robot: Robot, sole_grid: tuple[int, int] | None) -> tuple[float, float, float, float]:
+    """The controller's support per foot, ``(x_min, x_max, y_min, y_max)`` in the sole frame [m]: the hull of the
+    MuJoCo sole's contact points (the sole inset by half a cell), the whole sole for the box contact (None)."""
+    if sole_grid is None:
+        return robot.sole_rectangle
+    points = sole_contact(robot, sole_grid).points
+    return (float(points[:, 0].min()), float(points[:, 0].max()), float(points[:, 1].min()),
+            float(points[:, 1].max()))
+
+
+def settings_problems(settings: WbcSettings, robot: Robot, sole_grid: tuple[int, int] | None) -> list[FieldProblem]:
+    """Problems of the settings that depend on the robot: ``cop_margin`` must leave a support to stand on."""
+    x0, x1, y0, y1 = support_box(robot, sole_grid)
+    half = 0.5 * min(x1 - x0, y1 - y0)
+    m = settings.cop_margin
+    if isinstance(m, (int, float)) and np.isfinite(m) and m >= half:
+        return [FieldProblem("wbc.cop_margin", m, f"must be less than half the support's shorter side "
+                             f"({half:.4g} m: the contact points' hull is {x1 - x0:.4g} x {y1 - y0:.4g} m)")]
+    return []
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -175,6 +199,9 @@ class QPProblem:
     lower: np.ndarray
     upper: np.ndarray
     active: tuple[bool, ...]
+    #: where the row blocks of C start, per held foot in order: "unload" (1 row each) and "cop" (4 rows each:
+    #: x ≥ x_lo, x ≤ x_hi, y ≥ y_lo, y ≤ y_hi)
+    rows: dict[str, int] = field(default_factory=dict)
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -206,13 +233,12 @@ class WholeBodyController:
         self.nv = self.model.nv
         self.mu = float(robot.mu if options.friction is None else options.friction) * self.settings.friction_margin
         self.k_pivot = rectangle_mean_distance(*robot.sole_half_sizes)
+        bad = settings_problems(self.settings, robot, options.sole_grid)
+        if bad:
+            raise ConfigError(bad, source="simulation options")
         # the QP's support is the plant's: the hull of the sole's contact points (the sole inset by half a cell)
-        points = sole_contact(robot, options.sole_grid).points if options.sole_grid is not None else None
-        if points is None:
-            x0, x1, y0, y1 = robot.sole_rectangle
-        else:
-            x0, x1 = float(points[:, 0].min()), float(points[:, 0].max())
-            y0, y1 = float(points[:, 1].min()), float(points[:, 1].max())
+        x0, x1, y0, y1 = support_box(robot, options.sole_grid)
+        self.box = (x0, x1, y0, y1)
         self.corners = np.array([[x0, y0, 0.0], [x0, y1, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]])
         self.centre = np.asarray(robot.sole_center, float)
         self.tau_max = options.torque_limit if options.torque_limit is not None else 1e6
@@ -301,6 +327,24 @@ class WholeBodyController:
         return (z + b * (line - z), vz + db * (line - z) + b * (-v_td - vz),
                 az + ddb * (line - z) + 2.0 * db * (-v_td - vz) - b * az)
 
+    def _cop_box(self, s: int, f: int, p: np.ndarray, rot: np.ndarray) -> tuple[float, float, float, float]:
+        """The bounds ``(x_lo, x_hi, y_lo, y_hi)`` [m] of held foot ``f``'s CoP at step ``s``, in its sole frame.
+
+        The support (the contact points' hull) inset by ``cop_margin``; on a side where the plan's own CoP of this
+        foot (its planned wrench, in the measured sole frame) lies closer to the edge than that, the bound is the
+        plan's CoP, and at most the hull. So the controller can always do what the plan does, but its feedback
+        does not push the CoP onto the edge, where the soft contact lets the sole rock onto one row of points.
+        """
+        x0, x1, y0, y1 = self.box
+        m = self.settings.cop_margin
+        lo_x, hi_x, lo_y, hi_y = x0 + m, x1 - m, y0 + m, y1 - m
+        w = self.ref.contact_wrench[s, f]
+        if self.planned[s, f] and w[2] > 0.005 * self.weight:
+            c = rot.T @ (np.array([-w[4] / w[2], w[3] / w[2], 0.0]) - p)
+            lo_x, hi_x = max(x0, min(lo_x, float(c[0]))), min(x1, max(hi_x, float(c[0])))
+            lo_y, hi_y = max(y0, min(lo_y, float(c[1]))), min(y1, max(hi_y, float(c[1])))
+        return lo_x, hi_x, lo_y, hi_y
+
     # ---- the QP --------------------------------------------------------------------------------------------
     def build(self, q: np.ndarray, v: np.ndarray, s: int, active: np.ndarray) -> QPProblem:
         pin, model, data, st, tg = self.pin, self.model, self.data, self.settings, self.targets
@@ -387,14 +431,15 @@ class WholeBodyController:
         H[nv:, nv:] = st.force_weight * np.eye(nf)
 
         # constraints: [base dynamics (6); held feet (6 each)] = b; [torques (12); per foot: 4 corners x
-        # (faces + f_z >= 0) rows; per foot 2 yaw rows; per foot 1 unloading row] within [lower, upper]
+        # (faces + f_z >= 0) rows; per foot 2 yaw rows; per foot 1 unloading row; per foot 4 CoP rows] within
+        # [lower, upper]
         nfeet = sum(act)
         fixed = self._constant_rows(nfeet, nv)
         jc = np.zeros((nf, nv))
         A = np.zeros((6 + 6 * nfeet, n))
         b = np.zeros(6 + 6 * nfeet)
         nfr = fixed[0].shape[0]
-        C = np.zeros((12 + nfr + 3 * nfeet, n))
+        C = np.zeros((12 + nfr + 7 * nfeet, n))
         lower = np.full(C.shape[0], -np.inf)
         upper = np.zeros(C.shape[0])
         C[12:12 + nfr, nv:] = fixed[0]
@@ -440,6 +485,13 @@ class WholeBodyController:
             left = (self.next_liftoff[s, f] - s) * self.dt
             upper[12 + nfr + 2 * nfeet + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
                                               if left < st.unload_lead else np.inf)
+            # the CoP inside its bounds: sum_i f_z,i (x_i - x_lo) >= 0, sum_i f_z,i (x_hi - x_i) >= 0, same in y
+            lo_x, hi_x, lo_y, hi_y = self._cop_box(s, f, p, rot)
+            cx, cy = self.corners[:, 0], self.corners[:, 1]
+            row = 12 + nfr + 3 * nfeet + 4 * k
+            for j, coef in enumerate((cx - lo_x, hi_x - cx, cy - lo_y, hi_y - cy)):
+                C[row + j, nv + 12 * k + 2:nv + 12 * k + 12:3] = coef
+                lower[row + j], upper[row + j] = 0.0, np.inf
             A[6 + 6 * k:12 + 6 * k, :nv] = jac[f]
             b[6 + 6 * k:12 + 6 * k] = -drift[f] - st.contact_damping * vel[f]
             if st.contact_stiffness > 0:  # back to flat on the floor, where it touched down
@@ -456,7 +508,8 @@ class WholeBodyController:
         C[:12, nv:] = -jc[:, 6:].T
         lower[:12] = -self.tau_max - h[6:]
         upper[:12] = self.tau_max - h[6:]
-        prob = QPProblem(H=H, g=g, A=A, b=b, C=C, lower=lower, upper=upper, active=act)
+        prob = QPProblem(H=H, g=g, A=A, b=b, C=C, lower=lower, upper=upper, active=act,
+                         rows={"unload": 12 + nfr + 2 * nfeet, "cop": 12 + nfr + 3 * nfeet})
         self._jc, self._M, self._h = jc, M, h
         return prob
 
