@@ -459,12 +459,14 @@ def report(rows: list[dict[str, Any]], ours: str = "OBLMOPSO") -> str:
 
 
 #: The held-out split. The general defaults were tuned on these problems (the earlier screening, issue 14's second
-#: round, and in its third round the eight of ``TUNING_ROUND3``, which had been unseen until then); every other
-#: problem of the suite is "unseen": no setting was chosen on it.
+#: round, in its third round the eight of ``TUNING_ROUND3`` and in its fourth round the ten of ``TUNING_ROUND4``,
+#: which had been unseen until then: the screening looked at them); every other problem of the suite is "unseen":
+#: no setting was chosen on it and no screening looked at it.
 TUNING_ROUND3 = ("DTLZ4", "WFG8-2", "WFG3-3", "WFG5-3", "WFG7-3", "MW1", "MW4", "MW8")
+TUNING_ROUND4 = ("MW3", "MW6", "MW12", "WFG2-3", "WFG8-3", "C3-DTLZ4", "BNH", "SRN", "TNK", "OSY")
 TUNING = (
     "ZDT1", "ZDT2", "ZDT3", "ZDT4", "ZDT6", "DTLZ1", "DTLZ2", "DTLZ3", "WFG1-2", "WFG4-2", "WFG4-3", "WFG9-2",
-    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2", *TUNING_ROUND3,
+    "C1-DTLZ1", "C1-DTLZ3", "C2-DTLZ2", "MW2", *TUNING_ROUND3, *TUNING_ROUND4,
 )
 
 

@@ -14,9 +14,11 @@ from rungait.optim.oblmopso import Phase, constriction_factor
 from rungait.optim.testproblems import ZDT1, ConstrainedSphere, Sphere
 
 # Documented in docs/optim.md: with the defaults, 4000 evaluations on ZDT1 reach HV >= 0.85 at (1.1, 1.1) for
-# seeds 0-2 (0.8718, 0.8597, 0.8709; over seeds 0-19: median 0.8704, minimum 0.8597; the second round's defaults
-# had one run at 0.633; the paper preset: minimum 0.816, median about 0.84; pymoo NSGA-II about 0.53). 10,000
-# evaluations reach >= 0.870 (seeds 0-4: 0.8720-0.8721).
+# seeds 0-2 (0.8526, 0.8605, 0.8558; over seeds 0-19: median 0.8639, minimum 0.7725, 5 of 20 below 0.85, since
+# the fourth round's recombination ramp reaches its full share after 1,320 of the 4,000 evaluations; the third
+# round's defaults: median 0.8704, minimum 0.8597; the second round's had one run at 0.633; the paper preset:
+# minimum 0.816, median about 0.84; pymoo NSGA-II about 0.53). 10,000 evaluations reach >= 0.870 (seeds 0-4:
+# 0.8720 each).
 ZDT1_HV_4000 = 0.85
 
 

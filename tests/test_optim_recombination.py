@@ -1,10 +1,15 @@
-"""OBLMOPSO's archive recombination and feasibility-first phase (issue 14, third round).
+"""OBLMOPSO's archive recombination and feasibility-first phase (issue 14, third and fourth rounds).
 
-The values asserted here were measured with the code they test (docs/optim.md, "Tuning record ... third round"):
+The values asserted here were measured with the code they test (docs/optim.md, "Tuning record ... third round"
+and "... fourth round"):
 - WFG4 (2 objectives, 24 variables), 5,000 evaluations, HV of F / (2, 4) at (1.1, 1.1): defaults 0.3631, 0.3623,
   0.3692 for seeds 0-2; without recombination 0.3455, 0.3386, 0.3438.
-- MW1, 5,000 evaluations, seeds 0-3: smallest violation 0, 0.652, 0.089, 0 with the defaults (two runs feasible);
-  4.69, 3.98, 2.71, 1.86 without the feasibility-first phase (none feasible).
+- MW1, 5,000 evaluations, seeds 0-7: smallest violation 0, 0, 0, 0.591, 0, 0, 0, 0.797 with the defaults (six runs
+  feasible); 0, 0.652, 0.089, 0, 0.797, 0, 0, 0.685 with the third round's parents, the pbests
+  (``feasibility_pool=0``, four feasible); 4.69, 3.98, 2.71, 1.86, 2.68, 0.93, 3.63, 3.75 without the
+  feasibility-first phase (none feasible).
+- ZDT1, 10,000 evaluations, seed 1: 58.2 % of the moves are children with the default ramp (0.33 of the budget),
+  34.6 % with the ramp over the whole budget, 70.2 % with the constant share.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from rungait.optim.testproblems import ZDT1, ConstrainedSphere, Sphere
 
 def test_paper_preset_and_one_objective_have_neither_mechanism() -> None:
     s = OBLMOPSOSettings.paper()
-    assert s.recombination_share == 0.0 and s.feasibility_first is False
+    assert s.recombination_share == 0.0 and s.feasibility_first is False and s.feasibility_pool == 0
     r = OBLMOPSO.paper()
     minimize(ZDT1(10), r, max_nfc=2000, seed=0)
     assert r.n_recombined == 0
@@ -33,32 +38,42 @@ def test_paper_preset_and_one_objective_have_neither_mechanism() -> None:
     alg = OBLMOPSO()
     alg.setup(Sphere(5), seed=0, max_nfc=1000)
     assert alg.params.recombination_share == 0.0 and alg.params.feasibility_first is False
+    assert alg.params.feasibility_pool == 0
 
 
 @pytest.mark.parametrize(
-    ("schedule", "budget", "nfc", "infeasible", "share"),
+    ("schedule", "ramp", "budget", "nfc", "infeasible", "share"),
     [
-        ("rise", 1000, 0, False, 0.0),
-        ("rise", 1000, 500, False, 0.35),
-        ("rise", 1000, 1000, False, 0.7),
-        ("rise", None, 500, False, 0.35),
-        ("rise", 1000, 100, True, 0.7),
-        ("constant", 1000, 100, False, 0.7),
+        ("rise", 0.33, 1000, 0, False, 0.0),
+        ("rise", 0.33, 1000, 165, False, 0.35),
+        ("rise", 0.33, 1000, 330, False, 0.7),
+        ("rise", 0.33, 1000, 1000, False, 0.7),
+        ("rise", 1.0, 1000, 500, False, 0.35),
+        ("rise", 1.0, 1000, 1000, False, 0.7),
+        ("rise", 0.33, None, 500, False, 0.35),
+        ("rise", 0.33, 1000, 100, True, 0.7),
+        ("constant", 0.33, 1000, 100, False, 0.7),
     ],
 )
 def test_recombination_share_follows_the_schedule(
-    schedule: str, budget: int | None, nfc: int, infeasible: bool, share: float
+    schedule: str, ramp: float, budget: int | None, nfc: int, infeasible: bool, share: float
 ) -> None:
-    alg = OBLMOPSO(recombination_schedule=schedule)
+    alg = OBLMOPSO(recombination_schedule=schedule, recombination_ramp=ramp)
+    assert OBLMOPSOSettings().recombination_ramp == 0.33
     alg.setup(ZDT1(5), seed=0, max_nfc=budget)
     alg.nfc = nfc
     assert alg._recombination_share(infeasible) == pytest.approx(share)
 
 
 def test_share_of_recombined_particles_over_a_run() -> None:
-    # Rising as 0.7 t / T, the share averages 0.35 over the run; constant, 0.7.
-    for schedule, lo, hi in (("rise", 0.32, 0.38), ("constant", 0.67, 0.73)):
-        alg = OBLMOPSO(recombination_schedule=schedule)
+    # Rising as 0.7 t / (0.33 T), then 0.7, the share averages 0.7 (1 - 0.33 / 2) = 0.58 over the run; over the
+    # whole budget (ramp 1), 0.35; constant, 0.7.
+    for kw, lo, hi in (
+        ({}, 0.55, 0.61),
+        ({"recombination_ramp": 1.0}, 0.32, 0.38),
+        ({"recombination_schedule": "constant"}, 0.67, 0.73),
+    ):
+        alg = OBLMOPSO(**kw)  # type: ignore[arg-type]
         minimize(ZDT1(), alg, max_nfc=10_000, seed=1)
         moves = alg.n_iter * alg.settings.swarm_size
         assert lo <= alg.n_recombined / moves <= hi
@@ -94,10 +109,54 @@ def test_feasibility_first_gets_closer_to_mw1s_feasible_region() -> None:
         b = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(feasibility_first=False), max_nfc=5000, seed=seed)
         ff.append(a)
         plain.append(b)
-    assert max(r.min_violation for r in ff) < 0.7 < 1.8 < min(r.min_violation for r in plain)
-    assert sum(len(r.F) > 0 for r in ff) == 2 and all(len(r.F) == 0 for r in plain)
+    assert max(r.min_violation for r in ff) < 0.6 < 1.8 < min(r.min_violation for r in plain)
+    assert sum(len(r.F) > 0 for r in ff) == 3 and all(len(r.F) == 0 for r in plain)
     for r in ff:
         assert (r.least_infeasible is None) == (len(r.F) > 0)
+
+
+def test_feasibility_pool_finds_mw1s_feasible_region_more_often_than_pbest_parents() -> None:
+    pytest.importorskip("pymoo")
+    from pymoo.problems import get_problem
+
+    from rungait.optim import from_pymoo
+
+    viol: dict[int, list[float]] = {100: [], 0: []}
+    for pool, out in viol.items():
+        for seed in range(8):
+            r = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(feasibility_pool=pool), max_nfc=5000, seed=seed)
+            out.append(r.min_violation)
+    assert OBLMOPSO().settings.feasibility_pool is None  # resolved from the preset: 100 for several objectives
+    assert sum(v == 0 for v in viol[100]) == 6
+    assert sum(v == 0 for v in viol[0]) == 4
+    assert max(viol[100]) < 0.8
+
+
+def test_feasibility_pool_holds_the_least_violated_points_evaluated() -> None:
+    pytest.importorskip("pymoo")
+    from pymoo.problems import get_problem
+
+    from rungait.optim import from_pymoo
+
+    p = from_pymoo(get_problem("mw1"))
+    alg = OBLMOPSO()
+    alg.setup(p, seed=0, max_nfc=5000)
+    assert alg.params.feasibility_pool == 100
+    Xs, cvs = [], []
+    for _ in range(12):  # 40 + about 11 moves of 40 and a few opposition batches: more than 100 points
+        X = alg.ask()
+        F, G = p.evaluate(X)
+        alg.tell(F, G)
+        Xs.append(X)
+        cvs.append(p.total_violation(F, G))
+    assert not np.any(alg.archive.cv == 0)  # still infeasible, so the pool is still kept
+    # Distinct points only (a point can be evaluated twice, e.g. clipped to the same wall).
+    _, first = np.unique(np.concatenate(Xs), axis=0, return_index=True)
+    cv = np.concatenate(cvs)[first]
+    assert len(cv) > 100 and len(alg._pool_c) == 100
+    np.testing.assert_array_equal(np.sort(alg._pool_c), np.sort(cv)[:100])
+    seen = {tuple(x) for x in np.concatenate(Xs)}
+    assert all(tuple(x) in seen for x in alg._pool_x)
 
 
 def _constrained_run(seed: int) -> object:
@@ -125,6 +184,9 @@ def test_feasibility_first_run_is_identical_in_a_spawned_process() -> None:
         ({"recombination_share": -0.1}, "recombination_share"),
         ({"recombination_schedule": "fall"}, "recombination_schedule"),
         ({"recombination_eta": -1.0}, "recombination_eta"),
+        ({"recombination_ramp": 0.0}, "recombination_ramp"),
+        ({"recombination_ramp": 1.5}, "recombination_ramp"),
+        ({"feasibility_pool": -1}, "feasibility_pool"),
     ],
 )
 def test_recombination_settings_are_validated(kw: dict[str, object], match: str) -> None:

@@ -8,8 +8,8 @@ One iteration (see ``docs/optim.md`` for sources and the reasoning behind each d
 2. polynomial mutation of a random ``mutation_fraction`` of the particles (SMPSO's turbulence);
    archive recombination: a random share of the particles (``recombination_share``, rising with the budget spent)
    takes instead an SBX + polynomial-mutation child of two archive leaders; while a constrained problem has no
-   feasible point yet (``feasibility_first``), the parents are pbests chosen by tournament on violation and every
-   moved particle is mutated;
+   feasible point yet (``feasibility_first``), the parents are chosen by tournament on violation from the least
+   violated points evaluated so far (``feasibility_pool``) and every moved particle is mutated;
 3. the whole swarm is evaluated in one batch; pbest is replaced unless it constraint-dominates the new point;
    the bounded crowding archive is updated; leaders are drawn from it by binary tournament on crowding;
 4. with probability ``1 - jcr`` (the paper's ``rand(0,1) > jcr``) the ``n_op`` worst particles are reflected to
@@ -121,14 +121,20 @@ class OBLMOPSOSettings:
             (1 / n per variable); the particle's velocity is set to 0. ``None``: from the preset (0.7 for ``smpso``,
             0 for ``clerc_kennedy``). It refines the distance variables the velocity step converges slowly on
             (WFG, DTLZ3; see docs/optim.md).
-        recombination_schedule: ``rise`` (default): the share grows as ``recombination_share * t / T`` over the
-            budget T (half of it without a budget), so the swarm explores first and recombines at the end;
-            ``constant``: always ``recombination_share``.
+        recombination_schedule: ``rise`` (default): the share grows as ``recombination_share * t / (ramp T)`` up to
+            ``recombination_share`` at ``ramp T`` (``recombination_ramp``; half of the share without a budget), so
+            the swarm explores first and recombines later; ``constant``: always ``recombination_share``.
+        recombination_ramp: the fraction of the budget at which the ``rise`` schedule reaches its full share (0.33;
+            1 spreads the rise over the whole budget, as in issue 14's third round).
         recombination_eta: the SBX distribution index (15, as in NSGA-II's and pymoo's defaults).
         feasibility_first: while a constrained problem has no feasible point in the archive, every moved particle
             gets polynomial mutation and the full ``recombination_share`` recombines pbests picked by binary
             tournament on violation, instead of following the single least violated archive point; ``None``: from
             the preset (on for ``smpso``, off for ``clerc_kennedy``).
+        feasibility_pool: in the feasibility-first phase, the parents come from the ``feasibility_pool`` least
+            violated distinct points evaluated so far (binary tournament on violation), like NSGA-II's population
+            while nothing is feasible; 0: from the pbests. ``None``: from the preset (100 for ``smpso``, 0 for
+            ``clerc_kennedy``).
     """
 
     swarm_size: int = 40
@@ -161,6 +167,8 @@ class OBLMOPSOSettings:
     recombination_schedule: str = "rise"
     recombination_eta: float = 15.0
     feasibility_first: bool | None = None
+    feasibility_pool: int | None = None
+    recombination_ramp: float = 0.33
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
@@ -196,6 +204,8 @@ class OBLMOPSOSettings:
             problems.append(f"recombination_share must be in [0, 1], got {self.recombination_share}")
         if self.recombination_schedule not in ("rise", "constant"):
             problems.append(f"recombination_schedule must be 'rise' or 'constant', got {self.recombination_schedule!r}")
+        if not 0.0 < self.recombination_ramp <= 1.0:
+            problems.append(f"recombination_ramp must be in (0, 1], got {self.recombination_ramp}")
         if not self.recombination_eta >= 0.0:
             problems.append(f"recombination_eta must be >= 0, got {self.recombination_eta}")
         q = self.r_per_dimension
@@ -203,6 +213,8 @@ class OBLMOPSOSettings:
             problems.append(f"r_per_dimension must be True, False or a share in [0, 1], got {q!r}")
         if self.signed_constriction not in (False, True, "decay"):
             problems.append(f"signed_constriction must be False, True or 'decay', got {self.signed_constriction!r}")
+        if self.feasibility_pool is not None and self.feasibility_pool < 0:
+            problems.append(f"feasibility_pool must be >= 0, got {self.feasibility_pool}")
         if self.screen_budget is not None and self.screen_budget < 0:
             problems.append(f"screen_budget must be >= 0, got {self.screen_budget}")
         for name in ("c1", "c2"):
@@ -266,6 +278,8 @@ PAPER_SETTINGS: dict[str, Any] = {
     "recombination_schedule": "rise",
     "recombination_eta": 15.0,
     "feasibility_first": False,
+    "feasibility_pool": 0,
+    "recombination_ramp": 1.0,
 }
 
 
@@ -280,12 +294,13 @@ class _Resolved:
     r_per_dimension: bool | float
     recombination_share: float
     feasibility_first: bool
+    feasibility_pool: int
 
 
 _PRESETS = {
-    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15, 0.5, 0.7, True),
+    Velocity.SMPSO: _Resolved(0.1, (1.5, 2.5), (1.5, 2.5), True, 0.0, 0.15, 0.5, 0.7, True, 100),
     Velocity.CLERC_KENNEDY: _Resolved(
-        0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0, True, 0.0, False
+        0.7298, (1.49618, 1.49618), (1.49618, 1.49618), False, 0.0, 0.0, True, 0.0, False, 0
     ),
 }
 
@@ -347,6 +362,7 @@ class OBLMOPSO(Algorithm):
                 p.recombination_share if s.recombination_share is None else float(s.recombination_share)
             ),
             feasibility_first=p.feasibility_first if s.feasibility_first is None else bool(s.feasibility_first),
+            feasibility_pool=p.feasibility_pool if s.feasibility_pool is None else int(s.feasibility_pool),
         )
 
     def _setup(self) -> None:
@@ -383,6 +399,10 @@ class OBLMOPSO(Algorithm):
         self._eps0 = 0.0
         self.epsilon = 0.0
         self.leader_archive: Archive | None = None
+        # Feasibility first with a pool: the least violated distinct points evaluated so far (parents while
+        # nothing is feasible).
+        self._pool_x = np.zeros((0, p.n_var))
+        self._pool_c = np.zeros(0)
 
     def _load_seeds(self) -> FloatArray:
         p = self.problem
@@ -457,17 +477,18 @@ class OBLMOPSO(Algorithm):
         return x
 
     def _recombination_share(self, infeasible: bool) -> float:
-        """The share of particles recombined in this move: ``recombination_share`` times t / T (``rise``; 1/2
-        without a budget) or times 1 (``constant``, and always in the feasibility-first phase)."""
+        """The share of particles recombined in this move: ``recombination_share`` times min(1, t / (ramp T))
+        (``rise``; 1/2 without a budget) or times 1 (``constant``, and always in the feasibility-first phase)."""
         q = self.params.recombination_share
         if q <= 0.0 or infeasible or self.settings.recombination_schedule == "constant":
             return q
-        return q * min(1.0, self.nfc / self._max_nfc) if self._max_nfc else 0.5 * q
+        return q * min(1.0, self.nfc / (self.settings.recombination_ramp * self._max_nfc)) if self._max_nfc else 0.5 * q
 
     def _recombine(self, x: FloatArray, v: FloatArray, q: float, infeasible: bool) -> tuple[FloatArray, FloatArray]:
         """Replace a random share q of the moved particles by SBX + polynomial-mutation children: of two archive
-        leaders (crowding tournaments), or, in the feasibility-first phase, of two pbests picked by binary
-        tournament on violation. Nothing happens while the parents' source has fewer than 2 members."""
+        leaders (crowding tournaments), or, in the feasibility-first phase, of two points picked by binary
+        tournament on violation from the pool of least violated points (the pbests while the pool is off or has
+        fewer than 2 members). Outside that phase nothing happens while the archive has fewer than 2 members."""
         p = self.problem
         assert p is not None
         rng = self.rng
@@ -476,7 +497,12 @@ class OBLMOPSO(Algorithm):
         n = len(rows)
         if n == 0:
             return x, v
-        if infeasible:
+        if infeasible and len(self._pool_c) >= 2:
+            m = len(self._pool_c)
+            a, b = rng.integers(0, m, (2, n)), rng.integers(0, m, (2, n))
+            win = np.where(self._pool_c[a] <= self._pool_c[b], a, b)
+            P1, P2 = self._pool_x[win[0]], self._pool_x[win[1]]
+        elif infeasible:
             cv = np.where(self.pbest_valid, self.pbest_cv, np.inf)
 
             def tournament() -> NDArray[np.intp]:
@@ -498,6 +524,17 @@ class OBLMOPSO(Algorithm):
         v[rows] = 0.0  # a child has no motion history, like a particle after an opposition jump
         self.n_recombined += n
         return x, v
+
+    def _update_pool(self, X: FloatArray, cv: FloatArray) -> None:
+        """Keep the ``feasibility_pool`` least violated distinct points evaluated so far."""
+        ok = np.isfinite(cv)
+        Xp = np.concatenate([self._pool_x, X[ok]])
+        cp = np.concatenate([self._pool_c, cv[ok]])
+        _, first = np.unique(Xp, axis=0, return_index=True)
+        first = np.sort(first)
+        Xp, cp = Xp[first], cp[first]
+        keep = np.argsort(cp, kind="stable")[: self.params.feasibility_pool]
+        self._pool_x, self._pool_c = Xp[keep], cp[keep]
 
     def _r(self, N: int, d: int) -> tuple[FloatArray, FloatArray]:
         """r1, r2 ~ U[0, 1]: per particle and dimension (True), per particle (False), or, for a share q in [0, 1],
@@ -527,6 +564,8 @@ class OBLMOPSO(Algorithm):
     def _tell(self, X: FloatArray, F: FloatArray, G: FloatArray, cv: FloatArray) -> None:
         self.nfc += X.shape[0]
         self.archive.update(X, F, G, cv)
+        if self.params.feasibility_pool > 0 and self.params.feasibility_first and not np.any(self.archive.cv == 0):
+            self._update_pool(X, cv)
         if self._eps_on and self.phase is not Phase.INIT:
             self._update_epsilon(X, F, G, cv)
         if self.phase is Phase.INIT:
