@@ -36,6 +36,11 @@ __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "leg_array
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
 REACH = 1.0 - 1e-6
 
+#: below this many planning nodes per thread the node kernels (whole-body CoM, base solve) run serially: a node
+#: costs several leg-samples (two leg IKs and the tree's forward kinematics per pass), so the threshold is lower
+#: than :data:`PARALLEL_MIN_SAMPLES`
+PARALLEL_MIN_NODES = 1024
+
 
 class LegArrays(NamedTuple):
     """The legs' geometry as the kernels take it (one argument; numba types a named tuple).
@@ -450,7 +455,7 @@ def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     shape, m, bp, br, so = _nodes(base_pos, base_rot, sole)
     out = np.empty((m, 3))
     reach = np.empty(m)
-    n_chunks = min(numba.get_num_threads(), m // 1024)
+    n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_NODES)
     if n_chunks >= 2:
         _com_parallel(n_chunks, bp, br, so, leg, tree, out, reach)
     else:
@@ -551,7 +556,7 @@ def solve_base_nodes(target: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     fresh = inv is None
     k_inv = np.empty((m, 3, 3)) if inv is None else np.array(np.broadcast_to(inv, shape + (3, 3)),
                                                               dtype=np.float64).reshape(m, 3, 3)
-    n_chunks = min(numba.get_num_threads(), m // 1024)
+    n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_NODES)
     args = (tg, br, so, gs, int(iterations), fresh, leg, tree, pos, k_inv)
     if n_chunks >= 2:
         _solve_parallel(n_chunks, *args)

@@ -90,8 +90,10 @@ def _one_sole(tt, starts, ends, xs, o_starts, o_ends, lateral, swing_height, fli
 
 def _intervals(contacts: tuple[ContactInterval, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Starts, ends and footholds (N, C) of one foot's contact intervals."""
-    return tuple(np.ascontiguousarray(np.stack([getattr(c, a) for c in contacts], axis=1), dtype=np.float64)
-                 for a in ("start", "end", "x"))  # type: ignore[return-value]
+    def column(name: str) -> np.ndarray:
+        return np.ascontiguousarray(np.stack([getattr(c, name) for c in contacts], axis=1), dtype=np.float64)
+
+    return column("start"), column("end"), column("x")
 
 
 def sole_motion(t: np.ndarray, tl: Timeline, hip_width: float, swing_height: float

@@ -40,10 +40,6 @@ def rot_z(a: np.ndarray) -> np.ndarray:
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 
 
-def _mv(m: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("...ij,...j->...i", m, v)
-
-
 @dataclass(frozen=True, eq=False)
 class LegIK:
     """Result of :func:`leg_ik`.

@@ -5,7 +5,7 @@ slippery one. :mod:`rungait.sim` is the library that plans, replays and measures
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Collection
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -75,21 +75,19 @@ def render_simulation(sim: Simulation, out_dir: str | Path) -> list[Path]:
 
 def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robot | None = None,
                   options: SimOptions | None = None, out_dir: str | Path | None = None,
-                  figures: bool = True, render: bool | Collection[str] = False,
+                  figures: bool = True, render: bool = False,
                   controllers: tuple[str, ...] | None = None, workers: int = 1) -> Comparison:
     """:func:`rungait.sim.run.compare_gaits` (every gait on every floor with every controller); with ``out_dir``,
     write each replay with :func:`write_simulation` to ``out_dir/<replay_dir(...)>/`` as soon as it has run.
 
-    ``render``: True renders every replay with MuJoCo (seconds per replay), a collection of replay directory names
-    (:func:`rungait.sim.run.replay_dir`) renders only those. ``workers`` > 1 replays (and writes) in that many
-    processes."""
+    ``render`` also writes MuJoCo's rendering of each replay (seconds per replay). ``workers`` > 1 replays (and
+    writes) in that many processes."""
     if out_dir is None:
         return compare_replays(gaits, floors, robot, options, controllers=controllers, workers=workers)
     root = Path(out_dir)
 
     def write(sim: Simulation, name: str) -> None:
-        write_simulation(sim, root / name, figures=figures,
-                         render=render if isinstance(render, bool) else name in render)
+        write_simulation(sim, root / name, figures=figures, render=render)
 
     return compare_replays(gaits, floors, robot, options, controllers=controllers, write=write, workers=workers)
 
