@@ -144,3 +144,16 @@ def test_matvec_matches_einsum_and_is_shape_independent():
     np.testing.assert_allclose(out, np.einsum("...rc,...c->...r", m, v), rtol=1e-13, atol=1e-13)
     # a row gives the same bits alone as in the batch
     assert np.array_equal(matvec(m[1, 2], v[1, 2]), out[1, 2])
+
+
+def test_normal_equations_match_numpy_and_are_batch_independent():
+    from rungait.gait._kernels import normal_equations
+
+    rng = np.random.default_rng(12)
+    g, w, r = rng.normal(size=(4, 50, 7)), rng.uniform(0.1, 2.0, size=(4, 50)), rng.normal(size=(4, 50))
+    a, b = normal_equations(g, w, r)
+    np.testing.assert_allclose(a, np.einsum("nmi,nm,nmj->nij", g, w, g), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b, np.einsum("nmi,nm,nm->ni", g, w, r), rtol=1e-12, atol=1e-12)
+    assert np.array_equal(a, np.swapaxes(a, 1, 2))  # exactly symmetric
+    a1, b1 = normal_equations(g[2:3], w[2:3], r[2:3])
+    assert np.array_equal(a1[0], a[2]) and np.array_equal(b1[0], b[2])

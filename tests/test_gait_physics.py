@@ -67,7 +67,9 @@ def _centroidal(model, tr, n):
 def test_flight_is_ballistic_and_conserves_angular_momentum(model, plans):
     for n in range(plans.n):
         f, ldot, com = _centroidal(model, plans, n)
-        np.testing.assert_allclose(com, plans.com_pos[n], atol=2e-5)  # the body's CoM is the planned one
+        # the body's CoM is the planned one (to 2e-5 m at the nodes; between them the base spline of a yawing trunk
+        # strays by up to 3.4e-5 m on these plans, 1.4e-4 m on the worst seed gait, docs/model.md §4)
+        np.testing.assert_allclose(com, plans.com_pos[n], atol=1e-4)
         for a, b in mask_runs(plans.flight[n]):
             force = np.linalg.norm(f[a:b], axis=1) / MG
             assert force.mean() <= 0.01 and force.max() <= 0.02, (n, force.mean(), force.max())
@@ -137,15 +139,17 @@ def test_the_stance_absorbs_the_parameter_redundancy():
 
 
 def test_nominal_gait_is_feasible_at_1khz_within_joint_limits():
-    """On a floor of μ = 0.9 the nominal gait meets every constraint at 1 kHz; on the assumed μ = 0.6 it meets all
-    but the yaw friction: with the rigid sole it needs μ* = 0.84."""
-    ev = evaluate_gaits(nominal_params(), sample_rate=1000, mu=0.9)
+    """On the assumed floor (μ = 0.6) the nominal gait meets every constraint at 1 kHz, the yaw friction included:
+    the stance trunk yaw brings its critical friction from 0.84 (trunk yaw only from the flights) to 0.51."""
+    ev = evaluate_gaits(nominal_params(), sample_rate=1000)
     assert ev.feasible[0], ev.violated(0)
     lo, hi = ROBOT.joint_limits()
     q = ev.trajectory.q[0]
     assert np.all((q >= lo) & (q <= hi))
-    assert 0.8 < ev.critical_friction[0] < 0.9
-    assert evaluate_gaits(nominal_params(), sample_rate=1000).violated(0) == ["yaw_friction"]
+    assert 0.47 < ev.critical_friction[0] < 0.53
+    off = evaluate_gaits(nominal_params(), sample_rate=1000, stance_yaw_iterations=0)
+    assert off.violated(0) == ["yaw_friction"]
+    assert 0.8 < off.critical_friction[0] < 0.9
 
 
 def test_stance_foot_stays_still_and_flat():

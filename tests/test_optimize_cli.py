@@ -16,16 +16,16 @@ def _config(tmp_path, text):
 
 
 def test_optimize_writes_result_front_and_figures(tmp_path):
-    # 48 evaluations: the plumbing, not the 5 mm ZMP safety margin of a real run. Seed 3: its front holds a gait
-    # that is also feasible at 1 kHz (with seed 2 none is, and the best compromise falls back to the nominal gait)
+    # 48 evaluations: the plumbing, not the 5 mm ZMP safety margin of a real run. Seed 4: its front holds a gait
+    # that is also feasible at 1 kHz (with seeds 1–3 the 48 evaluations find none)
     cfg = _config(tmp_path, "[problem]\nsample_rate = 25.0\nzmp_safety = 0.0\n"
                             "[settings]\nswarm_size = 12\narchive_size = 12\n")
     out = tmp_path / "run"
-    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblmopso", "--seed", "3",
+    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblmopso", "--seed", "4",
                               "--max-nfc", "48", "--out", str(out), "--no-progress"])
     assert res.exit_code == 0, res.output
     doc = json.loads((out / "result.json").read_text())
-    assert doc["nfc"] == 48 and doc["seed"] == 3 and doc["algorithm"] == "oblmopso"
+    assert doc["nfc"] == 48 and doc["seed"] == 4 and doc["algorithm"] == "oblmopso"
     assert doc["history"]["nfc"][-1] == 48
     best = doc["best_compromise"]
     assert set(best["objectives"]) == {"energy_W", "zmp_margin", "yaw_sq"}

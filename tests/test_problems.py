@@ -38,9 +38,9 @@ def test_evaluate_matches_evaluate_gaits(problem):
 
 def test_nominal_gait_satisfies_the_zmp_criterion():
     ev = evaluate_gaits(nominal_params())
-    assert ev.violated(0) == ["yaw_friction"]  # with the rigid sole it spins on μ = 0.6 (it needs 0.84) …
-    assert ev.constraint_dict(0)["zmp_support"] < 0  # … but its ZMP stays inside the support
-    assert evaluate_gaits(nominal_params(), mu=0.9).feasible[0]
+    assert ev.feasible[0], ev.violated(0)  # on μ = 0.6, with the rigid sole (it needs about 0.5) …
+    assert ev.constraint_dict(0)["zmp_support"] < 0  # … and its ZMP stays inside the support
+    assert evaluate_gaits(nominal_params(), mu=0.45).violated(0) == ["yaw_friction"]
 
 
 def test_domain_knowledge_seeds(problem):

@@ -157,8 +157,8 @@ def _qp_cops(ctl, s, rec, ref):
 def test_the_cop_stays_a_margin_inside_the_support_unless_the_plan_is_closer_to_the_edge(run):
     """The feedback keeps a held foot's CoP ``cop_margin`` (7 mm) inside the contact points' hull; where the plan's
     own CoP of that foot is closer to the edge, the bound is the plan's CoP. Real states of the nominal run: at
-    0.06 s (double support, the plan's CoP 36 mm behind the ankle, 0.6 mm beyond the inset hull) the QP's CoP sits on
-    the plan's; at 0.3 s (double support) the feedback pushes a foot's CoP sideways onto the 7 mm margin, and
+    0.06 s (double support, the plan's CoP behind the ankle, beyond the inset hull) the QP's CoP sits on the
+    plan's; at 0.24 s (double support) the feedback pushes a foot's CoP sideways onto the 7 mm margin, and
     without the margin all the way to the hull's edge, where the soft contact lets the sole rock onto one row."""
     ref, rec = run
     m = WBC.wbc.cop_margin
@@ -177,10 +177,10 @@ def test_the_cop_stays_a_margin_inside_the_support_unless_the_plan_is_closer_to_
     for cop, bounds in early.values():
         assert x0 < bounds[0] < x0 + m - 5e-4  # the plan's CoP is the bound ...
         assert cop[0] == pytest.approx(bounds[0], abs=1e-6)  # ... and the QP's CoP is on it
-    lateral = _qp_cops(WholeBodyController(ROBOT, ref, WBC), 300, rec, ref)
+    lateral = _qp_cops(WholeBodyController(ROBOT, ref, WBC), 240, rec, ref)
     assert max(abs(c[1]) for c, _ in lateral.values()) == pytest.approx(y1 - m, abs=1e-6)
     free = dataclasses.replace(WBC, wbc=dataclasses.replace(WBC.wbc, cop_margin=0.0))
-    edge = _qp_cops(WholeBodyController(ROBOT, ref, free), 300, rec, ref)
+    edge = _qp_cops(WholeBodyController(ROBOT, ref, free), 240, rec, ref)
     assert max(abs(c[1]) for c, _ in edge.values()) == pytest.approx(y1, abs=1e-6)
 
 
@@ -280,19 +280,18 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
 
 
 def test_the_nominal_gait_on_its_slippery_floor(plan):
-    """The whole nominal run on a floor of 1.1x its planned critical friction (0.922): the CoP criterion is met
-    (measured 9.0 mm; 9.7 mm without the CoP margin), the 1 deg foot-turn criterion is not (measured 1.03 deg,
-    0.90-1.11 deg on floors 0.003-0.008 away; 1.38 deg without the margin): the bound here guards against a
-    regression, it is not the criterion."""
+    """The whole nominal run on a floor of 1.1x its planned critical friction (0.564): the CoP criterion is met
+    (measured 9.2 mm) and the 1 deg foot-turn criterion (measured 0.70 deg; the turn is the soft contact's creep
+    more than slip, ±0.3 deg from floor to floor): the bound here guards against a regression."""
     from rungait.objectives import critical_friction_coefficient
     from rungait.sim.run import simulate_gait
 
     mu = 1.1 * float(critical_friction_coefficient(plan))
-    assert mu == pytest.approx(0.9223, abs=1e-4)
+    assert mu == pytest.approx(0.5640, abs=1e-3)
     s = simulate_gait(nominal_params(), ROBOT, dataclasses.replace(WBC, friction=mu)).summary
     assert not s["fell"] and s["touchdown_error_ms_max"] <= 5.0
     assert s["cop_error_rms_mm"] <= 10.0
-    assert s["max_abs_foot_yaw_deg"] <= 1.5
+    assert s["max_abs_foot_yaw_deg"] <= 1.2
     assert 0.8 <= s["yaw_moment_ratio_rms"] <= 1.25 and s["yaw_moment_correlation"] >= 0.9
 
 

@@ -30,7 +30,8 @@ from ..dynamics.kinematics import TreeArrays, tree_poses
 from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "leg_arrays", "leg_ik_rates", "leg_motion",
-           "matvec", "phase_polynomials", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+           "matvec", "normal_equations", "phase_polynomials", "solve_base_nodes", "whole_body_com",
+           "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -790,3 +791,31 @@ def matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     out = np.empty((rows, n_r))
     _matvec_rows(_flat(m, shape, rows, n_r, n_c), _flat(v, shape, rows, n_c), out)
     return out.reshape(shape + (n_r,))
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_rows(g, w, r, a, b):  # pragma: no cover - numba
+    n_m, n_z = g.shape[1], g.shape[2]
+    for i in range(g.shape[0]):
+        for p in range(n_z):
+            sb = 0.0
+            for m in range(n_m):
+                sb = sb + g[i, m, p] * w[i, m] * r[i, m]
+            b[i, p] = sb
+            for q in range(p, n_z):
+                sa = 0.0
+                for m in range(n_m):
+                    sa = sa + g[i, m, p] * w[i, m] * g[i, m, q]
+                a[i, p, q] = sa
+                a[i, q, p] = sa
+
+
+def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The normal equations of weighted least squares per batch row: A = Gᵀ W G (N, Z, Z) and b = Gᵀ W r (N, Z)
+    for G (N, M, Z), weights w (N, M) and residuals r (N, M), summed left to right over M (the same bits whatever
+    the batch, unlike a BLAS path chosen by shape, alignment and thread count)."""
+    g = np.ascontiguousarray(g, dtype=np.float64)
+    n, _, n_z = g.shape
+    a, b = np.empty((n, n_z, n_z)), np.empty((n, n_z))
+    _normal_rows(g, np.ascontiguousarray(w, dtype=np.float64), np.ascontiguousarray(r, dtype=np.float64), a, b)
+    return a, b

@@ -49,6 +49,8 @@ class GaitOptions:
             larger n is flatter (a faster rise after touchdown and a shallower dip) [-].
         momentum_iterations: Newton iterations of the trunk rotation that conserves the angular momentum about the
             CoM in flight (0: the trunk keeps its nominal orientation and L_G is not conserved) [-].
+        stance_yaw_iterations: Gauss–Newton iterations of the stance trunk-yaw correction that minimises the stance
+            feet's friction use (their yaw moment about the ZMP over its friction limit; docs/model.md §4; 0: off) [-].
         nodes_per_stance, nodes_per_flight, nodes_per_double: intervals of the planning grid per phase: the base
             is solved from the CoM at these nodes and splined between them [-].
     """
@@ -61,6 +63,7 @@ class GaitOptions:
     sway_gain: float = 1.0
     stance_force_shape: int = 3
     momentum_iterations: int = 5
+    stance_yaw_iterations: int = 6
     nodes_per_stance: int = 16
     nodes_per_flight: int = 12
     nodes_per_double: int = 8
@@ -71,7 +74,8 @@ class GaitOptions:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 problems.append(f"{name} = {v!r}: must be a finite number > 0")
-        for name, lo in (("running_cycles", 0), ("momentum_iterations", 0), ("stance_force_shape", 1),
+        for name, lo in (("running_cycles", 0), ("momentum_iterations", 0), ("stance_yaw_iterations", 0),
+                         ("stance_force_shape", 1),
                          ("nodes_per_stance", 2), ("nodes_per_flight", 2), ("nodes_per_double", 2)):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, int) and v >= lo):

@@ -17,6 +17,10 @@ step   what
        δa = −A⁻¹W, integrated twice from each take-off (δe = δė = 0 there), corrects the flight trunk
        orientation; in the next stance a quintic returns it to nominal by take-off, matching angle, rate and
        acceleration at both ends. Steps 2–4 repeat ``momentum_iterations`` times.
+5      in single support: a trunk-yaw correction, zero with rate and acceleration at the stance ends (and at the
+       start a yaw the start's double support builds up), that minimises the stance feet's friction use, the
+       yaw moment about the ZMP over the rigid sole's limit (``stance_yaw_iterations`` damped Gauss–Newton
+       steps, :func:`_stance_yaw`); then the base is re-solved
 =====  ======================================================================================================
 
 At the fixed point W = 0 at every flight node: c̈ = g and L̇_G = 0. Between nodes the spline interpolates; the
@@ -29,10 +33,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dynamics.friction import rigid_yaw_bounds
 from ..dynamics.kinematics import tree_arrays
-from ..dynamics.newton_euler import inverse_dynamics
+from ..dynamics.newton_euler import InverseDynamics, inverse_dynamics
+from ..dynamics.zmp import FZ_MIN_FRACTION
 from ..robot import Robot
-from ._kernels import euler_kinematics, leg_arrays, leg_motion, matvec, solve_base_nodes
+from ..robot.mjcf import sole_contact
+from ._kernels import euler_kinematics, leg_arrays, leg_motion, matvec, normal_equations, solve_base_nodes
 from .com import ComPlan, poly_value, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
@@ -41,6 +48,10 @@ from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Tim
 __all__ = ["BaseMotion", "euler_motion", "euler_rotation", "joint_motion", "plan_nodes", "resolve_base",
            "nominal_orientation"]
 
+_YAW_EXCURSION = 0.2  # [rad]: an rms trunk yaw that weighs like 5 % of the friction limit used (rms)
+_YAW_TERMS = 2  # interior shape functions per stance of the trunk-yaw correction
+_YAW_STRIDE = 2  # the stance-yaw loop evaluates every second stance node
+_YAW_DAMPING = 0.5  # the share of the Gauss–Newton step of the stance trunk yaw taken per iteration
 _BASE_ITERATIONS = 1  # fixed-point iterations of the base position per momentum iteration (first: twice as many)
 
 
@@ -158,30 +169,36 @@ class _Motion:
         self.q, self.qd, self.qdd, self.contact = q, qd, qdd, contact
 
 
-def _flight_wrench(robot: Robot, base: BaseMotion, soles: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
-    """At flight nodes (…): the wrench W (…, 6) the motion needs [N, N·m about the origin]."""
+def _needed(robot: Robot, base: BaseMotion, soles: tuple[np.ndarray, np.ndarray, np.ndarray],
+            contact: np.ndarray | None = None) -> InverseDynamics:
+    """At nodes (…): the inverse dynamics of the motion, with its ground wrench W (…, 6) [N, N·m about the origin]
+    (in flight: the residual) and its contact wrenches split over the feet in ``contact`` (…, 2) (default: none)."""
     pos, vel, acc = soles
     q, qd, qdd, _ = joint_motion(robot, base, pos, vel, acc)
-    contact = np.zeros(q.shape[:-1] + (2,), dtype=bool)
-    return inverse_dynamics(_Motion(base, q, qd, qdd, contact), robot).ground_wrench
+    if contact is None:
+        contact = np.zeros(q.shape[:-1] + (2,), dtype=bool)
+    return inverse_dynamics(_Motion(base, q, qd, qdd, contact), robot)
 
 
-def _wrench_map(robot: Robot, base: BaseMotion, pos: np.ndarray) -> np.ndarray:
-    """A (…, 6, 6) with W(a_b + δa) = W(a_b) + A δa for base accelerations δa = (δp̈, δω̇) [m/s², rad/s²] with the
-    soles' motion held: the centroidal momentum matrix of the body whose soles follow their plan."""
-    # unit accelerations at zero velocity: 7 variants stacked in front (0: none)
-    unit = np.zeros((7,) + base.pos.shape[:-1] + (6,))
-    for i in range(6):
-        unit[i + 1, ..., i] = 1.0
-    zero3 = np.zeros((7,) + base.pos.shape)
-    rot7 = np.broadcast_to(base.rot, (7,) + base.rot.shape)
-    pos7 = np.broadcast_to(base.pos, (7,) + base.pos.shape)
-    still = BaseMotion(pos7, zero3, unit[..., :3], rot7, np.zeros((7,) + base.quat.shape), zero3, unit[..., 3:])
-    z2 = np.zeros((7,) + pos.shape)
-    q7, qd7, qdd7, _ = joint_motion(robot, still, np.broadcast_to(pos, z2.shape), z2, z2)
-    c7 = np.zeros(q7.shape[:-1] + (2,), dtype=bool)
-    w7 = inverse_dynamics(_Motion(still, q7, qd7, qdd7, c7), robot).ground_wrench
-    return np.moveaxis(w7[1:] - w7[:1], 0, -1)  # (…, 6 wrench, 6 acceleration)
+def _wrench_map(robot: Robot, base: BaseMotion, pos: np.ndarray, axes: tuple[int, ...] = tuple(range(6))
+                ) -> np.ndarray:
+    """A (…, 6, len(axes)) with W(a_b + δa) = W(a_b) + A δa for base accelerations δa = (δp̈, δω̇) [m/s², rad/s²]
+    with the soles' motion held: the centroidal momentum matrix of the body whose soles follow their plan (the
+    columns ``axes`` of it)."""
+    # unit accelerations at zero velocity: one variant per axis stacked in front of a first one without
+    k = len(axes) + 1
+    unit = np.zeros((k,) + base.pos.shape[:-1] + (6,))
+    for i, ax in enumerate(axes):
+        unit[i + 1, ..., ax] = 1.0
+    zero3 = np.zeros((k,) + base.pos.shape)
+    rot_k = np.broadcast_to(base.rot, (k,) + base.rot.shape)
+    pos_k = np.broadcast_to(base.pos, (k,) + base.pos.shape)
+    still = BaseMotion(pos_k, zero3, unit[..., :3], rot_k, np.zeros((k,) + base.quat.shape), zero3, unit[..., 3:])
+    z2 = np.zeros((k,) + pos.shape)
+    q_k, qd_k, qdd_k, _ = joint_motion(robot, still, np.broadcast_to(pos, z2.shape), z2, z2)
+    c_k = np.zeros(q_k.shape[:-1] + (2,), dtype=bool)
+    w_k = inverse_dynamics(_Motion(still, q_k, qd_k, qdd_k, c_k), robot).ground_wrench
+    return np.moveaxis(w_k[1:] - w_k[:1], 0, -1)  # (…, 6 wrench, len(axes) acceleration)
 
 
 def _hermite(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1: np.ndarray, a1: np.ndarray,
@@ -250,6 +267,159 @@ def _correction(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, dedd: np.nda
     return out
 
 
+def _yaw_design(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, k: int, m_st: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """The linear map from the trunk-yaw correction's coefficients z (N, Z) to its angle at every node and to its
+    second time derivative at the single-support stance nodes.
+
+    On every single-support stance (normalised time s): k shape functions s^(3+i)(1 − s)³ that vanish with two
+    derivatives at both ends, so the flights and their boundary states are untouched. The start's first stance
+    may in addition begin with a trunk-yaw angle, rate and acceleration (ψ₀, r₀, a₀) that the start's double
+    support builds up from rest (quintic Hermite functions): the first swing's forward acceleration, right after
+    the foot lifts, is where the start needs the trunk's counter-rotation most, and only a trunk already turning can
+    give it there.
+
+    Returns Φ (N, K, Z) [rad per coefficient] and Φ̈ at the stance nodes (N, S, M, Z) [rad/s² per coefficient]
+    (S stances of M nodes each, in order)."""
+    n = nodes.shape[0]
+    st_ph = np.nonzero(tl.kind == PHASE_STANCE)[0]
+    n_s = st_ph.size
+    n_z = n_s * k + 3
+    phi = np.zeros((n, nodes.shape[1], n_z))
+    phi_dd = np.zeros((n, n_s, m_st, n_z))
+
+    def local(ph: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        idx = np.nonzero(phase == ph)[0]
+        t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
+        return idx, (nodes[:, idx] - t0[:, None]) / (t1 - t0)[:, None], (t1 - t0)[:, None]
+
+    for j, ph in enumerate(st_ph):
+        idx, u, d = local(int(ph))
+        for i in range(k):
+            phi[:, idx, j * k + i] = u ** (3 + i) * (1 - u) ** 3
+            phi_dd[:, j, :, j * k + i] = ((3 + i) * (2 + i) * u ** (1 + i) * (1 - u) ** 3
+                                          - 6 * (3 + i) * u ** (2 + i) * (1 - u) ** 2
+                                          + 6 * u ** (3 + i) * (1 - u)) / d**2
+    # the start: (ψ₀, r₀, a₀) at the end of its double support, reached from rest and released to zero by the
+    # first stance's take-off (each quintic matches angle, rate and acceleration at both ends)
+    first = int(st_ph[0])
+    if first > 0 and tl.kind[first - 1] == PHASE_DOUBLE:
+        c = n_s * k
+        idx, u, d = local(first - 1)  # from rest at u = 0 to the state at u = 1
+        phi[:, idx, c] = 10 * u**3 - 15 * u**4 + 6 * u**5
+        phi[:, idx, c + 1] = d * (-4 * u**3 + 7 * u**4 - 3 * u**5)
+        phi[:, idx, c + 2] = d**2 * (0.5 * u**3 - u**4 + 0.5 * u**5)
+        idx, u, d = local(first)  # from the state at u = 0 to zero at u = 1
+        phi[:, idx, c] = 1 - 10 * u**3 + 15 * u**4 - 6 * u**5
+        phi[:, idx, c + 1] = d * (u - 6 * u**3 + 8 * u**4 - 3 * u**5)
+        phi[:, idx, c + 2] = d**2 * (0.5 * u**2 - 1.5 * u**3 + 1.5 * u**4 - 0.5 * u**5)
+        phi_dd[:, 0, :, c] = (-60 * u + 180 * u**2 - 120 * u**3) / d**2
+        phi_dd[:, 0, :, c + 1] = (-36 * u + 96 * u**2 - 60 * u**3) / d
+        phi_dd[:, 0, :, c + 2] = 1 - 9 * u + 18 * u**2 - 10 * u**3
+    return phi, phi_dd
+
+
+def _yaw_moment(w: np.ndarray) -> np.ndarray:
+    """The yaw moment about the ZMP on z = 0, M_z = n_Oz − p_x f_y + p_y f_x, of wrenches (…, 6) [f, n_O]."""
+    px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
+    return w[..., 5] - px * w[..., 1] + py * w[..., 0]
+
+
+def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col: np.ndarray, phi: np.ndarray,
+                     phi_dd: np.ndarray, h: np.ndarray, h_all: np.ndarray, psi: np.ndarray, weight: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The merit (N,) and one damped Gauss–Newton step (N, Z) of the trunk-yaw coefficients that minimise
+
+        J = rms_stance(u) + (0.05 / 0.2 rad) · rms_all(ψ),
+
+    with u = (M_z − m)/h_μ the share of the friction limit that the yaw moment about the ZMP uses (m, h_μ: the
+    centre and half width of the rigid sole's friction bounds at μ = 1, so max u is the critical friction), rms
+    over the stance time where the ZMP is defined, and ψ the trunk yaw at every node (a trunk that yaws 0.2 rad
+    rms costs as much as 5 % of the friction limit). The step minimises the linearised sum of squares.
+
+    ``w`` (N, S, M, 6): the wrenches the motion needs at the stance nodes; ``bounds`` (lower, upper) (N, S, M)
+    there [N·m]; ``a_col`` (N, S, M, 6): ∂W/∂ω̇_z (the yaw column of the wrench map at each stance node);
+    ``phi``, ``phi_dd``: :func:`_yaw_design`; ``h`` (N, S, M) and ``h_all`` (N, K): quadrature weights [s];
+    ``psi`` (N, K) [rad]; ``weight`` m g [N]."""
+    n = w.shape[0]
+    lower, upper = bounds
+    half = np.maximum(0.5 * (upper - lower), 0.004 * weight)  # floored: 20 % of m g at a 2 cm yaw radius
+    u = (_yaw_moment(w) - 0.5 * (upper + lower)) / half
+    px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
+    du = (a_col[..., 5] - px * a_col[..., 1] + py * a_col[..., 0]) / half  # ∂u/∂ψ̈
+    # where the ZMP is undefined (f_z below FZ_MIN_FRACTION m g: touchdown and take-off) nothing is checked
+    defined = np.isfinite(u) & np.isfinite(du) & (w[..., 2] > FZ_MIN_FRACTION * weight)
+    u, h = np.where(defined, u, 0.0), np.where(defined, h, 0.0)
+    g = (np.where(defined, du, 0.0)[..., None] * phi_dd).reshape(n, -1, phi.shape[-1])
+    ok = np.isfinite(g).all(axis=(1, 2)) & np.isfinite(psi).all(axis=1)
+    g, psi = np.where(ok[:, None, None], g, 0.0), np.where(ok[:, None], psi, 0.0)
+    r, hh = u.reshape(n, -1), h.reshape(n, -1)
+    lam = (0.05 / _YAW_EXCURSION) ** 2 * np.sum(hh, axis=1) / np.sum(h_all, axis=1)
+    a_u, b_u = normal_equations(g, hh, r)
+    a_psi, b_psi = normal_equations(phi, h_all, psi)
+    normal = a_u + lam[:, None, None] * a_psi
+    rhs = b_u + lam[:, None] * b_psi
+    t_st = np.maximum(np.sum(hh, axis=1), 1e-12)
+    cost = np.sqrt(np.sum(hh * r**2, axis=1) / t_st)
+    cost += 0.05 / _YAW_EXCURSION * np.sqrt(np.sum(h_all * psi**2, axis=1) / np.sum(h_all, axis=1))
+    cost = np.where(ok & np.isfinite(cost), cost, np.inf)
+    normal = normal + 1e-12 * np.eye(phi.shape[-1])
+    step = np.where(ok[:, None], -_YAW_DAMPING * np.linalg.solve(normal, rhs[..., None])[..., 0], 0.0)
+    return cost, step
+
+
+def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndarray, phase: np.ndarray,
+                p: np.ndarray, e: np.ndarray, soles: tuple[np.ndarray, ...]) -> np.ndarray:
+    """The trunk angles (N, K, 3) with the stance trunk-yaw correction (:func:`_yaw_design`) that minimises the
+    stance feet's friction use (:func:`_stance_yaw_step`), ``stance_yaw_iterations`` damped Gauss–Newton steps.
+
+    Each step is evaluated at the next iteration; a gait whose objective rose goes back half way to its best
+    coefficients instead of stepping on, and each gait keeps its best. The base is not re-solved inside the loop
+    (a yaw of the trunk about its origin barely moves the CoM; the caller polishes the base afterwards)."""
+    n = nodes.shape[0]
+    st_ph = np.nonzero(tl.kind == PHASE_STANCE)[0]
+    st = np.nonzero(tl.kind[phase] == PHASE_STANCE)[0]
+    m_all = options.nodes_per_stance
+    phi, phi_dd = _yaw_design(tl, nodes, phase, _YAW_TERMS, m_all)
+    # every _YAW_STRIDE-th stance node is evaluated (the correction is smooth; its design holds at every node)
+    sel = np.arange(0, m_all, _YAW_STRIDE)
+    m_st = sel.size
+    st = st.reshape(st_ph.size, m_all)[:, sel].ravel()
+    phi_dd = phi_dd[:, :, sel]
+    h_all = np.gradient(nodes, axis=1)
+    h_st = np.gradient(nodes[:, st].reshape(n, st_ph.size, m_st), axis=-1)
+    st_soles = tuple(x[:, st] for x in soles[:3])
+    contact = soles[3][:, st]
+    floor = sole_contact(robot)
+    weight = robot.total_mass * robot.gravity
+    z = best = np.zeros((n, phi.shape[-1]))
+    best_cost = np.full(n, np.inf)
+    a_yaw = None
+    for it in range(options.stance_yaw_iterations + 1):
+        e_it = e.copy()
+        e_it[..., 2] += matvec(phi, z)
+        motion = _spline_motion(nodes, p, e_it, nodes[:, st])
+        inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
+        w = inv_st.ground_wrench
+        zmp = np.stack([-w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]], axis=-1)
+        bounds = rigid_yaw_bounds(inv_st.contact_wrench, inv_st.sole_pos, inv_st.sole_rot, zmp, 1.0, floor.points,
+                                  floor.torsion_length, robot.sole_rectangle)
+        if a_yaw is None:  # ∂W/∂ω̇_z at every stance node, from the first iteration's motion
+            a_yaw = _wrench_map(robot, motion, st_soles[0], (5,))[..., 0].reshape(n, st_ph.size, m_st, 6)
+        shape = (n, st_ph.size, m_st)
+        cost, gn = _stance_yaw_step(w.reshape(shape + (6,)), (bounds[0].reshape(shape), bounds[1].reshape(shape)),
+                                    a_yaw, phi, phi_dd, h_st, h_all, e_it[..., 2], weight)
+        better = cost < best_cost
+        best_cost = np.where(better, cost, best_cost)
+        best = np.where(better[:, None], z, best)
+        if it == options.stance_yaw_iterations:
+            break
+        z = np.where(better[:, None], z + gn, 0.5 * (best + z))
+    e = e.copy()
+    e[..., 2] += matvec(phi, best)
+    return e
+
+
 def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray,
                  t: np.ndarray) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
     """Base motion at the sample times ``t`` (T,), the planning nodes (N, K) [s] and the trunk angles at them
@@ -279,7 +449,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
     a_inv = None
     for _ in range(options.momentum_iterations):
         motion = _spline_motion(nodes, p, e, nodes[:, fl_all])
-        w = _flight_wrench(robot, motion, fl_soles)  # type: ignore[arg-type]
+        w = _needed(robot, motion, fl_soles).ground_wrench  # type: ignore[arg-type]
         if a_inv is None:  # quasi-Newton: the map of the first iteration serves them all
             mid = BaseMotion(*(getattr(motion, f)[:, rep] for f in BaseMotion.__dataclass_fields__))
             a = _wrench_map(robot, mid, fl_soles[0][:, rep])
@@ -298,7 +468,12 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         e = e + step
         rot = euler_rotation(e)
         p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
-    if options.momentum_iterations:  # polish the base for the final trunk angles
-        p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
+    polish = 1 if options.momentum_iterations else 0
+    if options.stance_yaw_iterations:  # the trunk yaw moves the CoM a little: a second base iteration for it
+        e = _stance_yaw(robot, options, tl, nodes, phase, p, e, soles)
+        rot = euler_rotation(e)
+        polish += 1
+    if polish:  # polish the base for the final trunk angles
+        p, _ = solve_base(robot, c, rot, soles[0], p, polish, inv)
     return _spline_motion(nodes, p, e, t), nodes, e
 

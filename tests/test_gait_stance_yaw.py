@@ -1,0 +1,93 @@
+"""The stance trunk yaw (gait/wholebody.py, docs/model.md §4): its design functions are what they claim (checked by
+finite differences in time), it leaves the flights alone, and it lowers the stance feet's friction use."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rungait import evaluate_gaits
+from rungait.gait import GaitOptions, nominal_params
+from rungait.gait.com import plan_com
+from rungait.gait.timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, plan_timeline
+from rungait.gait.wholebody import _yaw_design, plan_nodes
+from rungait.problems import domain_knowledge_params
+from rungait.robot import default_robot
+
+ROBOT = default_robot()
+
+
+@pytest.fixture(scope="module")
+def design():
+    opts = GaitOptions(nodes_per_stance=800, nodes_per_flight=40, nodes_per_double=400)
+    x = np.stack([nominal_params(), domain_knowledge_params()[5]])
+    tl = plan_timeline(x, ROBOT, opts)
+    plan_com(x, ROBOT, opts, tl)
+    nodes, phase = plan_nodes(tl, opts)
+    phi, phi_dd = _yaw_design(tl, nodes, phase, 2, opts.nodes_per_stance)
+    return tl, nodes, phase, phi, phi_dd
+
+
+def test_second_derivative_matches_finite_differences(design):
+    tl, nodes, phase, phi, phi_dd = design
+    st_ph = np.flatnonzero(tl.kind == PHASE_STANCE)
+    for j, ph in enumerate(st_ph):
+        idx = np.flatnonzero(phase == ph)
+        for n in range(nodes.shape[0]):
+            t = nodes[n, idx]
+            fd = np.gradient(np.gradient(phi[n, idx], t, axis=0), t, axis=0)
+            inner = slice(5, -5)
+            scale = np.abs(phi_dd[n, j]).max(axis=0) + 1e-9
+            err = np.abs(fd[inner] - phi_dd[n, j][inner]).max(axis=0) / scale
+            assert err.max() < 2e-3, (j, err)
+
+
+def test_design_is_zero_in_flight_and_continuous_at_the_phase_ends(design):
+    tl, nodes, phase, phi, _ = design
+    assert np.all(phi[:, tl.kind[phase] == PHASE_FLIGHT] == 0.0)
+    # only the start's double support (building up the first stance's initial yaw) and the stances carry it
+    carried = (tl.kind[phase] == PHASE_STANCE) | ((tl.kind[phase] == PHASE_DOUBLE) & (phase == 0))
+    assert np.all(phi[:, ~carried] == 0.0)
+    # C¹ across every boundary: value and slope agree from both sides (FD on the dense grid)
+    for b in range(1, tl.n_phases):
+        k = np.flatnonzero(phase == b)[0]  # the boundary node
+        for n in range(nodes.shape[0]):
+            t = nodes[n]
+            left = (phi[n, k] - phi[n, k - 1]) / (t[k] - t[k - 1])
+            right = (phi[n, k + 1] - phi[n, k]) / (t[k + 1] - t[k])
+            assert np.allclose(left, right, atol=5e-3 * (np.abs(phi[n]).max() / (t[k + 1] - t[k - 1]) * 1e-2 + 1))
+    # at rest at t = 0
+    assert np.all(phi[:, 0] == 0.0)
+
+
+def test_stance_yaw_lowers_the_critical_friction_of_the_seed_gaits():
+    """Over the 60 domain-knowledge seed gaits at 100 Hz: the median critical friction falls by at least 20 %
+    (measured 27 %), few gaits get worse (measured 1 of 60, by 1.19x), and more gaits are feasible on the assumed
+    floor (measured 20 against 3)."""
+    seeds = domain_knowledge_params()
+    off = evaluate_gaits(seeds, sample_rate=100, stance_yaw_iterations=0)
+    on = evaluate_gaits(seeds, sample_rate=100)
+    ratio = on.critical_friction / off.critical_friction
+    assert np.median(ratio) < 0.8
+    assert np.mean(ratio > 1.0 + 1e-9) <= 0.1 and ratio.max() < 1.3
+    assert on.feasible.sum() > off.feasible.sum() + 5
+    # the ZMP margin is not paid for it
+    assert np.median(on.min_zmp_margin - off.min_zmp_margin) > -0.2e-3
+
+
+def test_stance_yaw_keeps_the_flights_momentum_consistent():
+    """With and without the stance yaw, the nominal gait's flights stay ballistic with conserved L_G (the correction
+    vanishes with rate and acceleration at every flight boundary)."""
+    for k in (0, 6):
+        ev = evaluate_gaits(nominal_params(), sample_rate=1000, stance_yaw_iterations=k)
+        for f in ev.flight_phases(0):
+            assert f["force_mean_body_weights"] < 0.01
+            assert f["force_max_body_weights"] < 0.02
+            assert f["moment_integral_Nms"] < 0.005
+
+
+def test_bad_option_is_named():
+    from rungait.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="stance_yaw_iterations"):
+        GaitOptions(stance_yaw_iterations=-1)
