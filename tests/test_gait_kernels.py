@@ -144,3 +144,60 @@ def test_matvec_matches_einsum_and_is_shape_independent():
     np.testing.assert_allclose(out, np.einsum("...rc,...c->...r", m, v), rtol=1e-13, atol=1e-13)
     # a row gives the same bits alone as in the batch
     assert np.array_equal(matvec(m[1, 2], v[1, 2]), out[1, 2])
+
+
+def test_polynomial_kernels_match_numpy_polyval():
+    from numpy.polynomial import polynomial as P
+
+    from rungait.gait._kernels import polynomial_grid, polynomial_values
+
+    rng = np.random.default_rng(5)
+    c = rng.normal(size=(4, 3, 14))
+    s = rng.uniform(-1.0, 1.5, size=9)
+    ref = np.stack([[P.polyval(s, c[i, j]) for j in range(3)] for i in range(4)])  # (4, 3, 9)
+    np.testing.assert_allclose(polynomial_grid(c, s), ref, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(polynomial_values(c, 0.7), P.polyval(0.7, np.moveaxis(c, -1, 0)), rtol=1e-13,
+                               atol=1e-13)
+    # broadcast s against the coefficient rows, and a point alone gives the bits of the grid
+    got = polynomial_values(c[:, :, None], s[None, None, :])
+    np.testing.assert_array_equal(got, polynomial_grid(c, s))
+
+
+def test_integrate_to_zero_matches_scipy_trapezoids():
+    from scipy.integrate import cumulative_trapezoid
+
+    from rungait.gait._kernels import integrate_to_zero
+
+    rng = np.random.default_rng(6)
+    t = np.cumsum(rng.uniform(0.01, 0.05, size=(3, 12)), axis=1)
+    a = rng.normal(size=(3, 12, 2))
+    e, v = integrate_to_zero(t, a)
+    for i in range(3):
+        for k in range(2):
+            v0 = cumulative_trapezoid(a[i, :, k], t[i], initial=0.0)
+            e0 = cumulative_trapezoid(v0, t[i], initial=0.0)
+            rate = -e0[-1] / (t[i, -1] - t[i, 0])
+            np.testing.assert_allclose(v[i, :, k], v0 + rate, rtol=1e-12, atol=1e-14)
+            np.testing.assert_allclose(e[i, :, k], e0 + rate * (t[i] - t[i, 0]), rtol=1e-12, atol=1e-14)
+    assert np.allclose(e[:, -1], 0.0, atol=1e-15) and np.array_equal(e[:, 0], np.zeros((3, 2)))
+
+
+def test_leg_cosines_and_sines_are_those_of_the_angles_and_newton_euler_takes_them(nodes):
+    """The IK's trig-free cosines and sines agree with cos/sin of the angles it returns, and Newton–Euler fed with
+    them gives the wrench it computes from the angles (both against the angle path, itself tested against
+    Pinocchio in test_dynamics_pinocchio)."""
+    from rungait.dynamics import inverse_dynamics
+    from rungait.gait._kernels import leg_motion
+
+    tr = generate_gaits(nominal_params(), ROBOT)
+    base = (tr.base_pos, tr.base_rot, tr.base_lin_vel, tr.base_lin_acc, tr.base_ang_vel, tr.base_ang_acc)
+    soles = (tr.sole_pos, tr.sole_vel, tr.sole_acc)
+    q, qd, qdd, reach = leg_motion(base, soles, leg_arrays(ROBOT))
+    (cq, sq), qd2, qdd2, reach2 = leg_motion(base, soles, leg_arrays(ROBOT), cos_sin=True)
+    np.testing.assert_allclose(cq, np.cos(q), rtol=0, atol=2e-15)
+    np.testing.assert_allclose(sq, np.sin(q), rtol=0, atol=2e-15)
+    for x, y in ((qd, qd2), (qdd, qdd2), (reach, reach2)):
+        np.testing.assert_array_equal(x, y)
+    w = inverse_dynamics(tr, ROBOT).ground_wrench
+    w2 = inverse_dynamics(tr, ROBOT, cos_sin=(np.cos(tr.q), np.sin(tr.q))).ground_wrench
+    np.testing.assert_allclose(w2, w, rtol=1e-12, atol=1e-9)

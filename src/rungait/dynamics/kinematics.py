@@ -19,7 +19,8 @@ from numba import njit
 from ..errors import ConfigError
 from ..robot import Robot
 
-__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses", "forward_kinematics", "SOLE_SIDES"]
+__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses", "tree_poses_cs", "forward_kinematics",
+           "SOLE_SIDES"]
 
 SOLE_SIDES = ("l", "r")
 
@@ -120,31 +121,48 @@ class BodyPoses:
 
 
 @njit(cache=True, inline="always")
-def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
-    """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
-    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares
-    (inlined into them: a call passing arrays costs reference counting on each)."""
-    parent, axis, origin = tree.parent, tree.axis, tree.origin
-    nb = parent.shape[0]
+def _tree_link(tree, b, cq, sq, rot, pos):  # pragma: no cover - numba
+    """Body b's rotation and origin from its parent's, for the cosine ``cq`` and sine ``sq`` of its joint angle."""
+    pp = tree.parent[b]
+    k = tree.axis[b]
+    origin = tree.origin
+    ci = (k + 1) % 3
+    cj = (k + 2) % 3
+    for r in range(3):
+        pos[b, r] = (pos[pp, r] + rot[pp, r, 0] * origin[b, 0] + rot[pp, r, 1] * origin[b, 1]
+                     + rot[pp, r, 2] * origin[b, 2])
+        ri = rot[pp, r, ci]
+        rj = rot[pp, r, cj]
+        rot[b, r, k] = rot[pp, r, k]
+        rot[b, r, ci] = cq * ri + sq * rj
+        rot[b, r, cj] = -sq * ri + cq * rj
+
+
+@njit(cache=True, inline="always")
+def _tree_root(base_pos, base_rot, rot, pos):  # pragma: no cover - numba
     for r in range(3):
         pos[0, r] = base_pos[r]
         for c in range(3):
             rot[0, r, c] = base_rot[r, c]
-    for b in range(1, nb):
-        pp = parent[b]
-        k = axis[b]
-        ci = (k + 1) % 3
-        cj = (k + 2) % 3
-        sq = np.sin(q[b - 1])
-        cq = np.cos(q[b - 1])
-        for r in range(3):
-            pos[b, r] = (pos[pp, r] + rot[pp, r, 0] * origin[b, 0] + rot[pp, r, 1] * origin[b, 1]
-                         + rot[pp, r, 2] * origin[b, 2])
-            ri = rot[pp, r, ci]
-            rj = rot[pp, r, cj]
-            rot[b, r, k] = rot[pp, r, k]
-            rot[b, r, ci] = cq * ri + sq * rj
-            rot[b, r, cj] = -sq * ri + cq * rj
+
+
+@njit(cache=True, inline="always")
+def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
+    """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
+    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares
+    (inlined into them: a call passing arrays costs reference counting on each)."""
+    _tree_root(base_pos, base_rot, rot, pos)
+    for b in range(1, tree.parent.shape[0]):
+        _tree_link(tree, b, np.cos(q[b - 1]), np.sin(q[b - 1]), rot, pos)
+
+
+@njit(cache=True, inline="always")
+def tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos):  # pragma: no cover - numba
+    """:func:`tree_poses` for joint angles given by their cosines ``cq`` and sines ``sq`` (B − 1,): a caller that
+    has them without trigonometry (the leg IK) saves two transcendental calls per joint."""
+    _tree_root(base_pos, base_rot, rot, pos)
+    for b in range(1, tree.parent.shape[0]):
+        _tree_link(tree, b, cq[b - 1], sq[b - 1], rot, pos)
 
 
 @njit(cache=True)

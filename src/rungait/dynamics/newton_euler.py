@@ -59,7 +59,7 @@ class MotionLike(Protocol):
     def base_ang_acc(self) -> np.ndarray: ...
 
     @property
-    def q(self) -> np.ndarray: ...
+    def q(self) -> np.ndarray | None: ...  # None only with inverse_dynamics' cos_sin
 
     @property
     def qd(self) -> np.ndarray: ...
@@ -115,12 +115,14 @@ def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
     """Samples lo..hi-1. One call per chunk: a call per sample cost as much as the sample.
 
     ``tree`` is the robot's :class:`~rungait.dynamics.kinematics.TreeArrays`; ``ins`` = (base_pos, base_rot,
-    base_w, base_a, base_dw, q, qd, qdd, contact) (M, …); ``scratch`` = (R, P, W, DW, A, Z, F), one sample's
+    base_w, base_a, base_dw, q, cq, sq, qd, qdd, contact) (M, …), cq and sq the cosines and sines of q if they
+    have rows (then q is not read); ``scratch`` = (R, P, W, DW, A, Z, F), one sample's
     per-body work arrays; ``outs`` = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow) (M, …).
     """
     parent, axis, origin, mass, com, inertia = tree.parent, tree.axis, tree.origin, tree.mass, tree.com, tree.inertia
     chain, foot, sole_off, sole_c, g = tree.chain, tree.foot, tree.sole_offset, tree.sole_center, tree.gravity
-    base_pos, base_rot, base_w, base_a, base_dw, q, qd, qdd, contact = ins
+    base_pos, base_rot, base_w, base_a, base_dw, q, cq_in, sq_in, qd, qdd, contact = ins
+    given = cq_in.shape[0] > 0
     R, P, W, DW, A, Z, F = scratch
     tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow = outs
     nb = parent.shape[0]
@@ -151,11 +153,14 @@ def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
                 k = axis[b]
                 ci = (k + 1) % 3
                 cj = (k + 2) % 3
-                qb = q[i, b - 1]
                 vb = qd[i, b - 1]
                 ab = qdd[i, b - 1]
-                sq = np.sin(qb)
-                cq = np.cos(qb)
+                if given:
+                    sq = sq_in[i, b - 1]
+                    cq = cq_in[i, b - 1]
+                else:
+                    sq = np.sin(q[i, b - 1])
+                    cq = np.cos(q[i, b - 1])
                 # r = R_p o_b, the joint offset in world axes
                 ox = R[pp, 0, 0] * origin[b, 0] + R[pp, 0, 1] * origin[b, 1] + R[pp, 0, 2] * origin[b, 2]
                 oy = R[pp, 1, 0] * origin[b, 0] + R[pp, 1, 1] * origin[b, 1] + R[pp, 1, 2] * origin[b, 2]
@@ -342,12 +347,12 @@ def _ne_scratch(nb):  # pragma: no cover - numba
 @njit(cache=True)
 def _ne_serial(tree, ins, outs):  # pragma: no cover - numba
     # scratch, once per call: the per-sample loop allocates nothing
-    _ne_range(0, ins[5].shape[0], tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
+    _ne_range(0, ins[8].shape[0], tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
 
 
 @njit(cache=True, parallel=True)
 def _ne_parallel(tree, ins, n_chunks, outs):  # pragma: no cover - numba
-    m_samples = ins[5].shape[0]
+    m_samples = ins[8].shape[0]
     step = (m_samples + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
         # scratch, once per chunk; each sample writes only its own rows, so the split cannot change results
@@ -355,11 +360,15 @@ def _ne_parallel(tree, ins, n_chunks, outs):  # pragma: no cover - numba
         _ne_range(lo, min(m_samples, lo + step), tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
 
 
+_NO_ROWS = np.empty((0, 0))
+
+
 def _flat(x: np.ndarray, m: int, *tail: int) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(x, dtype=np.float64).reshape(m, *tail))
 
 
-def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None = None) -> InverseDynamics:
+def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None = None,
+                     cos_sin: tuple[np.ndarray, np.ndarray] | None = None) -> InverseDynamics:
     """Joint torques and ground wrench for every sample of a batched motion, in one compiled pass.
 
     Args:
@@ -367,11 +376,16 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
             ``base_pos``, ``base_rot`` (world from base), ``base_ang_vel``, ``base_lin_acc`` (p̈ of the base
             origin), ``base_ang_acc`` (dω/dt), all world frame; ``q, qd, qdd`` (N, T, 12); ``contact`` (N, T, 2).
         robot: the robot. tree: its :func:`tree_arrays` (pass it to skip repacking).
+        cos_sin: (cos q, sin q) (N, T, 12) if the caller has them (the leg IK gives them without trigonometry:
+            :func:`rungait.gait._kernels.leg_motion`); then ``motion.q`` is not read.
     """
     tr = tree if tree is not None else tree_arrays(robot)
-    shape = tuple(np.shape(motion.q)[:-1])
+    q = motion.q if cos_sin is None else cos_sin[0]
+    if q is None:
+        raise ConfigError(["q is missing (give the motion's joint angles or their cos_sin)"], source="motion")
+    shape = tuple(np.shape(q)[:-1])
     m = int(np.prod(shape))
-    nj = int(np.shape(motion.q)[-1])
+    nj = int(np.shape(q)[-1])
     if nj != tr.parent.size - 1:
         raise ConfigError([f"q has {nj} joints but the robot has {tr.parent.size - 1}"], source="motion")
     contact = np.ascontiguousarray(np.asarray(motion.contact, dtype=np.bool_).reshape(m, 2))
@@ -387,7 +401,9 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     apow = np.empty(m)
     ins = (_flat(motion.base_pos, m, 3), _flat(motion.base_rot, m, 3, 3), _flat(motion.base_ang_vel, m, 3),
            _flat(motion.base_lin_acc, m, 3), _flat(motion.base_ang_acc, m, 3),
-           _flat(motion.q, m, nj), _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact)
+           *((_flat(q, m, nj), _NO_ROWS, _NO_ROWS) if cos_sin is None else
+             (_NO_ROWS, _flat(cos_sin[0], m, nj), _flat(cos_sin[1], m, nj))),
+           _flat(motion.qd, m, nj), _flat(motion.qdd, m, nj), contact)
     outs = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
     # one chunk per thread; below PARALLEL_MIN_SAMPLES waking the thread pool costs more than it saves
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)

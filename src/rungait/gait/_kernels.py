@@ -19,18 +19,19 @@ from __future__ import annotations
 
 import math
 import weakref
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
-from ..dynamics.kinematics import TreeArrays, tree_poses
+from ..dynamics.kinematics import TreeArrays, tree_poses_cs
 from ..robot import Robot
 
-__all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "leg_arrays", "leg_ik_rates", "leg_motion",
-           "matvec", "phase_polynomials", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+__all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate_to_zero", "leg_arrays",
+           "leg_ik_rates", "leg_motion", "matvec", "phase_polynomials", "polynomial_grid", "polynomial_product",
+           "polynomial_values", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -80,10 +81,13 @@ def leg_arrays(robot: Robot) -> LegArrays:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _leg_angles(i, ankle, foot_rot, leg):  # pragma: no cover - numba
-    """Inverse kinematics (leg_ik) of row ``i``: the six joint angles [rad], the reach violation [m] and
-    cos/sin of the hip yaw (the Jacobian reuses them). Inlined into every caller, as are the other per-sample
-    helpers: a call that passes arrays costs their reference counting, ~40 % of a leg-sample."""
+def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
+    """Inverse kinematics (leg_ik) of row ``i`` as the cosine and sine of each joint angle, without an angle:
+    ``cs`` = (cos, sin) of hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll (12 values), the reach
+    violation [m], and ``parts``, the arguments :func:`_angles_of` takes the angles from. Only square roots and
+    divisions (each angle's cosine and sine are the normalised arguments of its arctangent), so that the forward
+    kinematics and the leg Jacobian that follow need no trigonometry. Inlined into every caller, as are the other
+    per-sample helpers: a call that passes arrays costs their reference counting, ~40 % of a leg-sample."""
     a, b, c_max, c_min = leg.thigh, leg.shank, leg.c_max, leg.c_min
     # r = foot_rotᵀ (−ankle): the hip seen from the ankle, in the foot frame. Negate before the products, as numpy
     # does, so that even the signed zeros of a target exactly at the hip match.
@@ -98,21 +102,29 @@ def _leg_angles(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     r0 *= scale
     r1 *= scale
     r2 *= scale
-    knee = math.pi - math.acos(min(max((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0))
-    alpha = math.asin(min(max(a * math.sin(math.pi - knee) / c, -1.0), 1.0))
-    ankle_roll = math.atan2(r1, r2)
-    # the foot may face either way along the shank; keep the roll in [−π/2, π/2] (two sequential wraps as in numpy)
-    if ankle_roll > math.pi / 2:
-        ankle_roll = ankle_roll - math.pi
-    if ankle_roll < -math.pi / 2:
-        ankle_roll = ankle_roll + math.pi
+    # knee = π − acos(u) ∈ [0, π]: cos = −u, sin = √(1 − u²) ≥ 0
+    u = min(max((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0)
+    ck, sk = -u, math.sqrt((1.0 - u) * (1.0 + u))
+    # α = asin(a sin(knee) / c) ∈ [−π/2, π/2]: cos α ≥ 0
+    sa = min(max(a * sk / c, -1.0), 1.0)
+    ca = math.sqrt((1.0 - sa) * (1.0 + sa))
+    # ankle roll = atan2(r1, r2), wrapped into [−π/2, π/2] (the foot may face either way along the shank)
+    hr = math.hypot(r1, r2)
     sgn = 1.0 if r2 > 0.0 else (-1.0 if r2 < 0.0 else 0.0)  # np.sign, including sign(0) = 0
-    ankle_pitch = -math.atan2(r0, sgn * math.hypot(r1, r2)) - alpha
+    if r2 != 0.0:
+        car, sar = sgn * r2 / hr, sgn * r1 / hr
+    elif r1 != 0.0:
+        car, sar = 0.0, (1.0 if r1 > 0.0 else -1.0)
+    else:
+        car, sar = 1.0, 0.0
+    # ankle pitch = −β − α, β = atan2(r0, sign(r2)·|(r1, r2)|)
+    shr = sgn * hr
+    hb = math.hypot(r0, shr)
+    cb, sb = (shr / hb, r0 / hb) if hb > 0.0 else (1.0, 0.0)
+    cap, sap = cb * ca - sb * sa, -(sb * ca + cb * sa)
     # rr = foot_rot · Rx(−roll) · Ry(−pitch − knee): only the five entries the hip angles need
-    tx = -ankle_roll
-    cx, sx = math.cos(tx), math.sin(tx)
-    ty = -ankle_pitch - knee
-    cy, sy = math.cos(ty), math.sin(ty)
+    cx, sx = car, -sar
+    cy, sy = cap * ck - sap * sk, -(sap * ck + cap * sk)
     rr01 = foot_rot[i, 0, 1] * cx + foot_rot[i, 0, 2] * sx
     rr11 = foot_rot[i, 1, 1] * cx + foot_rot[i, 1, 2] * sx
     rr21 = foot_rot[i, 2, 1] * cx + foot_rot[i, 2, 2] * sx
@@ -120,40 +132,65 @@ def _leg_angles(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     m22 = foot_rot[i, 2, 1] * (-sx) + foot_rot[i, 2, 2] * cx
     rr20 = m20 * cy + m22 * (-sy)
     rr22 = m20 * sy + m22 * cy
+    # hip yaw = atan2(−rr01, rr11), hip roll = atan2(rr21, ·), hip pitch = atan2(−rr20, rr22)
+    hz = math.hypot(rr01, rr11)
+    cz, sz = (rr11 / hz, -rr01 / hz) if hz > 0.0 else (1.0, 0.0)
+    xr = -rr01 * sz + rr11 * cz
+    hx = math.hypot(rr21, xr)
+    c1, s1 = (xr / hx, rr21 / hx) if hx > 0.0 else (1.0, 0.0)
+    hp = math.hypot(rr20, rr22)
+    c2, s2 = (rr22 / hp, -rr20 / hp) if hp > 0.0 else (1.0, 0.0)
+    cs = (cz, sz, c1, s1, c2, s2, ck, sk, cap, sap, car, sar)
+    parts = (u, sa, r0, shr, r1, r2, rr01, rr11, rr21, xr, rr20, rr22)
+    return cs, violation, parts
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _angles_of(parts):  # pragma: no cover - numba
+    """The six joint angles [rad] (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll) from the ``parts``
+    of :func:`_leg_solve`."""
+    u, sa, r0, shr, r1, r2, rr01, rr11, rr21, xr, rr20, rr22 = parts
+    knee = math.pi - math.acos(u)
+    ankle_roll = math.atan2(r1, r2)
+    # keep the roll in [−π/2, π/2] (two sequential wraps as in numpy)
+    if ankle_roll > math.pi / 2:
+        ankle_roll = ankle_roll - math.pi
+    if ankle_roll < -math.pi / 2:
+        ankle_roll = ankle_roll + math.pi
+    ankle_pitch = -math.atan2(r0, shr) - math.asin(sa)
     hip_yaw = math.atan2(-rr01, rr11)
-    cz, sz = math.cos(hip_yaw), math.sin(hip_yaw)
-    hip_roll = math.atan2(rr21, -rr01 * sz + rr11 * cz)
+    hip_roll = math.atan2(rr21, xr)
     hip_pitch = math.atan2(-rr20, rr22)
-    return hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz
+    return hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
     """One leg-sample: q, q̇, q̈ and the reach violation, reading row ``i`` of ``ins`` = (ankle (M, 3), foot_rot
     (M, 3, 3), twist (M, 6), twist_rate (M, 6)) and writing row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol
-    (M',), singular (M',) bool), so that a fused caller can pass one-row inputs and write straight into its
-    (N·T·2, …) outputs. ``scratch`` = (ax, pt (6, 3), lu (6, 6), piv (6,) int, y (6,)) is the caller's."""
+    (M',), singular (M',) bool, cq, sq (M', 6)), so that a fused caller can pass one-row inputs and write straight
+    into its (N·T·2, …) outputs. ``q`` with no rows skips the angles (their arctangents), ``cq`` and ``sq`` with
+    rows also get the angles' cosines and sines. ``scratch`` = (ax, pt (6, 3), lu (6, 6), piv (6,) int, y (6,))
+    is the caller's."""
     ankle, foot_rot, twist, twist_rate = ins
-    q, qd, qdd, viol, singular = outs
+    q, qd, qdd, viol, singular, cq, sq = outs
     ax, pt, lu, piv, y = scratch
     a, b = leg.thigh, leg.shank
-    hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll, violation, cz, sz = _leg_angles(
-        i, ankle, foot_rot, leg)
+    cs, violation, parts = _leg_solve(i, ankle, foot_rot, leg)
     viol[o] = violation
-    q[o, 0] = hip_yaw
-    q[o, 1] = hip_roll
-    q[o, 2] = hip_pitch
-    q[o, 3] = knee
-    q[o, 4] = ankle_pitch
-    q[o, 5] = ankle_roll
+    if q.shape[0]:
+        q[o, 0], q[o, 1], q[o, 2], q[o, 3], q[o, 4], q[o, 5] = _angles_of(parts)
+    if cq.shape[0]:
+        for j in range(6):
+            cq[o, j] = cs[2 * j]
+            sq[o, j] = cs[2 * j + 1]
 
     # ---- chain (ik._chain): joint axes and points relative to the hip, base frame ----
     # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
-    c0, s0 = cz, sz  # cos/sin(q0), already computed for the IK
+    c0, s0, c1, s1, c2, s2, c3, s3, c4, s4, _, _ = cs  # cos/sin of each angle, from the IK
     # R1 columns: (c0, s0, 0), (−s0, c0, 0), (0, 0, 1)
     ax[0, 0], ax[0, 1], ax[0, 2] = 0.0, 0.0, 1.0
     ax[1, 0], ax[1, 1], ax[1, 2] = c0, s0, 0.0
-    c1, s1 = math.cos(hip_roll), math.sin(hip_roll)
     # R2 = R1 Rx: col0 = R1 col0; col1 = c1 col1 + s1 col2; col2 = −s1 col1 + c1 col2
     a0x, a0y, a0z = c0, s0, 0.0
     a1x, a1y, a1z = -s0 * c1, c0 * c1, s1
@@ -162,13 +199,10 @@ def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
     ax[3, 0], ax[3, 1], ax[3, 2] = a1x, a1y, a1z
     ax[4, 0], ax[4, 1], ax[4, 2] = a1x, a1y, a1z
     # R3 = R2 Ry(q2): col0 = c col0 − s col2; col2 = s col0 + c col2 (col1 unchanged)
-    c2, s2 = math.cos(hip_pitch), math.sin(hip_pitch)
     b0x, b0y, b0z = a0x * c2 + a2x * (-s2), a0y * c2 + a2y * (-s2), a0z * c2 + a2z * (-s2)
     b2x, b2y, b2z = a0x * s2 + a2x * c2, a0y * s2 + a2y * c2, a0z * s2 + a2z * c2
-    c3, s3 = math.cos(knee), math.sin(knee)
     d0x, d0y, d0z = b0x * c3 + b2x * (-s3), b0y * c3 + b2y * (-s3), b0z * c3 + b2z * (-s3)
     d2x, d2y, d2z = b0x * s3 + b2x * c3, b0y * s3 + b2y * c3, b0z * s3 + b2z * c3
-    c4, s4 = math.cos(ankle_pitch), math.sin(ankle_pitch)
     ax[5, 0] = d0x * c4 + d2x * (-s4)  # ankle-roll axis: R5's x column
     ax[5, 1] = d0y * c4 + d2y * (-s4)
     ax[5, 2] = d0z * c4 + d2z * (-s4)
@@ -321,7 +355,10 @@ def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarr
     Always returned read-only: numba types read-only and writable arrays differently, and ``broadcast_to`` yields
     either depending on whether a copy was needed, so without this one call could compile up to 16 variants.
     """
-    out = np.ascontiguousarray(np.broadcast_to(x, shape + tail), dtype=np.float64).reshape(m, *tail).view()
+    if isinstance(x, np.ndarray) and x.shape == shape + tail and x.dtype == np.float64 and x.flags.c_contiguous:
+        out = x.reshape(m, *tail).view()  # the common case: no broadcast, no copy
+    else:
+        out = np.ascontiguousarray(np.broadcast_to(x, shape + tail), dtype=np.float64).reshape(m, *tail).view()
     out.flags.writeable = False
     return out
 
@@ -372,7 +409,7 @@ def leg_ik_rates(
     q, qd, qdd = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
     viol = np.empty(m)
     singular = np.zeros(m, dtype=np.bool_)
-    outs = (q, qd, qdd, viol, singular)
+    outs = (q, qd, qdd, viol, singular, np.empty((0, 6)), np.empty((0, 6)))
     # one chunk per thread; below PARALLEL_MIN_SAMPLES the serial loop is faster
     n_chunks = min(numba.get_num_threads(), m // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
@@ -386,16 +423,17 @@ def leg_ik_rates(
 
 @njit(cache=True, error_model="numpy")
 def _com_scratch(nb):  # pragma: no cover - numba
-    """(ank, fr, q, rot, pos): one node's work arrays for :func:`_com_at`."""
-    return np.empty((1, 3)), np.empty((1, 3, 3)), np.empty(nb - 1), np.empty((nb, 3, 3)), np.empty((nb, 3))
+    """(ank, fr, cq, sq, rot, pos): one node's work arrays for :func:`_com_at`."""
+    return (np.empty((1, 3)), np.empty((1, 3, 3)), np.empty(nb - 1), np.empty(nb - 1), np.empty((nb, 3, 3)),
+            np.empty((nb, 3)))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover - numba
     """Whole-body CoM (x, y, z) [m] and the worst leg's reach violation [m] of one base pose (3,), (3, 3) with flat
     soles at ``sole`` (2, 3): leg IK, then the tree's forward kinematics
-    (:func:`rungait.dynamics.kinematics.tree_poses`)."""
-    ank, fr, q, rot, pos = scratch
+    (:func:`rungait.dynamics.kinematics.tree_poses_cs`), on the angles' cosines and sines from the IK."""
+    ank, fr, cq, sq, rot, pos = scratch
     hips, ankle_h = leg.hips, leg.ankle_height
     mass, com = tree.mass, tree.com
     nb = mass.shape[0]
@@ -409,10 +447,12 @@ def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover -
         d2 = sole[f, 2] + ankle_h - base_pos[2]
         for r in range(3):
             ank[0, r] = fr[0, r, 0] * d0 + fr[0, r, 1] * d1 + fr[0, r, 2] * d2 - hips[f, r]
-        y, rl, p, k, ap, ar, v, _, _ = _leg_angles(0, ank, fr, leg)
-        q[6 * f], q[6 * f + 1], q[6 * f + 2], q[6 * f + 3], q[6 * f + 4], q[6 * f + 5] = y, rl, p, k, ap, ar
+        cs, v, _ = _leg_solve(0, ank, fr, leg)
+        for j in range(6):
+            cq[6 * f + j] = cs[2 * j]
+            sq[6 * f + j] = cs[2 * j + 1]
         worst = max(worst, v)
-    tree_poses(tree, base_pos, base_rot, q, rot, pos)
+    tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos)
     cx, cy, cz = 0.0, 0.0, 0.0
     for bb in range(nb):
         mb = mass[bb]
@@ -626,8 +666,8 @@ def _motion_parallel(n_chunks, base, soles, leg, outs):  # pragma: no cover - nu
         _motion_range(ch * step, min(m, (ch + 1) * step), base, soles, leg, outs)
 
 
-def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray, np.ndarray], leg: LegArrays
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray, np.ndarray], leg: LegArrays,
+               cos_sin: bool = False) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
     """Both legs' joint angles, rates and accelerations (…, 12) [rad, rad/s, rad/s²] and reach violation (…, 2)
     [m] for a base motion and flat soles (world frame), compiled in one pass.
 
@@ -636,6 +676,8 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
             angular velocity ω [rad/s], angular acceleration ω̇ [rad/s²], each (…, 3)), world frame.
         soles: sole position, velocity, acceleration (…, 2, 3) [m, m/s, m/s²] (left, right; flat soles).
         leg: the legs' geometry (:func:`leg_arrays`).
+        cos_sin: return the angles' cosines and sines ``(cos q, sin q)`` (each (…, 12)) in place of q, without
+            the angles (what Newton–Euler needs: :func:`rungait.dynamics.inverse_dynamics`'s ``cos_sin``).
 
     The ankle target relative to the hip, in the base frame, is u = Rᵀ(s + h ẑ − p) − hip, with
     u̇ = Rᵀ(ṡ − ṗ) − ω_b × u and ü = Rᵀ(s̈ − p̈) − ω_b × Rᵀ(ṡ − ṗ) − ω̇_b × u − ω_b × u̇ (ω_b = Rᵀω); the foot
@@ -650,10 +692,11 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     bases = (_flat(pos, shape, m, 3), _flat(rot, shape, m, 3, 3), _flat(vel, shape, m, 3), _flat(acc, shape, m, 3),
              _flat(w, shape, m, 3), _flat(wd, shape, m, 3))
     sole = (_flat(soles[0], shape, m, 2, 3), _flat(soles[1], shape, m, 2, 3), _flat(soles[2], shape, m, 2, 3))
-    q, qd, qdd = np.empty((2 * m, 6)), np.empty((2 * m, 6)), np.empty((2 * m, 6))
+    q, qd, qdd = np.empty((0 if cos_sin else 2 * m, 6)), np.empty((2 * m, 6)), np.empty((2 * m, 6))
+    cq, sq = (np.empty((2 * m, 6)), np.empty((2 * m, 6))) if cos_sin else (q[:0], q[:0])
     viol = np.empty(2 * m)
     singular = np.zeros(2 * m, dtype=np.bool_)
-    outs = (q, qd, qdd, viol, singular)
+    outs = (q, qd, qdd, viol, singular, cq, sq)
     n_chunks = min(numba.get_num_threads(), (2 * m) // PARALLEL_MIN_SAMPLES)
     if n_chunks >= 2:
         _motion_parallel(n_chunks, bases, sole, leg, outs)
@@ -661,7 +704,8 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
         _motion_range(0, m, bases, sole, leg, outs)
     if singular.any():
         raise np.linalg.LinAlgError("Singular matrix")
-    return q.reshape(shape + (12,)), qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
+    angles = (cq.reshape(shape + (12,)), sq.reshape(shape + (12,))) if cos_sin else q.reshape(shape + (12,))
+    return angles, qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
 
 
 @njit(cache=True, error_model="numpy")
@@ -790,3 +834,123 @@ def matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     out = np.empty((rows, n_r))
     _matvec_rows(_flat(m, shape, rows, n_r, n_c), _flat(v, shape, rows, n_c), out)
     return out.reshape(shape + (n_r,))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _horner(c, r, s):  # pragma: no cover - numba
+    """Row r of the ascending coefficients c (R, D) at s, by Horner's rule from the highest power (no fused
+    multiply-add: the same bits as numpy's ``y * s + c``)."""
+    deg = c.shape[1]
+    y = c[r, deg - 1] * 1.0
+    for j in range(deg - 2, -1, -1):
+        y = y * s + c[r, j]
+    return y
+
+
+@njit(cache=True, error_model="numpy")
+def _horner_rows(c, s, out):  # pragma: no cover - numba
+    for r in range(c.shape[0]):
+        out[r] = _horner(c, r, s[r])
+
+
+@njit(cache=True, error_model="numpy")
+def _horner_at(c, s, out):  # pragma: no cover - numba
+    for r in range(c.shape[0]):
+        out[r] = _horner(c, r, s)
+
+
+@njit(cache=True, error_model="numpy")
+def _horner_grid(c, s, out):  # pragma: no cover - numba
+    for r in range(c.shape[0]):
+        for k in range(s.shape[0]):
+            out[r, k] = _horner(c, r, s[k])
+
+
+def polynomial_values(c: np.ndarray, s: np.ndarray | float) -> np.ndarray:
+    """Polynomials with ascending coefficients c (…, D) at s, broadcast against c[..., 0]; compiled Horner
+    (:func:`polynomial_grid` for every row at every point of one grid)."""
+    c = np.asarray(c, dtype=np.float64)
+    d = c.shape[-1]
+    if np.ndim(s) == 0:
+        shape = c.shape[:-1]
+        m = math.prod(shape)
+        out = np.empty(m)
+        _horner_at(np.ascontiguousarray(c).reshape(m, d), float(s), out)
+        return out.reshape(shape)
+    shape = np.broadcast_shapes(c.shape[:-1], np.shape(s))
+    m = math.prod(shape)
+    out = np.empty(m)
+    _horner_rows(_flat(c, shape, m, d), _flat(np.asarray(s), shape, m), out)
+    return out.reshape(shape)
+
+
+def polynomial_grid(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Polynomials with ascending coefficients c (…, D) at every point of s (M,): (…, M), compiled Horner."""
+    c = np.asarray(c, dtype=np.float64)
+    shape, d = c.shape[:-1], c.shape[-1]
+    m = math.prod(shape)
+    out = np.empty((m, np.shape(s)[0]))
+    _horner_grid(np.ascontiguousarray(c).reshape(m, d), np.ascontiguousarray(s, dtype=np.float64), out)
+    return out.reshape(shape + (out.shape[1],))
+
+
+@njit(cache=True, error_model="numpy")
+def _zero_end_rows(t, a, e, v):  # pragma: no cover - numba
+    n, m, d = a.shape
+    for i in range(n):
+        span = t[i, m - 1] - t[i, 0]
+        for k in range(d):
+            v[i, 0, k] = 0.0
+            e[i, 0, k] = 0.0
+            for j in range(1, m):  # trapezoids summed in order, as numpy's cumsum
+                h = 0.5 * (t[i, j] - t[i, j - 1])
+                inc = h * (a[i, j, k] + a[i, j - 1, k])
+                v[i, j, k] = inc if j == 1 else v[i, j - 1, k] + inc
+                inc = h * (v[i, j, k] + v[i, j - 1, k])
+                e[i, j, k] = inc if j == 1 else e[i, j - 1, k] + inc
+            rate = -e[i, m - 1, k] / span
+            for j in range(m):
+                e[i, j, k] = e[i, j, k] + rate * (t[i, j] - t[i, 0])
+                v[i, j, k] = v[i, j, k] + rate
+
+
+def integrate_to_zero(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Twice integrate accelerations a (N, M, D) over times t (N, M) from zero (trapezoid rule), then add the
+    constant rate that brings the angle back to zero at the last time: angles and rates (N, M, D); compiled."""
+    t = np.ascontiguousarray(t, dtype=np.float64)
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    if a.ndim != 3 or t.shape != a.shape[:2]:
+        raise ValueError(f"t must be (N, M) and a (N, M, D), got {t.shape} and {a.shape}")
+    e, v = np.empty(a.shape), np.empty(a.shape)
+    _zero_end_rows(t, a, e, v)
+    return e, v
+
+
+@njit(cache=True, error_model="numpy")
+def _poly_mul_rows(a, b, out):  # pragma: no cover - numba
+    """out ← a·b row by row for ascending coefficients (R, D), truncated to D terms; the terms of b above its
+    highest coefficient that is non-zero in any row are skipped, and the products are added in order of b's
+    power (numpy's ``out[..., j:] += a[..., :D − j] * b[..., j]``, so the same bits)."""
+    n, d = a.shape
+    nb = 1
+    for r in range(n):
+        for j in range(d):
+            if b[r, j] != 0.0 and j + 1 > nb:
+                nb = j + 1
+    for r in range(n):
+        for k in range(d):
+            out[r, k] = 0.0
+        for j in range(nb):
+            for k in range(d - j):
+                out[r, j + k] += a[r, k] * b[r, j]
+
+
+def polynomial_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The product of polynomials with ascending coefficients a, b (…, D), truncated to D coefficients and
+    broadcast over the leading axes; compiled."""
+    shape = np.broadcast_shapes(np.shape(a), np.shape(b))
+    d = shape[-1]
+    m = math.prod(shape[:-1])
+    out = np.empty((m, d))
+    _poly_mul_rows(_flat(a, shape[:-1], m, d), _flat(b, shape[:-1], m, d), out)
+    return out.reshape(shape)

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot import Robot
-from ._kernels import phase_polynomials
+from ._kernels import phase_polynomials, polynomial_product, polynomial_values
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, GaitOptions, Timeline
 
 __all__ = ["ComPlan", "DEGREE", "plan_com", "poly_value", "quintic_hermite", "standing_com_height", "standing_offset"]
@@ -54,11 +54,7 @@ def _poly(*coefs: np.ndarray | float, shape: tuple[int, ...]) -> np.ndarray:
 
 
 def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    out = np.zeros(np.broadcast_shapes(a.shape, b.shape))
-    nb = int(np.max(np.nonzero(np.any(b != 0, axis=tuple(range(b.ndim - 1))))[0], initial=0)) + 1
-    for j in range(nb):
-        out[..., j:] += a[..., : DEGREE - j] * b[..., j : j + 1]
-    return out
+    return polynomial_product(a, b)
 
 
 def _integ(c: np.ndarray) -> np.ndarray:
@@ -74,11 +70,9 @@ def _deriv(c: np.ndarray) -> np.ndarray:
 
 
 def poly_value(c: np.ndarray, s: np.ndarray | float) -> np.ndarray:
-    """Horner: the polynomial with ascending coefficients c (..., D) at s (broadcast against c[..., 0])."""
-    y = c[..., -1] * 1.0
-    for j in range(DEGREE - 2, -1, -1):
-        y = y * s + c[..., j]
-    return y
+    """Horner: the polynomial with ascending coefficients c (..., D) at s (broadcast against c[..., 0]); compiled
+    (:func:`rungait.gait._kernels.polynomial_values`)."""
+    return polynomial_values(c, s)
 
 
 def quintic_hermite(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1: np.ndarray, a1: np.ndarray,

@@ -32,8 +32,16 @@ import numpy as np
 from ..dynamics.kinematics import tree_arrays
 from ..dynamics.newton_euler import inverse_dynamics
 from ..robot import Robot
-from ._kernels import euler_kinematics, leg_arrays, leg_motion, matvec, solve_base_nodes
-from .com import ComPlan, poly_value, quintic_hermite, standing_offset
+from ._kernels import (
+    euler_kinematics,
+    integrate_to_zero,
+    leg_arrays,
+    leg_motion,
+    matvec,
+    polynomial_grid,
+    solve_base_nodes,
+)
+from .com import ComPlan, quintic_hermite, standing_offset
 from .feet import sole_motion
 from .spline import ClampedCubicSpline
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Timeline
@@ -152,18 +160,27 @@ def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarra
 class _Motion:
     """The fields inverse_dynamics reads, from a base motion and joint motion."""
 
-    def __init__(self, base: BaseMotion, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, contact: np.ndarray):
+    def __init__(self, base: BaseMotion, q: np.ndarray | None, qd: np.ndarray, qdd: np.ndarray,
+                 contact: np.ndarray):
         self.base_pos, self.base_rot, self.base_ang_vel = base.pos, base.rot, base.ang_vel
         self.base_lin_acc, self.base_ang_acc = base.acc, base.ang_acc
         self.q, self.qd, self.qdd, self.contact = q, qd, qdd, contact
 
 
+def _leg_cos_sin(robot: Robot, base: BaseMotion, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
+                 ) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray, np.ndarray]:
+    """:func:`joint_motion` with the angles' cosines and sines (cos q, sin q) in place of q: all the Newton–Euler
+    pass needs, without the IK's arctangents and the tree's sines."""
+    cs, qd, qdd, _ = leg_motion((base.pos, base.rot, base.vel, base.acc, base.ang_vel, base.ang_acc),
+                                (pos, vel, acc), leg_arrays(robot), cos_sin=True)
+    return cs, qd, qdd
+
+
 def _flight_wrench(robot: Robot, base: BaseMotion, soles: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
     """At flight nodes (…): the wrench W (…, 6) the motion needs [N, N·m about the origin]."""
-    pos, vel, acc = soles
-    q, qd, qdd, _ = joint_motion(robot, base, pos, vel, acc)
-    contact = np.zeros(q.shape[:-1] + (2,), dtype=bool)
-    return inverse_dynamics(_Motion(base, q, qd, qdd, contact), robot).ground_wrench
+    cs, qd, qdd = _leg_cos_sin(robot, base, *soles)
+    contact = np.zeros(qd.shape[:-1] + (2,), dtype=bool)
+    return inverse_dynamics(_Motion(base, None, qd, qdd, contact), robot, cos_sin=cs).ground_wrench
 
 
 def _wrench_map(robot: Robot, base: BaseMotion, pos: np.ndarray) -> np.ndarray:
@@ -178,9 +195,9 @@ def _wrench_map(robot: Robot, base: BaseMotion, pos: np.ndarray) -> np.ndarray:
     pos7 = np.broadcast_to(base.pos, (7,) + base.pos.shape)
     still = BaseMotion(pos7, zero3, unit[..., :3], rot7, np.zeros((7,) + base.quat.shape), zero3, unit[..., 3:])
     z2 = np.zeros((7,) + pos.shape)
-    q7, qd7, qdd7, _ = joint_motion(robot, still, np.broadcast_to(pos, z2.shape), z2, z2)
-    c7 = np.zeros(q7.shape[:-1] + (2,), dtype=bool)
-    w7 = inverse_dynamics(_Motion(still, q7, qd7, qdd7, c7), robot).ground_wrench
+    cs7, qd7, qdd7 = _leg_cos_sin(robot, still, np.broadcast_to(pos, z2.shape), z2, z2)
+    c7 = np.zeros(qd7.shape[:-1] + (2,), dtype=bool)
+    w7 = inverse_dynamics(_Motion(still, None, qd7, qdd7, c7), robot, cos_sin=cs7).ground_wrench
     return np.moveaxis(w7[1:] - w7[:1], 0, -1)  # (…, 6 wrench, 6 acceleration)
 
 
@@ -189,17 +206,14 @@ def _hermite(p0: np.ndarray, v0: np.ndarray, a0: np.ndarray, p1: np.ndarray, v1:
     """Quintic from (p0, v0, a0) at s = 0 to (p1, v1, a1) at s = 1 over ``dur`` [s] (each (N, 3): angle, rate,
     acceleration), at s (M,): (N, M, 3)."""
     coef = quintic_hermite(p0, v0, a0, p1, v1, a1, dur[:, None])  # (N, 3, D)
-    return poly_value(coef[:, None], s[None, :, None])
+    return np.swapaxes(polynomial_grid(coef, s), 1, 2)
 
 
 def _integrate(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Twice integrate accelerations a (N, M, D) over times t (N, M) from zero (trapezoid rule), then add the
-    constant rate that makes the angle zero again at the last node: angles and rates (N, M, D)."""
-    h = np.diff(t, axis=1)[..., None]
-    v = np.concatenate([np.zeros_like(a[:, :1]), np.cumsum(0.5 * h * (a[:, 1:] + a[:, :-1]), axis=1)], axis=1)
-    e = np.concatenate([np.zeros_like(a[:, :1]), np.cumsum(0.5 * h * (v[:, 1:] + v[:, :-1]), axis=1)], axis=1)
-    rate = -e[:, -1] / (t[:, -1] - t[:, 0])[:, None]
-    return e + rate[:, None] * (t - t[:, :1])[..., None], v + rate[:, None]
+    constant rate that makes the angle zero again at the last node: angles and rates (N, M, D) (compiled:
+    :func:`rungait.gait._kernels.integrate_to_zero`)."""
+    return integrate_to_zero(t, a)
 
 
 def _correction(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, dedd: np.ndarray) -> np.ndarray:
