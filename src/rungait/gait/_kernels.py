@@ -858,9 +858,13 @@ def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray) -> tuple[np.nd
     for G (N, M, Z), weights w (N, M) and residuals r (N, M), summed left to right over M (the same bits whatever
     the batch, unlike a BLAS path chosen by shape, alignment and thread count)."""
     g = np.ascontiguousarray(g, dtype=np.float64)
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    r = np.ascontiguousarray(r, dtype=np.float64)
+    if g.ndim != 3 or w.shape != g.shape[:2] or r.shape != g.shape[:2]:
+        raise ValueError(f"normal_equations needs G (N, M, Z) and w, r (N, M), got {g.shape}, {w.shape}, {r.shape}")
     n, _, n_z = g.shape
     a, b = np.empty((n, n_z, n_z)), np.empty((n, n_z))
-    _normal_rows(g, np.ascontiguousarray(w, dtype=np.float64), np.ascontiguousarray(r, dtype=np.float64), a, b)
+    _normal_rows(g, w, r, a, b)
     return a, b
 
 
