@@ -68,7 +68,7 @@ def test_flight_is_ballistic_and_conserves_angular_momentum(model, plans):
     for n in range(plans.n):
         f, ldot, com = _centroidal(model, plans, n)
         # the body's CoM is the planned one (to 2e-5 m at the nodes; between them the base spline of a yawing trunk
-        # strays by up to 3.4e-5 m on these plans, 1.4e-4 m on the worst seed gait, docs/model.md §4)
+        # strays by up to 3.4e-5 m on the nominal gait, 8.9e-5 m on these plans' worst, docs/model.md §4)
         np.testing.assert_allclose(com, plans.com_pos[n], atol=1e-4)
         for a, b in mask_runs(plans.flight[n]):
             force = np.linalg.norm(f[a:b], axis=1) / MG

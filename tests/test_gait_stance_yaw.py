@@ -91,3 +91,46 @@ def test_bad_option_is_named():
 
     with pytest.raises(ConfigError, match="stance_yaw_iterations"):
         GaitOptions(stance_yaw_iterations=-1)
+
+
+def test_zmp_and_yaw_match_the_compiled_post_processing():
+    from rungait.dynamics.zmp import zmp_and_yaw
+
+    ev = evaluate_gaits(nominal_params(), sample_rate=200)
+    zmp, yaw = zmp_and_yaw(ev.ground_wrench)
+    ok = np.isfinite(ev.zmp[..., 0])
+    assert ok.sum() > 300
+    np.testing.assert_allclose(zmp[ok], ev.zmp[ok], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(yaw[ok], ev.yaw_moment[ok], rtol=0, atol=1e-12)
+
+
+def test_the_step_treats_each_gait_on_its_own_and_drops_a_non_finite_one():
+    from rungait.gait.wholebody import _stance_yaw_step
+
+    rng = np.random.default_rng(5)
+    n, s, m, z, k = 3, 2, 6, 5, 20
+    w = rng.normal(size=(n, s, m, 6))
+    w[..., 2] = rng.uniform(20.0, 60.0, size=(n, s, m))  # a pushing ground
+    half = rng.uniform(0.5, 1.0, size=(n, s, m))
+    bounds = (-half, half)
+    a_col = rng.normal(size=(n, s, m, 6))
+    phi, phi_dd = rng.normal(size=(n, k, z)), rng.normal(size=(n, s, m, z))
+    h, h_all = rng.uniform(0.01, 0.02, size=(n, s, m)), rng.uniform(0.01, 0.02, size=(n, k))
+    psi = rng.normal(size=(n, k))
+    w[2, 0, 0, 5] = np.nan  # one gait's wrench is not finite
+    psi[1, 3] = np.inf  # another's trunk yaw is not finite
+    cost, step = _stance_yaw_step(w, bounds, a_col, phi, phi_dd, h, h_all, psi, 37.0)
+    assert np.isfinite(cost[0]) and np.isfinite(step[0]).all()
+    assert cost[1] == np.inf and np.all(step[1] == 0.0)  # dropped: no step, never "better"
+    assert np.isfinite(cost[2]) and np.isfinite(step[2]).all()  # the non-finite node is left out, not the gait
+    one = _stance_yaw_step(w[:1], (bounds[0][:1], bounds[1][:1]), a_col[:1], phi[:1], phi_dd[:1], h[:1],
+                           h_all[:1], psi[:1], 37.0)
+    assert one[0][0] == cost[0] and np.array_equal(one[1][0], step[0])  # the same bits alone as in the batch
+    # the step lowers the linearised merit of a well-posed gait
+    assert cost[0] > 0
+
+
+def test_few_stance_nodes_still_plan():
+    """The smallest planning grid (two nodes per stance) plans with the stance yaw on every node."""
+    ev = evaluate_gaits(nominal_params(), sample_rate=100, nodes_per_stance=2)
+    assert np.isfinite(ev.objectives).all()

@@ -282,7 +282,7 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
 def test_the_nominal_gait_on_its_slippery_floor(plan):
     """The whole nominal run on a floor of 1.1x its planned critical friction (0.564): the CoP criterion is met
     (measured 9.2 mm) and the 1 deg foot-turn criterion (measured 0.70 deg; the turn is the soft contact's creep
-    more than slip, ±0.3 deg from floor to floor): the bound here guards against a regression."""
+    more than slip, ±0.3 deg from floor to floor; 0.85-0.96 deg on floors 0.003 and 0.006 either side)."""
     from rungait.objectives import critical_friction_coefficient
     from rungait.sim.run import simulate_gait
 
@@ -291,7 +291,7 @@ def test_the_nominal_gait_on_its_slippery_floor(plan):
     s = simulate_gait(nominal_params(), ROBOT, dataclasses.replace(WBC, friction=mu)).summary
     assert not s["fell"] and s["touchdown_error_ms_max"] <= 5.0
     assert s["cop_error_rms_mm"] <= 10.0
-    assert s["max_abs_foot_yaw_deg"] <= 1.2
+    assert s["max_abs_foot_yaw_deg"] <= 1.0
     assert 0.8 <= s["yaw_moment_ratio_rms"] <= 1.25 and s["yaw_moment_correlation"] >= 0.9
 
 

@@ -23,9 +23,22 @@ objectives as the ``normal_force`` constraint.
 
 from __future__ import annotations
 
-__all__ = ["FZ_MIN_FRACTION"]
+import numpy as np
+
+__all__ = ["FZ_MIN_FRACTION", "zmp_and_yaw"]
 
 #: f_z threshold of the masking rule, as a fraction of m·g [-]. The plan's force is exactly zero at every touchdown
 #: and take-off and rises through 10 % of m·g within about two milliseconds: below that the CoP is the ratio of two
 #: vanishing numbers (docs/model.md §7).
 FZ_MIN_FRACTION = 0.10
+
+
+def zmp_and_yaw(wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The ZMP p (…, 2) [m] on z = 0 and the yaw moment about it, M_z = n_Oz − p_x f_y + p_y f_x (…) [N·m], of
+    ground wrenches (…, 6) [f, n_O] about the world origin, without the masking rule (non-finite where f_z = 0).
+    The planner's numpy form of what the compiled post-processing (:mod:`rungait.dynamics._post`) computes per
+    sample with the mask; tested against it."""
+    w = np.asarray(wrench, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
+    return np.stack([px, py], axis=-1), w[..., 5] - px * w[..., 1] + py * w[..., 0]

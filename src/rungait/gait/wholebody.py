@@ -36,7 +36,7 @@ import numpy as np
 from ..dynamics.friction import rigid_yaw_bounds
 from ..dynamics.kinematics import tree_arrays
 from ..dynamics.newton_euler import InverseDynamics, inverse_dynamics
-from ..dynamics.zmp import FZ_MIN_FRACTION
+from ..dynamics.zmp import FZ_MIN_FRACTION, zmp_and_yaw
 from ..robot import Robot
 from ..robot.mjcf import sole_contact
 from ._kernels import (
@@ -332,16 +332,11 @@ def _yaw_design(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, k: int, m_st
     return phi, phi_dd
 
 
-def _yaw_moment(w: np.ndarray) -> np.ndarray:
-    """The yaw moment about the ZMP on z = 0, M_z = n_Oz − p_x f_y + p_y f_x, of wrenches (…, 6) [f, n_O]."""
-    px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
-    return w[..., 5] - px * w[..., 1] + py * w[..., 0]
-
-
 def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col: np.ndarray, phi: np.ndarray,
                      phi_dd: np.ndarray, h: np.ndarray, h_all: np.ndarray, psi: np.ndarray, weight: float
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """The merit (N,) and one damped Gauss–Newton step (N, Z) of the trunk-yaw coefficients that minimise
+    """The merit (N,) and one damped Gauss–Newton step (N, Z) of the trunk-yaw coefficients that minimise (each gait
+    on its own row: no quantity mixes rows)
 
         J = rms_stance(u) + (0.05 / 0.2 rad) · rms_all(ψ),
 
@@ -357,9 +352,12 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     n = w.shape[0]
     lower, upper = bounds
     half = np.maximum(0.5 * (upper - lower), 0.004 * weight)  # floored: 20 % of m g at a 2 cm yaw radius
-    u = (_yaw_moment(w) - 0.5 * (upper + lower)) / half
-    px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
-    du = (a_col[..., 5] - px * a_col[..., 1] + py * a_col[..., 0]) / half  # ∂u/∂ψ̈
+    zmp, yaw = zmp_and_yaw(w)
+    u = (yaw - 0.5 * (upper + lower)) / half
+    px, py = zmp[..., 0], zmp[..., 1]
+    # ∂u/∂ψ̈ with the ZMP and the bounds held (a partial derivative: the yaw column of the wrench map moves the
+    # ZMP too, which the next iteration sees)
+    du = (a_col[..., 5] - px * a_col[..., 1] + py * a_col[..., 0]) / half
     # where the ZMP is undefined (f_z below FZ_MIN_FRACTION m g: touchdown and take-off) nothing is checked
     defined = np.isfinite(u) & np.isfinite(du) & (w[..., 2] > FZ_MIN_FRACTION * weight)
     u, h = np.where(defined, u, 0.0), np.where(defined, h, 0.0)
@@ -395,7 +393,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     m_all = options.nodes_per_stance
     phi, phi_dd = _yaw_design(tl, nodes, phase, _YAW_TERMS, m_all)
     # every _YAW_STRIDE-th stance node is evaluated (the correction is smooth; its design holds at every node)
-    sel = np.arange(0, m_all, _YAW_STRIDE)
+    sel = np.arange(0, m_all, _YAW_STRIDE if m_all >= 2 * _YAW_STRIDE else 1)  # at least two nodes per stance
     m_st = sel.size
     st = st.reshape(st_ph.size, m_all)[:, sel].ravel()
     phi_dd = phi_dd[:, :, sel]
@@ -414,7 +412,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
         motion = _spline_motion(nodes, p, e_it, nodes[:, st])
         inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
         w = inv_st.ground_wrench
-        zmp = np.stack([-w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]], axis=-1)
+        zmp = zmp_and_yaw(w)[0]
         bounds = rigid_yaw_bounds(inv_st.contact_wrench, inv_st.sole_pos, inv_st.sole_rot, zmp, 1.0, floor.points,
                                   floor.torsion_length, robot.sole_rectangle)
         if a_yaw is None:  # ∂W/∂ω̇_z at every stance node, from the first iteration's motion
