@@ -10,6 +10,7 @@ from hypothesis.extra.numpy import arrays
 
 from rungait.optim.pareto import (
     Archive,
+    alpha_dominated,
     constraint_violation,
     crowding_distance,
     dominance_matrix,
@@ -196,3 +197,40 @@ def test_nearest_truncation_equals_naive(capacity: int, m: int, seed: int) -> No
     W = rng.random((40, m))
     F = np.round(W / W.sum(axis=1, keepdims=True), 3)
     np.testing.assert_array_equal(truncate_nearest(F, capacity), _nearest_naive(F, capacity))
+
+
+# A dominance-resistant point: D loses 1 in f1 (the whole range) for a gain of 0.001 in f2 and f3 over A.
+_DRS = np.array([[0.0, 0.5, 0.5], [0.5, 0.0, 0.5], [0.5, 0.5, 0.0], [1.0, 0.499, 0.499]])
+
+
+def test_alpha_dominance_flags_dominance_resistant_points_only() -> None:
+    assert not np.any(non_dominated_mask(_DRS, np.zeros(4)) == 0)  # all four are Pareto non-dominated
+    assert alpha_dominated(_DRS, 0.2).tolist() == [False, False, False, True]
+    assert not np.any(alpha_dominated(_DRS, 0.0))  # alpha 0 is Pareto dominance
+    assert alpha_dominated(_DRS[:1], 0.2).tolist() == [False]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.sampled_from([0.0, 0.1, 0.2]))
+def test_alpha_dominance_is_weaker_than_pareto_dominance(seed: int, alpha: float) -> None:
+    # Every Pareto-dominated row is alpha-dominated, and alpha = 0 flags exactly the Pareto-dominated rows.
+    F = np.random.default_rng(seed).random((30, 3))
+    dominated = ~non_dominated_mask(F, np.zeros(30))
+    flagged = alpha_dominated(F, alpha)
+    assert np.all(flagged[dominated])
+    if alpha == 0.0:
+        assert np.array_equal(flagged, dominated)
+
+
+def test_leaders_skip_alpha_dominated_members_with_three_objectives() -> None:
+    a = Archive(10, 1, 3, 0, leader_alpha=0.2)
+    a.update(np.zeros((4, 1)), _DRS, np.zeros((4, 0)))
+    assert len(a) == 4 and a.leader_ok is not None and a.leader_ok.tolist() == [True, True, True, False]
+    picks = a.select_leaders(np.random.default_rng(0), 500)
+    assert set(picks.tolist()) == {0, 1, 2}
+    off = Archive(10, 1, 3, 0)
+    off.update(np.zeros((4, 1)), _DRS, np.zeros((4, 0)))
+    assert off.leader_ok is None and 3 in off.select_leaders(np.random.default_rng(0), 500)
+    two = Archive(10, 1, 2, 0, leader_alpha=0.2)  # two objectives: ignored
+    two.update(np.zeros((3, 1)), np.array([[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]), np.zeros((3, 0)))
+    assert two.leader_alpha == 0.0 and two.leader_ok is None

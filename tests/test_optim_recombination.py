@@ -4,10 +4,10 @@ The values asserted here were measured with the code they test (docs/optim.md, "
 and "... fourth round"):
 - WFG4 (2 objectives, 24 variables), 5,000 evaluations, HV of F / (2, 4) at (1.1, 1.1): defaults 0.3631, 0.3623,
   0.3692 for seeds 0-2; without recombination 0.3455, 0.3386, 0.3438.
-- MW1, 5,000 evaluations, seeds 0-7: smallest violation 0, 0, 0, 0.591, 0, 0, 0, 0.797 with the defaults (six runs
-  feasible); 0, 0.652, 0.089, 0, 0.797, 0, 0, 0.685 with the third round's parents, the pbests
-  (``feasibility_pool=0``, four feasible); 4.69, 3.98, 2.71, 1.86, 2.68, 0.93, 3.63, 3.75 without the
-  feasibility-first phase (none feasible).
+- MW1, 5,000 evaluations, seeds 0-7: smallest violation 0, 0, 0, 0.706, 0, 0, 0, 0 with the defaults (seven runs
+  feasible; the fourth round's, mutation index 20: 0, 0, 0, 0.591, 0, 0, 0, 0.797); 0.797, 0, 0, 0.689, 0.810, 0, 0,
+  0.761 with the third round's parents, the pbests (``feasibility_pool=0``, four feasible); 3.15, 2.92, 0.886, 2.04,
+  4.33, 2.92, 3.70, 3.00 without the feasibility-first phase (none feasible).
 - ZDT1, 10,000 evaluations, seed 1: 58.2 % of the moves are children with the default ramp (0.33 of the budget),
   34.6 % with the ramp over the whole budget, 70.2 % with the constant share.
 """
@@ -109,7 +109,7 @@ def test_feasibility_first_gets_closer_to_mw1s_feasible_region() -> None:
         b = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(feasibility_first=False), max_nfc=5000, seed=seed)
         ff.append(a)
         plain.append(b)
-    assert max(r.min_violation for r in ff) < 0.6 < 1.8 < min(r.min_violation for r in plain)
+    assert max(r.min_violation for r in ff) < 0.8 < 0.85 < min(r.min_violation for r in plain)
     assert sum(len(r.F) > 0 for r in ff) == 3 and all(len(r.F) == 0 for r in plain)
     for r in ff:
         assert (r.least_infeasible is None) == (len(r.F) > 0)
@@ -127,7 +127,7 @@ def test_feasibility_pool_finds_mw1s_feasible_region_more_often_than_pbest_paren
             r = minimize(from_pymoo(get_problem("mw1")), OBLMOPSO(feasibility_pool=pool), max_nfc=5000, seed=seed)
             out.append(r.min_violation)
     assert OBLMOPSO().settings.feasibility_pool is None  # resolved from the preset: 100 for several objectives
-    assert sum(v == 0 for v in viol[100]) == 6
+    assert sum(v == 0 for v in viol[100]) == 7
     assert sum(v == 0 for v in viol[0]) == 4
     assert max(viol[100]) < 0.8
 

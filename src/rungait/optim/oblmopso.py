@@ -11,7 +11,8 @@ One iteration (see ``docs/optim.md`` for sources and the reasoning behind each d
    feasible point yet (``feasibility_first``), the parents are chosen by tournament on violation from the least
    violated points evaluated so far (``feasibility_pool``) and every moved particle is mutated;
 3. the whole swarm is evaluated in one batch; pbest is replaced unless it constraint-dominates the new point;
-   the bounded crowding archive is updated; leaders are drawn from it by binary tournament on crowding;
+   the bounded crowding archive is updated; leaders are drawn from it by binary tournament on crowding (with 3 or
+   more objectives, among the members no other member alpha-dominates, ``leader_alpha``);
 4. with probability ``1 - jcr`` (the paper's ``rand(0,1) > jcr``) the ``n_op`` worst particles are reflected to
    their opposites ``a + b - x``, which are evaluated in a second batch, and either replace them (the paper) or
    compete with the swarm for the N slots (ODE-style selection).
@@ -97,7 +98,9 @@ class OBLMOPSOSettings:
         vmax_fraction: velocity bound as a fraction of the box width ``xu - xl`` (SMPSO: 0.5).
         bound_velocity: factor applied to a velocity component whose position hit a wall (-1 bounce, 0 absorb).
         mutation_fraction: expected fraction of particles given polynomial mutation each iteration.
-        mutation_eta: distribution index of the polynomial mutation (20, Deb).
+        mutation_eta: distribution index of the polynomial mutation, of the mutated particles and of the
+            recombination children (5; the paper preset and Deb's NSGA-II code: 20). The smaller index takes larger
+            steps, which is what reaches the far end of MW6's front (issue 14, fifth round; docs/optim.md).
         opposition: enable the opposition step (False gives plain PSO/MOPSO, the ablation).
         jcr: the opposition step runs when U(0, 1) > jcr (paper, line 14), i.e. with probability ``1 - jcr``.
         n_op: number of worst particles reflected per opposition step (``None``: 20 % of the swarm, at least 1).
@@ -131,6 +134,12 @@ class OBLMOPSOSettings:
             gets polynomial mutation and the full ``recombination_share`` recombines pbests picked by binary
             tournament on violation, instead of following the single least violated archive point; ``None``: from
             the preset (on for ``smpso``, off for ``clerc_kennedy``).
+        leader_alpha: with 3 or more objectives, the velocity leaders and the recombination parents are drawn
+            (binary tournament on crowding) only from the archive members that no other member alpha-dominates
+            (Ikeda et al. 2001; objectives scaled to the archive's range; see ``pareto.alpha_dominated``), which
+            keeps dominance-resistant points (far out in one objective for a tiny gain in another, common on
+            degenerate and biased 3-objective fronts such as WFG3) from guiding the swarm. The archive itself, and
+            so the answer, is unchanged. 0 switches it off (the paper preset); ignored for 1 and 2 objectives.
         feasibility_pool: in the feasibility-first phase, the parents come from the ``feasibility_pool`` least
             violated distinct points evaluated so far (binary tournament on violation), like NSGA-II's population
             while nothing is feasible; 0: from the pbests. ``None``: from the preset (100 for ``smpso``, 0 for
@@ -150,7 +159,7 @@ class OBLMOPSOSettings:
     signed_constriction: bool | str = "decay"
     bound_velocity: float | None = None
     mutation_fraction: float | None = None
-    mutation_eta: float = 20.0
+    mutation_eta: float = 5.0
     opposition: bool = True
     jcr: float = 0.7
     n_op: int | None = None
@@ -169,6 +178,7 @@ class OBLMOPSOSettings:
     feasibility_first: bool | None = None
     feasibility_pool: int | None = None
     recombination_ramp: float = 0.33
+    leader_alpha: float = 0.2
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
@@ -206,6 +216,8 @@ class OBLMOPSOSettings:
             problems.append(f"recombination_schedule must be 'rise' or 'constant', got {self.recombination_schedule!r}")
         if not 0.0 < self.recombination_ramp <= 1.0:
             problems.append(f"recombination_ramp must be in (0, 1], got {self.recombination_ramp}")
+        if not 0.0 <= self.leader_alpha < 1.0:
+            problems.append(f"leader_alpha must be in [0, 1), got {self.leader_alpha}")
         if not self.recombination_eta >= 0.0:
             problems.append(f"recombination_eta must be >= 0, got {self.recombination_eta}")
         q = self.r_per_dimension
@@ -280,6 +292,7 @@ PAPER_SETTINGS: dict[str, Any] = {
     "feasibility_first": False,
     "feasibility_pool": 0,
     "recombination_ramp": 1.0,
+    "leader_alpha": 0.0,
 }
 
 
@@ -371,7 +384,7 @@ class OBLMOPSO(Algorithm):
         s = self.settings
         self.params = self._resolve(p.n_obj)
         cap = (s.archive_size or (100 if p.n_obj <= 2 else 200)) if p.n_obj > 1 else 1
-        self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
+        self.archive = Archive(cap, p.n_var, p.n_obj, p.n_constr, s.archive_truncation, s.leader_alpha)
         self.phase = Phase.INIT
         N = s.swarm_size
         self.vmax = s.vmax_fraction * (p.xu - p.xl)
@@ -724,7 +737,7 @@ class OBLMOPSO(Algorithm):
             self.leader_archive = None
             return
         old = self.leader_archive
-        lead = Archive(self.archive.capacity, p.n_var, p.n_obj, p.n_constr, s.archive_truncation)
+        lead = Archive(self.archive.capacity, p.n_var, p.n_obj, p.n_constr, s.archive_truncation, s.leader_alpha)
         if old is not None and len(old):
             X = np.concatenate([old.X, X])
             F = np.concatenate([old.F, F])

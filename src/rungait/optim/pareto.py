@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "Archive",
+    "alpha_dominated",
     "constraint_violation",
     "crowding_distance",
     "dominance_cross",
@@ -157,6 +158,24 @@ def hv_contributions_2d(F: FloatArray) -> FloatArray:
     out = np.empty(n)
     out[order] = c
     return out
+
+
+def alpha_dominated(F: FloatArray, alpha: float) -> BoolArray:
+    """Mask of the rows ``(N,)`` alpha-dominated by another row (Ikeda, Kita & Kobayashi 2001), in objectives scaled
+    to [0, 1] by the rows' own range: x alpha-dominates y when, for every objective i,
+    ``(z_i(x) - z_i(y)) + alpha * sum_{j != i} (z_j(x) - z_j(y)) <= 0``, with strict inequality for one. With
+    ``alpha = 0`` this is Pareto dominance; with ``alpha > 0`` a point that is better than another in one objective by
+    less than ``alpha`` times what it loses in the others counts as dominated (a "dominance resistant" point)."""
+    n = F.shape[0]
+    if n < 2:
+        return np.zeros(n, dtype=bool)
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    Z = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
+    diff = Z[:, None, :] - Z[None, :, :]  # diff[x, y] = z(x) - z(y)
+    g = (1.0 - alpha) * diff + alpha * diff.sum(axis=2, keepdims=True)
+    dom = np.all(g <= 0.0, axis=2) & np.any(g < 0.0, axis=2)
+    np.fill_diagonal(dom, False)
+    return np.any(dom, axis=0)
 
 
 def truncate_reference(F: FloatArray, capacity: int, mode: str = "crowding") -> BoolArray:
@@ -315,7 +334,9 @@ class Archive:
         crowding: crowding distance of each member (``inf`` at the extremes), used for leader selection.
     """
 
-    def __init__(self, capacity: int, n_var: int, n_obj: int, n_constr: int, truncation: str = "auto") -> None:
+    def __init__(
+        self, capacity: int, n_var: int, n_obj: int, n_constr: int, truncation: str = "auto", leader_alpha: float = 0.0
+    ) -> None:
         if capacity < 1:
             raise ValueError(f"archive capacity must be >= 1, got {capacity}")
         if truncation not in ("auto", "crowding", "hv", "nearest"):
@@ -329,6 +350,9 @@ class Archive:
         elif truncation == "auto" or (truncation == "hv" and n_obj != 2):
             truncation = "hv" if n_obj == 2 else "nearest"
         self.truncation = truncation
+        # Leaders only from the members no other member alpha-dominates (3 or more objectives; see select_leaders).
+        self.leader_alpha = float(leader_alpha) if n_obj >= 3 else 0.0
+        self.leader_ok: BoolArray | None = None
         self.X = np.zeros((0, n_var))
         self.F = np.zeros((0, n_obj))
         self.G = np.zeros((0, n_constr))
@@ -360,12 +384,21 @@ class Archive:
         alive = truncate(Fa, self.capacity, self.truncation)
         self.X, self.F, self.G, self.cv = Xa[alive], Fa[alive], Ga[alive], ca[alive]
         self.crowding = crowding_distance(self.F) if self.F.shape[1] > 1 else np.full(len(self), np.inf)
+        if self.leader_alpha > 0.0:
+            self.leader_ok = ~alpha_dominated(self.F, self.leader_alpha) if len(self) > 2 else None
 
     def select_leaders(self, rng: np.random.Generator, n: int) -> IntArray:
-        """Binary tournament on crowding distance (larger wins): ``n`` member indices, one per particle."""
+        """Binary tournament on crowding distance (larger wins): ``n`` member indices, one per particle. With
+        ``leader_alpha > 0`` (3 or more objectives) both contestants are drawn from the members that no other member
+        alpha-dominates (:func:`alpha_dominated`), when there are at least two of them."""
         size = len(self)
         if size == 0:
             raise RuntimeError("cannot select a leader from an empty archive")
-        pairs = rng.integers(0, size, size=(n, 2))
+        if self.leader_ok is not None and int(self.leader_ok.sum()) >= 2:
+            # leader_alpha > 0: the tournament is among the members that no other member alpha-dominates.
+            pool = np.flatnonzero(self.leader_ok)
+            pairs = pool[rng.integers(0, len(pool), size=(n, 2))]
+        else:
+            pairs = rng.integers(0, size, size=(n, 2))
         a, b = pairs[:, 0], pairs[:, 1]
         return np.where(self.crowding[a] >= self.crowding[b], a, b).astype(np.intp)
