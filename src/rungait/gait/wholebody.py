@@ -179,20 +179,14 @@ class _Motion:
         self.q, self.qd, self.qdd, self.contact = q, qd, qdd, contact
 
 
-def _leg_cos_sin(robot: Robot, base: BaseMotion, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
-                 ) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray, np.ndarray]:
-    """:func:`joint_motion` with the angles' cosines and sines (cos q, sin q) in place of q: all the Newton–Euler
-    pass needs, without the IK's arctangents and the tree's sines."""
-    cs, qd, qdd, _ = leg_motion((base.pos, base.rot, base.vel, base.acc, base.ang_vel, base.ang_acc),
-                                (pos, vel, acc), leg_arrays(robot), cos_sin=True)
-    return cs, qd, qdd
-
-
 def _needed(robot: Robot, base: BaseMotion, soles: tuple[np.ndarray, np.ndarray, np.ndarray],
             contact: np.ndarray | None = None) -> InverseDynamics:
     """At nodes (…): the inverse dynamics of the motion, with its ground wrench W (…, 6) [N, N·m about the origin]
-    (in flight: the residual) and its contact wrenches split over the feet in ``contact`` (…, 2) (default: none)."""
-    cs, qd, qdd = _leg_cos_sin(robot, base, *soles)
+    (in flight: the residual) and its contact wrenches split over the feet in ``contact`` (…, 2) (default: none).
+    The legs follow by :func:`joint_motion`'s kernel, which gives the joint angles' cosines and sines (cos q, sin q)
+    in place of q: all Newton–Euler needs, without the IK's arctangents and the tree's sines."""
+    cs, qd, qdd, _ = leg_motion((base.pos, base.rot, base.vel, base.acc, base.ang_vel, base.ang_acc), soles,
+                                leg_arrays(robot), cos_sin=True)
     if contact is None:
         contact = np.zeros(qd.shape[:-1] + (2,), dtype=bool)
     return inverse_dynamics(_Motion(base, None, qd, qdd, contact), robot, cos_sin=cs)

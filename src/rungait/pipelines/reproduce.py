@@ -129,7 +129,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
 
     try:
         from ..sim.replay import load_mujoco
-        from ..sim.run import replay_dir
+        from ..sim.run import replay_dir, replay_key
         from .simulate import compare_gaits, render_simulation
 
         load_mujoco()
@@ -145,7 +145,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
                                    controllers=_sim_controllers(), workers=os.cpu_count() or 1)
         for gait in ("nominal", "optimised"):
             shown = replay_dir(gait, "pd", floors[-1])
-            render_simulation(comparison.sims[f"{gait} pd mu={floors[-1]:g}"], out / shown)
+            render_simulation(comparison.sims[replay_key(gait, "pd", floors[-1])], out / shown)
     render_notes = sorted({str(w.message) for w in caught if "sim_render.gif" in str(w.message)})
     for note in render_notes:
         log(f"warning: {note}")

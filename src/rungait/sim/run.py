@@ -25,6 +25,7 @@ __all__ = [
     "compare_gaits",
     "compare_rows",
     "replay_dir",
+    "replay_key",
     "simulate_gait",
 ]
 
@@ -161,6 +162,11 @@ class Comparison:
                 "rows": [dict(zip(self.header, row, strict=True)) for row in self.rows]}
 
 
+def replay_key(gait: str, controller: str, floor: float) -> str:
+    """The key of one replay in :attr:`Comparison.sims`: ``<gait> <controller> mu=<μ>``."""
+    return f"{gait} {controller} mu={floor:g}"
+
+
 def replay_dir(gait: str, controller: str, floor: float) -> str:
     """The directory name of one replay of :func:`compare_gaits`: ``<gait>_mu<μ>`` for ``pd``, else
     ``<gait>_<controller>_mu<μ>``."""
@@ -180,7 +186,7 @@ def compare_gaits(gaits: dict[str, np.ndarray], floors: list[float], robot: Robo
     rb = default_robot() if robot is None else robot
     opts = options or SimOptions()
     ctrls = controllers if controllers else (opts.controller.value,)
-    tasks = [(f"{name} {ctrl} mu={floor:g}", replay_dir(name, ctrl, floor), x,
+    tasks = [(replay_key(name, ctrl, floor), replay_dir(name, ctrl, floor), x,
               dataclasses.replace(opts, friction=float(floor), controller=Controller(ctrl)))
              for floor in floors for ctrl in ctrls for name, x in gaits.items()]
 

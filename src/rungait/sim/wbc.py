@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.zmp import zmp_and_yaw
 from ..errors import ConfigError, FieldProblem
 from ..robot import Robot, rectangle_mean_distance
 from ..robot.mjcf import sole_contact
@@ -340,7 +341,7 @@ class WholeBodyController:
         lo_x, hi_x, lo_y, hi_y = x0 + m, x1 - m, y0 + m, y1 - m
         w = self.ref.contact_wrench[s, f]
         if self.planned[s, f] and w[2] > 0.005 * self.weight:
-            c = rot.T @ (np.array([-w[4] / w[2], w[3] / w[2], 0.0]) - p)
+            c = rot.T @ (np.append(zmp_and_yaw(w)[0], 0.0) - p)
             lo_x, hi_x = max(x0, min(lo_x, float(c[0]))), min(x1, max(hi_x, float(c[0])))
             lo_y, hi_y = max(y0, min(lo_y, float(c[1]))), min(y1, max(hi_y, float(c[1])))
         return lo_x, hi_x, lo_y, hi_y
@@ -439,6 +440,7 @@ class WholeBodyController:
         A = np.zeros((6 + 6 * nfeet, n))
         b = np.zeros(6 + 6 * nfeet)
         nfr = fixed[0].shape[0]
+        unload_rows, cop_rows = 12 + nfr + 2 * nfeet, 12 + nfr + 3 * nfeet  # 1 and 4 rows per held foot
         C = np.zeros((12 + nfr + 7 * nfeet, n))
         lower = np.full(C.shape[0], -np.inf)
         upper = np.zeros(C.shape[0])
@@ -481,14 +483,14 @@ class WholeBodyController:
             # unloading before a planned lift-off: the foot's normal force at most the plan's + a margin
             unload = np.zeros(12)
             unload[2::3] = 1.0
-            C[12 + nfr + 2 * nfeet + k, cols] = unload
+            C[unload_rows + k, cols] = unload
             left = (self.next_liftoff[s, f] - s) * self.dt
-            upper[12 + nfr + 2 * nfeet + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
+            upper[unload_rows + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
                                               if left < st.unload_lead else np.inf)
             # the CoP inside its bounds: sum_i f_z,i (x_i - x_lo) >= 0, sum_i f_z,i (x_hi - x_i) >= 0, same in y
             lo_x, hi_x, lo_y, hi_y = self._cop_box(s, f, p, rot)
             cx, cy = self.corners[:, 0], self.corners[:, 1]
-            row = 12 + nfr + 3 * nfeet + 4 * k
+            row = cop_rows + 4 * k
             for j, coef in enumerate((cx - lo_x, hi_x - cx, cy - lo_y, hi_y - cy)):
                 C[row + j, nv + 12 * k + 2:nv + 12 * k + 12:3] = coef
                 lower[row + j], upper[row + j] = 0.0, np.inf
@@ -509,7 +511,7 @@ class WholeBodyController:
         lower[:12] = -self.tau_max - h[6:]
         upper[:12] = self.tau_max - h[6:]
         prob = QPProblem(H=H, g=g, A=A, b=b, C=C, lower=lower, upper=upper, active=act,
-                         rows={"unload": 12 + nfr + 2 * nfeet, "cop": 12 + nfr + 3 * nfeet})
+                         rows={"unload": unload_rows, "cop": cop_rows})
         self._jc, self._M, self._h = jc, M, h
         return prob
 
