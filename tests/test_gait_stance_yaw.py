@@ -93,6 +93,35 @@ def test_bad_option_is_named():
         GaitOptions(stance_yaw_iterations=-1)
 
 
+def test_sizes_a_typo_could_blow_up_are_capped_and_each_named():
+    from rungait.errors import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        GaitOptions(momentum_iterations=10**9, stance_yaw_iterations=101, nodes_per_flight=2001,
+                    running_cycles=51, sample_rate=1e7, cycle_time=11.0)
+    msg = str(exc.value)
+    for name in ("momentum_iterations", "stance_yaw_iterations", "nodes_per_flight", "running_cycles",
+                 "sample_rate", "cycle_time"):
+        assert f"{name} = " in msg
+    assert len(exc.value.problems) == 6
+    GaitOptions(momentum_iterations=100, nodes_per_stance=2000)  # the caps themselves are allowed
+
+
+def test_a_campaign_config_with_a_huge_iteration_count_exits_2_naming_it(tmp_path):
+    from typer.testing import CliRunner
+
+    from rungait.cli import app
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('algorithms = ["oblpso"]\ntrials = 1\nmax_nfc = 40\nproblem = "gait"\n'
+                   '[problem_options]\nsample_rate = 50.0\nmomentum_iterations = 1000000000\n')
+    res = CliRunner().invoke(app, ["compare", "--config", str(cfg), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2
+    assert "momentum_iterations = 1000000000: must be <= 100" in res.output
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "out").exists()
+
+
 def test_zmp_and_yaw_match_the_compiled_post_processing():
     from rungait.dynamics.zmp import zmp_and_yaw
 

@@ -40,6 +40,10 @@ PROBLEM_SAMPLE_RATE_CAP = 1_000.0
 CYCLE_TIME_CAP = 10.0
 #: periodic running cycles of an optimised gait (problem option running_cycles)
 RUNNING_CYCLES_CAP = 50
+#: Newton / Gauss-Newton iterations of the gait's momentum and stance-yaw solves (GaitOptions)
+GAIT_ITERATIONS_CAP = 100
+#: planning-grid intervals per phase (GaitOptions nodes_per_*)
+GAIT_NODES_CAP = 2000
 #: samples per gait of an optimisation (duration x sample rate)
 PROBLEM_SAMPLES_CAP = 20_000
 #: population, swarm, archive and offspring sizes of an optimiser (settings ``*_size``, ``n_*``)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config import CYCLE_TIME_CAP, GAIT_ITERATIONS_CAP, GAIT_NODES_CAP, RUNNING_CYCLES_CAP, SAMPLE_RATE_CAP
 from ..errors import ConfigError
 from ..robot import Robot
 
@@ -80,6 +81,13 @@ class GaitOptions:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, int) and v >= lo):
                 problems.append(f"{name} = {v!r}: must be an integer >= {lo}")
+        for name, hi in (("running_cycles", RUNNING_CYCLES_CAP), ("momentum_iterations", GAIT_ITERATIONS_CAP),
+                         ("stance_yaw_iterations", GAIT_ITERATIONS_CAP), ("nodes_per_stance", GAIT_NODES_CAP),
+                         ("nodes_per_flight", GAIT_NODES_CAP), ("nodes_per_double", GAIT_NODES_CAP),
+                         ("cycle_time", CYCLE_TIME_CAP), ("sample_rate", SAMPLE_RATE_CAP)):
+            v = getattr(self, name)  # sizes a typo could make run for days or allocate gigabytes
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and v > hi:
+                problems.append(f"{name} = {v!r}: must be <= {hi:g}")
         if isinstance(self.stance_force_shape, int) and self.stance_force_shape > 8:
             problems.append(f"stance_force_shape = {self.stance_force_shape}: must be <= 8")
         if isinstance(self.sway_gain, bool) or not (isinstance(self.sway_gain, (int, float))
