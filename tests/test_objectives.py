@@ -176,3 +176,15 @@ def test_the_objectives_table_names_every_column():
     assert [o.axis_label for o in OBJECTIVES] == ["energy J_e [W]", "ZMP offset J_h [m]", "yaw J_v [N²·m²·s]"]
     assert all(o.direction == "min" for o in OBJECTIVES)
     assert gait_problem(sample_rate=25.0).n_obj == len(OBJECTIVES)
+
+
+def test_checked_zmp_margin_is_what_the_zmp_constraint_uses():
+    # the nominal gait at 250 Hz: sampled minimum 5.25 mm, between samples 4.36 mm, so a 5 mm safety rejects it
+    for safety in (0.0, 0.005):
+        ev = evaluate_gaits(nominal_params(), sample_rate=250, zmp_safety=safety)
+        g = ev.constraints[0, ev.constraint_names.index("zmp_support")]
+        y = default_robot().sole_half_sizes[1]
+        assert ev.checked_zmp_margin[0] == pytest.approx(safety - g * y, abs=1e-12)
+        assert ev.checked_zmp_margin[0] <= ev.min_zmp_margin[0]
+    assert 0.004 < ev.checked_zmp_margin[0] < 0.005 < ev.min_zmp_margin[0] < 0.006
+    assert "zmp_support" in ev.violated(0)

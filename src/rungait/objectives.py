@@ -260,6 +260,12 @@ class GaitEvaluation:
         return _nanmin(self.zmp_margin)
 
     @property
+    def checked_zmp_margin(self) -> np.ndarray:
+        """(N,) the ZMP margin the ``zmp_support`` constraint checks [m]: the smaller of the sampled minimum and
+        the lower bound between samples (docs/model.md §7); at most :attr:`min_zmp_margin`."""
+        return np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
+
+    @property
     def zmp_inside_support(self) -> np.ndarray:
         """(N,) bool: the ZMP stays in the support polygon on every sample where it is defined."""
         return np.asarray(self.min_zmp_margin >= 0)

@@ -71,6 +71,8 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
     label = f"feasible (ZMP at least {1e3 * safety:g} mm inside)" if safety > 0 else "feasible"
     rows.append([label, "", _yes(a), _yes(b), ""])
     num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
+    num("ZMP margin, lower bound between samples (checked)", "mm", a.checked_zmp_margin[0],
+        b.checked_zmp_margin[0], 1e3, 3)
     num("max |M_z| (yaw moment)", "N·m", a.max_abs_yaw_moment[0], b.max_abs_yaw_moment[0], 1.0, 3)
     num("min friction-moment margin", "N·m", a.min_friction_margin[0], b.min_friction_margin[0], 1.0, 3)
     if critical_mu is not None:
