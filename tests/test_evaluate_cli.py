@@ -36,6 +36,20 @@ def test_json_has_the_documented_keys_and_matches_the_api():
     assert d["flight_residual"]["force_integral_Ns"] > 0
 
 
+def test_zmp_safety_is_stated_and_can_be_the_optimisers():
+    # the nominal gait at 250 Hz: 4.36 mm between samples, so inside the support but not 5 mm inside
+    plain, strict = run_json(), run_json("--zmp-safety", "5")
+    assert plain["zmp_safety_m"] == 0.0 and plain["feasible"] is True
+    assert strict["zmp_safety_m"] == pytest.approx(0.005) and strict["feasible"] is False
+    assert strict["violated"] == ["zmp_support"]
+    assert plain["checked_zmp_margin_m"] == pytest.approx(0.00436, abs=1e-5) == strict["checked_zmp_margin_m"]
+    assert plain["checked_zmp_margin_m"] < plain["min_zmp_margin_m"]
+    res = runner.invoke(app, ["evaluate", "--zmp-safety", "5"])
+    assert "feasible (ZMP at least 5 mm inside): no (zmp_support)" in res.stdout
+    res = runner.invoke(app, ["evaluate", "--zmp-safety", "nan"])
+    assert res.exit_code == 2 and "--zmp-safety = nan" in res.output and "Traceback" not in res.output
+
+
 def test_unreachable_gait_is_reported_infeasible():
     d = run_json("--params", UNREACHABLE)
     assert d["feasible"] is False
@@ -45,7 +59,7 @@ def test_unreachable_gait_is_reported_infeasible():
 def test_table_output_names_objectives_and_constraints():
     res = runner.invoke(app, ["evaluate", "--params", UNREACHABLE])
     assert res.exit_code == 0, res.output
-    for word in ("energy_W", "zmp_margin", "yaw_sq", "ik_reach", "VIOLATED", "feasible: no"):
+    for word in ("energy_W", "zmp_margin", "yaw_sq", "ik_reach", "VIOLATED", "feasible (ZMP inside): no"):
         assert word in res.stdout, word
 
 

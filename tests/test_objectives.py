@@ -188,3 +188,15 @@ def test_checked_zmp_margin_is_what_the_zmp_constraint_uses():
         assert ev.checked_zmp_margin[0] <= ev.min_zmp_margin[0]
     assert 0.004 < ev.checked_zmp_margin[0] < 0.005 < ev.min_zmp_margin[0] < 0.006
     assert "zmp_support" in ev.violated(0)
+
+
+def test_feasible_at_a_safety_matches_an_evaluation_with_it():
+    x = np.vstack([nominal_params(), nominal_params()])
+    x[1, 3] += 0.03
+    strict = evaluate_gaits(x, sample_rate=250, zmp_safety=0.005)
+    plain = evaluate_gaits(x, sample_rate=250)
+    np.testing.assert_array_equal(strict.feasible_at(0.0), plain.feasible)
+    np.testing.assert_array_equal(plain.feasible_at(0.005), strict.feasible)
+    assert plain.feasible[0] and not strict.feasible[0]
+    with pytest.raises(ValueError, match="zmp_safety"):
+        plain.feasible_at(float("nan"))

@@ -24,6 +24,7 @@ def test_optimize_writes_result_front_and_figures(tmp_path):
     res = runner.invoke(app, ["optimize", "--config", str(cfg), "--algorithm", "oblmopso", "--seed", "4",
                               "--max-nfc", "48", "--out", str(out), "--no-progress"])
     assert res.exit_code == 0, res.output
+    assert "gaits of the front at 1000 Hz before choosing one" in res.output  # no silent pause
     doc = json.loads((out / "result.json").read_text())
     assert doc["nfc"] == 48 and doc["seed"] == 4 and doc["algorithm"] == "oblmopso"
     assert doc["history"]["nfc"][-1] == 48

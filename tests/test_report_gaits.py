@@ -77,15 +77,37 @@ def test_paragraph_says_infeasible():
 
 
 def test_physics_verdict_from_the_replays():
-    s = {"nominal mu=0.6": {"fell": False, "total_abs_foot_yaw_deg": 27.6},
-         "optimised mu=0.6": {"fell": False, "total_abs_foot_yaw_deg": 15.8},
-         "nominal mu=0.124": {"fell": True, "fall_time_s": 3.2, "total_abs_foot_yaw_deg": 124.0},
-         "optimised mu=0.124": {"fell": False, "total_abs_foot_yaw_deg": 72.0}}
+    from rungait.sim.run import replay_key
+
+    s = {replay_key("nominal", "pd", 0.6): {"fell": False, "total_abs_foot_yaw_deg": 27.6},
+         replay_key("optimised", "pd", 0.6): {"fell": False, "total_abs_foot_yaw_deg": 15.8},
+         replay_key("nominal", "pd", 0.124): {"fell": True, "fall_time_s": 3.2, "total_abs_foot_yaw_deg": 124.0},
+         replay_key("optimised", "pd", 0.124): {"fell": False, "total_abs_foot_yaw_deg": 72.0},
+         replay_key("nominal", "wbc", 0.6): {"fell": False, "total_abs_foot_yaw_deg": 5.0,
+                                             "max_abs_foot_yaw_deg": 0.93, "cop_error_rms_mm": 9.2},
+         replay_key("optimised", "wbc", 0.6): {"fell": False, "total_abs_foot_yaw_deg": 4.0,
+                                               "max_abs_foot_yaw_deg": 0.61, "cop_error_rms_mm": 8.6}}
     text = physics_verdict(s, [0.6, 0.124])
-    assert "on a floor of μ = 0.6 both gaits stayed up" in text
-    assert "slipped 43 % less in yaw (15.8° against 27.6°" in text
+    assert text.startswith("In MuJoCo, open loop (planned torques + PD servos): on a floor of μ = 0.6 both gaits "
+                           "stayed up")
+    assert "turned 43 % less in yaw (15.8° against 27.6° in total)" in text
     assert "μ = 0.124 the nominal gait fell at 3.20 s and the optimised gait stayed up" in text
+    assert ("In MuJoCo, under the whole-body controller: on a floor of μ = 0.6 both gaits stayed up; the optimised "
+            "gait's feet turned 20 % less in yaw (4.00° against 5.00° in total, at most 0.61° against 0.93° in one "
+            "stance), CoP 8.6 / 9.2 mm RMS from the planned ZMP.") in text
+    assert physics_verdict(s, [0.6], controllers=("wbc",)).count("In MuJoCo") == 1
     assert physics_verdict({}, [0.6]) == ""
+
+
+def test_physics_verdict_reads_the_keys_compare_gaits_writes():
+    # the keys come from the same helper as the comparison's sims: a replay the report has must be found
+    pytest.importorskip("mujoco")
+    from rungait.sim.run import compare_gaits
+
+    x = nominal_params()
+    cmp = compare_gaits({"nominal": x, "optimised": x}, [0.6])
+    text = physics_verdict({k: sim.summary for k, sim in cmp.sims.items()}, [0.6], ("pd",))
+    assert text.startswith("In MuJoCo, open loop (planned torques + PD servos): on a floor of μ = 0.6")
 
 
 def test_speed_sentence_from_table2():

@@ -68,3 +68,9 @@ def test_reproduce_end_to_end(tmp_path):
     assert len(physics["rows"]) == 2 * len(controllers) * (1 + slippery) and physics["floors"][0] == 0.6
     assert "Physics check in MuJoCo" in (out / "report.html").read_text()
     assert tags.tables >= 3
+    # the MuJoCo verdict reaches "What this means" (its keys are the comparison's), once per controller
+    meaning = html[html.index("What this means</h2>"):html.index("Table 2</h2>")]
+    assert "In MuJoCo, open loop (planned torques + PD servos): on a floor of μ = 0.6" in meaning
+    assert ("In MuJoCo, under the whole-body controller" in meaning) == ("wbc" in controllers)
+    # every gait table carries units
+    assert "<td>D_s</td><td>m</td>" in html and "<th>quantity</th><th>unit</th><th>optimised</th>" in html

@@ -27,6 +27,7 @@ def test_main_job_writes_everything(tmp_path):
     out = tmp_path / "results"
     res = runner.invoke(app, ["run", "--out", str(out), "--config", str(cfg), "--max-nfc", "36", "--no-progress"])
     assert res.exit_code == 0, res.output
+    assert "gaits of the front at 1000 Hz before choosing one" in res.output  # no silent pause
     assert "optimised gait feasible: True" in res.output
     for name in ("report.html", "gait.gif", "trajectory.npz", "trajectory.csv", "robot.urdf",
                  "optimization/result.json", "optimization/front.npz"):

@@ -41,6 +41,7 @@ objective :data:`OBJECTIVE_PENALTY`, and the gait is infeasible.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -265,6 +266,15 @@ class GaitEvaluation:
         the lower bound between samples (docs/model.md §7); at most :attr:`min_zmp_margin`."""
         return np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
 
+    def feasible_at(self, zmp_safety: float) -> np.ndarray:
+        """(N,) bool: feasible with the ``zmp_support`` constraint asking ``zmp_safety`` [m] instead of the
+        evaluation's own :attr:`EvaluationOptions.zmp_safety` (every other constraint as evaluated)."""
+        if not (math.isfinite(zmp_safety) and zmp_safety >= 0):
+            raise ValueError(f"zmp_safety = {zmp_safety!r}: must be a finite number >= 0 [m]")
+        k = self.constraint_names.index("zmp_support")
+        others = np.delete(self.constraints, k, axis=1)
+        return np.asarray(np.all(others <= 0, axis=1) & (self.checked_zmp_margin >= zmp_safety))
+
     @property
     def zmp_inside_support(self) -> np.ndarray:
         """(N,) bool: the ZMP stays in the support polygon on every sample where it is defined."""
@@ -391,6 +401,8 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
         "min_friction_margin_Nm": lambda: float(ev.min_friction_margin[i]),
         "min_zmp_margin_m": lambda: float(ev.min_zmp_margin[i]),
         "zmp_inside_support": lambda: bool(ev.zmp_inside_support[i]),
+        "zmp_safety_m": lambda: float(ev.options.zmp_safety),
+        "checked_zmp_margin_m": lambda: float(ev.checked_zmp_margin[i]),
         "sample_rate_Hz": lambda: float(1.0 / ev.trajectory.dt),
         "critical_friction": lambda: critical_friction_coefficient(ev, i),
         "max_friction_ratio": lambda: float(np.nanmax(ev.friction_ratio[i])),
@@ -407,12 +419,13 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
 
 
 #: the fields of the short summary (``result.json``'s ``best_compromise`` and ``nominal_gait``), in order
-SUMMARY_FIELDS = ("params", "objectives", "constraints", "feasible", "violated", "max_abs_yaw_moment_Nm",
-                  "min_friction_margin_Nm", "min_zmp_margin_m")
+SUMMARY_FIELDS = ("params", "objectives", "constraints", "feasible", "zmp_safety_m", "violated",
+                  "max_abs_yaw_moment_Nm", "min_friction_margin_Nm", "min_zmp_margin_m", "checked_zmp_margin_m")
 #: the fields of the detailed summary (``rungait evaluate --json``), in order
 DETAILED_SUMMARY_FIELDS = (
     "params", "model", "friction_model", "objectives", "max_abs_yaw_moment_Nm", "min_friction_margin_Nm",
-    "min_zmp_margin_m", "zmp_inside_support", "feasible", "violated", "constraints", "sample_rate_Hz",
+    "min_zmp_margin_m", "checked_zmp_margin_m", "zmp_inside_support", "feasible", "zmp_safety_m", "violated",
+    "constraints", "sample_rate_Hz",
     "critical_friction", "max_friction_ratio", "flight_residual", "flights", "step_mismatch_m", "stance_dip_m",
 )
 

@@ -68,8 +68,12 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
         num("scalar fitness (lower is better)", "-", float(fitness(a.objectives, a.constraints)[0]),
             float(fitness(b.objectives, b.constraints)[0]))
     safety = getattr(a.options, "zmp_safety", 0.0)
-    label = f"feasible (ZMP at least {1e3 * safety:g} mm inside)" if safety > 0 else "feasible"
-    rows.append([label, "", _yes(a), _yes(b), ""])
+    if safety > 0:  # the optimiser's check, and the plain one of `rungait evaluate` (which can differ)
+        rows.append([f"feasible for the optimiser (ZMP at least {1e3 * safety:g} mm inside)", "", _yes(a), _yes(b), ""])
+        rows.append(["feasible, ZMP inside the support (as `rungait evaluate`)", "",
+                     "yes" if a.feasible_at(0.0)[0] else "no", "yes" if b.feasible_at(0.0)[0] else "no", ""])
+    else:
+        rows.append(["feasible", "", _yes(a), _yes(b), ""])
     num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
     num("ZMP margin, lower bound between samples (checked)", "mm", a.checked_zmp_margin[0],
         b.checked_zmp_margin[0], 1e3, 3)
@@ -96,30 +100,49 @@ def _yes(ev: GaitEvaluation) -> str:
     return "yes" if bool(ev.feasible[0]) else "no (" + ", ".join(ev.violated(0)) + ")"
 
 
-def physics_verdict(summaries: Mapping[str, Mapping[str, Any]], floors: Sequence[float]) -> str:
-    """One or two sentences on the MuJoCo replays: ``summaries`` maps ``"<gait> mu=<μ>"`` to a replay's summary
-    (``fell``, ``fall_time_s``, ``total_abs_foot_yaw_deg``)."""
-    parts = []
-    for mu in floors:
-        nom, opt = summaries.get(f"nominal mu={mu:g}"), summaries.get(f"optimised mu={mu:g}")
-        if nom is None or opt is None:
-            continue
+_CONTROLLER_WORDS = {"pd": "open loop (planned torques + PD servos)", "wbc": "under the whole-body controller",
+                     "computed-torque": "with computed torque"}
 
-        def fell(s: Mapping[str, Any]) -> str:
-            return f"fell at {s['fall_time_s']:.2f} s" if s.get("fell") else "stayed up"
 
-        yn, yo = float(nom["total_abs_foot_yaw_deg"]), float(opt["total_abs_foot_yaw_deg"])
-        if yn > 0:
-            slip = (f"the optimised gait's feet slipped {abs(100 * (yo - yn) / yn):.0f} % "
-                    f"{'less' if yo <= yn else 'more'} in yaw ({fmt(yo, 3)}° against {fmt(yn, 3)}° in total)")
-        else:
-            slip = f"foot yaw slip {fmt(yo, 3)}° (optimised) against {fmt(yn, 3)}° (nominal)"
-        falls = ("both gaits stayed up" if not nom.get("fell") and not opt.get("fell") else
-                 f"the nominal gait {fell(nom)} and the optimised gait {fell(opt)}")
-        parts.append(f"on a floor of μ = {mu:g} {falls}; {slip}")
-    if not parts:
-        return ""
-    return "In MuJoCo (open-loop replay of the plan, planned torques + PD servos): " + "; ".join(parts) + "."
+def physics_verdict(summaries: Mapping[str, Mapping[str, Any]], floors: Sequence[float],
+                    controllers: Sequence[str] = ("pd", "wbc")) -> str:
+    """One sentence per controller on the MuJoCo replays: ``summaries`` maps the replay keys of
+    :func:`rungait.sim.run.replay_key` (``"<gait> <controller> mu=<μ>"``) to a replay's summary (``fell``,
+    ``fall_time_s``, ``total_abs_foot_yaw_deg``, ``max_abs_foot_yaw_deg``, ``cop_error_rms_mm``); controllers or
+    floors without both gaits are left out."""
+    from .sim.run import replay_key
+
+    sentences = []
+    for ctrl in controllers:
+        parts = []
+        for mu in floors:
+            nom = summaries.get(replay_key("nominal", ctrl, mu))
+            opt = summaries.get(replay_key("optimised", ctrl, mu))
+            if nom is None or opt is None:
+                continue
+
+            def fell(s: Mapping[str, Any]) -> str:
+                return f"fell at {s['fall_time_s']:.2f} s" if s.get("fell") else "stayed up"
+
+            yn, yo = float(nom["total_abs_foot_yaw_deg"]), float(opt["total_abs_foot_yaw_deg"])
+            if yn > 0:
+                slip = (f"the optimised gait's feet turned {abs(100 * (yo - yn) / yn):.0f} % "
+                        f"{'less' if yo <= yn else 'more'} in yaw ({fmt(yo, 3)}° against {fmt(yn, 3)}° in total")
+            else:
+                slip = f"the feet turned {fmt(yo, 3)}° (optimised) against {fmt(yn, 3)}° (nominal) in total"
+            if "max_abs_foot_yaw_deg" in nom and "max_abs_foot_yaw_deg" in opt:
+                slip += (f", at most {fmt(float(opt['max_abs_foot_yaw_deg']), 2)}° against "
+                         f"{fmt(float(nom['max_abs_foot_yaw_deg']), 2)}° in one stance")
+            slip += ")"
+            if "cop_error_rms_mm" in nom and "cop_error_rms_mm" in opt:
+                slip += (f", CoP {fmt(float(opt['cop_error_rms_mm']), 2)} / {fmt(float(nom['cop_error_rms_mm']), 2)}"
+                         " mm RMS from the planned ZMP")
+            falls = ("both gaits stayed up" if not nom.get("fell") and not opt.get("fell") else
+                     f"the nominal gait {fell(nom)} and the optimised gait {fell(opt)}")
+            parts.append(f"on a floor of μ = {mu:g} {falls}; {slip}")
+        if parts:
+            sentences.append(f"In MuJoCo, {_CONTROLLER_WORDS.get(ctrl, ctrl)}: " + "; ".join(parts) + ".")
+    return " ".join(sentences)
 
 
 def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample_rate: float, floor_mu: float,

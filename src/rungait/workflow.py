@@ -145,8 +145,10 @@ class OptimizationRun:
 VERIFY_RATE = 1000.0
 
 
-def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | None = None) -> OptimizationRun:
-    """Run one seeded optimisation of the gait problem described by ``cfg``."""
+def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | None = None,
+                  log: Callable[[str], None] | None = None) -> OptimizationRun:
+    """Run one seeded optimisation of the gait problem described by ``cfg``; ``log``, if given, is told of the
+    1 kHz check of the front after the optimisation (a few seconds without a progress bar)."""
     problem: GaitProblem = gait_problem(cfg.robot, **cfg.problem.model_dump(exclude_none=True))
     fitness = Fitness.for_problem(problem, weights=cfg.fitness.weights, names=OBJECTIVE_NAMES)
     algorithm = _algorithm(cfg)
@@ -171,6 +173,8 @@ def optimize_gait(cfg: OptimizeConfig, progress: Callable[[Progress], None] | No
         score = fitness(ev.objectives, ev.constraints)
         # the best compromise must also be feasible when checked at 1 kHz: a touchdown transient can fall between
         # the optimisation's samples (docs/model.md §4, "Sampling")
+        if log is not None:
+            log(f"checking the {len(front_x)} gaits of the front at {VERIFY_RATE:g} Hz before choosing one")
         dense = evaluate_gaits(front_x, problem.robot, problem.evaluation, **{**gait_kw, "sample_rate": VERIFY_RATE})
         score = np.where(dense.feasible, score, np.inf)
         best_index: int | None = int(np.argmin(score)) if np.isfinite(score).any() else None

@@ -28,6 +28,10 @@ def evaluate_cmd(
         float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz], at most 10000; "
                                                   "the optimisation's and the report's rate by default.")
     ] = 250.0,
+    zmp_safety: Annotated[
+        float, typer.Option("--zmp-safety", help="How far inside the support the ZMP must stay for 'feasible' "
+                                                 "\\[mm]: 0 (inside) by default; the optimisation asks 5 mm.")
+    ] = 0.0,
 ) -> None:
     """Generate the gait, run the dynamics and print J_e, J_h, J_v, the constraints and the stability summary."""
     from ..compile_notice import announce_first_compile
@@ -45,7 +49,12 @@ def evaluate_cmd(
 
         raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, {SAMPLE_RATE_CAP:g}] Hz"],
                           source="evaluate")
-    ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate)
+    if not (0 <= zmp_safety < 50):
+        from ..errors import ConfigError
+
+        raise ConfigError([f"--zmp-safety = {zmp_safety:g}: use a distance in [0, 50) mm"], source="evaluate")
+    ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate,
+                        zmp_safety=1e-3 * zmp_safety)
     summary = evaluation_summary(ev, detailed=True)
     if as_json:
         from ..io import to_jsonable
@@ -66,6 +75,7 @@ def _table(s: dict[str, Any]) -> str:
               f"  {'max |M_z|':<24} {s['max_abs_yaw_moment_Nm']:>12.6g} N·m",
               f"  {'min friction margin':<24} {s['min_friction_margin_Nm']:>12.6g} N·m",
               f"  {'min ZMP margin':<24} {s['min_zmp_margin_m']:>12.6g} m",
+              f"  {'ZMP margin, checked':<24} {s['checked_zmp_margin_m']:>12.6g} m (lower bound between samples)",
               f"  {'ZMP inside support':<24} {'yes' if s['zmp_inside_support'] else 'NO':>12}",
               f"  {'flight residual':<24} {s['flight_residual']['force_integral_Ns']:>12.6g} N·s"
               f" ({s['flight_residual']['mean_body_weights']:.3g} body weights)",
@@ -73,7 +83,8 @@ def _table(s: dict[str, Any]) -> str:
               f"  {'critical friction':<24} {s['critical_friction']:>12.4g} (μ the gait needs)",
               "", "constraints (g <= 0 satisfied)"]
     lines += [f"  {k:<24} {v:>12.6g}  {'VIOLATED' if v > 0 else 'ok'}" for k, v in s["constraints"].items()]
-    lines += ["", f"feasible: {'yes' if s['feasible'] else 'no (' + ', '.join(s['violated']) + ')'}"]
+    safety = f"ZMP at least {1e3 * s['zmp_safety_m']:g} mm inside" if s["zmp_safety_m"] > 0 else "ZMP inside"
+    lines += ["", f"feasible ({safety}): {'yes' if s['feasible'] else 'no (' + ', '.join(s['violated']) + ')'}"]
     return "\n".join(lines)
 
 

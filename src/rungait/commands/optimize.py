@@ -39,7 +39,7 @@ def optimize(
     cfg = collect(problems, lambda: load_job_config(config, overrides))
     fail_on(problems, "optimize")
     assert cfg is not None
-    run, paths = run_with_bar(cfg, progress, lambda c, cb: optimize_job(c, out, cb, force=force))
+    run, paths = run_with_bar(cfg, progress, lambda c, cb: optimize_job(c, out, cb, force=force, log=typer.echo))
     b = run.best
     status = "feasible" if b.feasible[0] else "INFEASIBLE (no feasible gait found; nominal gait reported)"
     typer.echo(f"{cfg.algorithm} seed {cfg.seed}: {run.result.nfc} evaluations, front of {len(run.front_x)}, "

@@ -37,12 +37,13 @@ def load_job_config(config: str | Path | None, overrides: dict[str, Any]) -> Opt
 
 
 def optimize_job(cfg: OptimizeConfig, out_dir: str | Path, progress: Callable[[Progress], None] | None = None,
-                 force: bool = False) -> tuple[OptimizationRun, list[Path]]:
-    """Run the optimisation of ``cfg`` and write its files into ``out_dir`` (checked first, written atomically)."""
+                 force: bool = False, log: Callable[[str], None] | None = None) -> tuple[OptimizationRun, list[Path]]:
+    """Run the optimisation of ``cfg`` and write its files into ``out_dir`` (checked first, written atomically);
+    ``log`` as for :func:`rungait.workflow.optimize_gait`."""
     problems = check_job_output(out_dir, "optimize", force)
     if problems:
         raise ConfigError(problems, source="optimize output")
-    run = optimize_gait(cfg, progress)
+    run = optimize_gait(cfg, progress, log)
     return run, write_optimization_dir(run, out_dir, force=force)
 
 

@@ -29,10 +29,11 @@ import numpy as np
 from ..errors import ConfigError
 from ..experiments import CampaignConfig, get_variant, load_campaign_config, load_records, run_campaign
 from ..experiments.fitness import Fitness
-from ..gait import PARAM_NAMES
+from ..gait import PARAM_NAMES, PARAM_UNITS
 from ..io import package_versions, write_json
 from ..objectives import (
     OBJECTIVE_NAMES,
+    OBJECTIVES,
     GaitEvaluation,
     critical_friction_coefficient,
     evaluate_gaits,
@@ -141,8 +142,9 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
         warnings.simplefilter("always", RuntimeWarning)
         # the replays on every core; MuJoCo renders (seconds each) only the two the report shows, here, so that
         # a warning saying why it cannot render reaches the report
+        controllers = _sim_controllers()
         comparison = compare_gaits({"nominal": nominal_x, "optimised": best_x}, floors, robot, out_dir=out,
-                                   controllers=_sim_controllers(), workers=os.cpu_count() or 1)
+                                   controllers=controllers, workers=os.cpu_count() or 1)
         for gait in ("nominal", "optimised"):
             shown = replay_dir(gait, "pd", floors[-1])
             render_simulation(comparison.sims[replay_key(gait, "pd", floors[-1])], out / shown)
@@ -167,7 +169,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
         "what a replay can and cannot show."
         + render_text), tables=(comparison.markdown(),), figures=rendered + figures)
     summaries = {name: sim.summary for name, sim in comparison.sims.items()}
-    return section, physics_verdict(summaries, floors)
+    return section, physics_verdict(summaries, floors, controllers)
 
 
 def aar_sentence(table_md: str) -> str:
@@ -270,19 +272,20 @@ def reproduce(
 
     def gait_rows(evs: dict[str, GaitEvaluation]) -> list[list[Any]]:
         rows: list[list[Any]] = []
-        for i, name in enumerate(PARAM_NAMES):
-            rows.append([name] + [f"{ev.trajectory.params[0, i]:.5g}" for ev in evs.values()])
-        for i, name in enumerate(OBJECTIVE_NAMES):
-            rows.append([name] + [f"{ev.objectives[0, i]:.5g}" for ev in evs.values()])
-        rows.append(["fitness"] + [f"{fitness(ev.objectives, ev.constraints)[0]:.5g}" for ev in evs.values()])
-        rows.append(["feasible"] + [str(bool(ev.feasible[0])) for ev in evs.values()])
-        rows.append(["violated"] + [", ".join(ev.violated(0)) or "none" for ev in evs.values()])
-        rows.append(["max |M_z| [N·m]"] + [f"{ev.max_abs_yaw_moment[0]:.4g}" for ev in evs.values()])
-        rows.append(["min friction margin [N·m]"] + [f"{ev.min_friction_margin[0]:.4g}" for ev in evs.values()])
-        rows.append(["critical floor friction μ* [-]"] + [f"{critical_friction_coefficient(ev):.3g}"
-                                                           for ev in evs.values()])
-        rows.append(["|M_z| > limit at t [s]"] + [", ".join(f"{t:.2f}" for t in v) or "never"
-                                                   for v in exceed.values()])
+        for i, (name, unit) in enumerate(zip(PARAM_NAMES, PARAM_UNITS, strict=True)):
+            rows.append([name, unit] + [f"{ev.trajectory.params[0, i]:.5g}" for ev in evs.values()])
+        for i, o in enumerate(OBJECTIVES):
+            rows.append([o.name, o.unit] + [f"{ev.objectives[0, i]:.5g}" for ev in evs.values()])
+        rows.append(["fitness (lower is better)", "-"]
+                    + [f"{fitness(ev.objectives, ev.constraints)[0]:.5g}" for ev in evs.values()])
+        rows.append(["feasible", ""] + ["yes" if ev.feasible[0] else "no" for ev in evs.values()])
+        rows.append(["violated", ""] + [", ".join(ev.violated(0)) or "none" for ev in evs.values()])
+        rows.append(["max |M_z|", "N·m"] + [f"{ev.max_abs_yaw_moment[0]:.4g}" for ev in evs.values()])
+        rows.append(["min friction margin", "N·m"] + [f"{ev.min_friction_margin[0]:.4g}" for ev in evs.values()])
+        rows.append(["critical floor friction μ*", "-"] + [f"{critical_friction_coefficient(ev):.3g}"
+                                                            for ev in evs.values()])
+        rows.append(["|M_z| > limit at t", "s"] + [", ".join(f"{t:.2f}" for t in v) or "never"
+                                                    for v in exceed.values()])
         return rows
 
     evs = {"optimised": best, "nominal (DK start)": nominal, "best of random start": random_best}
@@ -328,7 +331,8 @@ def reproduce(
                                               ReportFigure(figs / "final_fitness.png")]),
         ReportSection("Gaits with and without optimisation", text=(
             "'nominal' is the domain-knowledge start gait; 'best of random start' is the best of 100 uniform "
-            "random gaits (the start of plain PSO)."), tables=(ReportTable(gait_rows(evs), ["", *evs]),),
+            "random gaits (the start of plain PSO)."),
+            tables=(ReportTable(gait_rows(evs), ["quantity", "unit", *evs]),),
             figures=[ReportFigure(figs / "fig10_with_without_nominal.png", "Fig. 10 vs the nominal gait"),
                      ReportFigure(figs / "fig10_with_without_random.png", "Fig. 10 vs the best random gait")]),
         ReportSection("Fig. 10 on a slippery floor", text=(

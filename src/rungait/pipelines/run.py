@@ -63,7 +63,7 @@ def run_main_job(
     if problems:
         raise ConfigError(problems, source="run output")
     final = Path(out_dir)
-    run = optimize_gait(cfg, progress)
+    run = optimize_gait(cfg, progress, log)
     if log is not None:
         log(f"writing the results to {final}: optimisation files, Fig. 5-10, gait.gif, exports and report.html")
     with atomic_directory(final, "run", keep=holds_other_job) as stage:
