@@ -163,3 +163,36 @@ def test_few_stance_nodes_still_plan():
     """The smallest planning grid (two nodes per stance) plans with the stance yaw on every node."""
     ev = evaluate_gaits(nominal_params(), sample_rate=100, nodes_per_stance=2)
     assert np.isfinite(ev.objectives).all()
+
+
+def test_a_singular_row_gets_no_step_and_the_others_their_exact_solution():
+    from rungait.gait.wholebody import _solve_rows
+
+    rng = np.random.default_rng(np.random.SeedSequence(5, spawn_key=(1,)))
+    m = rng.normal(size=(4, 5, 5))
+    a = m @ np.swapaxes(m, 1, 2) + np.eye(5)
+    b = rng.normal(size=(4, 5))
+    good = np.linalg.solve(a, b[..., None])[..., 0]
+    a_bad = a.copy()
+    a_bad[2] = 0.0  # exactly singular: numpy refuses the whole batch
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(a_bad, b[..., None])
+    x = _solve_rows(a_bad, b)
+    np.testing.assert_array_equal(x[[0, 1, 3]], good[[0, 1, 3]])
+    np.testing.assert_array_equal(x[2], 0.0)
+    np.testing.assert_array_equal(_solve_rows(a, b), good)
+
+
+def test_a_robot_in_the_documented_ranges_whose_legs_cannot_follow_is_scored_not_crashed(tmp_path):
+    # a 609 kg shank (the range allows up to 1000 kg) made the stance-yaw solve raise LinAlgError
+    from pathlib import Path
+
+    from rungait.robot import load_robot
+
+    text = (Path(__file__).parents[1] / "robots" / "paper_table1.toml").read_text()
+    assert "mass = 0.423 " in text
+    path = tmp_path / "heavy.toml"
+    path.write_text(text.replace("mass = 0.423 ", "mass = 609.0 ", 1))
+    ev = evaluate_gaits(nominal_params(), load_robot(path))
+    assert not ev.feasible[0]
+    assert {"ik_reach", "finite"} <= set(ev.violated(0))

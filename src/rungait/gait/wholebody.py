@@ -369,8 +369,23 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     cost += 0.05 / _YAW_EXCURSION * np.sqrt(np.sum(h_all * psi**2, axis=1) / np.sum(h_all, axis=1))
     cost = np.where(ok & np.isfinite(cost), cost, np.inf)
     normal = normal + 1e-12 * np.eye(phi.shape[-1])
-    step = np.where(ok[:, None], -_YAW_DAMPING * np.linalg.solve(normal, rhs[..., None])[..., 0], 0.0)
+    step = np.where(ok[:, None], -_YAW_DAMPING * _solve_rows(normal, rhs), 0.0)
     return cost, step
+
+
+def _solve_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x (N, Z) with a x = b for each row (a (N, Z, Z), b (N, Z)); a row whose system numpy finds singular (a gait
+    the legs cannot follow gives entries of 1e100 and more) gets x = 0, the others the batched solve's exact x."""
+    try:
+        return np.linalg.solve(a, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        x = np.zeros_like(b)
+        for i in range(a.shape[0]):  # only on this failure path: find the rows that are solvable
+            try:
+                x[i] = np.linalg.solve(a[i], b[i])
+            except np.linalg.LinAlgError:
+                pass
+        return x
 
 
 def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndarray, phase: np.ndarray,
