@@ -59,6 +59,17 @@ def test_result_figures_are_written_and_not_blank(tmp_path):
     u = rng.dirichlet([1, 1, 1], 40)
     F = np.c_[2 + 10 * u[:, 0], 0.005 + 0.02 * u[:, 1], 1e-3 + 5e-2 * u[:, 2]]
     _not_blank(plot_pareto_front(F, tmp_path / "pareto.png", highlight=3), min_w=1000)
+    # any number of objectives: one panel for two, six (two rows of three) for four
+    from PIL import Image
+
+    two = plot_pareto_front(F[:, :2], tmp_path / "pareto2.png", names=["a [W]", "b [m]"], highlight=0)
+    four = plot_pareto_front(np.c_[F, F[:, 0] * F[:, 1]], tmp_path / "pareto4.png",
+                             names=["a [W]", "b [m]", "c [-]", "d [-]"])
+    _not_blank(two)
+    _not_blank(four, min_w=1000)
+    w3, h3 = Image.open(tmp_path / "pareto.png").size
+    w4, h4 = Image.open(four).size
+    assert Image.open(two).size[0] < 0.5 * w3 and abs(w4 - w3) <= 5 and h4 > 1.8 * h3
     assert not list(tmp_path.glob(".*.tmp"))
 
 
@@ -67,7 +78,9 @@ def test_result_plots_reject_bad_input(tmp_path):
         plot_convergence({}, tmp_path / "c.png")
     with pytest.raises(ValueError):
         plot_final_boxplots({}, tmp_path / "b.png")
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="m >= 2 objectives"):
+        plot_pareto_front(np.zeros((4, 1)), tmp_path / "p.png", names=["a"])
+    with pytest.raises(ValueError, match="names needs 2 labels"):
         plot_pareto_front(np.zeros((4, 2)), tmp_path / "p.png")
     with pytest.raises(IndexError):
         plot_pareto_front(np.ones((4, 3)), tmp_path / "p.png", highlight=4)

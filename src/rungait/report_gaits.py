@@ -162,8 +162,8 @@ def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample
                    f"{', '.join(b.violated(0))}; do not send it to a robot.")
     changes = [f"{o.title} {percent_change(a.objectives[0, k], b.objectives[0, k]) or 'unchanged'}"
                for k, o in enumerate(OBJECTIVES)]
-    out.append("Against the nominal (domain-knowledge) gait: " + ", ".join(changes) + " (lower is better for all "
-               "three).")
+    out.append("Against the nominal (domain-knowledge) gait: " + ", ".join(changes) + " (lower is better for "
+               "each).")
     mu_a, mu_b = critical_mu(a), critical_mu(b)
     if math.isfinite(mu_a) and math.isfinite(mu_b):
         spins = [name for name, mu in (("nominal", mu_a), ("optimised", mu_b)) if mu > floor_mu]

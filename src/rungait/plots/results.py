@@ -6,6 +6,7 @@ minimised throughout. Files are written through :func:`rungait.io.atomic_write`.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -209,35 +210,48 @@ def plot_pareto_front(
     *,
     title: str = "Pareto front: pairwise projections",
 ) -> Path:
-    """Three panels, one per objective pair, of an (approximate) Pareto front of three minimised objectives.
+    """One panel per objective pair of an (approximate) Pareto front of m ≥ 2 minimised objectives (three
+    panels in a row for the gait's three, up to three panels a row for more).
 
-    In each panel the points are coloured by the third objective (colour bar under the panel), so every panel
-    carries all three values. ``highlight`` marks the chosen compromise with a red star in every panel.
+    With three or more objectives the points of each panel are coloured by the first objective not on its axes
+    (colour bar under the panel), so with three every panel carries all three values. ``highlight`` marks the
+    chosen compromise with a red star in every panel.
 
     Args:
-        F: (n, 3) objective values, in the units given by ``names``.
+        F: (n, m) objective values, in the units given by ``names``.
         path: output image.
-        names: axis labels of the three objectives, with units in brackets.
+        names: m axis labels, with units in brackets (default: the gait's objectives).
         highlight: row of ``F`` to mark, or None.
         title: figure title.
     """
     F = np.asarray(F, dtype=float)
-    if F.ndim != 2 or F.shape[1] != 3 or F.shape[0] < 1:
-        raise ValueError(f"F must have shape (n, 3) with n >= 1, got {F.shape}")
-    if len(names) != 3:
-        raise ValueError(f"names needs 3 labels, got {len(names)}")
+    if F.ndim != 2 or F.shape[1] < 2 or F.shape[0] < 1:
+        raise ValueError(f"F must have shape (n, m) with n >= 1 and m >= 2 objectives, got {F.shape}")
+    m = F.shape[1]
+    if len(names) != m:
+        raise ValueError(f"names needs {m} labels (one per column of F), got {len(names)}")
     if highlight is not None and not -F.shape[0] <= highlight < F.shape[0]:
         raise IndexError(f"highlight {highlight} out of range for {F.shape[0]} points")
     finite = np.all(np.isfinite(F), axis=1)
+    pairs = list(itertools.combinations(range(m), 2))
+    cols = min(3, len(pairs))
+    rows = -(-len(pairs) // cols)
 
     plt = pyplot()
     from matplotlib.ticker import MaxNLocator
 
-    fig, axes = plt.subplots(1, 3, figsize=(12.0, 4.3))
+    fig, grid = plt.subplots(rows, cols, figsize=(4.0 * cols, 4.3 * rows), squeeze=False)
+    axes = grid.ravel()
     try:
-        for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
-            k = 3 - i - j
-            sc = ax.scatter(F[finite, i], F[finite, j], c=F[finite, k], cmap="viridis", s=22, edgecolor="k", lw=0.3)
+        for ax in axes[len(pairs):]:
+            ax.set_axis_off()
+        for ax, (i, j) in zip(axes, pairs, strict=False):
+            k = next((c for c in range(m) if c not in (i, j)), None)
+            if k is None:  # two objectives: nothing left to colour by
+                ax.scatter(F[finite, i], F[finite, j], color="tab:blue", s=22, edgecolor="k", lw=0.3)
+            else:
+                sc = ax.scatter(F[finite, i], F[finite, j], c=F[finite, k], cmap="viridis", s=22, edgecolor="k",
+                                lw=0.3)
             if highlight is not None:
                 h = F[highlight]
                 ax.scatter([h[i]], [h[j]], marker="*", s=220, color="tab:red", edgecolor="k", lw=0.8, zorder=5,
@@ -248,10 +262,11 @@ def plot_pareto_front(
             # Few ticks: small objective values (e.g. 0.0125 m) otherwise collide along a 4 in wide axis.
             ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
             ax.yaxis.set_major_locator(MaxNLocator(nbins=6))
-            cb = fig.colorbar(sc, ax=ax, orientation="horizontal", pad=0.2, fraction=0.06, aspect=30)
-            cb.locator = MaxNLocator(nbins=5)
-            cb.update_ticks()
-            cb.set_label(names[k], fontsize=8)
+            if k is not None:
+                cb = fig.colorbar(sc, ax=ax, orientation="horizontal", pad=0.2, fraction=0.06, aspect=30)
+                cb.locator = MaxNLocator(nbins=5)
+                cb.update_ticks()
+                cb.set_label(names[k], fontsize=8)
         if highlight is not None:
             axes[0].legend(loc="lower left", bbox_to_anchor=(0.0, 1.01), borderaxespad=0.0, fontsize=8, frameon=False)
         fig.suptitle(f"{title} (n={int(finite.sum())})")
