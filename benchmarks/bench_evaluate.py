@@ -19,7 +19,6 @@ Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--repeats 5]``. Not a test
 from __future__ import annotations
 
 import argparse
-import time
 
 import numba
 import numpy as np
@@ -48,13 +47,7 @@ def kernel_flops_per_sample(n_bodies: int = 13, chain: int = 6) -> int:
 def measured_peak_flops(n: int = 1200) -> float:
     """Dense matrix multiply rate [flop/s] with numpy's BLAS on every core: the machine's practical peak."""
     a = np.random.default_rng(0).random((n, n))
-    a @ a
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        a @ a
-        best = min(best, time.perf_counter() - t0)
-    return 2.0 * n**3 / best
+    return 2.0 * n**3 / best_of(lambda: a @ a, 3)
 
 
 def pin_states(traj):
