@@ -197,6 +197,10 @@ _ENTRIES = [
                   "pymoo's NSGA-II on the 3 objectives"),
     AlgorithmSpec("cmaes", "CMA-ES", Family.PYMOO_CMAES, _S, _pymoo("PymooCMAES"), {},
                   "pymoo's CMA-ES (needs pymoo)"),
+    AlgorithmSpec("cmaes-ipop", "CMA-ES (IPOP)", Family.PYMOO_CMAES, _S, _pymoo("PymooCMAES"),
+                  {"restarts": 9, "incpopsize": 2},
+                  "pymoo's CMA-ES restarted with a doubled population (IPOP, up to 9 restarts) when it stops before "
+                  "the budget, instead of ending the run (needs pymoo)"),
 ]
 
 #: name -> :class:`AlgorithmSpec`, in table order
