@@ -350,7 +350,7 @@ def test_limits_exit_2_before_any_work(tmp_path, args):
     res = runner.invoke(app, [*args, "--out", str(out)])
     flag = next(a for a in args if a.startswith("--") and a not in ("--problem", "--no-progress"))
     _assert_user_error(res, flag if flag == "--sample-rate" else flag[2:].replace("-", "_") + " = ")
-    assert "less than or equal" in res.output or "must be in (0, 10000] Hz" in res.output
+    assert "less than or equal" in res.output or "must be a number in [10, 10000] Hz" in res.output
     assert not out.exists()
 
 
@@ -466,3 +466,249 @@ def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
     os.kill(proc.pid, signal.SIGTERM)
     assert proc.wait(timeout=30) == 130
     assert list(tmp_path.iterdir()) == []
+
+
+# -- review of issue 12: optimiser settings, special files, unnamed OS errors, in-place outputs, rates, shapes ------
+@pytest.mark.parametrize(("name", "settings", "needle"), [
+    ("oblmopso", {"mutation_eta": -1}, "mutation_eta = -1: must be a finite number >= 0"),
+    ("oblpso", {"recombination_eta": -1.0}, "recombination_eta = -1.0: must be a finite number >= 0"),
+    ("ga", {"eta_c": -1}, "eta_c = -1: must be a finite number >= 0"),
+    ("ga", {"eta_m": -1}, "eta_m = -1: must be a finite number >= 0"),
+    ("ga", {"pop_size": 40.5}, "pop_size = 40.5: must be an integer >= 2"),
+    ("ga", {"prob_c": 1.5}, "prob_c = 1.5: must be a probability in [0, 1]"),
+    ("oblpso", {"swarm_size": 0}, "swarm_size = 0: must be an integer >= 2"),
+    ("oblpso", {"archive_truncation": "best"}, "archive_truncation = 'best': must be 'auto'"),
+    ("oblpso", {"c1": [1.0, float("inf")]}, "c1 = (1.0, inf): must be a finite number or a range"),
+    ("pymoo-ga", {"pop_size": 0}, "pop_size = 0: must be an integer >= 2"),
+    ("nsga2", {"n_offsprings": -3}, "n_offsprings = -3: must be an integer >= 1"),
+    ("cmaes", {"sigma": 0.0}, "sigma = 0.0: must be a finite number > 0"),
+])
+def test_degenerate_optimiser_settings_are_refused_when_built(name, settings, needle):
+    from rungait.optim.registry import build_algorithm
+
+    with pytest.raises(ValueError, match=re.escape(needle)):
+        build_algorithm(name, settings)
+
+
+def test_negative_distribution_index_is_refused_by_the_operators():
+    from rungait.optim.operators import polynomial_mutation, sbx_crossover
+
+    rng = np.random.default_rng(0)
+    x, lo, hi = np.full((2, 3), 0.5), np.zeros(3), np.ones(3)
+    with pytest.raises(ValueError, match=re.escape("eta = -1.0: must be a finite number >= 0")):
+        polynomial_mutation(x, lo, hi, rng, eta=-1.0)
+    with pytest.raises(ValueError, match=re.escape("eta = nan: must be a finite number >= 0")):
+        sbx_crossover(x, x, lo, hi, rng, eta=float("nan"))
+    assert polynomial_mutation(x, lo, hi, rng, eta=0.0).shape == (2, 3)
+
+
+def test_bad_settings_exit_2_before_optimize_or_compare_write_anything(tmp_path):
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text("[settings]\nmutation_eta = -1\n")
+    out = tmp_path / "o"
+    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--out", str(out), "--no-progress"])
+    _assert_user_error(res, "settings", "mutation_eta = -1: must be a finite number >= 0")
+    assert not out.exists()
+    camp = tmp_path / "c.toml"
+    camp.write_text('algorithms = ["oblpso", "ga"]\ntrials = 1\nmax_nfc = 20\nproblem = "toy"\n[vtr]\nvalue = 0.5\n'
+                    "[optimizer.oblmopso]\nmutation_eta = -1\n[optimizer.ga]\neta_m = -1\n")
+    res = runner.invoke(app, ["compare", "--config", str(camp), "--out", str(out), "--no-progress"])
+    _assert_user_error(res, "optimizer.oblmopso", "mutation_eta = -1", "optimizer.ga", "eta_m = -1")
+    assert not out.exists()  # no manifest.json, no directory
+
+
+def test_fifo_output_is_refused_before_any_work_and_left_alone(tmp_path):
+    import stat
+
+    from rungait.io import atomic_write
+
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    for args in (["export", "urdf"], ["export", "mjcf"], ["export", "trajectory"], ["plot", "gait"],
+                 ["optimize", "--no-progress"], ["compare", "--problem", "toy"]):
+        res = runner.invoke(app, [*args, "--out", str(fifo)])
+        _assert_user_error(res, f"--out = {str(fifo)!r}: is a FIFO (named pipe), not a regular file or directory")
+    os.mkfifo(tmp_path / "t.csv")
+    res = runner.invoke(app, ["export", "trajectory", "--csv", "--out", str(tmp_path / "t.npz")])
+    _assert_user_error(res, "--csv file = ", "t.csv", "is a FIFO")
+    with pytest.raises(ConfigError, match="is a FIFO"):
+        atomic_write(fifo, lambda fh: fh.write(b"x"))
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode) and stat.S_ISFIFO(os.stat(tmp_path / "t.csv").st_mode)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe", "t.csv"]
+
+
+def test_a_full_disk_error_without_a_file_name_names_the_target(tmp_path, monkeypatch):
+    import rungait.io as rio
+
+    out = tmp_path / "r.urdf"
+    out.write_text("old")
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")  # as from write(2): no file name
+
+    monkeypatch.setattr(rio.os, "fsync", full)
+    res = runner.invoke(app, ["export", "urdf", "--out", str(out)])
+    monkeypatch.undo()
+    _assert_user_error(res, f"cannot read or write {out}: No space left on device (ENOSPC)")
+    assert "<unknown path>" not in res.output
+    assert out.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["r.urdf"]
+    with pytest.raises(OSError) as exc:
+        with atomic_directory(tmp_path / "res", "run"):
+            raise OSError(errno.ENOSPC, "No space left on device")
+    assert exc.value.filename == str((tmp_path / "res").absolute())
+
+
+@pytest.fixture
+def fake_render(monkeypatch):
+    """MuJoCo's offscreen rendering replaced by a tiny sim_render.gif (it needs EGL or OSMesa and takes seconds)."""
+    import rungait.pipelines.simulate as ps
+    from rungait.io import write_text
+
+    monkeypatch.setattr(ps, "render_simulation", lambda sim, out_dir: [write_text(Path(out_dir) / "sim_render.gif",
+                                                                                  "GIF89a")])
+
+
+def test_simulate_replaces_its_directory_as_a_whole(tmp_path, monkeypatch, fake_render):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "sim"
+    assert runner.invoke(app, ["simulate", "--out", str(out), "--no-figures"]).exit_code == 0
+    assert (out / "sim_render.gif").exists()
+    res = runner.invoke(app, ["simulate", "--out", str(out), "--no-figures", "--no-render", "--mu", "0.7"])
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in out.iterdir()) == [".rungait-job.json", "sim.json", "sim.npz"]  # no stale GIF
+    assert json.loads((out / "sim.json").read_text())["mu"] == 0.7
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    import rungait.pipelines.simulate as ps
+
+    def full(path, **arrays):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(ps, "write_npz", full)
+    res = runner.invoke(app, ["simulate", "--out", str(out), "--no-figures", "--no-render"])
+    _assert_user_error(res, str(out.absolute()), "No space left on device")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # the old results, untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sim"]  # no staging directory left
+    foreign = tmp_path / "notes"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    _assert_user_error(runner.invoke(app, ["simulate", "--out", str(foreign)]), "not empty", "notes.txt",
+                       "'rungait simulate'", "--force")
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+
+def test_plot_replaces_its_directory_as_a_whole(tmp_path):
+    out = tmp_path / "figs"
+    assert runner.invoke(app, ["plot", "stability", "--out", str(out)]).exit_code == 0
+    _assert_user_error(runner.invoke(app, ["plot", "gait", "--out", str(out)]), "'rungait plot gait'", "--force")
+    assert runner.invoke(app, ["plot", "gait", "--out", str(out), "--force"]).exit_code == 0
+    assert sorted(p.name for p in out.iterdir()) == [".rungait-job.json", "fig5_gait_3d.png", "fig6_sagittal.png",
+                                                     "fig7_joint_angles.png"]
+
+
+def test_reproduce_replaces_report_and_figures_as_a_whole_and_keeps_the_campaign(tmp_path, monkeypatch):
+    import types
+
+    import rungait.pipelines.reproduce as pr
+    from rungait.experiments import load_campaign_config
+    from rungait.io import write_text
+
+    out = tmp_path / "repro"
+    (out / "campaign").mkdir(parents=True)
+    (out / "campaign" / "manifest.json").write_text("{}")
+    (out / "campaign" / "runs.jsonl").write_text("run 1\n")
+    (out / "report.html").write_text("old report")
+    (out / "figures").mkdir()
+    (out / "figures" / "fig10_slippery_floor.png").write_text("old figure")
+    (out / ".rungait-job.json").write_text('{"job": "reproduce"}')
+    cfg = load_campaign_config(None, {"problem": "toy", "trials": 1})
+    monkeypatch.setattr(pr, "run_campaign", lambda *a, **k: types.SimpleNamespace(vtr=None))
+    monkeypatch.setattr(pr, "load_records", lambda path: [])
+
+    def write(stage, out, *args):
+        (stage / "figures").mkdir()
+        (stage / "figures" / "convergence.png").write_text("new figure")
+        report = write_text(stage / "report.html", "new report")
+        return pr.ReproduceOutcome(out, report, "", 0.0, {}, {}, 0.6, {})
+
+    def fail(stage, out, *args):
+        (stage / "report.html").write_text("half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pr, "_write_reproduction", fail)
+    with pytest.raises(OSError, match="No space"):
+        pr.reproduce(out, cfg, log=lambda m: None)
+    assert (out / "report.html").read_text() == "old report"
+    assert (out / "figures" / "fig10_slippery_floor.png").read_text() == "old figure"
+    monkeypatch.setattr(pr, "_write_reproduction", write)
+    res = pr.reproduce(out, cfg, log=lambda m: None)
+    assert res.report == out / "report.html" and res.report.read_text() == "new report"
+    assert sorted(p.name for p in (out / "figures").iterdir()) == ["convergence.png"]  # no stale figure
+    assert (out / "campaign" / "runs.jsonl").read_text() == "run 1\n"  # the resumable campaign is kept
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["repro"]
+    foreign = tmp_path / "other"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    with pytest.raises(ConfigError, match="not empty and was not written by 'rungait reproduce'"):
+        pr.reproduce(foreign, cfg, log=lambda m: None)
+
+
+@pytest.mark.parametrize("args", [
+    ["evaluate", "--sample-rate", "1e-9"],
+    ["evaluate", "--sample-rate", "9.5"],
+    ["export", "trajectory", "--out", "OUT/t.npz", "--sample-rate", "1e-9"],
+])
+def test_sample_rates_below_10_hz_exit_2(tmp_path, args):
+    args = [a.replace("OUT", str(tmp_path)) for a in args]
+    res = runner.invoke(app, args)
+    _assert_user_error(res, f"--sample-rate = {float(args[-1])!r}: must be a number in [10, 10000] Hz")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sample_rate_below_10_hz_is_refused_in_configs_and_the_library(tmp_path):
+    from rungait.config import SAMPLE_RATE_MIN, check_problem_options
+    from rungait.gait import GaitOptions, generate_gaits, nominal_params
+
+    assert SAMPLE_RATE_MIN == 10.0
+    assert check_problem_options({"sample_rate": 1e-9}) == [
+        "problem_options.sample_rate = 1e-09: must be a number in [10, 1000] Hz (a lower rate leaves too few samples "
+        "per gait to score it, a higher one only costs time and memory)"]
+    with pytest.raises(ConfigError, match=re.escape("sample_rate = 9.99: must be >= 10 Hz")):
+        GaitOptions(sample_rate=9.99)
+    with pytest.raises(ConfigError, match=re.escape("sample_rate = 1e-09: must be >= 10 Hz")):
+        generate_gaits(nominal_params(), sample_rate=1e-9)
+    tr = generate_gaits(nominal_params(), sample_rate=10.0)  # the limit itself is allowed
+    assert tr.t.shape[0] == int(round(tr.t[-1] * 10)) + 1
+    cfg = tmp_path / "opt.toml"
+    cfg.write_text("[problem]\nsample_rate = 1e-9\n")
+    res = runner.invoke(app, ["optimize", "--config", str(cfg), "--out", str(tmp_path / "o")])
+    _assert_user_error(res, "problem.sample_rate = 1e-09", "greater than or equal to 10")
+    camp = tmp_path / "c.toml"
+    camp.write_text('algorithms = ["oblpso"]\ntrials = 1\n[problem_options]\nsample_rate = 1e-9\n')
+    res = runner.invoke(app, ["compare", "--config", str(camp), "--out", str(tmp_path / "c")])
+    _assert_user_error(res, "sample_rate = 1e-09: must be a number in [10, 1000] Hz")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "opt.toml"]
+
+
+def test_empty_batches_bad_dt_and_mismatched_samples_raise_value_errors():
+    import dataclasses
+
+    import rungait
+    from rungait.dynamics.analysis import analyse_motion
+
+    for fn in (rungait.generate_gaits, rungait.evaluate_gaits):
+        with pytest.raises(ValueError, match=re.escape("params have shape (0, 6); need (6,) or (N, 6) with N >= 1")):
+            fn(np.zeros((0, 6)))
+    tr = rungait.generate_gaits(rungait.nominal_params(), sample_rate=50.0)
+    n_t = tr.t.shape[0]
+    for dt in (float("nan"), float("inf"), -0.02):
+        with pytest.raises(ValueError, match=re.escape(f"dt = {dt!r}: must be the finite sample period >= 0")):
+            analyse_motion(tr, tr.robot, dt)
+    short = dataclasses.replace(tr, contact=tr.contact[:, :-3])
+    with pytest.raises(ValueError, match=re.escape(f"contact: shape (1, {n_t - 3}, 2), but q has (1, {n_t}, 12); "
+                                                   f"need (1, {n_t}, 2)")):
+        analyse_motion(short, tr.robot, tr.dt)
+    empty = dataclasses.replace(tr, **{k: getattr(tr, k)[:, :0] for k in (
+        "base_pos", "base_rot", "base_ang_vel", "base_lin_acc", "base_ang_acc", "q", "qd", "qdd", "contact")})
+    with pytest.raises(ValueError, match=re.escape("q: shape (1, 0, 12); need at least one gait and one sample")):
+        analyse_motion(empty, tr.robot, tr.dt)

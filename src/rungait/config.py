@@ -15,10 +15,12 @@ __all__ = [
     "MAX_NFC_CAP",
     "PROBLEM_SAMPLE_RATE_CAP",
     "SAMPLE_RATE_CAP",
+    "SAMPLE_RATE_MIN",
     "TRIALS_CAP",
     "WORKERS_CAP",
     "check_algorithm_settings",
     "check_problem_options",
+    "check_sample_rate",
     "format_validation_error",
     "load_toml",
     "validate_model",
@@ -34,6 +36,9 @@ TRIALS_CAP = 1000
 WORKERS_CAP = 256
 #: samples per second of one exported gait (export trajectory --sample-rate) [Hz]
 SAMPLE_RATE_CAP = 10_000.0
+#: the lowest sample rate accepted anywhere (CLI options, problem options, GaitOptions) [Hz]: a gait of 3.2 s then
+#: has 33 samples; below it the phases are too few samples apart to score (1e-9 Hz gave an IndexError)
+SAMPLE_RATE_MIN = 10.0
 #: samples per second of the gaits an optimisation evaluates in batches (problem.sample_rate) [Hz]
 PROBLEM_SAMPLE_RATE_CAP = 1_000.0
 #: running cycle of an optimised gait (problem option cycle_time) [s]
@@ -59,13 +64,23 @@ def _number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+def check_sample_rate(rate: Any, field: str, cap: float = SAMPLE_RATE_CAP) -> str | None:
+    """The problem with a sample rate (``field = value: must be ...``), or None if it is a number in
+    [:data:`SAMPLE_RATE_MIN`, ``cap``] Hz."""
+    if _number(rate) and SAMPLE_RATE_MIN <= rate <= cap:
+        return None
+    return (f"{field} = {rate!r}: must be a number in [{SAMPLE_RATE_MIN:g}, {cap:g}] Hz (a lower rate leaves too few "
+            "samples per gait to score it, a higher one only costs time and memory)")
+
+
 def check_problem_options(options: dict[str, Any], prefix: str = "problem_options") -> list[str]:
     """Problems with the size-setting options of an optimisation problem: sample_rate, cycle_time,
     running_cycles and the samples per gait they give (caps above); [] if fine."""
     problems = []
     rate, cycle, cycles = options.get("sample_rate"), options.get("cycle_time"), options.get("running_cycles")
-    if rate is not None and not (_number(rate) and 0 < rate <= PROBLEM_SAMPLE_RATE_CAP):
-        problems.append(f"{prefix}.sample_rate = {rate!r}: must be a number in (0, {PROBLEM_SAMPLE_RATE_CAP:g}] Hz")
+    bad_rate = None if rate is None else check_sample_rate(rate, f"{prefix}.sample_rate", PROBLEM_SAMPLE_RATE_CAP)
+    if bad_rate is not None:
+        problems.append(bad_rate)
         rate = None
     if cycle is not None and not (_number(cycle) and 0 < cycle <= CYCLE_TIME_CAP):
         problems.append(f"{prefix}.cycle_time = {cycle!r}: must be a number in (0, {CYCLE_TIME_CAP:g}] s")

@@ -14,12 +14,15 @@ import errno
 import json
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
+
+from .errors import ConfigError
 
 
 def _read_umask() -> int:
@@ -40,6 +43,7 @@ __all__ = [
     "describe_os_error",
     "job_of",
     "package_versions",
+    "special_file",
     "write_json",
     "write_npz",
     "write_text",
@@ -50,9 +54,37 @@ __all__ = [
 JOB_MARKER = ".rungait-job.json"
 
 
+def special_file(path: str | Path) -> str | None:
+    """What ``path`` is when it exists and is neither a regular file nor a directory (``a FIFO``, ``a character
+    device``, ...), else None. Such a path is never an output: renaming a file onto it would replace the device."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):
+        return None
+    for test, kind in ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return kind
+    return "not a regular file"
+
+
+def _special_problem(p: Path, flag: str) -> list[str]:
+    kind = special_file(p)
+    return [] if kind is None else [f"{flag} = {str(p)!r}: is {kind}, not a regular file or directory; give the path "
+                                    "of a file or a directory to write (it would be replaced)"]
+
+
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], object]) -> Path:
-    """Call ``write(fh)`` on a temporary file next to ``path`` and move it into place atomically."""
+    """Call ``write(fh)`` on a temporary file next to ``path`` and move it into place atomically.
+
+    Raises :class:`~rungait.errors.ConfigError` if ``path`` is a device, a FIFO or a socket (it would be replaced).
+    """
     p = Path(path)
+    problems = _special_problem(p, "output")
+    if problems:
+        raise ConfigError(problems, source="output path")
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     try:
@@ -63,13 +95,21 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], object]) -> Path
         # mkstemp creates 0600; results are meant to be shared, so use the usual 0666 & ~umask
         os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, p)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        _name_path(exc, p)
         raise
     return p
+
+
+def _name_path(exc: BaseException, path: Path) -> None:
+    """Give an OS error raised without a file name (ENOSPC from a write, EIO from fsync) the path being written,
+    so that the message says where."""
+    if isinstance(exc, OSError) and exc.filename is None:
+        exc.filename = str(path)
 
 
 def write_text(path: str | Path, text: str) -> Path:
@@ -178,6 +218,8 @@ def check_output_dir(path: str | Path, flag: str = "--out") -> list[str]:
     Nothing is left behind: writability is probed with a temporary directory that is removed at once.
     """
     p = Path(path)
+    if special_file(p) is not None:
+        return _special_problem(p, flag)
     if p.exists():
         if not p.is_dir():
             return [f"{flag} = {str(p)!r}: is a file, not a directory (give a directory, or remove the file)"]
@@ -196,6 +238,8 @@ def check_output_file(path: str | Path, flag: str = "--out") -> list[str]:
     """Problems with ``path`` as an output file (it is a directory; its directory cannot be created or
     written); [] if fine."""
     p = Path(path)
+    if special_file(p) is not None:
+        return _special_problem(p, flag)
     if p.is_dir():
         return [f"{flag} = {str(p)!r}: is a directory, not a file (give a file name such as "
                 f"{str(p / 'out')!r})"]
@@ -265,6 +309,9 @@ def atomic_directory(path: str | Path, job: str, keep: Callable[[Path], bool] | 
                     if keep(entry) and not (final / entry.name).exists():
                         os.replace(entry, final / entry.name)
             shutil.rmtree(old, ignore_errors=True)
+    except BaseException as exc:
+        _name_path(exc, final)  # e.g. ENOSPC from a figure written into the stage: say which results
+        raise
     finally:
         if stage.exists():
             shutil.rmtree(stage, ignore_errors=True)

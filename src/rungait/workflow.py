@@ -16,9 +16,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
-from .config import MAX_NFC_CAP, PROBLEM_SAMPLE_RATE_CAP, check_algorithm_settings, load_toml, validate_model
+from .config import (
+    MAX_NFC_CAP,
+    PROBLEM_SAMPLE_RATE_CAP,
+    SAMPLE_RATE_MIN,
+    check_algorithm_settings,
+    load_toml,
+    validate_model,
+)
 from .dynamics.friction import DEFAULT_FRICTION_MODEL
 from .errors import ConfigError
 from .experiments.fitness import Fitness, ScalarizedProblem
@@ -50,7 +57,7 @@ class _Strict(BaseModel):
 class ProblemSection(_Strict):
     """Options of the gait problem (see :class:`rungait.objectives.EvaluationOptions` and ``GaitOptions``)."""
 
-    sample_rate: float = Field(250.0, gt=0, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
+    sample_rate: float = Field(250.0, ge=SAMPLE_RATE_MIN, le=PROBLEM_SAMPLE_RATE_CAP, allow_inf_nan=False, strict=True)
     model: str = "full"
     friction_model: str = DEFAULT_FRICTION_MODEL
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
@@ -85,10 +92,17 @@ class OptimizeConfig(_Strict):
 
     @field_validator("settings")
     @classmethod
-    def _settings(cls, v: dict[str, Any]) -> dict[str, Any]:
+    def _settings(cls, v: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
         problems = check_algorithm_settings(v)
         if problems:
             raise ValueError("; ".join(problems))
+        name = info.data.get("algorithm")  # validated before the settings; absent when it is unknown
+        if isinstance(name, str) and name in ALGORITHMS:
+            # the optimiser checks its own settings when it is built: now, before any output or evaluation
+            try:
+                ALGORITHMS[name].build(v)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"for {name!r}: {exc}") from None
         return v
 
     @field_validator("algorithm")

@@ -25,7 +25,7 @@ def evaluate_cmd(
                                                           "points), 'pivot' (uniform pressure) or 'cwc'.")
     ] = "rigid",
     sample_rate: Annotated[
-        float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz], at most 10000; "
+        float, typer.Option("--sample-rate", help="Samples per second of the evaluation \\[Hz], 10 to 10000; "
                                                   "the optimisation's and the report's rate by default.")
     ] = 250.0,
 ) -> None:
@@ -33,18 +33,16 @@ def evaluate_cmd(
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
+    from ..config import check_sample_rate
+    from ..errors import ConfigError
     from ..objectives import evaluate_gaits, evaluation_summary
     from ..robot import load_robot
 
+    bad_rate = check_sample_rate(sample_rate, "--sample-rate")
+    if bad_rate is not None:
+        raise ConfigError([bad_rate], source="evaluate")
     r = load_robot(robot)
     x = resolve_params(params, r)
-    from ..config import SAMPLE_RATE_CAP
-
-    if not (0 < sample_rate <= SAMPLE_RATE_CAP):
-        from ..errors import ConfigError
-
-        raise ConfigError([f"--sample-rate = {sample_rate:g}: use a rate in (0, {SAMPLE_RATE_CAP:g}] Hz"],
-                          source="evaluate")
     ev = evaluate_gaits(x, r, model=model, friction_model=friction_model, sample_rate=sample_rate)
     summary = evaluation_summary(ev, detailed=True)
     if as_json:

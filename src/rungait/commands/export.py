@@ -48,14 +48,12 @@ def export_trajectory(
     robot: RobotOpt = None,
     csv: Annotated[bool, typer.Option("--csv", help="Also write a controller-friendly CSV next to the NPZ.")] = False,
     sample_rate: Annotated[float, typer.Option(
-        "--sample-rate", help="Samples per second \\[Hz], at most 10000.")] = 100.0,
+        "--sample-rate", help="Samples per second \\[Hz], 10 to 10000.")] = 100.0,
 ) -> None:
     """Write one gait's joint trajectories and its dynamics (ZMP, yaw moment, friction limit, torques, ground
     wrench) as NPZ, optionally also a CSV of the joint trajectories."""
-    import math
-
     from ..compile_notice import announce_first_compile
-    from ..config import SAMPLE_RATE_CAP
+    from ..config import check_sample_rate
     from ..errors import ConfigError
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
@@ -67,8 +65,9 @@ def export_trajectory(
     problems = check_output_file(out)
     if csv:
         problems += check_output_file(out.with_suffix(".csv"), "--csv file")
-    if not (math.isfinite(sample_rate) and 0 < sample_rate <= SAMPLE_RATE_CAP):
-        problems.append(f"--sample-rate = {sample_rate!r}: must be in (0, {SAMPLE_RATE_CAP:g}] Hz")
+    bad_rate = check_sample_rate(sample_rate, "--sample-rate")
+    if bad_rate is not None:
+        problems.append(bad_rate)
     r = x = None
     try:
         r = load_robot(robot)

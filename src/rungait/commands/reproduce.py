@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import collect, fail_on, user_errors
+from ._common import ForceOpt, collect, fail_on, user_errors
 
 __all__ = ["register"]
 
@@ -30,23 +30,24 @@ def reproduce(
     seed: Annotated[int | None, typer.Option("--seed", help="Root seed. Default: 20150901.")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Reuse finished runs in OUT/campaign.")] = False,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Show progress bars.")] = True,
+    force: ForceOpt = False,
 ) -> None:
     """Rerun the paper's experiment: Table 2 over seeded runs with baselines and ablations, Fig. 5-10 with and
     without optimisation, convergence curves, box plots, the Pareto front, the GIF and report.html."""
     from ..compile_notice import announce_first_compile
 
     announce_first_compile()  # a cold cache compiles the kernels first: say so
-    from ..io import check_output_dir
+    from ..pipelines.output import check_job_output
     from ..pipelines.reproduce import reproduce as run_reproduce
     from ..pipelines.reproduce import reproduce_config
 
     overrides: dict[str, object] = {"trials": trials, "max_nfc": max_nfc, "workers": workers, "backend": backend,
                                     "seed": seed}
-    problems = check_output_dir(out)
+    problems = check_job_output(out, "reproduce", force)
     cfg = collect(problems, lambda: reproduce_config(config, overrides))
     fail_on(problems, "reproduce")
     assert cfg is not None
-    res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo)
+    res = run_reproduce(out, cfg, resume=resume, progress=progress, log=typer.echo, force=force)
     typer.echo(res.table_markdown)
     for name, times in res.exceedances.items():
         typer.echo(f"|M_z| beyond the friction limit ({name}): {', '.join(f'{t:.2f}' for t in times) or 'never'}")

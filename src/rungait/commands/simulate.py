@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from ..errors import ConfigError, FieldProblem
-from ._common import ParamsOpt, RobotOpt, collect, resolve_params, user_errors
+from ._common import ForceOpt, ParamsOpt, RobotOpt, collect, resolve_params, user_errors
 
 if TYPE_CHECKING:
     import numpy as np
@@ -106,6 +106,7 @@ def simulate(
     render: Annotated[bool, typer.Option(
         "--render/--no-render", help="Also write sim_render.gif, MuJoCo's own offscreen rendering of the run (EGL, "
         "else OSMesa; about 4 s). Where neither works a warning says so and the stick-figure GIF remains.")] = True,
+    force: ForceOpt = False,
 ) -> None:
     """Replay the planned gait in MuJoCo from its initial state and write sim.json, sim.npz and figures to OUT."""
     from ..compile_notice import announce_first_compile
@@ -124,9 +125,9 @@ def simulate(
         problems.append("--result is only used with --compare: add --compare or drop --result")
     if result is not None and params is not None:
         problems.append("--result and --params both name the optimised gait: give one of them")
-    from ..io import check_output_dir
+    from ..pipelines.output import check_job_output
 
-    problems += check_output_dir(out)
+    problems += check_job_output(out, "simulate", force)
     if torque_limit < 0:
         problems.append(f"--torque-limit = {torque_limit!r}: must be >= 0 (0 = no limit)")
     r = x = options = from_result = None
@@ -163,17 +164,18 @@ def simulate(
 
         load_wbc(options.wbc.solver)  # fail fast, with the install command
     if not compare:
+        from ..pipelines.output import job_directory
         from ..pipelines.simulate import write_simulation
         from ..sim.run import simulate_gait
 
         sim = simulate_gait(x, r, options)
-        with _render_warnings():
-            paths = write_simulation(sim, out, figures=figures, render=render)
+        with _render_warnings(), job_directory(out, "simulate", force) as stage:
+            paths = [out / p.relative_to(stage) for p in write_simulation(sim, stage, figures=figures, render=render)]
         _print_summary(sim)
         for p in paths:
             typer.echo(f"wrote {p}")
         return
-    _compare(out, r, options, x if params is not None else from_result, seed, figures, render)
+    _compare(out, r, options, x if params is not None else from_result, seed, figures, render, force)
 
 
 _FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", "kv": "--kv", "friction": "--mu",
@@ -226,11 +228,12 @@ def _as_flag(problem: FieldProblem) -> str:
 
 
 def _compare(out: Path, robot: Robot, options: Any, optimised: np.ndarray | None, seed: int,
-             figures: bool, render: bool) -> None:
+             figures: bool, render: bool, force: bool) -> None:
+    from ..pipelines.output import job_directory
     from ..pipelines.simulate import compare_job
 
-    with _render_warnings():
-        comparison, critical = compare_job(out, robot, options, optimised, seed, figures=figures, render=render,
+    with _render_warnings(), job_directory(out, "simulate", force) as stage:
+        comparison, critical = compare_job(stage, robot, options, optimised, seed, figures=figures, render=render,
                                            log=typer.echo)
     typer.echo("planned critical floor friction: " + ", ".join(f"{k} {v:.3g}" for k, v in critical.items()))
     typer.echo(comparison.markdown())

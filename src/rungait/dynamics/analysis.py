@@ -3,11 +3,13 @@ bounds, support polygons and the flight residual. :mod:`rungait.objectives` redu
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..robot import Robot
 from ..robot.mjcf import SoleContact, sole_contact
 from ._post import postprocess
@@ -95,6 +97,13 @@ def analyse_motion(
         mu: friction coefficient (default ``robot.mu``).
         fz_min_fraction: ZMP masking threshold as a fraction of m·g.
     """
+    if isinstance(dt, bool) or not (isinstance(dt, int | float | np.floating) and math.isfinite(dt) and dt >= 0):
+        raise ConfigError([f"dt = {dt!r}: must be the finite sample period >= 0 [s] (0 only for a single sample)"],
+                          source="analyse_motion")
+    q_shape = np.shape(np.asarray(motion.q))
+    if len(q_shape) < 2 or 0 in q_shape[:-1]:
+        raise ConfigError([f"q: shape {q_shape}; need at least one gait and one sample, (N >= 1, T >= 1, joints)"],
+                          source="analyse_motion")
     inv = inverse_dynamics(motion, robot, tree)
     contact = np.asarray(motion.contact, dtype=bool)
     weight = inv.total_mass * inv.gravity

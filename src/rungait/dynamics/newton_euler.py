@@ -22,7 +22,7 @@ Gravity is ``robot.gravity`` along −z.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numba
 import numpy as np
@@ -367,6 +367,23 @@ def _flat(x: np.ndarray, m: int, *tail: int) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(x, dtype=np.float64).reshape(m, *tail))
 
 
+def _check_motion_shapes(motion: MotionLike, q: Any, cos_sin: tuple[np.ndarray, np.ndarray] | None,
+                         shape: tuple[int, ...], nj: int) -> None:
+    """Raise :class:`ConfigError` unless every array has the samples of ``q`` (leading shape ``shape``, e.g.
+    (N, T)) and its own trailing shape (the kernels index them sample by sample)."""
+    arrays = {"base_pos": (3,), "base_rot": (3, 3), "base_ang_vel": (3,), "base_lin_acc": (3,),
+              "base_ang_acc": (3,), "qd": (nj,), "qdd": (nj,), "contact": (2,)}
+    have = {name: np.shape(getattr(motion, name)) for name in arrays}
+    if cos_sin is not None:
+        arrays |= {"cos_sin[1]": (nj,)}
+        have["cos_sin[1]"] = np.shape(cos_sin[1])
+    q_name = "q" if cos_sin is None else "cos_sin[0]"
+    problems = [f"{name}: shape {have[name]}, but {q_name} has {np.shape(q)}; need {(*shape, *tail)} (the same "
+                 "samples in every array)" for name, tail in arrays.items() if have[name] != (*shape, *tail)]
+    if problems:
+        raise ConfigError(problems, source="motion")
+
+
 def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None = None,
                      cos_sin: tuple[np.ndarray, np.ndarray] | None = None) -> InverseDynamics:
     """Joint torques and ground wrench for every sample of a batched motion, in one compiled pass.
@@ -388,6 +405,7 @@ def inverse_dynamics(motion: MotionLike, robot: Robot, tree: TreeArrays | None =
     nj = int(np.shape(q)[-1])
     if nj != tr.parent.size - 1:
         raise ConfigError([f"q has {nj} joints but the robot has {tr.parent.size - 1}"], source="motion")
+    _check_motion_shapes(motion, q, cos_sin, shape, nj)
     contact = np.ascontiguousarray(np.asarray(motion.contact, dtype=np.bool_).reshape(m, 2))
     tau = np.empty((m, nj))
     wrench = np.empty((m, 6))

@@ -113,8 +113,9 @@ def as_param_batch(
                            f"{PARAM_NAMES}"]) from None
     if x.ndim == 1:
         x = x[None, :]
-    if x.ndim != 2 or x.shape[1] != 6:
-        raise ParamsError([f"params have shape {np.shape(params)}; need (6,) or (N, 6) in the order {PARAM_NAMES}"])
+    if x.ndim != 2 or x.shape[1] != 6 or x.shape[0] < 1:
+        raise ParamsError([f"params have shape {np.shape(params)}; need (6,) or (N, 6) with N >= 1, in the order "
+                           f"{PARAM_NAMES}"])
     if isinstance(gravity, Robot):
         from ..robot.model import check_robot
 

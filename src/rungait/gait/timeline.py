@@ -23,7 +23,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import CYCLE_TIME_CAP, GAIT_ITERATIONS_CAP, GAIT_NODES_CAP, RUNNING_CYCLES_CAP, SAMPLE_RATE_CAP
+from ..config import (
+    CYCLE_TIME_CAP,
+    GAIT_ITERATIONS_CAP,
+    GAIT_NODES_CAP,
+    RUNNING_CYCLES_CAP,
+    SAMPLE_RATE_CAP,
+    SAMPLE_RATE_MIN,
+)
 from ..errors import ConfigError
 from ..robot import Robot
 
@@ -75,6 +82,9 @@ class GaitOptions:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 problems.append(f"{name} = {v!r}: must be a finite number > 0")
+        if isinstance(self.sample_rate, (int, float)) and 0 < self.sample_rate < SAMPLE_RATE_MIN:
+            problems.append(f"sample_rate = {self.sample_rate!r}: must be >= {SAMPLE_RATE_MIN:g} Hz (fewer samples "
+                            "per gait cannot be scored)")
         for name, lo in (("running_cycles", 0), ("momentum_iterations", 0), ("stance_yaw_iterations", 0),
                          ("stance_force_shape", 1),
                          ("nodes_per_stance", 2), ("nodes_per_flight", 2), ("nodes_per_double", 2)):

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import distribution_index_problem, int_problem, probability_problem
 from .base import Algorithm
 from .operators import polynomial_mutation, sbx_crossover
 from .pareto import non_dominated_mask, rank_crowding_order
@@ -46,16 +47,16 @@ class GASettings:
     prob_m: float | None = None
 
     def __post_init__(self) -> None:
-        problems = []
-        if self.pop_size < 2:
-            problems.append(f"pop_size must be >= 2, got {self.pop_size}")
-        if self.n_offspring < 1:
-            problems.append(f"n_offspring must be >= 1, got {self.n_offspring}")
-        for name in ("prob_c", "prob_c_var"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                problems.append(f"{name} must be in [0, 1], got {getattr(self, name)}")
-        if self.prob_m is not None and not 0.0 <= self.prob_m <= 1.0:
-            problems.append(f"prob_m must be in [0, 1], got {self.prob_m}")
+        checks = [
+            int_problem("pop_size", self.pop_size, 2),
+            int_problem("n_offspring", self.n_offspring, 1),
+            distribution_index_problem("eta_c", self.eta_c),
+            probability_problem("prob_c", self.prob_c),
+            probability_problem("prob_c_var", self.prob_c_var),
+            distribution_index_problem("eta_m", self.eta_m),
+            None if self.prob_m is None else probability_problem("prob_m", self.prob_m),
+        ]
+        problems = [c for c in checks if c is not None]
         if problems:
             raise ValueError("invalid GA settings: " + "; ".join(problems))
 

@@ -24,6 +24,7 @@ is OBL-PSO, the single-objective form behind the paper's BFV/VTR stopping rule.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from enum import Enum, StrEnum
 from typing import Any
@@ -31,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import distribution_index_problem, int_problem
 from .base import Algorithm
 from .operators import polynomial_mutation, sbx_crossover
 from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
@@ -185,14 +187,29 @@ class OBLMOPSOSettings:
         object.__setattr__(self, "velocity", Velocity(self.velocity))
         object.__setattr__(self, "opposition_bounds", OppositionBounds(self.opposition_bounds))
         object.__setattr__(self, "opposition_mode", OppositionMode(self.opposition_mode))
-        problems = []
-        if self.swarm_size < 2:
-            problems.append(f"swarm_size must be >= 2, got {self.swarm_size}")
-        if self.archive_size is not None and self.archive_size < 1:
-            problems.append(f"archive_size must be >= 1, got {self.archive_size}")
+        for name in ("c1", "c2"):  # a TOML array is a list: store the (lo, hi) range as the tuple it means
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+        checks = [
+            int_problem("swarm_size", self.swarm_size, 2),
+            None if self.archive_size is None else int_problem("archive_size", self.archive_size, 1),
+            None if self.n_op is None else int_problem("n_op", self.n_op, 0),
+            None if self.feasibility_pool is None else int_problem("feasibility_pool", self.feasibility_pool, 0),
+            None if self.screen_budget is None else int_problem("screen_budget", self.screen_budget, 0),
+            distribution_index_problem("mutation_eta", self.mutation_eta),
+            distribution_index_problem("recombination_eta", self.recombination_eta),
+        ]
+        problems = [c for c in checks if c is not None]
+        if self.archive_truncation not in ("auto", "crowding", "hv", "nearest"):
+            problems.append(f"archive_truncation = {self.archive_truncation!r}: must be 'auto', 'crowding', 'hv' or "
+                            "'nearest'")
+        for name in ("w", "bound_velocity"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)):
+                problems.append(f"{name} = {v!r}: must be a finite number (or leave it out for the preset's)")
         if not 0.0 <= self.jcr <= 1.0:
             problems.append(f"jcr must be in [0, 1], got {self.jcr}")
-        if self.n_op is not None and not 0 <= self.n_op <= self.swarm_size:
+        if self.n_op is not None and checks[0] is None and checks[2] is None and self.n_op > self.swarm_size:
             problems.append(f"n_op must be in [0, swarm_size={self.swarm_size}], got {self.n_op}")
         if not 0.0 < self.vmax_fraction <= 1.0:
             problems.append(f"vmax_fraction must be in (0, 1], got {self.vmax_fraction}")
@@ -218,20 +235,17 @@ class OBLMOPSOSettings:
             problems.append(f"recombination_ramp must be in (0, 1], got {self.recombination_ramp}")
         if not 0.0 <= self.leader_alpha < 1.0:
             problems.append(f"leader_alpha must be in [0, 1), got {self.leader_alpha}")
-        if not self.recombination_eta >= 0.0:
-            problems.append(f"recombination_eta must be >= 0, got {self.recombination_eta}")
         q = self.r_per_dimension
         if q is not None and not isinstance(q, bool) and not (isinstance(q, int | float) and 0.0 <= q <= 1.0):
             problems.append(f"r_per_dimension must be True, False or a share in [0, 1], got {q!r}")
         if self.signed_constriction not in (False, True, "decay"):
             problems.append(f"signed_constriction must be False, True or 'decay', got {self.signed_constriction!r}")
-        if self.feasibility_pool is not None and self.feasibility_pool < 0:
-            problems.append(f"feasibility_pool must be >= 0, got {self.feasibility_pool}")
-        if self.screen_budget is not None and self.screen_budget < 0:
-            problems.append(f"screen_budget must be >= 0, got {self.screen_budget}")
         for name in ("c1", "c2"):
             c = getattr(self, name)
-            if isinstance(c, tuple) and (len(c) != 2 or c[0] > c[1]):
+            values = c if isinstance(c, tuple | list) else () if c is None else (c,)
+            if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in values):
+                problems.append(f"{name} = {c!r}: must be a finite number or a range (lo, hi) of finite numbers")
+            elif isinstance(c, tuple) and (len(c) != 2 or c[0] > c[1]):
                 problems.append(f"{name} range must be (lo, hi) with lo <= hi, got {c}")
         if problems:
             raise ValueError("invalid OBLMOPSO settings: " + "; ".join(problems))

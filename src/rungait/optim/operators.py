@@ -9,10 +9,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import distribution_index_problem
+
 __all__ = ["polynomial_mutation", "sbx_crossover"]
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
+
+
+def _check_eta(eta: float) -> None:
+    problem = distribution_index_problem("eta", eta)
+    if problem is not None:
+        raise ValueError(problem)
 
 
 def sbx_crossover(
@@ -27,6 +35,7 @@ def sbx_crossover(
     prob_var: float = 0.5,
 ) -> tuple[FloatArray, FloatArray]:
     """Two children per pair of parents ``(n, d)``; a pair crosses with ``prob``, each variable with ``prob_var``."""
+    _check_eta(eta)
     n, d = P1.shape
     C1, C2 = P1.copy(), P2.copy()
     do = (rng.random((n, 1)) < prob) & (rng.random((n, d)) < prob_var) & (np.abs(P1 - P2) > 1e-14)
@@ -64,6 +73,7 @@ def polynomial_mutation(
     rows: BoolArray | None = None,
 ) -> FloatArray:
     """Mutate each variable with ``prob_var`` (default ``1 / n_var``), only in ``rows`` if given."""
+    _check_eta(eta)
     n, d = X.shape
     pm = 1.0 / d if prob_var is None else prob_var
     do = rng.random((n, d)) < pm

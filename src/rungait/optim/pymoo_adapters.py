@@ -19,6 +19,7 @@ state untouched.
 
 from __future__ import annotations
 
+import math
 import random
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -27,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._checks import int_problem
 from .base import Algorithm
 from .pareto import constraint_violation
 from .problem import Problem
@@ -159,6 +161,19 @@ def _sanitize(F: FloatArray, G: FloatArray, guard: bool) -> tuple[FloatArray, Fl
     return F, G
 
 
+def _settings_problems(kwargs: dict[str, Any]) -> list[str]:
+    """Problems with the sizes and the step of pymoo's keyword arguments, which pymoo does not check: a population
+    of 0 ends the run without an evaluation, a negative one fails deep inside it, CMA-ES's sigma <= 0 stops at once."""
+    checks = [int_problem(k, kwargs[k], lo) for k, lo in (("pop_size", 2), ("popsize", 2), ("n_offsprings", 1))
+              if kwargs.get(k) is not None]
+    sigma = kwargs.get("sigma")
+    if sigma is not None and not (isinstance(sigma, int | float) and not isinstance(sigma, bool)
+                                  and math.isfinite(sigma) and sigma > 0):
+        checks.append(f"sigma = {sigma!r}: must be a finite number > 0 (the initial step as a share of the box, "
+                      "e.g. 0.1)")
+    return [c for c in checks if c is not None]
+
+
 class PymooAlgorithm(Algorithm):
     """Run a pymoo algorithm built by ``factory(**kwargs)`` through ask/tell on a rungait problem."""
 
@@ -168,6 +183,9 @@ class PymooAlgorithm(Algorithm):
 
     def __init__(self, factory: Callable[..., Any] | None = None, **kwargs: Any) -> None:
         super().__init__()
+        problems = _settings_problems(kwargs)
+        if problems:
+            raise ValueError(f"invalid {self.name} settings: " + "; ".join(problems))
         self._factory = factory
         self.kwargs = dict(kwargs)
         self._done = False

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..experiments import CampaignConfig, get_variant, load_campaign_config, load_records, run_campaign
+from ..experiments import CampaignConfig, VTRInfo, get_variant, load_campaign_config, load_records, run_campaign
 from ..experiments.fitness import Fitness
 from ..gait import PARAM_NAMES
 from ..io import package_versions, write_json
@@ -42,6 +42,7 @@ from ..optim import constraint_violation
 from ..problems import gait_problem
 from ..workflow import OptimizeConfig, optimize_gait
 from .optimize import write_optimization
+from .output import check_job_output, holds_other_job, job_directory
 from .simulate import slippery_floor
 
 __all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait",
@@ -170,6 +171,11 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     return section, physics_verdict(summaries, floors)
 
 
+def _keeps_campaign(entry: Path) -> bool:
+    """The entries of an old OUT that a new reproduction keeps: the campaign, and other jobs' results."""
+    return entry.name == "campaign" or holds_other_job(entry)
+
+
 def aar_sentence(table_md: str) -> str:
     """"OBL-PSO reached the VTR n× faster than the GA", read from Table 2's first row (empty if it cannot be read)."""
     rows = [ln for ln in table_md.splitlines() if ln.startswith("|") and "---" not in ln]
@@ -193,8 +199,39 @@ def reproduce(
     figure_rate: float = 250.0,
     progress: bool = True,
     log: Callable[[str], None] = print,
+    force: bool = False,
 ) -> ReproduceOutcome:
-    """Run the campaign and write every figure, table and the report into ``out_dir``."""
+    """Run the campaign and write every figure, table and the report into ``out_dir``.
+
+    ``out_dir`` is checked first (:func:`~rungait.pipelines.output.check_job_output`: a non-empty directory of
+    another job is refused unless ``force``). The campaign runs in ``out_dir/campaign`` (resumable); the rest is
+    written into a staging directory that replaces ``out_dir`` when complete, keeping the campaign.
+    """
+    problems = check_job_output(out_dir, "reproduce", force)
+    if problems:
+        raise ConfigError(problems, source="reproduce output")
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    log(f"campaign: {len(campaign.algorithms)} algorithms x {campaign.trials} trials, MAX_NFC {campaign.max_nfc}, "
+        f"{campaign.workers} worker(s) on {campaign.backend}")
+    outcome = run_campaign(campaign, out / "campaign", resume=resume, progress=progress)
+    records = load_records(out / "campaign")
+    manifest = json.loads((out / "campaign" / "manifest.json").read_text())
+    fitness = Fitness.from_dict(manifest["fitness"]) if "fitness" in manifest else None
+
+    # everything but the (resumable) campaign is written into a staging directory that replaces OUT as a whole
+    # when complete, so that the report and the figures are never a mix of two runs; the campaign is kept
+    with job_directory(out, "reproduce", force, keep=_keeps_campaign) as stage:
+        res = _write_reproduction(stage, out, campaign, outcome.vtr, records, fitness, front_nfc, figure_rate, log,
+                                  t0)
+    return dataclasses.replace(res, report=out / res.report.relative_to(stage))
+
+
+def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_info: VTRInfo,
+                        records: list[dict[str, Any]], fitness: Fitness | None, front_nfc: int,
+                        figure_rate: float, log: Callable[[str], None], t0: float) -> ReproduceOutcome:
+    """Every figure, table and the report of a reproduction into ``stage``, from the campaign in
+    ``out/campaign``."""
     from ..export import trajectory_arrays, write_trajectory_npz
     from ..io import write_text
     from ..plots.animation import write_gait_gif
@@ -205,21 +242,12 @@ def reproduce(
     from ..report import ReportFigure, ReportSection, ReportTable, write_report
     from ..report_gaits import COMPARISON_HEADERS, comparison_rows, interpretation
 
-    t0 = time.perf_counter()
-    out = Path(out_dir)
-    log(f"campaign: {len(campaign.algorithms)} algorithms x {campaign.trials} trials, MAX_NFC {campaign.max_nfc}, "
-        f"{campaign.workers} worker(s) on {campaign.backend}")
-    outcome = run_campaign(campaign, out / "campaign", resume=resume, progress=progress)
-    records = load_records(out / "campaign")
-    vtr = outcome.vtr.vtr
-    manifest = json.loads((out / "campaign" / "manifest.json").read_text())
-    fitness = Fitness.from_dict(manifest["fitness"]) if "fitness" in manifest else None
-
+    vtr = vtr_info.vtr
     opts = dict(campaign.problem_options)
     problem = gait_problem(**opts)
     if fitness is None:
         fitness = Fitness.for_problem(problem, names=OBJECTIVE_NAMES)
-    figs = out / "figures"
+    figs = stage / "figures"
     files: list[Path] = []
 
     # convergence and box plots over the campaign's runs
@@ -243,7 +271,7 @@ def reproduce(
         "problem": {k: v for k, v in opts.items() if k in ("sample_rate", "model", "friction_model")},
     })
     front = optimize_gait(front_cfg)
-    files += write_optimization(front, out / "pareto")
+    files += write_optimization(front, stage / "pareto")
 
     # the optimised gait and the two "without" gaits, re-evaluated at the figure rate
     oblpso_names = tuple(a for a in campaign.algorithms if a.startswith("oblpso"))
@@ -263,10 +291,10 @@ def reproduce(
     files.append(plot_yaw_with_without(nominal, best, figs / "fig10_with_without_nominal.png", exceed["nominal"]))
     files.append(plot_yaw_with_without(random_best, best, figs / "fig10_with_without_random.png",
                                        exceed["random start"]))
-    files.append(write_gait_gif(best.trajectory, out / "gait.gif", zmp=best.zmp[0]))
-    files.append(write_trajectory_npz(out / "trajectory.npz",
+    files.append(write_gait_gif(best.trajectory, stage / "gait.gif", zmp=best.zmp[0]))
+    files.append(write_trajectory_npz(stage / "trajectory.npz",
                                       trajectory_arrays(best.trajectory, extra=best.export_fields(0))))
-    files.append(write_text(out / "robot.urdf", problem.robot.to_urdf()))
+    files.append(write_text(stage / "robot.urdf", problem.robot.to_urdf()))
 
     def gait_rows(evs: dict[str, GaitEvaluation]) -> list[list[Any]]:
         rows: list[list[Any]] = []
@@ -301,7 +329,7 @@ def reproduce(
         files.append(plot_yaw_with_without(
             nom_s, best_s, figs / "fig10_slippery_floor.png", slippery["nominal"],
             title=f"Fig. 10: yaw moment with and without optimisation, floor μ = {mu_demo:g}"))
-    physics, verdict = _physics_section(out / "simulation", problem.reference_x, best_x, problem.robot,
+    physics, verdict = _physics_section(stage / "simulation", problem.reference_x, best_x, problem.robot,
                                         [floor_mu] + ([slippery["mu"]] if slippery else []), log)
     wall = time.perf_counter() - t0
     table_md = (out / "campaign" / "table2.md").read_text()
@@ -318,8 +346,8 @@ def reproduce(
                                 COMPARISON_HEADERS),)),
         ReportSection("Table 2", text=(
             f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
-            + (f"(f* {outcome.vtr.f_star:.6g} from pooled reference runs, plus the stated tolerance). "
-               if outcome.vtr.f_star is not None else "(fixed in the config). ")
+            + (f"(f* {vtr_info.f_star:.6g} from pooled reference runs, plus the stated tolerance). "
+               if vtr_info.f_star is not None else "(fixed in the config). ")
             + "A run is "
             "stuck when it has not reached the VTR by MAX_NFC. AAR is against the GA, as the mean of per-run "
             "ratios and as the ratio of means, with bootstrap 95 % CIs. See docs/experiments.md."),
@@ -341,14 +369,14 @@ def reproduce(
             if slippery else []),
         ReportSection("Optimised gait (Fig. 5-10)", figures=[ReportFigure(figs / n) for n in (
             "fig5_gait_3d.png", "fig6_sagittal.png", "fig7_joint_angles.png", "fig8_zmp_x.png", "fig9_zmp_y.png",
-            "fig10_yaw_moment.png", "zmp_top_view.png")] + [ReportFigure(out / "gait.gif", "animation with ZMP")]),
+            "fig10_yaw_moment.png", "zmp_top_view.png")] + [ReportFigure(stage / "gait.gif", "animation with ZMP")]),
         ReportSection("Pareto front of one OBL-MOPSO run", figures=[
-            ReportFigure(p) for p in (out / "pareto" / "pareto_front.png", out / "pareto" / "convergence.png")
+            ReportFigure(p) for p in (stage / "pareto" / "pareto_front.png", stage / "pareto" / "convergence.png")
             if p.exists()]),
         physics,
     ]
     report = write_report(
-        out / "report.html", title="rungait: reproduction of the OBL-PSO running-gait paper", sections=sections,
+        stage / "report.html", title="rungait: reproduction of the OBL-PSO running-gait paper", sections=sections,
         settings={"campaign": campaign.model_dump(), "front_nfc": front_nfc, "figure_sample_rate": figure_rate,
                   "wall_time_s": round(wall, 1)},
         versions=package_versions(),
