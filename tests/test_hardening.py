@@ -479,6 +479,9 @@ def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
     ("oblpso", {"swarm_size": 0}, "swarm_size = 0: must be an integer >= 2"),
     ("oblpso", {"archive_truncation": "best"}, "archive_truncation = 'best': must be 'auto'"),
     ("oblpso", {"c1": [1.0, float("inf")]}, "c1 = (1.0, inf): must be a finite number or a range"),
+    ("oblpso", {"jcr": "0.5"}, "jcr = '0.5': must be a number"),
+    ("oblpso", {"velocity": "fast"}, "velocity = 'fast': must be one of 'auto', 'smpso', 'clerc_kennedy'"),
+    ("oblpso", {"domain_init": "no"}, "domain_init = 'no': must be true or false"),
     ("pymoo-ga", {"pop_size": 0}, "pop_size = 0: must be an integer >= 2"),
     ("nsga2", {"n_offsprings": -3}, "n_offsprings = -3: must be an integer >= 1"),
     ("cmaes", {"sigma": 0.0}, "sigma = 0.0: must be a finite number > 0"),
@@ -533,6 +536,17 @@ def test_fifo_output_is_refused_before_any_work_and_left_alone(tmp_path):
     _assert_user_error(res, "--csv file = ", "t.csv", "is a FIFO")
     with pytest.raises(ConfigError, match="is a FIFO"):
         atomic_write(fifo, lambda fh: fh.write(b"x"))
+    # read as an input, a FIFO would block forever
+    _assert_user_error(runner.invoke(app, ["evaluate", "--robot", str(fifo)]), "is a FIFO (named pipe)")
+    from rungait.pipelines.results import read_result_gait
+
+    with pytest.raises(ConfigError, match=re.escape(f"--result = {str(fifo)!r}: is a FIFO (named pipe)")):
+        read_result_gait(fifo)
+    camp = tmp_path / "c.toml"
+    camp.write_text(f'algorithms = ["pso"]\ntrials = 1\nproblem = "toy"\n[vtr]\ncache = "{fifo}"\n')
+    res = runner.invoke(app, ["compare", "--config", str(camp), "--out", str(tmp_path / "c")])
+    _assert_user_error(res, f"vtr.cache = {str(fifo)!r}: is a FIFO")
+    camp.unlink()
     assert stat.S_ISFIFO(os.stat(fifo).st_mode) and stat.S_ISFIFO(os.stat(tmp_path / "t.csv").st_mode)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pipe", "t.csv"]
 

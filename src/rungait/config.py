@@ -149,9 +149,12 @@ def format_validation_error(err: ValidationError) -> list[str]:
 
 def load_toml(path: str | Path) -> dict[str, Any]:
     """Read a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
+    from .io import special_file
+
     p = Path(path)
-    if p.exists() and not p.is_file() and not p.is_dir():
-        raise ConfigError([f"{str(p)!r} is not a regular file (a device or a pipe); give a TOML file"], source=str(p))
+    kind = special_file(p)
+    if kind is not None:  # reading a FIFO would block forever
+        raise ConfigError([f"{str(p)!r} is {kind}, not a regular file; give a TOML file"], source=str(p))
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)

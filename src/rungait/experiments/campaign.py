@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..io import package_versions, to_jsonable, write_json
+from ..io import check_output_file, package_versions, to_jsonable, write_json
 from ..optim import CountingProblem, Problem, Result, minimize
 from ..optim.registry import Space
 from ..optim.registry import get_algorithm as get_variant
@@ -334,6 +334,8 @@ def prepare_campaign(cfg: CampaignConfig, out: str | Path, *, resume: bool = Fal
         problems += exc.problems
     except ValueError as exc:
         problems.append(f"fitness: {exc}")
+    if cfg.vtr.cache is not None:  # read, and written after the reference runs: a device or a FIFO would block
+        problems += check_output_file(cfg.vtr.cache, "vtr.cache")
     previous = None
     identity = identity_dict(cfg) | {"fitness_resolved": fitness.as_dict() if fitness else None}
     key = hashlib.sha256(canonical(identity).encode()).hexdigest()

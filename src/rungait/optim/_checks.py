@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["distribution_index_problem", "int_problem", "probability_problem"]
+__all__ = ["bool_problem", "distribution_index_problem", "int_problem", "number_problem", "probability_problem"]
 
 
 def _is_int(v: Any) -> bool:
@@ -39,3 +39,13 @@ def distribution_index_problem(name: str, eta: Any) -> str | None:
         return None
     return (f"{name} = {eta!r}: must be a finite number >= 0 (a distribution index: 0 spreads the children widely, "
             "larger keeps them closer to their parents; the usual values are 5 to 30)")
+
+
+def number_problem(name: str, v: Any) -> str | None:
+    """None if ``v`` is a number (a bool is not one); the range is checked by the caller."""
+    return None if _is_real(v) else f"{name} = {v!r}: must be a number"
+
+
+def bool_problem(name: str, v: Any) -> str | None:
+    """None if ``v`` is true or false (a string such as "no" is not: it would count as true)."""
+    return None if isinstance(v, bool | np.bool_) else f"{name} = {v!r}: must be true or false"

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._checks import distribution_index_problem, int_problem
+from ._checks import bool_problem, distribution_index_problem, int_problem, number_problem
 from .base import Algorithm
 from .operators import polynomial_mutation, sbx_crossover
 from .opposition import OppositionBounds, OppositionMode, opposite, opposition_box, worst_indices
@@ -184,9 +184,23 @@ class OBLMOPSOSettings:
 
     def __post_init__(self) -> None:
         # Accept plain strings for the enums (from TOML/CLI) but store the enum.
-        object.__setattr__(self, "velocity", Velocity(self.velocity))
-        object.__setattr__(self, "opposition_bounds", OppositionBounds(self.opposition_bounds))
-        object.__setattr__(self, "opposition_mode", OppositionMode(self.opposition_mode))
+        wrong: list[str | None] = []
+        for name, kind in (("velocity", Velocity), ("opposition_bounds", OppositionBounds),
+                           ("opposition_mode", OppositionMode)):
+            try:
+                object.__setattr__(self, name, kind(getattr(self, name)))
+            except ValueError:
+                wrong.append(f"{name} = {getattr(self, name)!r}: must be one of "
+                             + ", ".join(repr(m.value) for m in kind))
+        # the types first: a string or a list where a number is expected would fail a range check with a TypeError
+        # that does not name the setting
+        wrong += [number_problem(n, getattr(self, n)) for n in _NUMBERS if getattr(self, n) is not None or n in
+                  _REQUIRED_NUMBERS]
+        wrong += [bool_problem(n, getattr(self, n)) for n in ("opposition", "domain_init", "constriction",
+                                                               "feasibility_first") if getattr(self, n) is not None]
+        named = [w for w in wrong if w is not None]
+        if named:
+            raise ValueError("invalid OBLMOPSO settings: " + "; ".join(named))
         for name in ("c1", "c2"):  # a TOML array is a list: store the (lo, hi) range as the tuple it means
             if isinstance(getattr(self, name), list):
                 object.__setattr__(self, name, tuple(getattr(self, name)))
@@ -269,6 +283,14 @@ class OBLMOPSOSettings:
             elif isinstance(v, tuple):
                 out[k] = list(v)
         return out
+
+
+#: the real-valued settings (those of _REQUIRED_NUMBERS may not be None)
+_NUMBERS = ("w", "vmax_fraction", "bound_velocity", "mutation_fraction", "mutation_eta", "jcr", "signed_hold",
+            "epsilon_theta", "epsilon_cp", "epsilon_until", "recombination_share", "recombination_eta",
+            "recombination_ramp", "leader_alpha")
+_REQUIRED_NUMBERS = frozenset(("vmax_fraction", "mutation_eta", "jcr", "signed_hold", "epsilon_theta", "epsilon_cp",
+                               "epsilon_until", "recombination_eta", "recombination_ramp", "leader_alpha"))
 
 
 #: The paper preset (:meth:`OBLMOPSOSettings.paper`): every field, with the values that were the defaults up to

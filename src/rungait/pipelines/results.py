@@ -13,6 +13,7 @@ import numpy as np
 from ..config import validate_model
 from ..errors import ConfigError
 from ..gait import PARAM_NAMES, PARAM_UNITS, param_bounds
+from ..io import special_file
 from ..robot import Robot
 
 __all__ = ["read_result_gait", "robot_from_record", "robot_record"]
@@ -58,6 +59,10 @@ def read_result_gait(result: str | Path, robot: Robot | None = None) -> tuple[np
         ConfigError: every problem found, each naming ``--result``.
     """
     flag = f"--result = {str(result)!r}"
+    kind = special_file(result)
+    if kind is not None:  # reading a FIFO would block forever
+        raise ConfigError([f"{flag}: is {kind}, not a regular file; pass the result.json that 'rungait optimize' or "
+                           "'rungait run' wrote"], source="simulate")
     try:
         doc = json.loads(Path(result).read_bytes().decode("utf-8"))
         params = doc["best_compromise"]["params"]
