@@ -726,3 +726,27 @@ def test_empty_batches_bad_dt_and_mismatched_samples_raise_value_errors():
         "base_pos", "base_rot", "base_ang_vel", "base_lin_acc", "base_ang_acc", "q", "qd", "qdd", "contact")})
     with pytest.raises(ValueError, match=re.escape("q: shape (1, 0, 12); need at least one gait and one sample")):
         analyse_motion(empty, tr.robot, tr.dt)
+
+
+_NONFINITE_POSES = """
+import dataclasses, numpy as np, rungait
+from rungait.dynamics import analyse_motion
+from rungait.dynamics.support import support_polygon
+tr = rungait.generate_gaits(rungait.nominal_params())
+for name, value in [("q", np.nan), ("q", np.inf), ("base_pos", np.nan), ("base_rot", -np.inf), ("base_rot", 1e200)]:
+    bad = np.full_like(getattr(tr, name), value)
+    dyn = analyse_motion(dataclasses.replace(tr, **{name: bad}), tr.robot, tr.dt)
+    assert not np.isfinite(dyn.zmp_margin).any(), name
+    assert (dyn.support.count <= 8).all() and (dyn.support.count == 0).any(), name
+poly = support_polygon(np.full((4, 2, 3), np.nan), np.broadcast_to(np.eye(3), (4, 2, 3, 3)),
+                       np.ones((4, 2), dtype=bool), tr.robot.sole_rectangle)
+assert (poly.count == 0).all()
+print("clean")
+"""
+
+
+def test_nonfinite_poses_never_overrun_the_support_polygon_kernel():
+    # a whole gait of nan or inf poses made the convex hull's comparisons never pop, so it wrote past its 8 corners
+    # and corrupted the heap (exit 134); now such a sample has no polygon and its margin is nan
+    res = _python(_NONFINITE_POSES, timeout=600)
+    assert res.returncode == 0 and res.stdout.strip() == "clean", res.stdout + res.stderr

@@ -21,6 +21,10 @@ from numba import njit, prange
 from ..config import PARALLEL_MIN_SAMPLES
 from .support import distance_sample, hull_sample
 
+# hull_sample and distance_sample are compiled into this file's kernels, and numba's on-disk cache of a kernel is
+# keyed on its own file only: a change to them must come with a change here (this comment was last edited when
+# hull_sample learned to refuse non-finite corners, which had overrun its output and corrupted the heap)
+
 __all__ = ["PARALLEL_MIN_SAMPLES", "FlightSums", "PostInputs", "PostOutputs", "postprocess", "series_sum"]
 
 

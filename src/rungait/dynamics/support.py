@@ -54,6 +54,10 @@ def hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # 
     if n == 0:
         count[i] = 0
         return
+    for a in range(n):  # a non-finite corner (a pose of nan or inf) has no polygon; its comparisons below would
+        if not (np.isfinite(pts[a, 0]) and np.isfinite(pts[a, 1])):  # never pop, and the hull would overrun verts
+            count[i] = 0
+            return
     # insertion sort by (x, y)
     for a in range(1, n):
         x = pts[a, 0]
@@ -81,7 +85,7 @@ def hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # 
         hull[k, 0] = pts[a, 0]
         hull[k, 1] = pts[a, 1]
         k += 1
-    k -= 1  # the last point repeats the first
+    k = min(k - 1, MAX_VERTICES)  # the last point repeats the first; at most 8 corners even if products overflow
     for v in range(k):
         verts[i, v, 0] = hull[v, 0]
         verts[i, v, 1] = hull[v, 1]
