@@ -713,8 +713,14 @@ def test_empty_batches_bad_dt_and_mismatched_samples_raise_value_errors():
     for fn in (rungait.generate_gaits, rungait.evaluate_gaits):
         with pytest.raises(ValueError, match=re.escape("params have shape (0, 6); need (6,) or (N, 6) with N >= 1")):
             fn(np.zeros((0, 6)))
+    with pytest.raises(ValueError, match=re.escape("robot = 1.0: must be a rungait Robot")):
+        rungait.generate_gaits(rungait.nominal_params(), 1.0)
+    with pytest.raises(ValueError, match=re.escape("sample_hz: unknown gait option (use one of cycle_time,")):
+        rungait.generate_gaits(rungait.nominal_params(), sample_hz=50.0)
     tr = rungait.generate_gaits(rungait.nominal_params(), sample_rate=50.0)
     n_t = tr.t.shape[0]
+    with pytest.raises(ValueError, match=re.escape("robot = None: must be a rungait Robot")):
+        analyse_motion(tr, None, tr.dt)
     for dt in (float("nan"), float("inf"), -0.02):
         with pytest.raises(ValueError, match=re.escape(f"dt = {dt!r}: must be the finite sample period >= 0")):
             analyse_motion(tr, tr.robot, dt)

@@ -97,6 +97,9 @@ def analyse_motion(
         mu: friction coefficient (default ``robot.mu``).
         fz_min_fraction: ZMP masking threshold as a fraction of m·g.
     """
+    if not isinstance(robot, Robot):
+        raise ConfigError([f"robot = {robot!r}: must be a rungait Robot (rungait.load_robot(path))"],
+                          source="analyse_motion")
     if isinstance(dt, bool) or not (isinstance(dt, int | float | np.floating) and math.isfinite(dt) and dt >= 0):
         raise ConfigError([f"dt = {dt!r}: must be the finite sample period >= 0 [s] (0 only for a single sample)"],
                           source="analyse_motion")

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..robot import Robot, default_robot
 from .com import plan_com
 from .feet import sole_motion
@@ -61,6 +62,18 @@ def generate_gaits(
 
 
 def _resolve(robot: Robot | None, options: GaitOptions | None, kwargs: dict[str, Any]) -> tuple[Robot, GaitOptions]:
+    problems = []
+    if robot is not None and not isinstance(robot, Robot):
+        problems.append(f"robot = {robot!r}: must be a rungait Robot (rungait.load_robot(path)), or None for the "
+                        "paper's robot")
+    if options is not None and not isinstance(options, GaitOptions):
+        problems.append(f"options = {options!r}: must be a GaitOptions, or None for the defaults (single fields "
+                        "can be given as keyword arguments)")
+    fields = set(GaitOptions.__dataclass_fields__)
+    problems += [f"{k}: unknown gait option (use one of {', '.join(sorted(fields))})" for k in kwargs
+                 if k not in fields]
+    if problems:
+        raise ConfigError(problems, source="generate_gaits arguments")
     rb = default_robot() if robot is None else robot
     opts = options or GaitOptions()
     if kwargs:
