@@ -482,6 +482,8 @@ def test_sigterm_during_a_write_removes_the_temporary_file(tmp_path):
     ("oblpso", {"jcr": "0.5"}, "jcr = '0.5': must be a number"),
     ("oblpso", {"velocity": "fast"}, "velocity = 'fast': must be one of 'auto', 'smpso', 'clerc_kennedy'"),
     ("oblpso", {"domain_init": "no"}, "domain_init = 'no': must be true or false"),
+    ("oblpso", {"domain_init": "no", "swarm_size": "40"}, "domain_init = 'no': must be true or false; swarm_size = "
+     "'40': must be an integer >= 2"),
     ("pymoo-ga", {"pop_size": 0}, "pop_size = 0: must be an integer >= 2"),
     ("nsga2", {"n_offsprings": -3}, "n_offsprings = -3: must be an integer >= 1"),
     ("cmaes", {"sigma": 0.0}, "sigma = 0.0: must be a finite number > 0"),

@@ -198,9 +198,6 @@ class OBLMOPSOSettings:
                   _REQUIRED_NUMBERS]
         wrong += [bool_problem(n, getattr(self, n)) for n in ("opposition", "domain_init", "constriction",
                                                                "feasibility_first") if getattr(self, n) is not None]
-        named = [w for w in wrong if w is not None]
-        if named:
-            raise ValueError("invalid OBLMOPSO settings: " + "; ".join(named))
         for name in ("c1", "c2"):  # a TOML array is a list: store the (lo, hi) range as the tuple it means
             if isinstance(getattr(self, name), list):
                 object.__setattr__(self, name, tuple(getattr(self, name)))
@@ -214,6 +211,9 @@ class OBLMOPSOSettings:
             distribution_index_problem("recombination_eta", self.recombination_eta),
         ]
         problems = [c for c in checks if c is not None]
+        named = [w for w in wrong if w is not None]
+        if named:  # the range checks below need numbers: report the types (and sizes) found so far
+            raise ValueError("invalid OBLMOPSO settings: " + "; ".join(named + problems))
         if self.archive_truncation not in ("auto", "crowding", "hv", "nearest"):
             problems.append(f"archive_truncation = {self.archive_truncation!r}: must be 'auto', 'crowding', 'hv' or "
                             "'nearest'")
@@ -285,12 +285,12 @@ class OBLMOPSOSettings:
         return out
 
 
-#: the real-valued settings (those of _REQUIRED_NUMBERS may not be None)
-_NUMBERS = ("w", "vmax_fraction", "bound_velocity", "mutation_fraction", "mutation_eta", "jcr", "signed_hold",
-            "epsilon_theta", "epsilon_cp", "epsilon_until", "recombination_share", "recombination_eta",
-            "recombination_ramp", "leader_alpha")
-_REQUIRED_NUMBERS = frozenset(("vmax_fraction", "mutation_eta", "jcr", "signed_hold", "epsilon_theta", "epsilon_cp",
-                               "epsilon_until", "recombination_eta", "recombination_ramp", "leader_alpha"))
+#: the real-valued settings checked by range (those of _REQUIRED_NUMBERS may not be None); the distribution indices
+#: have their own check
+_NUMBERS = ("w", "vmax_fraction", "bound_velocity", "mutation_fraction", "jcr", "signed_hold", "epsilon_theta",
+            "epsilon_cp", "epsilon_until", "recombination_share", "recombination_ramp", "leader_alpha")
+_REQUIRED_NUMBERS = frozenset(("vmax_fraction", "jcr", "signed_hold", "epsilon_theta", "epsilon_cp", "epsilon_until",
+                               "recombination_ramp", "leader_alpha"))
 
 
 #: The paper preset (:meth:`OBLMOPSOSettings.paper`): every field, with the values that were the defaults up to
