@@ -48,6 +48,8 @@ def test_without_an_opengl_context_the_rest_is_still_written(tmp_path):
     res = _run(["simulate", "--out", str(tmp_path), "--no-figures", "--render"], "glfw")
     assert res.returncode == 0, res.stderr
     assert "sim_render.gif not written" in res.stderr and "MUJOCO_GL=glfw" in res.stderr
+    # once, as a plain line: the warning category (not its text) marks it
+    assert res.stderr.count("warning: sim_render.gif not written") == 1 and "RenderSkipped" not in res.stderr
     assert (tmp_path / "sim.json").exists() and (tmp_path / "sim.npz").exists()
     assert not (tmp_path / "sim_render.gif").exists()
 

@@ -39,13 +39,15 @@ def _grid(text: str, problems: list[str]) -> tuple[int, int] | None:
 @contextmanager
 def _render_warnings() -> Iterator[None]:
     """Print "sim_render.gif not written: why" once, as a plain line on stderr, instead of a Python warning."""
+    from ..sim.gl import RenderSkipped
+
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RuntimeWarning)
+        warnings.simplefilter("always", RenderSkipped)
         yield
     seen: set[str] = set()
     for w in caught:
         msg = str(w.message)
-        if "sim_render.gif" not in msg:
+        if not issubclass(w.category, RenderSkipped):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         elif msg not in seen:
             seen.add(msg)

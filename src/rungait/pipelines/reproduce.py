@@ -130,6 +130,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     from ..report_gaits import physics_verdict
 
     try:
+        from ..sim.gl import RenderSkipped
         from ..sim.replay import load_mujoco
         from ..sim.run import replay_dir, replay_key
         from .simulate import compare_gaits, render_simulation
@@ -140,7 +141,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
         return ReportSection("Physics check in MuJoCo", text=why), f"The MuJoCo check was not run ({exc.problems[0]})."
     log("MuJoCo replays of the nominal and the optimised gait (and MuJoCo's rendering of them)")
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RuntimeWarning)
+        warnings.simplefilter("always", RenderSkipped)
         # the replays on every core; MuJoCo renders (seconds each) only the two the report shows, here, so that
         # a warning saying why it cannot render reaches the report
         controllers = _sim_controllers()
@@ -149,7 +150,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
         for gait in ("nominal", "optimised"):
             shown = replay_dir(gait, "pd", floors[-1])
             render_simulation(comparison.sims[replay_key(gait, "pd", floors[-1])], out / shown)
-    render_notes = sorted({str(w.message) for w in caught if "sim_render.gif" in str(w.message)})
+    render_notes = sorted({str(w.message) for w in caught if issubclass(w.category, RenderSkipped)})
     for note in render_notes:
         log(f"warning: {note}")
     write_json(out / "compare.json", comparison.as_dict())

@@ -69,7 +69,9 @@ def render_simulation(sim: Simulation, out_dir: str | Path) -> list[Path]:
     try:
         return [write_rendered_gif(sim, Path(out_dir) / "sim_render.gif")]
     except RenderUnavailable as exc:
-        warnings.warn(f"sim_render.gif not written: {exc}", RuntimeWarning, stacklevel=2)
+        from ..sim.gl import RenderSkipped
+
+        warnings.warn(f"sim_render.gif not written: {exc}", RenderSkipped, stacklevel=2)
         return []
 
 

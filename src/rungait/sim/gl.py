@@ -14,7 +14,8 @@ import subprocess
 import sys
 from collections.abc import Callable, Sequence
 
-__all__ = ["GL_BACKENDS", "RenderUnavailable", "probe_gl_backend", "select_gl_backend", "unavailable_message"]
+__all__ = ["GL_BACKENDS", "RenderSkipped", "RenderUnavailable", "probe_gl_backend", "select_gl_backend",
+           "unavailable_message"]
 
 #: Headless OpenGL backends in the order they are tried.
 GL_BACKENDS = ("egl", "osmesa")
@@ -39,6 +40,10 @@ _FAILED: dict[str, str] = {}
 
 class RenderUnavailable(RuntimeError):
     """MuJoCo could not create an offscreen OpenGL context here."""
+
+
+class RenderSkipped(RuntimeWarning):
+    """A rendering was skipped because MuJoCo cannot render here (the message says which file and why)."""
 
 
 def probe_gl_backend(backend: str, timeout: float = 60.0) -> str | None:
