@@ -76,3 +76,26 @@ def test_cmaes_adapter_is_reproducible_and_leaves_global_rng_alone() -> None:
     b = minimize(Sphere(5), PymooCMAES(), max_nfc=3000, seed=1, vtr=1e-8)
     assert a.same_as(b)
     assert a.nfc_to_vtr is not None and a.best_scalar <= 1e-8
+
+
+@pytest.mark.parametrize("cls_name", ["PymooGA", "PymooNSGA2", "PymooCMAES", "PymooNSGA3", "PymooMOEAD"])
+def test_a_keyword_pymoo_would_silently_ignore_is_refused_by_name(cls_name):
+    import rungait.optim.pymoo_adapters as pa
+
+    cls = getattr(pa, cls_name)
+    with pytest.raises(ValueError, match=r"bogus: not a setting of pymoo's \w+ \(it would be ignored\)"):
+        cls(bogus=1)
+    cls(seed=None) if cls_name != "PymooCMAES" else cls(restarts=9, incpopsize=2)  # real keywords pass
+
+
+def test_a_campaign_config_with_a_misspelt_pymoo_setting_exits_2_before_writing(tmp_path):
+    from typer.testing import CliRunner
+
+    from rungait.cli import app
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('algorithms = ["ga", "cmaes"]\ntrials = 1\nmax_nfc = 40\nproblem = "gait"\n'
+                   "[optimizer.pymoo-cmaes]\nsigmaa = 0.2\n")
+    res = CliRunner().invoke(app, ["compare", "--config", str(cfg), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2 and "sigmaa: not a setting of pymoo's CMAES" in res.output
+    assert "Traceback" not in res.output and not (tmp_path / "out").exists()

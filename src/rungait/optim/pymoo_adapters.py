@@ -164,7 +164,7 @@ def _sanitize(F: FloatArray, G: FloatArray, guard: bool) -> tuple[FloatArray, Fl
 def _settings_problems(kwargs: dict[str, Any]) -> list[str]:
     """Problems with the sizes and the step of pymoo's keyword arguments, which pymoo does not check: a population
     of 0 ends the run without an evaluation, a negative one fails deep inside it, CMA-ES's sigma <= 0 stops at once."""
-    checks = [int_problem(k, kwargs[k], lo) for k, lo in (("pop_size", 2), ("popsize", 2), ("n_offsprings", 1))
+    checks = [int_problem(k, kwargs[k], lo) for k, lo in (("pop_size", 2), ("n_offsprings", 1))
               if kwargs.get(k) is not None]
     sigma = kwargs.get("sigma")
     if sigma is not None and not (isinstance(sigma, int | float) and not isinstance(sigma, bool)
@@ -174,16 +174,40 @@ def _settings_problems(kwargs: dict[str, Any]) -> list[str]:
     return [c for c in checks if c is not None]
 
 
+def _keyword_names(module: str, cls_name: str) -> set[str]:
+    """The keyword arguments pymoo's ``module.cls_name`` and its base classes name in their ``__init__`` (pymoo
+    passes the rest on in ``**kwargs`` and then ignores them without a word)."""
+    import importlib
+    import inspect
+
+    cls = getattr(importlib.import_module(module), cls_name)
+    names: set[str] = set()
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is None:
+            continue
+        for par in inspect.signature(init).parameters.values():
+            if par.kind in (par.POSITIONAL_OR_KEYWORD, par.KEYWORD_ONLY) and par.name != "self":
+                names.add(par.name)
+    return names
+
+
 class PymooAlgorithm(Algorithm):
     """Run a pymoo algorithm built by ``factory(**kwargs)`` through ask/tell on a rungait problem."""
 
     name = "Pymoo"
     #: Give pymoo one extra constraint that is 1 on NaN/inf rows; algorithms that refuse constraints turn it off.
     _guard = True
+    #: (module, class) of the pymoo algorithm a subclass builds: its keyword arguments are checked by name
+    _pymoo_class: tuple[str, str] | None = None
 
     def __init__(self, factory: Callable[..., Any] | None = None, **kwargs: Any) -> None:
         super().__init__()
         problems = _settings_problems(kwargs)
+        if self._pymoo_class is not None:
+            known = _keyword_names(*self._pymoo_class)
+            problems += [f"{k}: not a setting of pymoo's {self._pymoo_class[1]} (it would be ignored); known: "
+                         f"{', '.join(sorted(known))}" for k in sorted(set(kwargs) - known)]
         if problems:
             raise ValueError(f"invalid {self.name} settings: " + "; ".join(problems))
         self._factory = factory
@@ -329,6 +353,7 @@ class PymooGA(PymooAlgorithm):
     """pymoo's single-objective GA (defaults: pop 100, SBX, PM, tournament, duplicate elimination)."""
 
     name = "PymooGA"
+    _pymoo_class = ("pymoo.algorithms.soo.nonconvex.ga", "GA")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(_ga, **kwargs)
@@ -338,6 +363,7 @@ class PymooNSGA2(PymooAlgorithm):
     """pymoo's NSGA-II (defaults: pop 100, SBX eta 15, PM eta 20, binary tournament, rank and crowding)."""
 
     name = "PymooNSGA2"
+    _pymoo_class = ("pymoo.algorithms.moo.nsga2", "NSGA2")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(_nsga2, **kwargs)
@@ -347,6 +373,7 @@ class PymooCMAES(PymooAlgorithm):
     """pymoo's CMA-ES (single objective; defaults: sigma 0.1 of the normalised box, no restarts)."""
 
     name = "PymooCMAES"
+    _pymoo_class = ("pymoo.algorithms.soo.nonconvex.cmaes", "CMAES")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(_cmaes, **kwargs)
@@ -399,6 +426,7 @@ class PymooNSGA3(_RefDirAlgorithm):
     :func:`reference_directions`), SBX eta 30, PM eta 20, reference-point niching; handles constraints."""
 
     name = "PymooNSGA3"
+    _pymoo_class = ("pymoo.algorithms.moo.nsga3", "NSGA3")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(_nsga3, **kwargs)
@@ -410,6 +438,7 @@ class PymooMOEAD(_RefDirAlgorithm):
     constraints, so a constrained problem raises ``ValueError``, and NaN/inf rows reach it as 1e100 objectives."""
 
     name = "PymooMOEAD"
+    _pymoo_class = ("pymoo.algorithms.moo.moead", "MOEAD")
     _guard = False
 
     def _setup(self) -> None:
