@@ -758,3 +758,14 @@ def test_nonfinite_poses_never_overrun_the_support_polygon_kernel():
     # and corrupted the heap (exit 134); now such a sample has no polygon and its margin is nan
     res = _python(_NONFINITE_POSES, timeout=600)
     assert res.returncode == 0 and res.stdout.strip() == "clean", res.stdout + res.stderr
+
+
+@pytest.mark.parametrize("params", [np.array([0.035, 0.04, 0.1, 0.15, 0.012, 0.25]) + 0j,
+                                    [0.035, 0.04, 0.1, 0.15, 0.012, 0.25 + 1e-3j]])
+def test_complex_params_are_refused_not_silently_made_real(params):
+    import rungait
+
+    with pytest.raises(ParamsError, match="params are complex numbers"):
+        rungait.generate_gaits(params)
+    with pytest.raises(ParamsError, match="params are not numbers"):
+        rungait.evaluate_gaits([[1.0, 2.0], [3.0]])

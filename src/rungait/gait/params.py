@@ -107,10 +107,13 @@ def as_param_batch(
         ParamsError: wrong shape, values that are not numbers, or (with ``step_time``) outside the domain.
     """
     try:
-        x = np.asarray(params, dtype=float)
+        raw = np.asarray(params)
+        x = None if np.iscomplexobj(raw) else np.asarray(params, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ParamsError([f"params are not numbers ({exc}); need (6,) or (N, 6) floats in the order "
                            f"{PARAM_NAMES}"]) from None
+    if x is None:  # numpy would drop the imaginary part with only a warning
+        raise ParamsError([f"params are complex numbers; need (6,) or (N, 6) real floats in the order {PARAM_NAMES}"])
     if x.ndim == 1:
         x = x[None, :]
     if x.ndim != 2 or x.shape[1] != 6 or x.shape[0] < 1:
