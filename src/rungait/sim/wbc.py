@@ -486,7 +486,7 @@ class WholeBodyController:
             C[unload_rows + k, cols] = unload
             left = (self.next_liftoff[s, f] - s) * self.dt
             upper[unload_rows + k] = (float(self.ref.contact_wrench[s, f, 2]) + st.unload_margin * self.weight
-                                              if left < st.unload_lead else np.inf)
+                                      if left < st.unload_lead else np.inf)
             # the CoP inside its bounds: sum_i f_z,i (x_i - x_lo) >= 0, sum_i f_z,i (x_hi - x_i) >= 0, same in y
             lo_x, hi_x, lo_y, hi_y = self._cop_box(s, f, p, rot)
             cx, cy = self.corners[:, 0], self.corners[:, 1]
