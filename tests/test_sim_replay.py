@@ -186,3 +186,42 @@ def test_options_report_every_problem():
         with pytest.raises(ConfigError, match=r"timestep = .*must lie in \[1e-05, 0.005\] s"):
             SimOptions(timestep=tiny_or_huge)
     assert SimOptions(sole_grid=(np.int64(4), 3)).sole_grid == (4, 3)
+
+
+def test_physics_substeps_are_validated():
+    for bad in (0, 17, 1.5, True, "2"):
+        with pytest.raises(ConfigError, match=r"physics_substeps = .*whole number in \[1, 16\]"):
+            SimOptions(physics_substeps=bad)
+    with pytest.raises(ConfigError, match=r"physics_substeps = 2: timestep / physics_substeps = 5e-06 s"):
+        SimOptions(timestep=1e-5, physics_substeps=2)
+    assert SimOptions(physics_substeps=np.int64(4)).physics_substeps == 4
+    assert build_model(ROBOT, SimOptions(physics_substeps=4)).opt.timestep == pytest.approx(2.5e-4, rel=1e-15)
+
+
+@pytest.mark.parametrize("sub", [1, 3])
+def test_substeps_hold_the_command_and_average_the_contact_wrench(plan, sub):
+    """The replay with physics substeps against a plain MuJoCo loop written here: the same states bit for bit, and
+    the recorded foot wrench is the mean over the control period of each substep's wrench about the origin."""
+    opts = SimOptions(physics_substeps=sub)
+    ref = reference_from_plan(plan)
+    rec = replay(ref, ROBOT, opts)
+    m = build_model(ROBOT, opts)
+    d = mujoco.MjData(m)
+    d.qpos[:] = ref.qpos0
+    d.qvel[:] = ref.qvel0
+    feet = [m.body(f"{s}_foot").id for s in "lr"]
+    trunk = m.body("trunk").id
+    ctrl = ref.tau + (opts.kp * ref.q + opts.kv * ref.qd)  # as the replay adds them
+    k_end = 700  # the start's double support, its first stance (0.4 … 0.69 s) and the first flight
+    got = np.zeros((k_end, 2, 6))
+    for s in range(k_end):
+        for j in range(sub):
+            mujoco.mj_step1(m, d)
+            if j == 0:
+                d.ctrl[:] = ctrl[s]
+                np.testing.assert_array_equal(d.qpos, rec.qpos[s])
+            mujoco.mj_step2(m, d)
+            mujoco.mj_rnePostConstraint(m, d)
+            got[s] += wrench_about_origin(d.cfrc_ext[feet], d.subtree_com[trunk]) / sub
+    np.testing.assert_allclose(rec.foot_wrench[:k_end], got, rtol=1e-12, atol=1e-12)
+    assert got[:, :, 2].max() > 0.5 * WEIGHT and rec.timestep == 1e-3 and rec.t.shape == ref.t.shape

@@ -84,11 +84,12 @@ def test_simulate_compare_table(tmp_path):
 def test_bad_arguments_exit_2_naming_every_problem(tmp_path):
     res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--mu", "-1", "--sole-grid", "3y",
                               "--controller", "foo", "--torque-limit", "-2", "--kp", "-1", "--timestep", "0.0007",
-                              "--params", "1,2,3"])
+                              "--physics-substeps", "0", "--params", "1,2,3"])
     assert res.exit_code == 2
-    for word in ("--mu", "--sole-grid", "--controller", "--torque-limit", "--kp", "--timestep", "--params"):
+    for word in ("--mu", "--sole-grid", "--controller", "--torque-limit", "--kp", "--timestep", "--physics-substeps",
+                 "--params"):
         assert word in res.output, word
-    assert "7 problem(s)" in res.output
+    assert "8 problem(s)" in res.output
     assert "Traceback" not in res.output
     assert not (tmp_path / "sim.json").exists()
 
@@ -126,7 +127,7 @@ def test_cli_defaults_are_the_simulation_defaults():
 
     params = inspect.signature(simulate).parameters
     opts = SimOptions()
-    for name in ("timestep", "kp", "kv", "torque_limit"):
+    for name in ("timestep", "physics_substeps", "kp", "kv", "torque_limit"):
         assert params[name].default == getattr(opts, name), name
     assert params["sole_grid"].default == "x".join(map(str, opts.sole_grid))
     assert params["controller"].default == opts.controller.value

@@ -64,7 +64,8 @@ def _print_summary(sim: Simulation) -> None:
     if s["cop_error_rms_mm"] is not None:
         typer.echo(f"  CoP vs planned ZMP: RMS {s['cop_error_rms_mm']:.3g} mm, max {s['cop_error_max_mm']:.3g} mm")
     typer.echo(f"  tracking max {s['tracking_max_deg']:.3g} deg; real-time factor {s['real_time_factor']:.3g} "
-               f"at a {1e3 * s['timestep_s']:g} ms step")
+               f"at a {1e3 * s['timestep_s']:g} ms step" + (f" ({s['physics_substeps']} MuJoCo steps each)"
+                                                             if s["physics_substeps"] > 1 else ""))
     if s["yaw_moment_ratio_rms"] is not None:
         corr = s["yaw_moment_correlation"]
         typer.echo(f"  stance yaw moment vs plan: RMS ratio {s['yaw_moment_ratio_rms']:.3g}, correlation "
@@ -89,7 +90,11 @@ def simulate(
     mu: Annotated[float | None, typer.Option(
         "--mu", help="Floor friction coefficient μ \\[-]. Default: the robot file's (0.6 for the built-in robot).")
     ] = None,
-    timestep: Annotated[float, typer.Option("--timestep", help="MuJoCo time step \\[s].")] = 1e-3,
+    timestep: Annotated[float, typer.Option("--timestep", help="Control period \\[s]: the controller's and the "
+                                            "plan's sampling step.")] = 1e-3,
+    physics_substeps: Annotated[int, typer.Option(
+        "--physics-substeps", help="MuJoCo steps per control period \\[-], at most 16: the plant integrates at "
+        "timestep / N with the command held in between.")] = 1,
     kp: Annotated[float, typer.Option("--kp", help="Servo stiffness \\[N·m/rad].")] = 30.0,
     kv: Annotated[float, typer.Option("--kv", help="Servo damping \\[N·m·s/rad].")] = 0.75,
     torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit \\[N·m]; 0 = none.")] = 8.0,
@@ -149,7 +154,8 @@ def simulate(
         except ConfigError as exc:
             problems += [f"--params: {p}" for p in exc.problems]
     try:
-        options = SimOptions(timestep=timestep, controller=controller, kp=kp, kv=kv,  # type: ignore[arg-type]
+        options = SimOptions(timestep=timestep, physics_substeps=physics_substeps,
+                             controller=controller, kp=kp, kv=kv,  # type: ignore[arg-type]
                              friction=mu, torque_limit=torque_limit if torque_limit > 0 else None, sole_grid=grid,
                              **({"wbc": wbc_settings} if wbc_settings is not None else {}))
     except ConfigError as exc:
@@ -180,7 +186,8 @@ def simulate(
     _compare(out, r, options, x if params is not None else from_result, seed, figures, render, force)
 
 
-_FLAGS = {"timestep": "--timestep", "controller": "--controller", "kp": "--kp", "kv": "--kv", "friction": "--mu",
+_FLAGS = {"timestep": "--timestep", "physics_substeps": "--physics-substeps", "controller": "--controller",
+          "kp": "--kp", "kv": "--kv", "friction": "--mu",
           "torque_limit": "--torque-limit", "sole_grid": "--sole-grid"}
 
 

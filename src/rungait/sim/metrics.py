@@ -184,6 +184,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "sole_grid": list(options.sole_grid) if options.sole_grid is not None else "box",
         "real_time_factor": record.real_time_factor,
         "timestep_s": dt,
+        "physics_substeps": options.physics_substeps,
         "wall_time_s": record.wall_time,
         "qp_solves": int(record.qp_solve_times.size),
         "qp_solve_time_us_median": (float(1e6 * np.median(record.qp_solve_times))

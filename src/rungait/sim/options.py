@@ -17,6 +17,7 @@ __all__ = ["Controller", "Perturbation", "SimOptions", "WbcSettings"]
 
 #: the MuJoCo step accepted [s]: 10 µs (320,000 steps for the default run) to 5 ms
 MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 5e-3
+MAX_SUBSTEPS = 16  # MuJoCo steps per control period
 
 
 class Controller(StrEnum):
@@ -174,7 +175,10 @@ class SimOptions:
     """Replay settings. Defaults are the ones documented in ``docs/simulation.md``.
 
     Attributes:
-        timestep: MuJoCo time step [s]; the plan is sampled at 1/timestep, so it must divide the cycle.
+        timestep: control period [s]: the controller runs, and the plan is sampled, at 1/timestep, so it must
+            divide the cycle.
+        physics_substeps: MuJoCo steps per control period [-]: the plant integrates at timestep / physics_substeps
+            with the command held between control updates (zero-order hold), as a robot's joint drivers do.
         controller: :class:`Controller`.
         kp, kv: PD servo gains [N·m/rad], [N·m·s/rad].
         ct_frequency, ct_damping: computed-torque error dynamics ω [rad/s] and ζ [-].
@@ -189,6 +193,7 @@ class SimOptions:
     """
 
     timestep: float = 1e-3
+    physics_substeps: int = 1
     controller: Controller = Controller.PD
     kp: float = 30.0
     kv: float = 0.75
@@ -230,6 +235,14 @@ class SimOptions:
         elif v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
             problems.append(FieldProblem("timestep", v, "1/timestep must be a whole number of steps per second "
                                          "(e.g. 0.001, 0.0005, 0.00025)"))
+        k = self.physics_substeps
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= MAX_SUBSTEPS:
+            problems.append(FieldProblem("physics_substeps", k, f"must be a whole number in [1, {MAX_SUBSTEPS}]"))
+        else:
+            object.__setattr__(self, "physics_substeps", int(k))
+            if v is not None and v > 0 and v / k < MIN_TIMESTEP:
+                problems.append(FieldProblem("physics_substeps", k, f"timestep / physics_substeps = {v / k:g} s is "
+                                             f"below {MIN_TIMESTEP:g} s: use fewer substeps"))
         for name in ("kp", "kv", "ct_frequency", "ct_damping"):
             v = number(name)
             if v is None or v < 0:

@@ -195,7 +195,8 @@ def build_model(robot: Robot, options: SimOptions) -> Any:
     mu = robot.mu if options.friction is None else float(options.friction)
     xml = robot.to_mjcf(
         sole_grid=options.sole_grid, friction=mu * pert.floor_friction_scale, torque_limit=options.torque_limit,
-        kp=0.0 if wbc else options.kp, kv=0.0 if wbc else options.kv, timestep=options.timestep,
+        kp=0.0 if wbc else options.kp, kv=0.0 if wbc else options.kv,
+        timestep=options.timestep / options.physics_substeps,
     )
     m = mujoco.MjModel.from_xml_string(xml)
     if pert.trunk_mass_scale != 1.0:
@@ -285,6 +286,9 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
     start = time.perf_counter()
     # mj_step1 computes the kinematics and contacts of the state at t_s, mj_step2 the forces at t_s and then
     # integrates: row s pairs the state at t_s with the forces acting at t_s.
+    # With physics substeps the command is held over the control period and the feet's contact wrenches are
+    # averaged over it (each substep's moved to the period's first CoM point, so that they add as impulses).
+    sub = opts.physics_substeps
     for s in range(n):
         mujoco.mj_step1(m, d)
         d.ctrl[:] = command(s)
@@ -294,6 +298,16 @@ def replay(reference: Reference, robot: Robot | None = None, options: SimOptions
         mujoco.mj_step2(m, d)
         mujoco.mj_rnePostConstraint(m, d)
         record(s, q_s, v_s)
+        for _ in range(sub - 1):
+            mujoco.mj_step1(m, d)
+            c_j = d.subtree_com[trunk].copy()
+            mujoco.mj_step2(m, d)
+            mujoco.mj_rnePostConstraint(m, d)
+            w = d.cfrc_ext[feet]
+            cfrc[s, :, 3:] += w[:, 3:]
+            cfrc[s, :, :3] += w[:, :3] + np.cross(c_j - com[s], w[:, 3:])
+        if sub > 1:
+            cfrc[s] /= sub
         if q_s[2] < z_fall or d.xmat[trunk][8] < cos_tilt:
             fall_time = float(reference.t[s])
             last = s
