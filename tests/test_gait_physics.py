@@ -17,7 +17,7 @@ import pytest
 from _pinocchio import pin_state
 from rungait import evaluate_gaits
 from rungait.dynamics import mask_runs
-from rungait.gait import GaitOptions, generate_gaits, nominal_params
+from rungait.gait import GaitOptions, generate_gaits, nominal_params, param_bounds
 from rungait.gait.com import plan_com
 from rungait.gait.timeline import PHASE_FLIGHT, plan_timeline
 from rungait.objectives import evaluate_trajectory
@@ -39,13 +39,19 @@ def model():
 
 @pytest.fixture(scope="module")
 def plans():
-    """The nominal gait and two other seed gaits feasible on a floor of μ = 1 (with the rigid sole few seed gaits
-    hold their yaw moment on the assumed μ = 0.6), planned at 1 kHz."""
+    """The nominal gait, two other seed gaits feasible on a floor of μ = 1 (with the rigid sole few seed gaits
+    hold their yaw moment on the assumed μ = 0.6), and two gaits drawn uniformly from the parameter bounds (a seeded
+    draw of 400, the first two feasible on μ = 1 at the optimiser's 250 Hz) planned at 1 kHz."""
     seeds = domain_knowledge_params()
     ev = evaluate_gaits(seeds, sample_rate=100, mu=1.0)
     picks = [0] + [int(i) for i in np.flatnonzero(ev.feasible)[1:] if i != 0][::7][:2]
     assert len(picks) == 3
-    return generate_gaits(seeds[picks], sample_rate=1000)
+    lo, hi = param_bounds(ROBOT)
+    rng = np.random.default_rng(np.random.SeedSequence(20261216, spawn_key=(10,)))
+    draw = lo + (hi - lo) * rng.random((400, 6))
+    ok = np.flatnonzero(evaluate_gaits(draw, sample_rate=250, mu=1.0).feasible)
+    assert ok.size >= 2
+    return generate_gaits(np.vstack([seeds[picks], draw[ok[:2]]]), sample_rate=1000)
 
 
 def _centroidal(model, tr, n):
@@ -78,12 +84,16 @@ def test_flight_is_ballistic_and_conserves_angular_momentum(model, plans):
 
 def test_stance_force_is_unilateral_and_inside_the_friction_cone(model, plans):
     mu = ROBOT.mu
+    ev = evaluate_trajectory(plans)
     for n in range(plans.n):
         f, _, _ = _centroidal(model, plans, n)
         on = plans.contact[n].any(axis=-1)
         assert f[on, 2].min() >= -1e-3 * MG
         big = on & (f[:, 2] > 0.05 * MG)
         assert np.all(np.hypot(f[big, 0], f[big, 1]) <= 0.8 * mu * f[big, 2])
+        # the friction_cone constraint reads exactly these samples: the same worst ratio as Pinocchio's forces
+        worst = (np.hypot(f[big, 0], f[big, 1]) / f[big, 2]).max()
+        assert ev.constraint_dict(n)["friction_cone"] == pytest.approx((worst - 0.8 * mu) / mu, abs=1e-6)
         # a run: in every single-support stance the force is near zero at touchdown and take-off and largest in
         # the middle third
         single = plans.contact[n].sum(axis=-1) == 1
@@ -161,9 +171,9 @@ def test_stance_foot_stays_still_and_flat():
 
 def test_each_new_constraint_fails_on_a_gait_built_to_violate_it():
     x = nominal_params()
-    ok = evaluate_gaits(x, mu=0.9)  # the nominal gait's yaw moment needs μ ≥ 0.84 (rigid sole)
+    ok = evaluate_gaits(x)  # the nominal gait is feasible on the assumed floor (μ* = 0.513 with the rigid sole)
     names = ok.constraint_names
-    assert ok.feasible[0]
+    assert ok.feasible[0] and ok.violated() == []
     # the friction cone: a floor of μ = 0.1 cannot carry the stance's horizontal force (up to 0.13 f_z) at 0.8 μ
     slick = evaluate_gaits(x, mu=0.1)
     assert slick.constraint_dict()["friction_cone"] > 0 and ok.constraint_dict()["friction_cone"] < 0
@@ -174,4 +184,17 @@ def test_each_new_constraint_fails_on_a_gait_built_to_violate_it():
     acc[on, 2] -= 2 * ROBOT.gravity
     pulled = evaluate_trajectory(dataclasses.replace(tr, base_lin_acc=acc))
     assert pulled.constraint_dict()["normal_force"] > 0.5 and ok.constraint_dict()["normal_force"] <= 0
-    assert set(names) >= {"normal_force", "friction_cone", "zmp_support", "yaw_friction", "joint_limits"}
+    assert names[-2:] == ("flight_residual", "flight_momentum")
+    # flight force and angular momentum: without the momentum solve the flight is the first version's, which needs
+    # ~0.2 body weights and ~0.19 N·m·s per flight that nothing can supply
+    raw = evaluate_gaits(x, momentum_iterations=0, stance_yaw_iterations=0)
+    g = raw.constraint_dict()
+    assert g["flight_momentum"] > 10 and ok.constraint_dict()["flight_momentum"] < -0.3
+    assert raw.dynamics.flight.moment_integral_max[0] > 0.1
+    # a long flight (H_f = 23 mm) that the fixed 12 nodes per flight cannot make consistent: ∫‖L̇_G‖ 0.013 N·m·s
+    long = evaluate_gaits([0.0277, 0.0631, 0.0415, 0.0908, 0.0233, 0.0807])
+    assert long.violated() == ["flight_momentum"]
+    assert long.dynamics.flight.moment_integral_max[0] == pytest.approx(0.0131, abs=5e-4)
+    # joint limits: the paper's 1.2 s cycle with the nominal parameters needs a deeper crouch than the knee allows
+    crouch = evaluate_gaits(x, cycle_time=1.2)
+    assert crouch.constraint_dict()["joint_limits"] > 0.1 and ok.constraint_dict()["joint_limits"] < 0

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rungait.dynamics import forward_kinematics
+from rungait.dynamics import forward_kinematics, mask_runs
 from rungait.dynamics.zmp import FZ_MIN_FRACTION
 from rungait.errors import ConfigError
 from rungait.gait import GaitTrajectory, generate_gaits, nominal_params, param_bounds
@@ -38,8 +38,10 @@ def test_shapes_and_names(batch):
     assert OBJECTIVE_NAMES == ("energy_W", "zmp_margin", "yaw_sq") == ev.objective_names
     assert ev.objectives.shape == (5, 3) and ev.feasible.shape == (5,)
     assert ev.constraints.shape == (5, len(ev.constraint_names))
-    assert ev.constraint_names == constraint_names() and ev.constraint_names[-1] == "flight_residual"
+    assert ev.constraint_names == constraint_names() and ev.constraint_names[-2:] == ("flight_residual",
+                                                                                      "flight_momentum")
     assert "flight_residual" not in constraint_names(EvaluationOptions(flight_tolerance=None))
+    assert constraint_names(EvaluationOptions(momentum_tolerance=None))[-1] == "flight_residual"
     t = ev.trajectory.t.size
     assert ev.zmp.shape == ev.zmp_pointmass.shape == (5, t, 2)
     assert ev.yaw_moment.shape == ev.friction_moment_limit.shape == (5, t)
@@ -135,12 +137,18 @@ def test_non_finite_motion_is_infeasible_never_nan():
 def test_options_change_models_and_columns():
     x = nominal_params(ROBOT)
     full = evaluate_gaits(x, ROBOT)
-    pm = evaluate_gaits(x, ROBOT, model="pointmass", friction_model="cwc", flight_tolerance=0.1, sample_rate=50.0)
-    assert pm.constraint_names[-1] == "flight_residual"
+    pm = evaluate_gaits(x, ROBOT, model="pointmass", friction_model="cwc", flight_tolerance=0.1, sample_rate=50.0,
+                        momentum_tolerance=0.004)
+    assert pm.constraint_names[-2:] == ("flight_residual", "flight_momentum")
     assert pm.trajectory.t.size == 161  # 3.2 s at 50 Hz
     assert pm.objectives[0, 1] != full.objectives[0, 1]
     res = pm.dynamics.flight.relative[0]
     assert pm.constraint_dict()["flight_residual"] == pytest.approx(res - 0.1)
+    worst = pm.dynamics.flight.moment_integral_max[0]
+    assert pm.constraint_dict()["flight_momentum"] == pytest.approx((worst - 0.004) / 0.004)
+    # the largest one-flight integral is the largest of the per-flight sums (independently from the mask here)
+    runs = [pm.dynamics.flight.moment[0, a:b].sum() * pm.dynamics.dt for a, b in mask_runs(pm.trajectory.flight[0])]
+    assert len(runs) >= 5 and worst == pytest.approx(max(runs), rel=1e-12)
     w = evaluate_gaits(x, ROBOT, zmp_weights=(1.0, 0.0))
     r = np.abs(w.zmp[0] - w.dynamics.support.center[0])[:, 0]
     assert w.objectives[0, 1] == pytest.approx(np.nanmean(r))

@@ -22,9 +22,9 @@ standing friction limit μ k m g (pivot model), forces by m g, joint angles by t
 * ``yaw_friction`` — max(M_z − upper, lower − M_z) / (μ k m g), the yaw moment beyond the friction bounds.
 * ``normal_force`` — max over contact samples of −f_z / (m g) − 10⁻³: the ground can only push (f_z ≥ 0; the plan
   has f_z = 0 exactly at touchdown and take-off, the tolerance absorbs rounding and spline error).
-* ``friction_cone`` — max over contact samples with f_z above the ZMP masking threshold of
-  (|f_xy| / f_z − c μ) / μ: the translational friction cone |f_xy| ≤ c μ f_z, with the safety fraction
-  c = ``cone_fraction`` (default 0.8).
+* ``friction_cone`` — max over contact samples with f_z > ``cone_fz_min_fraction`` m g (default 0.05, below the
+  ZMP masking threshold: where the ground pushes at all, the foot must not slide) of (|f_xy| / f_z − c μ) / μ: the
+  translational friction cone |f_xy| ≤ c μ f_z, with the safety fraction c = ``cone_fraction`` (default 0.8).
 * ``joint_limits`` — max over samples and joints of max(q − q_max, q_min − q) / (q_max − q_min).
 * ``ik_reach`` — max ``traj.reach_violation`` / Y: how far the IK had to project an ankle target.
 * ``swing_clearance`` — max over swing samples of (c_min − z_sole) / Y, from the planned ``traj.sole_pos``
@@ -33,6 +33,10 @@ standing friction limit μ k m g (pivot model), forces by m g, joint angles by t
 * ``flight_residual`` (on by default, tolerance 0.05; ``flight_tolerance=None`` drops it) — mean flight residual
   ∫‖m(c̈ − g)‖dt / (m g T_flight)
   minus the tolerance: how far the planned flight is from ballistic, in body weights.
+* ``flight_momentum`` (on by default, tolerance 0.005 N·m·s; ``momentum_tolerance=None`` drops it) — (the largest
+  ∫‖L̇_G‖dt of one flight − the tolerance) / the tolerance: the angular momentum about the CoM must be conserved in
+  every flight. The planning grid has a fixed number of nodes per flight, so a long flight (a high H_f) is
+  interpolated more coarsely; this is what rejects a flight the momentum solve could not make consistent.
 
 Non-finite values never leak out: a non-finite constraint becomes :data:`VIOLATION_PENALTY` and a non-finite
 objective :data:`OBJECTIVE_PENALTY`, and the gait is infeasible.
@@ -151,8 +155,14 @@ class EvaluationOptions:
         fz_min_fraction: ZMP masking threshold, fraction of m g [-].
         min_clearance: lowest allowed swing-sole height [m].
         flight_tolerance: tolerance of the ``flight_residual`` constraint [body weights]; None = off. The plan keeps
-            the residual near 0.003 body weights; 0.05 rejects a gait whose momentum solve failed.
+            the mean residual near 0.003 body weights; 0.05 rejects a gait whose momentum solve failed in force.
+        momentum_tolerance: tolerance of the ``flight_momentum`` constraint, the largest ∫‖L̇_G‖dt of one flight
+            [N·m·s]; None = off. Without the momentum solve a flight needs about 0.19 N·m·s; the plan keeps the
+            nominal gait's near 0.003.
         cone_fraction: the ``friction_cone`` constraint allows |f_xy| ≤ cone_fraction·μ·f_z [-].
+        cone_fz_min_fraction: the ``friction_cone`` constraint and the sliding part of the critical friction read
+            every contact sample with f_z above this fraction of m g [-] (the ratio of two vanishing forces at
+            touchdown and take-off is not a friction demand).
         zmp_safety: the ``zmp_support`` constraint asks the ZMP to stay this far inside the support [m] (0: on
             the edge is enough; ``rungait run`` and ``optimize`` ask for 5 mm).
     """
@@ -164,7 +174,9 @@ class EvaluationOptions:
     fz_min_fraction: float = FZ_MIN_FRACTION
     min_clearance: float = 0.0
     flight_tolerance: float | None = 0.05
+    momentum_tolerance: float | None = 0.005
     cone_fraction: float = 0.8
+    cone_fz_min_fraction: float = 0.05
     zmp_safety: float = 0.0
 
     def __post_init__(self) -> None:
@@ -192,6 +204,12 @@ class EvaluationOptions:
         ft = self.flight_tolerance
         if ft is not None and not (np.isfinite(ft) and ft >= 0):
             problems.append(f"flight_tolerance = {self.flight_tolerance!r}: must be a finite number >= 0, or None")
+        mt = self.momentum_tolerance
+        if mt is not None and not (isinstance(mt, (int, float)) and np.isfinite(mt) and mt > 0):
+            problems.append(f"momentum_tolerance = {mt!r}: must be a finite number > 0 [N·m·s], or None")
+        cf = self.cone_fz_min_fraction
+        if not (isinstance(cf, (int, float)) and np.isfinite(cf) and 0 <= cf < 1):
+            problems.append(f"cone_fz_min_fraction = {cf!r}: must be in [0, 1)")
         if problems:
             raise ConfigError(problems, source="evaluation options")
 
@@ -199,7 +217,8 @@ class EvaluationOptions:
 def constraint_names(options: EvaluationOptions | None = None) -> tuple[str, ...]:
     """Names of the constraint columns for these options."""
     opts = options or EvaluationOptions()
-    return BASE_CONSTRAINT_NAMES + (("flight_residual",) if opts.flight_tolerance is not None else ())
+    return (BASE_CONSTRAINT_NAMES + (("flight_residual",) if opts.flight_tolerance is not None else ())
+            + (("flight_momentum",) if opts.momentum_tolerance is not None else ()))
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,8 +307,8 @@ class GaitEvaluation:
 
     @property
     def friction_ratio(self) -> np.ndarray:
-        """(N, T) |f_xy| / f_z where the ZMP is defined, NaN elsewhere [-]."""
-        return friction_ratio(self.dynamics, self.trajectory.contact, self.options.fz_min_fraction)
+        """(N, T) |f_xy| / f_z on contact samples with f_z above ``cone_fz_min_fraction`` m g, NaN elsewhere [-]."""
+        return friction_ratio(self.dynamics, self.trajectory.contact, self.options.cone_fz_min_fraction)
 
     @property
     def critical_friction(self) -> np.ndarray:
@@ -658,7 +677,7 @@ def _lower_between_samples(f: np.ndarray) -> np.ndarray:
 
 
 def friction_ratio(dyn: GaitDynamics, contact: np.ndarray, fz_min_fraction: float) -> np.ndarray:
-    """(N, T) |f_xy| / f_z of the ground force on contact samples where f_z exceeds the ZMP masking threshold, NaN
+    """(N, T) |f_xy| / f_z of the ground force on contact samples where f_z exceeds ``fz_min_fraction`` m g, NaN
     elsewhere [-]: the friction coefficient the step needs (in double support each foot carries the same ratio,
     since the split scales the whole force)."""
     w = dyn.ground_wrench
@@ -669,7 +688,7 @@ def friction_ratio(dyn: GaitDynamics, contact: np.ndarray, fz_min_fraction: floa
 
 
 def _friction_cone(dyn: GaitDynamics, traj: GaitTrajectory, opts: EvaluationOptions, mu: float) -> np.ndarray:
-    ratio = friction_ratio(dyn, traj.contact, opts.fz_min_fraction)
+    ratio = friction_ratio(dyn, traj.contact, opts.cone_fz_min_fraction)
     worst = _nanmax(ratio)
     return np.where(np.isfinite(worst), (worst - opts.cone_fraction * mu) / mu, -1.0)
 
@@ -742,6 +761,8 @@ def _score(
     cols = [g_zmp, g_yaw, g_fz, _friction_cone(dyn, traj, opts, mu), g_joint, g_reach, g_clear, np.zeros(traj.n)]
     if opts.flight_tolerance is not None:
         cols.append(dyn.flight.relative - opts.flight_tolerance)
+    if opts.momentum_tolerance is not None:
+        cols.append((dyn.flight.moment_integral_max - opts.momentum_tolerance) / opts.momentum_tolerance)
     # -inf (no sample of that kind, e.g. no swing phase) means nothing to violate
     constraints = np.stack(cols, axis=-1)
     constraints = np.where(np.isneginf(constraints), -1.0, constraints)

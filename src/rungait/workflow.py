@@ -61,6 +61,8 @@ class ProblemSection(_Strict):
     model: str = "full"
     friction_model: str = DEFAULT_FRICTION_MODEL
     flight_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
+    momentum_tolerance: float | None = Field(None, gt=0, allow_inf_nan=False, strict=True)
+    cone_fz_min_fraction: float | None = Field(None, ge=0, lt=1, allow_inf_nan=False, strict=True)
     # the optimised gait keeps 5 mm between its ZMP and the sole's edge, verified at 1 kHz
     zmp_safety: float = Field(0.005, ge=0, lt=0.05, allow_inf_nan=False, strict=True)
 

@@ -12,6 +12,7 @@ invariants (tests/test_dynamics_physics.py), not against a second implementation
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numba
@@ -85,12 +86,14 @@ class PostOutputs(NamedTuple):
 
 
 class FlightSums(NamedTuple):
-    """Per gait (G,): ∫ force dt [N·s], ∫ moment dt [N·m·s], flight duration [s], relative residual [-]."""
+    """Per gait (G,): ∫ force dt [N·s], ∫ moment dt [N·m·s], flight duration [s], relative residual [-], and the
+    largest ∫ moment dt of one flight (one run of flight samples) [N·m·s]."""
 
     force_integral: np.ndarray
     moment_integral: np.ndarray
     flight_duration: np.ndarray
     relative: np.ndarray
+    moment_integral_max: np.ndarray
 
 
 @njit(cache=True)
@@ -177,14 +180,29 @@ def _post_parallel(n_chunks, ins, outs):  # pragma: no cover - numba
 @njit(cache=True)
 def _flight_sums(force, moment, contact, n_t, dt, weight, sums):  # pragma: no cover - numba
     """Per gait (rows of ``n_t`` samples) into :class:`FlightSums` ``sums``: ∫ force and moment dt over the flight
-    samples (rectangle rule), flight duration, relative residual."""
+    samples (rectangle rule), flight duration, relative residual, and the largest ∫ moment dt over one flight."""
     fi, mi, dur, rel = sums.force_integral, sums.moment_integral, sums.flight_duration, sums.relative
+    mx = sums.moment_integral_max
     for p in range(fi.shape[0]):
         s = p * n_t
         nf = 0
+        best = 0.0
+        run = 0.0
+        bad = False
         for j in range(s, s + n_t):
             if not (contact[j, 0] or contact[j, 1]):
                 nf += 1
+                v = moment[j]
+                if not math.isfinite(v):
+                    bad = True
+                run += v
+            else:
+                if run > best:
+                    best = run
+                run = 0.0
+        if run > best:
+            best = run
+        mx[p] = np.nan if bad else best * dt
         fi[p] = series_sum(force, s, n_t) * dt
         mi[p] = series_sum(moment, s, n_t) * dt
         d = nf * dt
@@ -227,7 +245,7 @@ def postprocess(
     else:
         _post_serial(ins, outs)
     g = m // n_t
-    sums = FlightSums(np.empty(g), np.empty(g), np.empty(g), np.empty(g))
+    sums = FlightSums(np.empty(g), np.empty(g), np.empty(g), np.empty(g), np.empty(g))
     _flight_sums(outs.force, outs.moment, use, n_t, float(dt), float(weight), sums)
     tails = {"zmp": (2,), "zmp_pm": (2,), "vertices": (8, 2), "center": (2,)}
     res = {k: v.reshape(*shape, *tails.get(k, ())) for k, v in outs._asdict().items() if v.size or m == 0}

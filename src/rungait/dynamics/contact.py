@@ -59,6 +59,8 @@ class FlightResidual:
         flight_duration: (N,) total flight time in the samples [s].
         relative: (N,) force_integral / (m g · flight_duration): the mean residual in body weights [-] (0 when a
             gait has no flight).
+        moment_integral_max: (N,) the largest ∫ moment dt of one flight (a run of flight samples) [N·m·s] (0 when a
+            gait has no flight, NaN if a flight sample's moment is not finite).
     """
 
     force: np.ndarray
@@ -67,3 +69,4 @@ class FlightResidual:
     moment_integral: np.ndarray
     flight_duration: np.ndarray
     relative: np.ndarray
+    moment_integral_max: np.ndarray
