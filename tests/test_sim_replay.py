@@ -188,6 +188,18 @@ def test_options_report_every_problem():
     assert SimOptions(sole_grid=(np.int64(4), 3)).sole_grid == (4, 3)
 
 
+def test_sole_grid_is_capped():
+    """At most 50 contact points along a side and 400 per sole: a 1000 x 1000 grid once grew to 4.5 GB."""
+    for bad, count in (((1000, 1000), 1000000), ((51, 1), 51), ((21, 20), 420)):
+        with pytest.raises(ConfigError) as exc:
+            SimOptions(sole_grid=bad)
+        assert [(f.field, f.value) for f in exc.value.fields] == [("sole_grid", bad)]
+        assert exc.value.problems[0] == (f"sole_grid = {bad!r}: at most 50 points along a side and 400 per sole "
+                                         f"(this is {count}); use e.g. (8, 5), the default, or (12, 7)")
+    assert SimOptions(sole_grid=(20, 20)).sole_grid == (20, 20)  # the largest square accepted
+    assert SimOptions(sole_grid=(50, 8)).sole_grid == (50, 8)
+
+
 def test_physics_substeps_are_validated():
     for bad in (0, 17, 1.5, True, "2"):
         with pytest.raises(ConfigError, match=r"physics_substeps = .*whole number in \[1, 16\]"):

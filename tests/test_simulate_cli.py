@@ -94,6 +94,15 @@ def test_bad_arguments_exit_2_naming_every_problem(tmp_path):
     assert not (tmp_path / "sim.json").exists()
 
 
+def test_a_huge_sole_grid_exits_2_before_anything_is_built(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--sole-grid", "1000x1000"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert ("--sole-grid = (1000, 1000): at most 50 points along a side and 400 per sole (this is 1000000)"
+            in res.output)
+    assert "1 problem(s)" in res.output
+    assert not any(tmp_path.iterdir())
+
+
 def test_out_must_be_a_directory_and_one_optimised_gait(tmp_path):
     f = tmp_path / "file"
     f.write_text("")

@@ -99,7 +99,8 @@ def simulate(
     kv: Annotated[float, typer.Option("--kv", help="Servo damping \\[N·m·s/rad].")] = 0.75,
     torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit \\[N·m]; 0 = none.")] = 8.0,
     sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points per foot, NXxNY "
-                                                                 "\\[points along x, along y], or 'box'.")] = "8x5",
+                                                                 "\\[points along x, along y], at most 50 per side "
+                                                                 "and 400 in all, or 'box'.")] = "8x5",
     compare: Annotated[bool, typer.Option(
         "--compare", help="Replay the nominal and the optimised gait side by side on the robot's floor and on a "
         "slippery test floor.")] = False,

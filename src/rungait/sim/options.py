@@ -18,6 +18,9 @@ __all__ = ["Controller", "Perturbation", "SimOptions", "WbcSettings"]
 #: the MuJoCo step accepted [s]: 10 µs (320,000 steps for the default run) to 5 ms
 MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 5e-3
 MAX_SUBSTEPS = 16  # MuJoCo steps per control period
+#: contact points per sole accepted: at most 50 along a side and 400 in all (the default 8 x 5 is 40; MuJoCo's
+#: model, its contacts and every step grow with the count, a 1000 x 1000 grid took 4.5 GB before it was refused)
+MAX_SOLE_GRID_SIDE, MAX_SOLE_GRID_POINTS = 50, 400
 
 
 class Controller(StrEnum):
@@ -184,7 +187,8 @@ class SimOptions:
         ct_frequency, ct_damping: computed-torque error dynamics ω [rad/s] and ζ [-].
         torque_limit: |τ| bound of every joint [N·m]; None for unlimited.
         friction: floor friction μ [-]; None for the robot's.
-        sole_grid: contact points per sole ``(nx, ny)``, or None for MuJoCo's plain box contact.
+        sole_grid: contact points per sole ``(nx, ny)``, or None for MuJoCo's plain box contact; each of nx, ny
+            at most ``MAX_SOLE_GRID_SIDE`` (50) and nx·ny at most ``MAX_SOLE_GRID_POINTS`` (400).
         fall_height: fall when the trunk origin drops below this fraction of its initial height [-].
         fall_tilt: fall when the trunk's z axis tilts more than this from vertical [rad].
         contact_threshold: a foot is in contact when its normal force exceeds this fraction of the weight [-].
@@ -261,11 +265,15 @@ class SimOptions:
         if g is not None:
             ok = isinstance(g, (tuple, list)) and len(g) == 2 and all(
                 isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1 for n in g)
-            if ok:
-                object.__setattr__(self, "sole_grid", (int(g[0]), int(g[1])))
-            else:
+            if not ok:
                 problems.append(FieldProblem("sole_grid", g, "needs two integers >= 1, e.g. (8, 5), or None for the "
                                              "box"))
+            elif max(g) > MAX_SOLE_GRID_SIDE or int(g[0]) * int(g[1]) > MAX_SOLE_GRID_POINTS:
+                problems.append(FieldProblem("sole_grid", g, f"at most {MAX_SOLE_GRID_SIDE} points along a side and "
+                                             f"{MAX_SOLE_GRID_POINTS} per sole (this is {int(g[0]) * int(g[1])}); "
+                                             "use e.g. (8, 5), the default, or (12, 7)"))
+            else:
+                object.__setattr__(self, "sole_grid", (int(g[0]), int(g[1])))
         problems += (self.wbc.problems() if isinstance(self.wbc, WbcSettings)
                      else [FieldProblem("wbc", self.wbc, "not a WbcSettings")])
         if isinstance(self.perturbation, Perturbation):
