@@ -319,6 +319,25 @@ def test_bad_controller_settings_exit_2_naming_each(tmp_path):
     assert "2 problem(s)" in res.output
 
 
+def test_repeated_or_unused_controller_settings_exit_2(tmp_path):
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc",
+                              "--wbc", "solver=proxsuite", "--wbc", "solver=daqp"])
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    assert ("--wbc 'solver=daqp': solver is already set by --wbc 'solver=proxsuite'; give each setting once"
+            in res.output)
+    assert "1 problem(s)" in res.output
+    for ctrl in ("pd", "computed-torque"):  # the setting would be ignored: refuse it
+        res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", ctrl,
+                                  "--wbc", "com_frequency=12"])
+        assert res.exit_code == 2 and "Traceback" not in res.output
+        assert (f"--wbc com_frequency=12 with --controller {ctrl}: --wbc settings apply to --controller wbc (or "
+                "--compare)") in res.output
+        assert "1 problem(s)" in res.output
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--wbc", "com_frequency=12"])  # pd by default
+    assert res.exit_code == 2 and "--wbc com_frequency=12 with --controller pd" in res.output
+    assert not any(tmp_path.iterdir())
+
+
 def test_settings_and_perturbations_are_validated():
     with pytest.raises(ConfigError) as exc:
         SimOptions(wbc=WbcSettings(trunk_weight=0.0, early_touchdown=float("nan")),

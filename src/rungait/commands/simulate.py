@@ -85,8 +85,9 @@ def simulate(
                                                                "'computed-torque' (inverse dynamics + PD) or 'wbc' "
                                                                "(whole-body QP controller).")] = "pd",
     wbc: Annotated[list[str] | None, typer.Option(
-        "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable), e.g. --wbc com_frequency=20 "
-        "--wbc solver=daqp; see docs/simulation.md. Default: the settings documented there.")] = None,
+        "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable, each KEY once; with --controller "
+        "wbc or --compare), e.g. --wbc com_frequency=20 --wbc solver=daqp; see docs/simulation.md. Default: the "
+        "settings documented there.")] = None,
     mu: Annotated[float | None, typer.Option(
         "--mu", help="Floor friction coefficient μ \\[-]. Default: the robot file's (0.6 for the built-in robot).")
     ] = None,
@@ -129,6 +130,9 @@ def simulate(
     problems: list[str] = []
     grid = _grid(sole_grid, problems)
     wbc_settings = _wbc_settings(wbc or [], problems)
+    if wbc and not compare and controller in ("pd", "computed-torque"):
+        problems.append(f"--wbc {', '.join(wbc)} with --controller {controller}: --wbc settings apply to "
+                        "--controller wbc (or --compare); add --controller wbc or --compare, or drop --wbc")
     if result is not None and not compare:
         problems.append("--result is only used with --compare: add --compare or drop --result")
     if result is not None and params is not None:
@@ -204,6 +208,7 @@ def _wbc_settings(items: list[str], problems: list[str]) -> Any:
     names = [f.name for f in dataclasses.fields(WbcSettings)]
     values: dict[str, Any] = {}
     ok = True
+    seen: dict[str, str] = {}
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip()
@@ -212,6 +217,11 @@ def _wbc_settings(items: list[str], problems: list[str]) -> Any:
                             + ", ".join(names))
             ok = False
             continue
+        if key in seen:
+            problems.append(f"--wbc {item!r}: {key} is already set by --wbc {seen[key]!r}; give each setting once")
+            ok = False
+            continue
+        seen[key] = item
         if key == "solver":
             values[key] = value.strip()
             continue
