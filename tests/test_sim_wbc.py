@@ -255,6 +255,9 @@ def test_two_replays_give_identical_npz(plan, tmp_path):
                          options=opts, robot=ROBOT)
         write_simulation(sim, tmp_path / str(i), figures=False)
     a, b = (np.load(tmp_path / str(i) / "sim.npz", allow_pickle=False) for i in range(2))
+    doc = json.loads((tmp_path / "0" / "sim.json").read_text())  # the perturbation the plant had
+    assert doc["perturbation"]["encoder_noise"] == 1e-3 and doc["perturbation"]["seed"] == 3
+    assert doc["perturbation"]["latency"] == 0.0 and doc["perturbation"]["com_offset"] == [0.0, 0.0, 0.0]
     assert len(a.files) > 10
     for key in a.files:
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
@@ -262,10 +265,21 @@ def test_two_replays_give_identical_npz(plan, tmp_path):
 
 
 def test_cli_wbc_run_writes_every_metric(tmp_path):
-    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc", "--no-figures"])
+    # early_touchdown 0.06 (default 0.05) and the servo gains (unused by wbc, whose actuators are plain motors)
+    # leave this run bit-identical to the default one (measured), so the acceptance below is the defaults'; they
+    # show that sim.json records the settings the run used
+    res = runner.invoke(app, ["simulate", "--out", str(tmp_path), "--controller", "wbc", "--no-figures",
+                              "--wbc", "early_touchdown=0.06", "--kp", "25", "--kv", "0.5"])
     assert res.exit_code == 0, res.output
     doc = json.loads((tmp_path / "sim.json").read_text())
     assert doc["controller"] == "wbc"
+    assert doc["wbc"] == dataclasses.asdict(WbcSettings(early_touchdown=0.06)) and len(doc["wbc"]) == 24
+    assert doc["wbc"]["early_touchdown"] == 0.06 and doc["wbc"]["com_frequency"] == 10.0
+    assert doc["wbc"]["solver"] == "daqp"
+    assert doc["kp"] == 25.0 and doc["kv"] == 0.5
+    assert doc["perturbation"] == {"trunk_mass_scale": 1.0, "com_offset": [0.0, 0.0, 0.0],
+                                   "floor_friction_scale": 1.0, "encoder_noise": 0.0, "latency": 0.0,
+                                   "push_force": [0.0, 0.0, 0.0], "push_time": 0.0, "push_duration": 0.1, "seed": 0}
     for key in ("fell", "cop_error_rms_mm", "max_abs_foot_yaw_deg", "distance_m", "planned_distance_m",
                 "yaw_moment_ratio_rms", "yaw_moment_correlation", "touchdown_error_ms_max"):
         assert key in doc, key

@@ -40,6 +40,10 @@ def test_simulate_writes_json_and_npz(tmp_path):
     doc = json.loads((tmp_path / "sim.json").read_text())
     arrays = np.load(tmp_path / "sim.npz", allow_pickle=False)
     assert doc["controller"] == "pd" and doc["timestep_s"] == 1e-3 and doc["sole_grid"] == [8, 5]
+    assert doc["kp"] == 30.0 and doc["kv"] == 0.75 and doc["ct_frequency"] == 40.0
+    # every controller's file is self-describing: the whole-body settings (defaults here) and the perturbation
+    assert doc["wbc"]["com_frequency"] == 10.0 and doc["wbc"]["solver"] == "daqp" and len(doc["wbc"]) == 24
+    assert doc["perturbation"]["trunk_mass_scale"] == 1.0 and doc["perturbation"]["push_force"] == [0.0, 0.0, 0.0]
     np.testing.assert_allclose(doc["params"], nominal_params(), rtol=1e-15)
     n = arrays["t"].shape[0]
     assert doc["simulated_s"] == pytest.approx(arrays["t"][-1])

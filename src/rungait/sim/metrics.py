@@ -3,12 +3,14 @@ friction limit, joint tracking and distance. All arrays in, one JSON-ready summa
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ..dynamics.contact import mask_runs
+from ..io import to_jsonable
 from ..robot import Robot, rectangle_mean_distance
 from .options import SimOptions
 from .replay import Reference, SimRecord
@@ -181,6 +183,15 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "torque_saturated_fraction": (float(np.mean(np.abs(record.tau) >= 0.999 * options.torque_limit))
                                       if options.torque_limit is not None else 0.0),
         "controller": options.controller.value,
+        # the controller's settings, so that the file says how it was run: the servo gains (pd and computed torque;
+        # wbc drives plain motors), the computed-torque error dynamics, every whole-body-controller setting (for
+        # every controller: the defaults when another one ran) and the plant's perturbation
+        "kp": float(options.kp),
+        "kv": float(options.kv),
+        "ct_frequency": float(options.ct_frequency),
+        "ct_damping": float(options.ct_damping),
+        "wbc": to_jsonable(dataclasses.asdict(options.wbc)),
+        "perturbation": to_jsonable(dataclasses.asdict(options.perturbation)),
         "sole_grid": list(options.sole_grid) if options.sole_grid is not None else "box",
         "real_time_factor": record.real_time_factor,
         "timestep_s": dt,
