@@ -11,7 +11,7 @@ from rungait.objectives import evaluate_gaits
 from rungait.pipelines.simulate import write_simulation
 from rungait.robot import default_robot
 from rungait.sim import Controller, SimOptions, build_model, reference_from_plan, replay, standing_reference
-from rungait.sim.metrics import _cop_and_yaw, stance_phases
+from rungait.sim.metrics import _cop_and_yaw, stance_phases, touchdown_errors
 from rungait.sim.replay import _ComputedTorque, wrench_about_origin
 from rungait.sim.run import simulate_gait
 
@@ -126,6 +126,22 @@ def test_stance_phases_merge_flicker_and_drop_bounces():
     assert stance_phases(c, 0.01, 0.05, max_gap=0.005) == [(0, 0, 40), (0, 41, 60), (1, 50, 90)]
 
 
+def test_a_planned_touchdown_that_never_happens_is_counted():
+    dt = 0.01
+    planned = np.zeros((100, 2), bool)
+    planned[0:30, 0] = planned[50:80, 0] = True  # left: touchdown planned at sample 50
+    planned[20:45, 1] = planned[70:100, 1] = True  # right: touchdowns planned at 20 and 70
+    sim = np.zeros((100, 2), bool)
+    sim[0:30, 0] = sim[52:80, 0] = True  # left lands 2 samples late; the right foot never touches down
+    errors, missed = touchdown_errors(planned, stance_phases(sim, dt, 0.05), dt, 99)
+    # the right foot's two touchdowns are not dropped: each counts as late by the time to the end (sample 99)
+    assert errors == pytest.approx([0.02, 0.79, 0.29], abs=1e-12) and missed == 2
+    errors, missed = touchdown_errors(planned, stance_phases(planned, dt, 0.05), dt, 99)
+    assert errors == [0.0, 0.0, 0.0] and missed == 0
+    errors, missed = touchdown_errors(planned, stance_phases(sim, dt, 0.05), dt, 60)  # up to sample 60 only
+    assert errors == pytest.approx([0.02, 0.40], abs=1e-12) and missed == 1
+
+
 def test_computed_torque_reproduces_the_planned_torques_on_the_plan(plan):
     """At a planned state with zero tracking error, inverse dynamics minus the planned contact wrenches is the plan's
     own joint torque (MuJoCo against rungait's Newton-Euler)."""
@@ -156,6 +172,10 @@ def test_running_replay_reports_every_field(plan):
     assert set(s["tracking_rms_deg"]) == set(ROBOT.joint_names)
     assert 0 <= s["torque_saturated_fraction"] <= 1
     assert s["cop_error_rms_mm"] <= s["cop_error_max_mm"]
+    k = sim.record.t.shape[0]
+    c = np.asarray(sim.reference.contact[:k], bool)
+    assert len(s["touchdown_errors_ms"]) == int((c[1:] & ~c[:-1]).sum()) > 0  # one error per planned touchdown
+    assert s["missed_touchdowns"] == 0
 
 
 def test_floor_friction_reaches_the_model_and_the_plan():

@@ -70,7 +70,8 @@ def _print_summary(sim: Simulation) -> None:
         corr = s["yaw_moment_correlation"]
         typer.echo(f"  stance yaw moment vs plan: RMS ratio {s['yaw_moment_ratio_rms']:.3g}, correlation "
                    f"{corr if corr is None else format(corr, '.3g')}; largest touchdown error "
-                   f"{s['touchdown_error_ms_max']} ms")
+                   f"{s['touchdown_error_ms_max']} ms" + (f" ({s['missed_touchdowns']} planned touchdowns never "
+                                                           "happened)" if s["missed_touchdowns"] else ""))
     if s["qp_solves"]:
         typer.echo(f"  QP: {s['qp_solves']} solves, median {s['qp_solve_time_us_median']:.0f} us, p99 "
                    f"{s['qp_solve_time_us_p99']:.0f} us, {s['qp_failures']} failures")

@@ -77,17 +77,29 @@ def _cop_and_yaw(wrench: np.ndarray, fz_min: float) -> tuple[np.ndarray, np.ndar
 
 
 def touchdown_errors(planned: np.ndarray, phases: list[tuple[int, int, int]], dt: float,
-                     last: int) -> list[float]:
+                     last: int) -> tuple[list[float], int]:
     """For every planned touchdown (rising edge of the (S, 2) plan contact mask) up to sample ``last``: the time
-    from it to the nearest simulated touchdown of the same foot (start of a stance phase) [s]; positive = late."""
-    out = []
+    from it to the nearest simulated touchdown of the same foot (start of a stance phase after sample 0) [s];
+    positive = late.
+
+    A planned touchdown of a foot that never touches down in the simulation is *missed*, not dropped: its error is
+    the time from it to the end of the simulation (sample ``last``), positive (a lower bound of how late it is),
+    so the largest error reports it.
+
+    Returns:
+        the errors, in foot order then time order, and how many of them are missed touchdowns.
+    """
+    out, missed = [], 0
     for foot in range(planned.shape[1]):
         up = np.flatnonzero(planned[1:last + 1, foot] & ~planned[:last, foot]) + 1
         starts = np.array([a for f, a, _ in phases if f == foot and a > 0])
         for u in up:
             if starts.size:
                 out.append(float((starts[np.argmin(np.abs(starts - u))] - u) * dt))
-    return out
+            else:
+                out.append(float((last - u) * dt))
+                missed += 1
+    return out, missed
 
 
 def yaw_moment_agreement(measured: np.ndarray, planned: np.ndarray, mask: np.ndarray) -> tuple[float | None,
@@ -133,7 +145,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
 
     phases: list[dict[str, Any]] = []
     found = stance_phases(contact, dt, min_stance)
-    td = touchdown_errors(np.asarray(reference.contact[:k], bool), found, dt, k - 1)
+    td, td_missed = touchdown_errors(np.asarray(reference.contact[:k], bool), found, dt, k - 1)
     stance = np.asarray(np.asarray(reference.contact[:k], bool).any(axis=1) & contact.any(axis=1))
     yaw_ratio, yaw_corr = yaw_moment_agreement(yaw_moment, planned_yaw, stance)
     for foot, a, b in found:
@@ -172,6 +184,7 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "yaw_moment_correlation": yaw_corr,
         "touchdown_error_ms_max": float(1e3 * max(abs(v) for v in td)) if td else None,
         "touchdown_errors_ms": [1e3 * v for v in td],
+        "missed_touchdowns": td_missed,
         "peak_moment_over_limit": _nan_stat(np.max, ratio),
         "peak_moment_time_s": float(record.t[peak]) if peak is not None else None,
         "friction_limit_model": "uniform pressure mu*f_z*k per foot",
