@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import re
+
+import numpy as np
 import pytest
 
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
+from rungait.report import ReportSection, render_report
 from rungait.report_gaits import (
     COMPARISON_HEADERS,
+    FLIGHT_HEADERS,
     comparison_rows,
+    flight_table,
     fmt,
     interpretation,
     percent_change,
@@ -53,6 +59,32 @@ def test_one_table_with_units_and_change(two_gaits):
     assert by_name["critical floor friction μ*"][2] == fmt(critical_friction_coefficient(a), 3)
     assert by_name["|M_z| beyond the friction limit at t"][2:4] == ["1.32", "never"]
     assert by_name["feasible"][2] == "yes"
+
+
+def test_the_report_shows_the_change_of_L_G_over_each_flight(two_gaits):
+    a, b = two_gaits
+    table = flight_table(a, b)
+    assert table is not None and tuple(table.headers) == FLIGHT_HEADERS
+    html = render_report(title="t", sections=[ReportSection("Flights", tables=(table,))], settings={}, versions={},
+                         seeds=[])
+    rows = re.findall(r"<tr>(.*?)</tr>", html, flags=re.S)
+    for name, ev in (("nominal", a), ("optimised", b)):
+        flights = ev.flight_phases(0)
+        mine = [r for r in rows if r.startswith(f"<td>{name}</td>")]
+        assert len(flights) == len(mine) == 5  # one row per flight
+        for k, (f, row) in enumerate(zip(flights, mine, strict=True), start=1):
+            cells = re.findall(r"<td[^>]*>(.*?)</td>", row)
+            assert cells[1] == str(k)
+            lo, hi = (float(v) for v in cells[2].split("–"))
+            assert (lo, hi) == (pytest.approx(f["start_s"], abs=5e-4), pytest.approx(f["end_s"], abs=5e-4))
+            mean, peak = (float(v) for v in cells[3].split(" / "))
+            assert mean == pytest.approx(f["force_mean_body_weights"], rel=0.05) and mean <= peak
+            dl = np.array([float(v) for v in cells[5].split(" / ")])
+            np.testing.assert_allclose(dl, f["momentum_change_Nms"], atol=5e-7)
+            # |ΔL_G| = |∫L̇ dt| ≤ ∫|L̇| dt, and the plan nearly conserves L_G in flight
+            assert np.linalg.norm(dl) <= float(cells[4]) * 1.05 and float(cells[4]) < 0.01
+    first = re.findall(r"<td[^>]*>(.*?)</td>", next(r for r in rows if r.startswith("<td>nominal</td>")))
+    assert first[:2] == ["nominal", "1"] and first[2] == "0.710–0.790"  # the nominal gait's first flight
 
 
 def test_paragraph_follows_the_numbers(two_gaits):

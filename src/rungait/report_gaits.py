@@ -15,10 +15,14 @@ import numpy as np
 
 from .gait import PARAM_NAMES, PARAM_UNITS
 from .objectives import OBJECTIVES, GaitEvaluation
+from .report import ReportTable
 
-__all__ = ["COMPARISON_HEADERS", "comparison_rows", "fmt", "interpretation", "percent_change", "physics_verdict"]
+__all__ = ["COMPARISON_HEADERS", "FLIGHT_HEADERS", "comparison_rows", "flight_rows", "flight_table", "fmt",
+           "interpretation", "percent_change", "physics_verdict"]
 
 COMPARISON_HEADERS = ("quantity", "unit", "nominal", "optimised", "change")
+FLIGHT_HEADERS = ("gait", "flight", "start–end [s]", "force residual mean / max [body weights]",
+                  "∫‖dL_G/dt‖dt [N·m·s]", "ΔL_G x / y / z [N·m·s]")
 
 _PARAM_LABELS = {"d_xs": "stance start offset d_xs", "d_xe": "stance end offset d_xe", "D_s": "step length D_s",
                  "theta_trunk": "trunk lean θ_trunk", "H_f": "flight height H_f", "S_f": "flight speed S_f"}
@@ -94,6 +98,32 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
         rows.append(["|M_z| beyond the friction limit at t", "s", _times(exceedances.get("nominal", [])),
                      _times(exceedances.get("optimised", [])), ""])
     return rows
+
+
+def flight_rows(nominal: GaitEvaluation, optimised: GaitEvaluation) -> list[list[str]]:
+    """Rows of the per-flight table (:data:`FLIGHT_HEADERS`), one per flight of each gait in time order, from
+    :meth:`GaitEvaluation.flight_phases`: start and end [s], the force residual ‖m(c̈ − g)‖ mean / max [body
+    weights], ∫‖L̇_G‖dt and ΔL_G = ∫L̇_G dt (x / y / z) [N·m·s]. While nothing touches the floor all of them should
+    be zero: they are what is left of the plan's violation of Newton and of the conservation of L_G."""
+    rows = []
+    for name, ev in (("nominal", nominal), ("optimised", optimised)):
+        for k, f in enumerate(ev.flight_phases(0), start=1):
+            rows.append([name, str(k), f"{f['start_s']:.3f}–{f['end_s']:.3f}",
+                         f"{fmt(f['force_mean_body_weights'], 2)} / {fmt(f['force_max_body_weights'], 2)}",
+                         fmt(f["moment_integral_Nms"], 2),
+                         " / ".join(f"{v:.6f}" for v in f["momentum_change_Nms"])])
+    return rows
+
+
+def flight_table(nominal: GaitEvaluation, optimised: GaitEvaluation) -> ReportTable | None:
+    """The report's table of the change of L_G (and the force residual) over each flight of both gaits; None when
+    neither gait has a flight."""
+    rows = flight_rows(nominal, optimised)
+    if not rows:
+        return None
+    return ReportTable(rows, FLIGHT_HEADERS, caption="Each flight of the plan: what is left of the force residual "
+                       "and the change of the angular momentum about the CoM, ΔL_G = ∫dL_G/dt dt (both should be "
+                       "zero while nothing touches the floor)")
 
 
 def _yes(ev: GaitEvaluation) -> str:
