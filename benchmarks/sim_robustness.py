@@ -4,10 +4,14 @@ Two scans (``--scan gains|wbc|both``, default ``wbc``):
 
 * ``gains`` (about 3 minutes on 2 cores), the open-loop replay: the nominal gait and the best compromise of the
   default OBL-MOPSO run for seeds 0 … S-1, replayed with PD + planned torques (k_v = k_p / 40 s) at 1 ms and 0.5 ms
-  steps, on the robot's floor (μ = 0.6) and on the slippery floor μ = 0.124 of ``rungait simulate --compare``. Per
-  cell: F<t> for a fall at t [s] or "ok", and the total foot yaw slip [deg].
+  steps, on the robot's floor (μ = 0.6) and on the slippery test floor that ``rungait simulate --compare`` would
+  choose for the nominal and the seed-0 gait (``rungait.pipelines.simulate.slippery_floor``: halfway between the two
+  gaits' planned critical friction μ*, or between the smaller μ* and 0.6 when the larger is above 0.6; it depends
+  on the plan, and the scan prints it), unless ``--floors`` names the floors. Per cell: F<t> for a fall at t [s] or
+  "ok", and the total foot yaw slip [deg].
 
-  Run: ``.venv/bin/python benchmarks/sim_robustness.py --scan gains [--seeds 6] [--gains 20,30,40,60]``.
+  Run: ``.venv/bin/python benchmarks/sim_robustness.py --scan gains [--seeds 6] [--gains 20,30,40,60]
+  [--floors 0.6,0.4]``.
 
 * ``wbc`` (about 15 minutes on 2 shared cores), the closed loop: the nominal gait and the optimised gait (seed 0) under
   ``--controller wbc`` (and, where it applies, ``pd``), on the assumed floor, with the plant differing from the
@@ -27,6 +31,9 @@ from typing import Any
 import numpy as np
 
 from rungait.gait import nominal_params
+from rungait.objectives import critical_friction_coefficient, evaluate_gaits
+from rungait.pipelines.simulate import slippery_floor
+from rungait.robot import default_robot
 from rungait.sim import SimOptions
 from rungait.sim.options import Perturbation
 from rungait.sim.run import simulate_gait
@@ -42,14 +49,30 @@ def optimised(seed: int) -> np.ndarray:
     return np.asarray(optimize_gait(cfg).best.trajectory.params[0])
 
 
+def compare_floors(gaits: dict[str, np.ndarray]) -> list[float]:
+    """The floors of ``rungait simulate --compare`` for the nominal and the seed-0 gait: the robot's, and the
+    slippery test floor between their planned critical friction coefficients (when they differ)."""
+    robot = default_robot()
+    floors = [robot.mu]
+    if "optimised s0" in gaits:
+        critical = {name: critical_friction_coefficient(evaluate_gaits(gaits[name], robot, mu=robot.mu))
+                    for name in ("nominal", "optimised s0")}
+        slippery = slippery_floor(critical, robot.mu)
+        print("planned critical friction: " + ", ".join(f"{k} {v:.4g}" for k, v in critical.items())
+              + f"; --compare's slippery floor {slippery}")
+        floors += [slippery] if slippery is not None else []
+    return floors
+
+
 def gain_scan(args: argparse.Namespace) -> None:
     gaits = {"nominal": nominal_params()}
     for seed in range(args.seeds):
         gaits[f"optimised s{seed}"] = optimised(seed)
+    floors = [float(v) for v in args.floors.split(",")] if args.floors else compare_floors(gaits)
     steps = (1e-3, 5e-4)
     print(f"{'k_p':>4} {'mu':>6} {'gait':<14} " + " ".join(f"{f'{1e3 * dt:g} ms':>16}" for dt in steps))
     for kp in (float(v) for v in args.gains.split(",")):
-        for mu in (float(v) for v in args.floors.split(",")):
+        for mu in floors:
             falls = {name: 0 for name in gaits}
             yaw: dict[str, list[float]] = {name: [] for name in gaits}
             for name, x in gaits.items():
@@ -143,7 +166,8 @@ def main() -> None:
     ap.add_argument("--scan", choices=("gains", "wbc", "both"), default="wbc")
     ap.add_argument("--seeds", type=int, default=6)
     ap.add_argument("--gains", default="20,30,40,60")
-    ap.add_argument("--floors", default="0.6,0.124")
+    ap.add_argument("--floors", default="", help="floor μ of the gain scan, comma-separated (default: the robot's "
+                    "and the slippery floor of `rungait simulate --compare`)")
     ap.add_argument("--controllers", default="wbc,pd")
     ap.add_argument("--optimised", default="", help="the optimised gait's six parameters (default: optimise, seed 0)")
     ap.add_argument("--max-impulse", type=float, default=2.0, help="upper end of the push bisection [N·s]")
