@@ -70,7 +70,8 @@ def _print_summary(sim: Simulation) -> None:
         corr = s["yaw_moment_correlation"]
         typer.echo(f"  stance yaw moment vs plan: RMS ratio {s['yaw_moment_ratio_rms']:.3g}, correlation "
                    f"{corr if corr is None else format(corr, '.3g')}; largest touchdown error "
-                   f"{s['touchdown_error_ms_max']} ms")
+                   f"{s['touchdown_error_ms_max']} ms" + (f" ({s['missed_touchdowns']} planned touchdowns never "
+                                                           "happened)" if s["missed_touchdowns"] else ""))
     if s["qp_solves"]:
         typer.echo(f"  QP: {s['qp_solves']} solves, median {s['qp_solve_time_us_median']:.0f} us, p99 "
                    f"{s['qp_solve_time_us_p99']:.0f} us, {s['qp_failures']} failures")
@@ -85,8 +86,9 @@ def simulate(
                                                                "'computed-torque' (inverse dynamics + PD) or 'wbc' "
                                                                "(whole-body QP controller).")] = "pd",
     wbc: Annotated[list[str] | None, typer.Option(
-        "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable), e.g. --wbc com_frequency=20 "
-        "--wbc solver=daqp; see docs/simulation.md. Default: the settings documented there.")] = None,
+        "--wbc", help="A whole-body controller setting KEY=VALUE (repeatable, each KEY once; with --controller "
+        "wbc or --compare), e.g. --wbc com_frequency=20 --wbc solver=daqp; see docs/simulation.md. Default: the "
+        "settings documented there.")] = None,
     mu: Annotated[float | None, typer.Option(
         "--mu", help="Floor friction coefficient μ \\[-]. Default: the robot file's (0.6 for the built-in robot).")
     ] = None,
@@ -99,7 +101,8 @@ def simulate(
     kv: Annotated[float, typer.Option("--kv", help="Servo damping \\[N·m·s/rad].")] = 0.75,
     torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit \\[N·m]; 0 = none.")] = 8.0,
     sole_grid: Annotated[str, typer.Option("--sole-grid", help="Sole contact points per foot, NXxNY "
-                                                                 "\\[points along x, along y], or 'box'.")] = "8x5",
+                                                                 "\\[points along x, along y], at most 50 per side "
+                                                                 "and 400 in all, or 'box'.")] = "8x5",
     compare: Annotated[bool, typer.Option(
         "--compare", help="Replay the nominal and the optimised gait side by side on the robot's floor and on a "
         "slippery test floor.")] = False,
@@ -128,6 +131,9 @@ def simulate(
     problems: list[str] = []
     grid = _grid(sole_grid, problems)
     wbc_settings = _wbc_settings(wbc or [], problems)
+    if wbc and not compare and controller in ("pd", "computed-torque"):
+        problems.append(f"--wbc {', '.join(wbc)} with --controller {controller}: --wbc settings apply to "
+                        "--controller wbc (or --compare); add --controller wbc or --compare, or drop --wbc")
     if result is not None and not compare:
         problems.append("--result is only used with --compare: add --compare or drop --result")
     if result is not None and params is not None:
@@ -203,6 +209,7 @@ def _wbc_settings(items: list[str], problems: list[str]) -> Any:
     names = [f.name for f in dataclasses.fields(WbcSettings)]
     values: dict[str, Any] = {}
     ok = True
+    seen: dict[str, str] = {}
     for item in items:
         key, sep, value = item.partition("=")
         key = key.strip()
@@ -211,6 +218,11 @@ def _wbc_settings(items: list[str], problems: list[str]) -> Any:
                             + ", ".join(names))
             ok = False
             continue
+        if key in seen:
+            problems.append(f"--wbc {item!r}: {key} is already set by --wbc {seen[key]!r}; give each setting once")
+            ok = False
+            continue
+        seen[key] = item
         if key == "solver":
             values[key] = value.strip()
             continue
