@@ -67,6 +67,7 @@ def test_reproduce_end_to_end(tmp_path):
     assert "pd" in controllers  # and wbc next to it when its stack is installed
     assert len(physics["rows"]) == 2 * len(controllers) * (1 + slippery) and physics["floors"][0] == 0.6
     assert "Physics check in MuJoCo" in (out / "report.html").read_text()
+    assert "Each flight of the plan" in (out / "report.html").read_text()
     assert tags.tables >= 3
     # the MuJoCo verdict reaches "What this means" (its keys are the comparison's), once per controller
     meaning = html[html.index("What this means</h2>"):html.index("Table 2</h2>")]

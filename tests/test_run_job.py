@@ -35,8 +35,11 @@ def test_main_job_writes_everything(tmp_path):
     figs = sorted(p.name for p in (out / "figures").glob("*.png"))
     assert len(figs) == 8
     parser = _Images()
-    parser.feed((out / "report.html").read_text())
+    html = (out / "report.html").read_text()
+    parser.feed(html)
     assert parser.images == 8 + 1 + 2  # figures, the GIF, front and convergence
+    # the change of L_G over each flight, for both gaits (the default procedure has five flights)
+    assert "Each flight of the plan" in html and html.count("<td>nominal</td>") >= 5
     gif = Image.open(out / "gait.gif")
     assert gif.n_frames > 50
     d = np.load(out / "trajectory.npz", allow_pickle=False)

@@ -15,12 +15,13 @@ import numpy as np
 
 from .gait import PARAM_NAMES, PARAM_UNITS
 from .objectives import OBJECTIVES, GaitEvaluation
-from .report import ReportTable
 
-__all__ = ["COMPARISON_HEADERS", "FLIGHT_HEADERS", "comparison_rows", "flight_rows", "flight_table", "fmt",
+__all__ = ["COMPARISON_HEADERS", "FLIGHT_HEADERS", "comparison_rows", "FLIGHT_CAPTION", "flight_rows", "fmt",
            "interpretation", "percent_change", "physics_verdict"]
 
 COMPARISON_HEADERS = ("quantity", "unit", "nominal", "optimised", "change")
+FLIGHT_CAPTION = ("Each flight of the plan: what is left of the force residual and the change of the angular "
+                  "momentum about the CoM, ΔL_G = ∫dL_G/dt dt (both should be zero while nothing touches the floor)")
 FLIGHT_HEADERS = ("gait", "flight", "start–end [s]", "force residual mean / max [body weights]",
                   "∫‖dL_G/dt‖dt [N·m·s]", "ΔL_G x / y / z [N·m·s]")
 
@@ -113,17 +114,6 @@ def flight_rows(nominal: GaitEvaluation, optimised: GaitEvaluation) -> list[list
                          fmt(f["moment_integral_Nms"], 2),
                          " / ".join(f"{v:.6f}" for v in f["momentum_change_Nms"])])
     return rows
-
-
-def flight_table(nominal: GaitEvaluation, optimised: GaitEvaluation) -> ReportTable | None:
-    """The report's table of the change of L_G (and the force residual) over each flight of both gaits; None when
-    neither gait has a flight."""
-    rows = flight_rows(nominal, optimised)
-    if not rows:
-        return None
-    return ReportTable(rows, FLIGHT_HEADERS, caption="Each flight of the plan: what is left of the force residual "
-                       "and the change of the angular momentum about the CoM, ΔL_G = ∫dL_G/dt dt (both should be "
-                       "zero while nothing touches the floor)")
 
 
 def _yes(ev: GaitEvaluation) -> str:

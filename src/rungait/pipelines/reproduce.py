@@ -243,7 +243,14 @@ def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_in
     from ..plots.results import plot_convergence, plot_final_boxplots
     from ..plots.stability import plot_stability
     from ..report import ReportFigure, ReportSection, ReportTable, write_report
-    from ..report_gaits import COMPARISON_HEADERS, comparison_rows, interpretation
+    from ..report_gaits import (
+        COMPARISON_HEADERS,
+        FLIGHT_CAPTION,
+        FLIGHT_HEADERS,
+        comparison_rows,
+        flight_rows,
+        interpretation,
+    )
 
     vtr = vtr_info.vtr
     opts = dict(campaign.problem_options)
@@ -340,6 +347,8 @@ def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_in
     meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=floor_mu,
                              critical_mu=critical_friction_coefficient, physics=verdict)
     speedup = aar_sentence(table_md)
+    per_flight = flight_rows(nominal, best)  # the change of L_G over each flight of both gaits
+    flight_tables = [ReportTable(per_flight, FLIGHT_HEADERS, caption=FLIGHT_CAPTION)] if per_flight else []
     sections = [
         ReportSection("What this means", text=meaning + (f"\n\n{speedup}" if speedup else "")),
         ReportSection("Nominal and optimised gait", text=(
@@ -347,7 +356,8 @@ def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_in
             f"{figure_rate:g} Hz like the nominal gait. Change is (optimised − nominal) / |nominal|."),
             tables=(ReportTable(comparison_rows(nominal, best, fitness, critical_friction_coefficient,
                                                 {"nominal": exceed["nominal"], "optimised": exceed["optimised"]}),
-                                COMPARISON_HEADERS),)),
+                                COMPARISON_HEADERS),
+                    *flight_tables)),
         ReportSection("Table 2", text=(
             f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
             + (f"(f* {vtr_info.f_star:.6g} from pooled reference runs, plus the stated tolerance). "

@@ -86,7 +86,15 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
     from ..plots.gait import plot_gait
     from ..plots.stability import plot_stability
     from ..report import ReportFigure, ReportSection, ReportTable, write_report
-    from ..report_gaits import COMPARISON_HEADERS, comparison_rows, fmt, interpretation
+    from ..report_gaits import (
+        COMPARISON_HEADERS,
+        FLIGHT_CAPTION,
+        FLIGHT_HEADERS,
+        comparison_rows,
+        flight_rows,
+        fmt,
+        interpretation,
+    )
 
     files = write_optimization(run, out / "optimization")
     robot = run.best.trajectory.robot
@@ -114,6 +122,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
                                      f"{(shown or out) / 'optimization' / 'result.json'}' replays both gaits in the "
                                      "physics "
                                      "engine (extra [sim]).")
+    per_flight = flight_rows(nominal, best)  # the change of L_G over each flight of both gaits
+    flight_tables = [ReportTable(per_flight, FLIGHT_HEADERS, caption=FLIGHT_CAPTION)] if per_flight else []
     sections = [
         ReportSection("What this means", text=meaning),
         ReportSection(
@@ -126,7 +136,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
                   "Change is (optimised − nominal) / |nominal|."),
             tables=(ReportTable(comparison_rows(nominal, best, run.fitness, critical_friction_coefficient,
                                                 {"nominal": ex_without, "optimised": ex_with}),
-                                COMPARISON_HEADERS),),
+                                COMPARISON_HEADERS),
+                    *flight_tables),
         ),
         ReportSection("Gait (Fig. 5-7)", figures=[ReportFigure(fig_dir / n, c) for n, c in (
             ("fig5_gait_3d.png", "Fig. 5: 3D stick figure"), ("fig6_sagittal.png", "Fig. 6: sagittal view"),
