@@ -360,3 +360,40 @@ def test_settings_and_perturbations_are_validated():
     for word in ("wbc.trunk_weight", "wbc.early_touchdown", "perturbation.trunk_mass_scale",
                  "perturbation.com_offset", "perturbation.latency"):
         assert word in text, word
+
+
+def test_contacts_switch_by_plan_and_by_measured_contact(run):
+    """update_contacts: without measurement the plan; a touchdown measured within early_touchdown before the planned
+    one is taken (and not released before the plan's lift-off); a late foot keeps its swing task until the floor
+    pushes on it; a foot is released at the planned lift-off."""
+    ref, _ = run
+    plan = WholeBodyController(ROBOT, ref, WBC).planned
+    f = next(k for k in range(2) if np.flatnonzero(plan[1:, k] & ~plan[:-1, k]).size)
+    td = int(np.flatnonzero(plan[1:, f] & ~plan[:-1, f])[0]) + 1  # the first planned touchdown of foot f
+    early = int(round(WBC.wbc.early_touchdown / WBC.timestep))
+    lift = int(np.flatnonzero(plan[:-1, f] & ~plan[1:, f])[0]) + 1  # its first planned lift-off (before td)
+    assert lift < td - early and early > 2
+    down = np.ones(2, bool)
+
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    np.testing.assert_array_equal(ctl.update_contacts(td, None), plan[td])  # no measurement: the plan
+    # early touchdown: the floor pushes 0.8 early_touchdown before the planned touchdown, and is believed
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    s = td - int(0.8 * early)
+    ctl.active[f] = False
+    assert not plan[s, f] and ctl.update_contacts(s, down)[f]
+    assert ctl.update_contacts(s + 1, np.array([False, False]))[f]  # a bounce does not release it
+    # ... but a contact measured earlier than early_touchdown is a scuff, not a touchdown
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    ctl.active[f] = False
+    assert not ctl.update_contacts(td - early - 2, down)[f]
+    # late touchdown: planned down, but the floor does not push yet: the swing task stays until it does
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    ctl.active[f] = False
+    up = np.zeros(2, bool)
+    assert plan[td, f] and not ctl.update_contacts(td, up)[f] and not ctl.update_contacts(td + 3, up)[f]
+    assert ctl.update_contacts(td + 4, down)[f]
+    # release at the planned lift-off, whatever the floor measures
+    ctl = WholeBodyController(ROBOT, ref, WBC)
+    ctl.active[f] = True
+    assert ctl.update_contacts(lift - 1, down)[f] and not ctl.update_contacts(lift, down)[f]
