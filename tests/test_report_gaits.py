@@ -7,15 +7,13 @@ import re
 import numpy as np
 import pytest
 
+import rungait.report_gaits as rg
 from rungait.gait import nominal_params
 from rungait.objectives import evaluate_gaits
 from rungait.report import ReportSection, ReportTable, render_report
 from rungait.report_gaits import (
     COMPARISON_HEADERS,
-    FLIGHT_CAPTION,
-    FLIGHT_HEADERS,
     comparison_rows,
-    flight_rows,
     fmt,
     interpretation,
     percent_change,
@@ -64,7 +62,7 @@ def test_one_table_with_units_and_change(two_gaits):
 
 def test_the_report_shows_the_change_of_L_G_over_each_flight(two_gaits):
     a, b = two_gaits
-    table = ReportTable(flight_rows(a, b), FLIGHT_HEADERS, caption=FLIGHT_CAPTION)  # as the pipelines build it
+    table = ReportTable(rg.flight_rows(a, b), rg.FLIGHT_HEADERS, caption=rg.FLIGHT_CAPTION)  # as the pipelines build it
     html = render_report(title="t", sections=[ReportSection("Flights", tables=(table,))], settings={}, versions={},
                          seeds=[])
     rows = re.findall(r"<tr>(.*?)</tr>", html, flags=re.S)
