@@ -141,7 +141,7 @@ def test_campaign_files_manifest_vtr_cache_and_refusal_to_overwrite(tmp_path):
         run_campaign(_cfg(max_nfc=301), out, resume=True, progress=False)
 
 
-def test_fixed_vtr_skips_reference_runs(tmp_path):
+def test_fixed_vtr_skips_the_vtr_runs(tmp_path):
     r = run_campaign(_cfg(vtr={"value": 0.8}, workers=1, trials=2), tmp_path, progress=False)
     assert r.vtr.source == "config" and r.vtr.vtr == 0.8
     assert not (tmp_path / "reference.jsonl").exists()

@@ -161,6 +161,8 @@ def test_undecodable_robot_and_config_files_exit_2(tmp_path):
     ("[problem]\nsample_rate = 0\n", "problem.sample_rate = 0"),
     ("[problem]\nsample_rate = 1e9\n", "problem.sample_rate = 1000000000.0"),
     ("[problem]\nflight_tolerance = nan\n", "problem.flight_tolerance"),
+    ("[problem]\nmomentum_tolerance = -0.005\n", "problem.momentum_tolerance"),
+    ("[problem]\ncone_fz_min_fraction = 1.5\n", "problem.cone_fz_min_fraction"),
     ("max_nfc = true\n", "max_nfc = True"),
     ("[fitness]\nweights = [1, 1]\n", "fitness.weights"),
     ("[fitness]\nweights = [0, 0, 0]\n", "not all 0"),

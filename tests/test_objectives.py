@@ -149,6 +149,7 @@ def test_options_change_models_and_columns():
     # the largest one-flight integral is the largest of the per-flight sums (independently from the mask here)
     runs = [pm.dynamics.flight.moment[0, a:b].sum() * pm.dynamics.dt for a, b in mask_runs(pm.trajectory.flight[0])]
     assert len(runs) >= 5 and worst == pytest.approx(max(runs), rel=1e-12)
+    assert max(f["moment_integral_Nms"] for f in pm.flight_phases(0)) == pytest.approx(worst, rel=1e-12)
     w = evaluate_gaits(x, ROBOT, zmp_weights=(1.0, 0.0))
     r = np.abs(w.zmp[0] - w.dynamics.support.center[0])[:, 0]
     assert w.objectives[0, 1] == pytest.approx(np.nanmean(r))

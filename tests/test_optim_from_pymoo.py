@@ -87,7 +87,7 @@ def test_minimize_says_what_to_pass_for_anything_else() -> None:
         from_pymoo(ZDT1())
 
 
-def test_reference_directions_sizes() -> None:
+def test_das_dennis_direction_counts() -> None:
     assert reference_directions(2).shape == (100, 2)
     assert reference_directions(3).shape == (91, 3)
     np.testing.assert_allclose(reference_directions(3).sum(axis=1), 1.0)

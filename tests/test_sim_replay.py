@@ -50,7 +50,7 @@ def test_two_replays_are_identical(plan, tmp_path):
     assert sims[0].summary["distance_m"] == sims[1].summary["distance_m"]
 
 
-def test_reference_is_the_plan(plan):
+def test_replay_input_is_the_plan(plan):
     ref = reference_from_plan(plan)
     tr = plan.trajectory
     assert ref.n_steps == tr.t.shape[0] - 1
@@ -60,7 +60,7 @@ def test_reference_is_the_plan(plan):
     np.testing.assert_array_equal(ref.qpos0[7:], tr.q[0, 0])
 
 
-def test_reference_sampled_off_the_timestep_is_refused(plan):
+def test_plan_sampled_off_the_timestep_is_refused(plan):
     with pytest.raises(ConfigError, match="sample the plan"):
         replay(reference_from_plan(plan), ROBOT, SimOptions(timestep=5e-4))
 

@@ -44,6 +44,7 @@ from ..problems import gait_problem
 from ..workflow import OptimizeConfig, optimize_gait
 from .optimize import write_optimization
 from .output import check_job_output, holds_other_job, job_directory
+from .run import gait_tables
 from .simulate import slippery_floor
 
 __all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aar_sentence", "random_start_gait",
@@ -243,14 +244,7 @@ def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_in
     from ..plots.results import plot_convergence, plot_final_boxplots
     from ..plots.stability import plot_stability
     from ..report import ReportFigure, ReportSection, ReportTable, write_report
-    from ..report_gaits import (
-        COMPARISON_HEADERS,
-        FLIGHT_CAPTION,
-        FLIGHT_HEADERS,
-        comparison_rows,
-        flight_rows,
-        interpretation,
-    )
+    from ..report_gaits import interpretation
 
     vtr = vtr_info.vtr
     opts = dict(campaign.problem_options)
@@ -347,17 +341,13 @@ def _write_reproduction(stage: Path, out: Path, campaign: CampaignConfig, vtr_in
     meaning = interpretation(nominal, best, sample_rate=figure_rate, floor_mu=floor_mu,
                              critical_mu=critical_friction_coefficient, physics=verdict)
     speedup = aar_sentence(table_md)
-    per_flight = flight_rows(nominal, best)  # the change of L_G over each flight of both gaits
-    flight_tables = [ReportTable(per_flight, FLIGHT_HEADERS, caption=FLIGHT_CAPTION)] if per_flight else []
     sections = [
         ReportSection("What this means", text=meaning + (f"\n\n{speedup}" if speedup else "")),
         ReportSection("Nominal and optimised gait", text=(
             f"The optimised gait is the lowest-fitness point of any OBL-PSO run of the campaign, evaluated at "
             f"{figure_rate:g} Hz like the nominal gait. Change is (optimised − nominal) / |nominal|."),
-            tables=(ReportTable(comparison_rows(nominal, best, fitness, critical_friction_coefficient,
-                                                {"nominal": exceed["nominal"], "optimised": exceed["optimised"]}),
-                                COMPARISON_HEADERS),
-                    *flight_tables)),
+            tables=gait_tables(nominal, best, fitness,
+                               {"nominal": exceed["nominal"], "optimised": exceed["optimised"]})),
         ReportSection("Table 2", text=(
             f"{campaign.trials} seeded runs per algorithm, MAX_NFC {campaign.max_nfc}, VTR {vtr:.6g} "
             + (f"(f* {vtr_info.f_star:.6g} from pooled reference runs, plus the stated tolerance). "

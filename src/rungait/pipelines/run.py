@@ -16,7 +16,7 @@ from ..workflow import OptimizationRun, OptimizeConfig, optimize_gait
 from .optimize import load_job_config, write_optimization
 from .output import check_job_output, holds_other_job
 
-__all__ = ["RUN_MAX_NFC", "MainJobOutcome", "load_run_config", "run_main_job"]
+__all__ = ["RUN_MAX_NFC", "MainJobOutcome", "gait_tables", "load_run_config", "run_main_job"]
 
 
 #: the evaluation budget of the main job when none is given on the command line [gait evaluations]
@@ -28,6 +28,19 @@ def load_run_config(config: str | Path | None, overrides: dict[str, Any]) -> Opt
     budget of :data:`RUN_MAX_NFC` unless ``overrides`` gives one (it wins over the config file's too)."""
     budget = overrides.get("max_nfc")
     return load_job_config(config, {**overrides, "max_nfc": RUN_MAX_NFC if budget is None else budget})
+
+
+def gait_tables(nominal: Any, optimised: Any, fitness: Any, exceedances: dict[str, list[float]]) -> tuple[Any, ...]:
+    """The report tables of a nominal and an optimised :class:`~rungait.objectives.GaitEvaluation`: their comparison
+    (:func:`~rungait.report_gaits.comparison_rows`, ``exceedances`` the times |M_z| is beyond the friction limit
+    per gait) and, when the plans have flights, the change of L_G over each flight (``run`` and ``reproduce``)."""
+    from ..report import ReportTable
+    from ..report_gaits import COMPARISON_HEADERS, FLIGHT_CAPTION, FLIGHT_HEADERS, comparison_rows, flight_rows
+
+    per_flight = flight_rows(nominal, optimised)
+    return (ReportTable(comparison_rows(nominal, optimised, fitness, critical_friction_coefficient, exceedances),
+                        COMPARISON_HEADERS),
+            *([ReportTable(per_flight, FLIGHT_HEADERS, caption=FLIGHT_CAPTION)] if per_flight else []))
 
 
 @dataclass(frozen=True)
@@ -85,16 +98,8 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
     from ..plots.compare import plot_yaw_with_without
     from ..plots.gait import plot_gait
     from ..plots.stability import plot_stability
-    from ..report import ReportFigure, ReportSection, ReportTable, write_report
-    from ..report_gaits import (
-        COMPARISON_HEADERS,
-        FLIGHT_CAPTION,
-        FLIGHT_HEADERS,
-        comparison_rows,
-        flight_rows,
-        fmt,
-        interpretation,
-    )
+    from ..report import ReportFigure, ReportSection, write_report
+    from ..report_gaits import fmt, interpretation
 
     files = write_optimization(run, out / "optimization")
     robot = run.best.trajectory.robot
@@ -122,8 +127,6 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
                                      f"{(shown or out) / 'optimization' / 'result.json'}' replays both gaits in the "
                                      "physics "
                                      "engine (extra [sim]).")
-    per_flight = flight_rows(nominal, best)  # the change of L_G over each flight of both gaits
-    flight_tables = [ReportTable(per_flight, FLIGHT_HEADERS, caption=FLIGHT_CAPTION)] if per_flight else []
     sections = [
         ReportSection("What this means", text=meaning),
         ReportSection(
@@ -134,10 +137,7 @@ def _write_main_job(out: Path, cfg: OptimizeConfig, run: OptimizationRun, figure
                   "scalar fitness (objectives normalised by the "
                   f"nominal gait, weights {weights}). The table, the figures and the exports use {figure_rate:g} Hz. "
                   "Change is (optimised − nominal) / |nominal|."),
-            tables=(ReportTable(comparison_rows(nominal, best, run.fitness, critical_friction_coefficient,
-                                                {"nominal": ex_without, "optimised": ex_with}),
-                                COMPARISON_HEADERS),
-                    *flight_tables),
+            tables=gait_tables(nominal, best, run.fitness, {"nominal": ex_without, "optimised": ex_with}),
         ),
         ReportSection("Gait (Fig. 5-7)", figures=[ReportFigure(fig_dir / n, c) for n, c in (
             ("fig5_gait_3d.png", "Fig. 5: 3D stick figure"), ("fig6_sagittal.png", "Fig. 6: sagittal view"),

@@ -239,14 +239,14 @@ class SimOptions:
         elif v is not None and v > 0 and abs(1.0 / v - round(1.0 / v)) > 1e-6 * (1.0 / v):
             problems.append(FieldProblem("timestep", v, "1/timestep must be a whole number of steps per second "
                                          "(e.g. 0.001, 0.0005, 0.00025)"))
-        k = self.physics_substeps
+        k, step = self.physics_substeps, number("timestep")
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= MAX_SUBSTEPS:
             problems.append(FieldProblem("physics_substeps", k, f"must be a whole number in [1, {MAX_SUBSTEPS}]"))
         else:
             object.__setattr__(self, "physics_substeps", int(k))
-            if v is not None and v > 0 and v / k < MIN_TIMESTEP:
-                problems.append(FieldProblem("physics_substeps", k, f"timestep / physics_substeps = {v / k:g} s is "
-                                             f"below {MIN_TIMESTEP:g} s: use fewer substeps"))
+            if step is not None and step > 0 and step / k < MIN_TIMESTEP:
+                problems.append(FieldProblem("physics_substeps", k, f"timestep / physics_substeps = {step / k:g} s "
+                                             f"is below {MIN_TIMESTEP:g} s: use fewer substeps"))
         for name in ("kp", "kv", "ct_frequency", "ct_damping"):
             v = number(name)
             if v is None or v < 0:
