@@ -2,7 +2,7 @@
 
 from ._kernels import leg_ik_rates
 from .generator import generate_gaits
-from .ik import leg_fk, leg_ik, leg_jacobian
+from .ik import leg_ik
 from .params import PARAM_NAMES, PARAM_UNITS, as_param_batch, nominal_params, param_bounds, parse_params
 from .spline import ClampedCubicSpline
 from .timeline import GaitOptions, Timeline, plan_timeline
@@ -17,9 +17,7 @@ __all__ = [
     "Timeline",
     "as_param_batch",
     "generate_gaits",
-    "leg_fk",
     "leg_ik",
-    "leg_jacobian",
     "leg_ik_rates",
     "nominal_params",
     "param_bounds",

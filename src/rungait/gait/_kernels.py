@@ -1,18 +1,15 @@
-"""Compiled leg IK and joint rates: :func:`~rungait.gait.ik.leg_ik` followed by :func:`~rungait.gait.ik.leg_rates`
-in one numba pass.
+"""Compiled leg IK and joint rates (:func:`leg_ik_rates`; :func:`~rungait.gait.ik.leg_ik` is its angles only) in
+one numba pass, and the planner's other node kernels (whole-body CoM, base solve, leg motion, phase polynomials).
 
-The numpy reference builds many small ``(…, 3)`` / ``(…, 3, 3)`` temporaries and calls the batched LAPACK solve
-twice; at a few hundred thousand leg-samples per generation that is most of ``generate_gaits``. Here one sample is
-one loop iteration that touches only scalars and a few scratch arrays allocated once per thread chunk, and the
-6×6 Jacobian is factorised once (LU with partial pivoting) and used for both q̇ and q̈.
+One leg-sample is one loop iteration that touches only scalars and a few scratch arrays allocated once per thread
+chunk; the closed-form IK gives each joint angle's cosine and sine without trigonometry, and the 6×6 leg Jacobian
+is factorised once (LU with partial pivoting) and used for both q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇).
 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero pivot gives inf and is
-reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time.
-
-The arithmetic follows the reference line by line (same clipping to the reachable shell ``REACH``, same
-ankle-roll wrapping, same chain of elementary rotations), without ``fastmath``, so results agree to rounding:
-the angles to ~1e-15 rad, the rates to about cond(J)·ε relative to their size. Samples are independent, so
-the parallel and the serial paths give bit-identical results for any thread count.
+reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time. No ``fastmath``.
+The angles, rates and accelerations are tested against Pinocchio's forward kinematics, frame velocity and classical
+acceleration (tests/test_gait_ik.py: 1e-10 rad, 1e-9 rad/s, 1e-8 rad/s²). Samples are independent, so the
+parallel and the serial paths give bit-identical results for any thread count.
 """
 
 from __future__ import annotations
@@ -185,7 +182,7 @@ def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
             cq[o, j] = cs[2 * j]
             sq[o, j] = cs[2 * j + 1]
 
-    # ---- chain (ik._chain): joint axes and points relative to the hip, base frame ----
+    # ---- the chain: joint axes and points relative to the hip, base frame ----
     # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
     c0, s0, c1, s1, c2, s2, c3, s3, c4, s4, _, _ = cs  # cos/sin of each angle, from the IK
     # R1 columns: (c0, s0, 0), (−s0, c0, 0), (0, 0, 1)
@@ -255,7 +252,7 @@ def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
     for r in range(6):
         qd[o, r] = y[r]
 
-    # ---- J̇ q̇ (leg_rates): axis j turns with the links before it, points move with the earlier joints ----
+    # ---- J̇ q̇: axis j turns with the links before it, points move with the earlier joints ----
     pdx, pdy, pdz = 0.0, 0.0, 0.0  # ankle velocity ṗ = Σ z_j × (p − p_j) q̇_j
     for j in range(6):
         zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
@@ -373,9 +370,8 @@ def leg_ik_rates(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Joint angles, velocities, accelerations and reach violation of a 6-DoF leg, compiled.
 
-    The same as ``ik = leg_ik(ankle, foot_rot, thigh, shank)`` followed by
-    ``leg_rates(ik.q, twist, twist_rate, thigh, shank)`` (see :mod:`rungait.gait.ik` for the conventions), to
-    rounding. Leading dimensions ``...`` are arbitrary and broadcast against each other.
+    The joint angles of :func:`~rungait.gait.ik.leg_ik` (see :mod:`rungait.gait.ik` for the conventions) with
+    q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇). Leading dimensions ``...`` are arbitrary and broadcast against each other.
 
     Args:
         ankle: (..., 3) ankle target relative to the hip joint, base frame [m].

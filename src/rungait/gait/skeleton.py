@@ -1,10 +1,11 @@
-"""World positions of the joints and sole corners, for drawing stick figures."""
+"""World positions of the joints and sole corners, for drawing stick figures (from the one compiled forward
+kinematics of the body tree, :func:`rungait.dynamics.kinematics.forward_kinematics`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .ik import leg_chain
+from ..dynamics.kinematics import forward_kinematics
 from .trajectory import GaitTrajectory
 
 __all__ = ["skeleton_points"]
@@ -12,25 +13,22 @@ __all__ = ["skeleton_points"]
 
 def skeleton_points(traj: GaitTrajectory) -> dict[str, np.ndarray]:
     """Named points (N, T, 3) [m]: ``head`` (top of the trunk), ``pelvis``, and per side ``{s}_hip``, ``{s}_knee``,
-    ``{s}_ankle``, ``{s}_heel``, ``{s}_toe`` (sole ends under the ankle)."""
+    ``{s}_ankle`` (the joint centres: the origins of the hip-yaw link, the shank and the ankle-pitch link),
+    ``{s}_heel``, ``{s}_toe`` (the sole's ends on its centre line)."""
     rb = traj.robot
-    rot = traj.base_rot
+    poses = forward_kinematics(rb, traj.base_pos, traj.base_rot, traj.q)
+    body = {name: b for b, name in enumerate(rb.body_names)}
     pelvis = traj.base_pos
     out = {
         "pelvis": pelvis,
-        "head": pelvis + rot[..., :, 2] * rb.trunk_length,
+        "head": pelvis + traj.base_rot[..., :, 2] * rb.trunk_length,
     }
     x0, x1, _, _ = rb.sole_rectangle
     for k, side in enumerate(("l", "r")):
-        q = traj.q[..., 6 * k : 6 * k + 6]
-        _, points, foot_rot = leg_chain(q, rb.thigh_length, rb.shank_length)
-        hip = pelvis + np.einsum("ntij,j->nti", rot, rb.hip_offset(side))
-        out[f"{side}_hip"] = hip
-        out[f"{side}_knee"] = hip + np.einsum("ntij,ntj->nti", rot, points[3])
-        ankle = hip + np.einsum("ntij,ntj->nti", rot, points[4])
-        out[f"{side}_ankle"] = ankle
-        world_foot = rot @ foot_rot
-        sole = ankle - world_foot[..., :, 2] * rb.ankle_height
-        out[f"{side}_heel"] = sole + world_foot[..., :, 0] * x0
-        out[f"{side}_toe"] = sole + world_foot[..., :, 0] * x1
+        out[f"{side}_hip"] = poses.pos[..., body[f"{side}_hip_yaw_link"], :]
+        out[f"{side}_knee"] = poses.pos[..., body[f"{side}_shank"], :]
+        out[f"{side}_ankle"] = poses.pos[..., body[f"{side}_ankle_pitch_link"], :]
+        sole, sole_x = poses.sole_pos[..., k, :], poses.sole_rot[..., k, :, 0]
+        out[f"{side}_heel"] = sole + sole_x * x0
+        out[f"{side}_toe"] = sole + sole_x * x1
     return out
