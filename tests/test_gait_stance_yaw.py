@@ -122,15 +122,27 @@ def test_a_campaign_config_with_a_huge_iteration_count_exits_2_naming_it(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-def test_zmp_and_yaw_match_the_compiled_post_processing():
+def test_zmp_and_yaw_are_the_point_of_zero_horizontal_moment():
+    """The planner's and controller's entry point to the ZMP kernel: about p the wrench has no horizontal moment and
+    its vertical moment is M_z (the moment transfer n_p = n_O − p × f, computed here with numpy's cross product),
+    and it gives the post-processing's ZMP on a real gait."""
     from rungait.dynamics.zmp import zmp_and_yaw
 
+    rng = np.random.default_rng(7)
+    w = rng.normal(size=(50, 4, 6))
+    w[..., 2] = rng.uniform(1.0, 80.0, size=(50, 4))
+    zmp, yaw = zmp_and_yaw(w)
+    p = np.concatenate([zmp, np.zeros((50, 4, 1))], axis=-1)
+    n_p = w[..., 3:] - np.cross(p, w[..., :3])
+    np.testing.assert_allclose(n_p[..., :2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(n_p[..., 2], yaw, rtol=1e-12, atol=1e-12)
+    assert zmp.shape == (50, 4, 2) and np.abs(zmp).max() > 0.01
     ev = evaluate_gaits(nominal_params(), sample_rate=200)
     zmp, yaw = zmp_and_yaw(ev.ground_wrench)
     ok = np.isfinite(ev.zmp[..., 0])
     assert ok.sum() > 300
-    np.testing.assert_allclose(zmp[ok], ev.zmp[ok], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(yaw[ok], ev.yaw_moment[ok], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(zmp[ok], ev.zmp[ok])
+    np.testing.assert_array_equal(yaw[ok], ev.yaw_moment[ok])
 
 
 def test_the_step_treats_each_gait_on_its_own_and_drops_a_non_finite_one():

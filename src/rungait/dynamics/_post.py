@@ -21,10 +21,11 @@ from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
 from .support import distance_sample, hull_sample
+from .zmp import zmp_point
 
-# hull_sample and distance_sample are compiled into this file's kernels, and numba's on-disk cache of a kernel is
-# keyed on its own file only: a change to them must come with a change here (this comment was last edited when
-# hull_sample learned to refuse non-finite corners, which had overrun its output and corrupted the heap)
+# hull_sample, distance_sample and zmp_point are compiled into this file's kernels, and numba's on-disk cache of a
+# kernel is keyed on its own file only: a change to them must come with a change here (this comment was last
+# edited when zmp_point became the one implementation of the ZMP formula, 2026-12-16)
 
 __all__ = ["PARALLEL_MIN_SAMPLES", "FlightSums", "PostInputs", "PostOutputs", "postprocess", "series_sum"]
 
@@ -116,22 +117,18 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
         # ZMP where a foot touches and f_z > fz_min (full and point-mass), and the yaw moment about it
         ok = (cl or cr) and fz > fz_min
         valid[i] = ok
-        if ok:
-            zx = -wrench[i, 4] / fz
-            zy = wrench[i, 3] / fz
-            px = -(wrench[i, 4] - rotm[i, 1]) / fz
-            py = (wrench[i, 3] - rotm[i, 0]) / fz
+        if ok:  # the point-mass ZMP: the same with the links' rotational-inertia moments taken out
+            zx, zy, mz = zmp_point(fx, fy, fz, wrench[i, 3], wrench[i, 4], wrench[i, 5])
+            px, py, mz_pm = zmp_point(fx, fy, fz, wrench[i, 3] - rotm[i, 0], wrench[i, 4] - rotm[i, 1],
+                                      wrench[i, 5] - rotm[i, 2])
         else:
-            zx = nan
-            zy = nan
-            px = nan
-            py = nan
+            zx = zy = mz = px = py = mz_pm = nan
         zmp[i, 0] = zx
         zmp[i, 1] = zy
         zmp_pm[i, 0] = px
         zmp_pm[i, 1] = py
-        yaw[i] = wrench[i, 5] - zx * fy + zy * fx
-        yaw_pm[i] = (wrench[i, 5] - rotm[i, 2]) - px * fy + py * fx
+        yaw[i] = mz
+        yaw_pm[i] = mz_pm
         # support_polygon (hull and J_h centre) and signed_distance of the full ZMP
         hull_sample(i, sole_pos, sole_rot, local, contact, verts, count, pts, hull)
         wl = 1.0 if cl else 0.0

@@ -24,8 +24,9 @@ objectives as the ``normal_force`` constraint.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-__all__ = ["FZ_MIN_FRACTION", "zmp_and_yaw"]
+__all__ = ["FZ_MIN_FRACTION", "zmp_and_yaw", "zmp_point"]
 
 #: f_z threshold of the masking rule, as a fraction of m·g [-]. The plan's force is exactly zero at every touchdown
 #: and take-off and rises through 10 % of m·g within about two milliseconds: below that the CoP is the ratio of two
@@ -33,12 +34,32 @@ __all__ = ["FZ_MIN_FRACTION", "zmp_and_yaw"]
 FZ_MIN_FRACTION = 0.10
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def zmp_point(fx, fy, fz, nx, ny, nz):  # pragma: no cover - numba
+    """The one implementation of the ZMP and the yaw moment about it: for a ground wrench (f, n_O) about the world
+    origin [N, N·m], p = (−n_Oy / f_z, n_Ox / f_z) [m] and M_z = n_Oz − p_x f_y + p_y f_x [N·m] (non-finite where
+    f_z = 0). Inlined into the compiled post-processing (:mod:`rungait.dynamics._post`, with the masking rule) and
+    into :func:`zmp_and_yaw`."""
+    px = -ny / fz
+    py = nx / fz
+    return px, py, nz - px * fy + py * fx
+
+
+@njit(cache=True, error_model="numpy")
+def _zmp_rows(w, zmp, yaw):  # pragma: no cover - numba
+    for i in range(w.shape[0]):
+        zmp[i, 0], zmp[i, 1], yaw[i] = zmp_point(w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4], w[i, 5])
+
+
 def zmp_and_yaw(wrench: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The ZMP p (…, 2) [m] on z = 0 and the yaw moment about it, M_z = n_Oz − p_x f_y + p_y f_x (…) [N·m], of
-    ground wrenches (…, 6) [f, n_O] about the world origin, without the masking rule (non-finite where f_z = 0).
-    The planner's numpy form of what the compiled post-processing (:mod:`rungait.dynamics._post`) computes per
-    sample with the mask; tested against it."""
+    ground wrenches (…, 6) [f, n_O] about the world origin, without the masking rule (non-finite where f_z = 0):
+    :func:`zmp_point` over the rows (for the planner and the controller, which apply their own masks)."""
     w = np.asarray(wrench, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        px, py = -w[..., 4] / w[..., 2], w[..., 3] / w[..., 2]
-    return np.stack([px, py], axis=-1), w[..., 5] - px * w[..., 1] + py * w[..., 0]
+    if w.shape[-1:] != (6,):
+        raise ValueError(f"wrench must be (..., 6), got shape {w.shape}")
+    shape = w.shape[:-1]
+    flat = np.ascontiguousarray(w.reshape(-1, 6))
+    zmp, yaw = np.empty((flat.shape[0], 2)), np.empty(flat.shape[0])
+    _zmp_rows(flat, zmp, yaw)
+    return zmp.reshape(*shape, 2), yaw.reshape(shape)
