@@ -118,6 +118,20 @@ def test_flight_samples_carry_no_contact_wrench(mixed):
     assert np.all(res.contact_wrench[flight] == 0.0)
 
 
+def test_flight_residual_is_pinocchios_centroidal_momentum_rate(mixed):
+    """In flight the post-processing's residual force m(c̈ − g) and moment L̇_G (vector and norms) are Pinocchio's
+    centroidal momentum rate (less gravity); on contact samples they are zero."""
+    mot, _, ref = mixed
+    dyn = analyse_motion(mot, ROBOT, dt=0.01)
+    flight = ~mot.contact.any(axis=-1)
+    assert flight.sum() >= 6
+    cen = ref["centroidal"]
+    assert rel_err(dyn.flight.moment_rate[flight], cen[flight][:, 3:]) < RTOL
+    assert rel_err(dyn.flight.moment[flight], np.linalg.norm(cen[flight][:, 3:], axis=-1)) < RTOL
+    assert rel_err(dyn.flight.force[flight], np.linalg.norm(cen[flight][:, :3], axis=-1)) < RTOL
+    assert np.all(dyn.flight.moment_rate[~flight] == 0.0) and np.all(dyn.flight.moment[~flight] == 0.0)
+
+
 def test_full_zmp_and_yaw_moment_match_pinocchio(pin_model):
     model, data = pin_model
     mot = random_motion(2, 6, seed=5, contact="double")

@@ -325,11 +325,10 @@ class GaitEvaluation:
     def flight_phases(self, i: int = 0) -> list[dict[str, Any]]:
         """Per flight of gait ``i``: start and end [s], the force residual ‖m(c̈ − g)‖ mean and max [body weights],
         ∫‖L̇_G‖dt [N·m·s] and the change of the angular momentum about the CoM, ΔL_G = ∫L̇_G dt (3,) [N·m·s]
-        (rectangle rule over the flight samples, as the dynamics' flight integrals). The norms are the compiled
-        post-processing's (:class:`~rungait.dynamics.FlightResidual` ``force`` and ``moment``); only the vector
-        ΔL_G is summed here, from the ground wrench about the CoM."""
+        (rectangle rule over the flight samples, as the dynamics' flight integrals), all from the compiled
+        post-processing's per-sample residuals (:class:`~rungait.dynamics.FlightResidual` ``force``, ``moment`` and
+        ``moment_rate``)."""
         inv, res = self.dynamics.inverse, self.dynamics.flight
-        w, c = inv.ground_wrench[i], inv.com[i]
         weight = inv.total_mass * inv.gravity
         fl = np.asarray(self.trajectory.flight[i])
         t = self.trajectory.t
@@ -337,11 +336,10 @@ class GaitEvaluation:
         out = []
         for a, b in mask_runs(fl):
             f = res.force[i, a:b] / weight
-            l_dot = w[a:b, 3:] - np.cross(c[a:b], w[a:b, :3])
             out.append({"start_s": float(t[a]), "end_s": float(t[b - 1]), "force_mean_body_weights": float(f.mean()),
                         "force_max_body_weights": float(f.max()),
                         "moment_integral_Nms": float(res.moment[i, a:b].sum() * dt),
-                        "momentum_change_Nms": (l_dot.sum(axis=0) * dt).tolist()})
+                        "momentum_change_Nms": (res.moment_rate[i, a:b].sum(axis=0) * dt).tolist()})
         return out
 
     @property

@@ -25,7 +25,8 @@ from .zmp import zmp_point
 
 # hull_sample, distance_sample and zmp_point are compiled into this file's kernels, and numba's on-disk cache of a
 # kernel is keyed on its own file only: a change to them must come with a change here (this comment was last
-# edited when zmp_point became the one implementation of the ZMP formula, 2026-12-16)
+# edited when zmp_point became the one implementation of the ZMP formula and the kernel learned to output the
+# residual moment vector, 2026-12-16)
 
 __all__ = ["PARALLEL_MIN_SAMPLES", "FlightSums", "PostInputs", "PostOutputs", "postprocess", "series_sum"]
 
@@ -70,7 +71,8 @@ class PostOutputs(NamedTuple):
         yaw, yaw_pm: (m,) yaw moments about them [N·m]. vertices: (m, 8, 2) support polygon [m]. vertex_count:
             (m,) int64 its vertex count.
         center: (m, 2) J_h support centre [m]. margin: (m,) signed distance of the full ZMP to the polygon [m].
-        force, moment: (m,) flight residual norms, 0 on contact samples [N, N·m].
+        force, moment: (m,) flight residual norms, 0 on contact samples [N, N·m]. moment_rate: (m, 3) the
+            residual moment L̇_G = n_O − c × f itself (world axes), 0 on contact samples [N·m].
     """
 
     valid: np.ndarray
@@ -84,6 +86,7 @@ class PostOutputs(NamedTuple):
     margin: np.ndarray
     force: np.ndarray
     moment: np.ndarray
+    moment_rate: np.ndarray
 
 
 class FlightSums(NamedTuple):
@@ -106,7 +109,7 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
     fz_min = ins.fz_min
     valid, zmp, zmp_pm, yaw, yaw_pm = outs.valid, outs.zmp, outs.zmp_pm, outs.yaw, outs.yaw_pm
     verts, count, center = outs.vertices, outs.vertex_count, outs.center
-    margin, force, moment = outs.margin, outs.force, outs.moment
+    margin, force, moment, moment_rate = outs.margin, outs.force, outs.moment, outs.moment_rate
     nan = np.nan
     for i in range(lo, hi):
         cl = contact[i, 0]
@@ -145,6 +148,9 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
         if cl or cr:
             force[i] = 0.0
             moment[i] = 0.0
+            moment_rate[i, 0] = 0.0
+            moment_rate[i, 1] = 0.0
+            moment_rate[i, 2] = 0.0
         else:
             cx = com[i, 0]
             cy = com[i, 1]
@@ -154,6 +160,9 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
             gz = wrench[i, 5] - (cx * fy - cy * fx)
             force[i] = np.sqrt(fx * fx + fy * fy + fz * fz)
             moment[i] = np.sqrt(gx * gx + gy * gy + gz * gz)
+            moment_rate[i, 0] = gx
+            moment_rate[i, 1] = gy
+            moment_rate[i, 2] = gz
 
 
 @njit(cache=True)
@@ -225,7 +234,7 @@ def postprocess(
         valid=np.empty(m, dtype=np.bool_), zmp=np.empty((m, 2)), zmp_pm=np.empty((m, 2)), yaw=np.empty(m),
         yaw_pm=np.empty(m), vertices=np.empty((m, 8, 2)),
         vertex_count=np.empty(m, dtype=np.int64), center=np.empty((m, 2)), margin=np.empty(m), force=np.empty(m),
-        moment=np.empty(m),
+        moment=np.empty(m), moment_rate=np.empty((m, 3)),
     )
 
     def flat(x: np.ndarray, *tail: int) -> np.ndarray:
@@ -244,7 +253,7 @@ def postprocess(
     g = m // n_t
     sums = FlightSums(np.empty(g), np.empty(g), np.empty(g), np.empty(g), np.empty(g))
     _flight_sums(outs.force, outs.moment, use, n_t, float(dt), float(weight), sums)
-    tails = {"zmp": (2,), "zmp_pm": (2,), "vertices": (8, 2), "center": (2,)}
+    tails = {"zmp": (2,), "zmp_pm": (2,), "vertices": (8, 2), "center": (2,), "moment_rate": (3,)}
     res = {k: v.reshape(*shape, *tails.get(k, ())) for k, v in outs._asdict().items() if v.size or m == 0}
     res.update({k: v.reshape(shape[:-1]) for k, v in sums._asdict().items()})
     return res

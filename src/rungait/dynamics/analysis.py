@@ -121,6 +121,6 @@ def analyse_motion(
                                  sole_rectangle=robot.sole_rectangle)
     poly = SupportPolygon(o["vertices"], o["vertex_count"], o["center"])
     fl = FlightResidual(o["force"], o["moment"], o["force_integral"], o["moment_integral"], o["flight_duration"],
-                        o["relative"], o["moment_integral_max"])
+                        o["relative"], o["moment_integral_max"], o["moment_rate"])
     return GaitDynamics(inv, o["valid"], zmp, o["zmp_pm"], o["yaw"], o["yaw_pm"], fric, poly, o["margin"],
                         np.asarray(motion.qd), fl, float(dt))

@@ -55,6 +55,7 @@ class FlightResidual:
     Attributes:
         force: (N, T) ‖m(c̈ − g)‖ on flight samples, 0 elsewhere [N].
         moment: (N, T) ‖L̇_G‖ on flight samples, 0 elsewhere [N·m].
+        moment_rate: (N, T, 3) L̇_G itself (world axes) on flight samples, 0 elsewhere [N·m].
         force_integral: (N,) ∫ force dt [N·s]. moment_integral: (N,) ∫ moment dt [N·m·s].
         flight_duration: (N,) total flight time in the samples [s].
         relative: (N,) force_integral / (m g · flight_duration): the mean residual in body weights [-] (0 when a
@@ -70,3 +71,4 @@ class FlightResidual:
     flight_duration: np.ndarray
     relative: np.ndarray
     moment_integral_max: np.ndarray
+    moment_rate: np.ndarray
