@@ -66,10 +66,12 @@ def test_plan_sampled_off_the_timestep_is_refused(plan):
 
 
 def test_foot_wrench_from_cfrc_ext_equals_the_contact_forces(plan):
-    """The recorded per-foot wrench (from cfrc_ext) is the sum of MuJoCo's own contact forces."""
-    m = build_model(ROBOT, SimOptions())
+    """The recorded per-foot wrench (from cfrc_ext) is the sum of MuJoCo's own contact forces (one plant step per
+    control step, so that row k is the state the wrench was taken at; the substeps' averaging is tested below)."""
+    one = SimOptions(physics_substeps=1)
+    m = build_model(ROBOT, one)
     d = mujoco.MjData(m)
-    rec = replay(reference_from_plan(plan), ROBOT, SimOptions())
+    rec = replay(reference_from_plan(plan), ROBOT, one)
     k = 500  # single support on the left foot, early in the run (the start stance is 0.4 … 0.69 s)
     d.qpos[:] = rec.qpos[k]
     d.qvel[:] = rec.qvel[k]
@@ -93,7 +95,7 @@ def test_foot_wrench_from_cfrc_ext_equals_the_contact_forces(plan):
     # and the record's row k is this state: same kinematics exactly; the same forces once the servo command of row
     # k is applied (up to the constraint solver's warm start)
     np.testing.assert_array_equal(rec.sole_pos[k], d.site_xpos[[m.site("l_sole").id, m.site("r_sole").id]])
-    opts = SimOptions()
+    opts = one
     ref = reference_from_plan(plan)
     d.ctrl[:] = ref.tau[k] + opts.kp * ref.q[k] + opts.kv * ref.qd[k]
     mujoco.mj_forward(m, d)

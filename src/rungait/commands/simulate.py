@@ -96,7 +96,7 @@ def simulate(
                                             "plan's sampling step.")] = 1e-3,
     physics_substeps: Annotated[int, typer.Option(
         "--physics-substeps", help="MuJoCo steps per control period \\[-], at most 16: the plant integrates at "
-        "timestep / N with the command held in between.")] = 1,
+        "timestep / N with the command held in between (2: a 0.5 ms plant under the 1 kHz controller).")] = 2,
     kp: Annotated[float, typer.Option("--kp", help="Servo stiffness \\[N·m/rad].")] = 30.0,
     kv: Annotated[float, typer.Option("--kv", help="Servo damping \\[N·m·s/rad].")] = 0.75,
     torque_limit: Annotated[float, typer.Option("--torque-limit", help="Joint torque limit \\[N·m]; 0 = none.")] = 8.0,

@@ -131,7 +131,10 @@ def robot_to_mjcf(
     children: dict[int, list[int]] = {b: [] for b in range(tree.n_bodies)}
     for b in range(1, tree.n_bodies):
         children[int(tree.parent[b])].append(b)
-    friction_attr = f'friction="{mu!r} {mu_t!r} 0" condim="4"'
+    # the sole-floor contact's stiffness: the same solref on both geoms, so MuJoCo's mix of the two is exactly it
+    # (MuJoCo raises a time constant below 2 timesteps to 2 timesteps)
+    friction_attr = (f'friction="{mu!r} {mu_t!r} 0" condim="4" '
+                     f'solref="{robot.contact_time_constant!r} 1"')
 
     def inertial(b: int) -> str:
         i = tree.inertia[b]

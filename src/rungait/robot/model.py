@@ -54,6 +54,7 @@ _MIRRORED = ("hip_yaw", "hip_roll", "ankle_roll")
 GRAVITY_RANGE = (0.5, 50.0)
 #: friction coefficient of the sole [-]
 FRICTION_RANGE = (0.01, 5.0)
+CONTACT_TIME_CONSTANT_RANGE = (1e-4, 0.1)  # [s] MuJoCo solref time constant of the sole on the floor
 #: every length and size [m]
 LENGTH_RANGE = (0.001, 2.0)
 #: every mass [kg]
@@ -97,6 +98,7 @@ class FootSpec(_Strict):
     sole_width: Length
     ankle_to_heel: NonNeg
     sole_pad_mass: Mass
+    contact_time_constant: Annotated[float, _ranged(*CONTACT_TIME_CONSTANT_RANGE)] = 0.002
 
     @model_validator(mode="after")
     def _consistent(self) -> FootSpec:
@@ -258,6 +260,12 @@ class Robot:
     def mu(self) -> float:
         """Friction coefficient μ of the sole on the floor [-]."""
         return self.spec.friction_coefficient
+
+    @property
+    def contact_time_constant(self) -> float:
+        """Time constant of the sole–floor contact in the MuJoCo model [s] (``solref``, critically damped): how
+        stiff the floor and the sole pad are (docs/simulation.md, "Contact stiffness")."""
+        return self.spec.foot.contact_time_constant
 
     @property
     def thigh_length(self) -> float:

@@ -181,7 +181,9 @@ class SimOptions:
         timestep: control period [s]: the controller runs, and the plan is sampled, at 1/timestep, so it must
             divide the cycle.
         physics_substeps: MuJoCo steps per control period [-]: the plant integrates at timestep / physics_substeps
-            with the command held between control updates (zero-order hold), as a robot's joint drivers do.
+            with the command held between control updates (zero-order hold), as a robot's joint drivers do; default
+            2 (a 0.5 ms plant under the 1 kHz controller: the stiff sole contact, ``foot.contact_time_constant``
+            2 ms, is then 4 plant steps, docs/simulation.md).
         controller: :class:`Controller`.
         kp, kv: PD servo gains [N·m/rad], [N·m·s/rad].
         ct_frequency, ct_damping: computed-torque error dynamics ω [rad/s] and ζ [-].
@@ -197,7 +199,7 @@ class SimOptions:
     """
 
     timestep: float = 1e-3
-    physics_substeps: int = 1
+    physics_substeps: int = 2
     controller: Controller = Controller.PD
     kp: float = 30.0
     kv: float = 0.75
