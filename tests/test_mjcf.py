@@ -185,3 +185,28 @@ def test_base_linear_velocity_does_not_enter_the_inverse_dynamics(model):
         d.qvel[:3] += [3.0, -2.0, 1.0]
         mujoco.mj_inverse(m, d)
         np.testing.assert_allclose(d.qfrc_inverse, ref, rtol=0, atol=1e-11)
+
+
+def test_every_contact_carries_the_robot_files_contact_stiffness(tmp_path):
+    """The floor and every sole point get solref = (foot.contact_time_constant, 1); MuJoCo then uses exactly it for
+    each sole-floor contact (measured on a model standing on its soles); another robot file's value carries over."""
+    from rungait.robot import load_robot
+    from rungait.robot.model import default_robot_path
+
+    for tc in (0.002, 0.004):
+        p = tmp_path / f"r{tc}.toml"
+        p.write_text(default_robot_path().read_text().replace("contact_time_constant = 0.002",
+                                                               f"contact_time_constant = {tc}", 1))
+        robot = load_robot(p)
+        assert robot.contact_time_constant == tc
+        m = mujoco.MjModel.from_xml_string(robot.to_mjcf(timestep=5e-4))
+        colliding = [g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]]
+        assert len(colliding) == 1 + 2 * 40  # the floor and 8 x 5 points per sole
+        np.testing.assert_array_equal(m.geom_solref[colliding], [[tc, 1.0]] * len(colliding))
+        d = mujoco.MjData(m)
+        tr = evaluate_gaits(nominal_params(), robot, sample_rate=1000).trajectory
+        d.qpos[:] = _qpos(tr, 0)
+        d.qpos[2] -= 1e-4  # the plan's first sample puts the soles exactly on the floor: press them 0.1 mm in
+        mujoco.mj_forward(m, d)
+        assert d.ncon == 80
+        np.testing.assert_array_equal(d.contact.solref[:d.ncon], [[tc, 1.0]] * d.ncon)

@@ -32,7 +32,8 @@ def test_packaged_copy_is_the_repo_file():
 def test_every_unstated_value_is_an_assumption():
     r = default_robot()
     for key in ("shank.length", "foot.ankle_height", "hip_width", "foot.sole_length", "foot.sole_width",
-                "foot.ankle_to_heel", "trunk.depth", "thigh.radius", "joint_limits", "friction_coefficient"):
+                "foot.ankle_to_heel", "trunk.depth", "thigh.radius", "joint_limits", "friction_coefficient",
+                "foot.contact_time_constant"):
         assert key in r.spec.assumptions, key
 
 
@@ -66,6 +67,8 @@ def _bad_robot(tmp_path, old, new):
         ("knee = [0.05, 2.3]", "knee = [2.3, 0.05]", "knee"),
         ("hip_width = 0.08", "hip_width = 0.08\nhip_widht = 0.08", "hip_widht"),
         ("mass = 0.533", "mass = nan", "thigh.mass"),
+        ("contact_time_constant = 0.002", "contact_time_constant = 0.0", "foot.contact_time_constant"),
+        ("contact_time_constant = 0.002", "contact_time_constant = 5.0", "foot.contact_time_constant"),
     ],
 )
 def test_bad_robot_file_names_the_problem(tmp_path, old, new, needle):

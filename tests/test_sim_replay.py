@@ -165,6 +165,8 @@ def test_running_replay_reports_every_field(plan):
     sim = simulate_gait(nominal_params(), ROBOT)
     s = sim.summary
     assert s["timestep_s"] == 1e-3 and s["real_time_factor"] > 0
+    # the default plant: 2 substeps of 0.5 ms, the robot file's 2 ms contact (4 plant steps: MuJoCo keeps it)
+    assert s["physics_substeps"] == 2 and s["contact_time_constant_s"] == 0.002
     assert s["fell"] == (s["fall_time_s"] is not None)
     assert s["simulated_s"] == pytest.approx(sim.record.t[-1])
     assert len(s["stance_phases"]) >= 4  # start double support and at least one step on each foot
@@ -230,6 +232,7 @@ def test_physics_substeps_are_validated():
         SimOptions(timestep=1e-5, physics_substeps=2)
     assert SimOptions(physics_substeps=np.int64(4)).physics_substeps == 4
     assert build_model(ROBOT, SimOptions(physics_substeps=4)).opt.timestep == pytest.approx(2.5e-4, rel=1e-15)
+    assert build_model(ROBOT, SimOptions()).opt.timestep == pytest.approx(5e-4, rel=1e-15)  # the default: 2
 
 
 @pytest.mark.parametrize("sub", [1, 3])
