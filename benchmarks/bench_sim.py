@@ -6,7 +6,8 @@ For each setting (time step, controller, sole contact) it prints the best of ``-
 ``replay`` (stepping, control and recording; the fall rule is switched off, so a run ends at 4.8 s or when the
 fallen trunk, which does not collide, sinks through the floor), its
 real-time factor (simulated seconds per wall second), and its ratio to a bare loop of ``mj_step`` calls with the
-same model, steps and servo commands and nothing recorded, which is the cost of MuJoCo alone.
+same model, steps and servo commands and nothing recorded, which is the cost of MuJoCo alone. Settings are named by
+their control period and plant step (the default: 1 ms control, 2 plant steps of 0.5 ms).
 """
 
 from __future__ import annotations
@@ -25,14 +26,16 @@ from rungait.robot import default_robot
 from rungait.sim import Controller, Reference, SimOptions, build_model, reference_from_plan, replay
 
 
-def bare_loop(m: mujoco.MjModel, ref: Reference, ctrl: np.ndarray, n: int) -> None:
+def bare_loop(m: mujoco.MjModel, ref: Reference, ctrl: np.ndarray, n: int, ref_step: float) -> None:
     """The same model and servo commands (planned torque + PD), with nothing recorded and no controller code."""
     d = mujoco.MjData(m)
     d.qpos[:] = ref.qpos0
     d.qvel[:] = ref.qvel0
+    sub = round(ref_step / m.opt.timestep)  # plant steps per control step, the command held over them
     for s in range(n):
         d.ctrl[:] = ctrl[s]
-        mujoco.mj_step(m, d)
+        for _ in range(sub):
+            mujoco.mj_step(m, d)
 
 
 def main() -> None:
@@ -41,12 +44,13 @@ def main() -> None:
     args = ap.parse_args()
     robot = default_robot()
     settings = [
-        ("1 ms, pd, 8x5 grid", SimOptions()),
-        ("1 ms, computed-torque, 8x5 grid", SimOptions(controller=Controller.COMPUTED_TORQUE)),
-        ("0.5 ms, pd, 8x5 grid", SimOptions(timestep=5e-4)),
-        ("1 ms, pd, 12x7 grid", SimOptions(sole_grid=(12, 7))),
-        ("1 ms, pd, 4x3 grid", SimOptions(sole_grid=(4, 3))),
-        ("1 ms, pd, box", SimOptions(sole_grid=None)),
+        ("1 / 0.5 ms, pd, 8x5 grid", SimOptions()),
+        ("1 / 1 ms, pd, 8x5 grid", SimOptions(physics_substeps=1)),
+        ("1 / 0.5 ms, computed-torque, 8x5 grid", SimOptions(controller=Controller.COMPUTED_TORQUE)),
+        ("0.5 / 0.5 ms, pd, 8x5 grid", SimOptions(timestep=5e-4, physics_substeps=1)),
+        ("1 / 0.5 ms, pd, 12x7 grid", SimOptions(sole_grid=(12, 7))),
+        ("1 / 0.5 ms, pd, 4x3 grid", SimOptions(sole_grid=(4, 3))),
+        ("1 / 0.5 ms, pd, box", SimOptions(sole_grid=None)),
     ]
     print(f"{'setting':<34} {'replay [s]':>10} {'RTF':>7} {'bare mj_step [s]':>17} {'replay/bare':>12}  "
           "fell at (default fall rule)")
@@ -59,7 +63,8 @@ def main() -> None:
         m = build_model(robot, opts)
         ctrl = ref.tau + opts.kp * ref.q + opts.kv * ref.qd
         steps = rec.t.shape[0] - 1
-        t_bare = best_of(lambda m=m, ref=ref, ctrl=ctrl, steps=steps: bare_loop(m, ref, ctrl, steps),
+        t_bare = best_of(lambda m=m, ref=ref, ctrl=ctrl, steps=steps, dt=opts.timestep: bare_loop(m, ref, ctrl, steps,
+                                                                                                 dt),
                          args.repeats)
         fell = replay(ref, robot, dataclasses.replace(opts, fall_height=0.5, fall_tilt=math.radians(45)))
         fall = f"{fell.fall_time:.3f} s" if fell.fell else "no fall"

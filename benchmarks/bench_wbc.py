@@ -2,10 +2,11 @@
 
 Run: ``.venv/bin/python benchmarks/bench_wbc.py [--repeats 3] [--gait nominal|PARAMS]``. Not a test: it prints tables.
 
-1. **Replay.** ``replay`` of the planned run with ``--controller wbc`` (1 ms step, 8 × 5 sole grid, fall rule off so
-   every run is the whole plan): the best of ``--repeats`` loop wall times, the real-time factor (simulated seconds
-   per wall second; ≥ 1 is real time), the per-step cost split into building the QP (Pinocchio + numpy), solving it
-   and the rest (MuJoCo, recording), and the one-off set-up (the plan's centroidal targets from Pinocchio).
+1. **Replay.** ``replay`` of the planned run with ``--controller wbc`` (1 kHz control, 2 plant steps of 0.5 ms,
+   8 × 5 sole grid, fall rule off so every run is the whole plan): the best of ``--repeats`` loop wall times, the
+   real-time factor (simulated seconds per wall second; ≥ 1 is real time), the per-step cost split into building the
+   QP (Pinocchio + numpy), solving it and the rest (MuJoCo, recording), and the one-off set-up (the plan's
+   centroidal targets from Pinocchio).
 2. **Solvers.** Every QP of one replay (as built at the replayed states) solved again by each candidate: DAQP
    (dense dual active set, cold start), proxsuite dense (cold: a new solver per QP; warm: one solver per contact
    configuration, ``update`` + warm start from the previous result) and qpsolvers' ``solve_qp`` front end to

@@ -78,7 +78,9 @@ def gain_scan(args: argparse.Namespace) -> None:
             for name, x in gaits.items():
                 cells = []
                 for dt in steps:
-                    s = simulate_gait(x, options=SimOptions(kp=kp, kv=kp / 40, timestep=dt, friction=mu)).summary
+                    # the plant at the named step (one MuJoCo step per control step)
+                    s = simulate_gait(x, options=SimOptions(kp=kp, kv=kp / 40, timestep=dt, physics_substeps=1,
+                                                            friction=mu)).summary
                     falls[name] += s["fell"]
                     yaw[name].append(s["total_abs_foot_yaw_deg"])
                     verdict = f"F{s['fall_time_s']:.2f}" if s["fell"] else "ok"

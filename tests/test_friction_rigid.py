@@ -82,12 +82,17 @@ def test_yaw_radius_is_the_uniform_limit_at_the_centre_and_falls_towards_the_toe
 
 
 def _mujoco_foot(mu: float, cop: np.ndarray, mass: float = 3.692):
-    """A rigid foot on the robot's sole contact points (the MJCF writer's contact settings), loaded through a CoM
-    above ``cop``."""
+    """A rigid foot on the robot's sole contact points (the MJCF writer's contact settings: friction, torsion, the
+    robot file's contact stiffness, the default plant step), loaded through a CoM above ``cop``."""
     mujoco = pytest.importorskip("mujoco")
-    fr = f'friction="{mu} {mu * SC.torsion_length} 0" condim="4"'
+    from rungait.sim import SimOptions
+
+    opts = SimOptions()
+    fr = (f'friction="{mu} {mu * SC.torsion_length} 0" condim="4" '
+          f'solref="{ROBOT.contact_time_constant!r} 1"')
     pts = "\n".join(f'<geom type="sphere" size="0.001" pos="{x} {y} 0.001" {fr}/>' for x, y in SC.points)
-    xml = f"""<mujoco><option timestep="0.001" cone="elliptic" impratio="10" integrator="implicitfast"/>
+    xml = f"""<mujoco><option timestep="{opts.timestep / opts.physics_substeps!r}" cone="elliptic" impratio="10"
+integrator="implicitfast"/>
 <worldbody><geom type="plane" size="1 1 0.1" {fr}/>
 <body name="foot"><freejoint/><inertial pos="{cop[0]} {cop[1]} 0.3" mass="{mass}" diaginertia="0.01 0.01 0.01"/>
 {pts}</body></worldbody></mujoco>"""

@@ -124,8 +124,9 @@ def test_a_campaign_config_with_a_huge_iteration_count_exits_2_naming_it(tmp_pat
 
 def test_zmp_and_yaw_are_the_point_of_zero_horizontal_moment():
     """The planner's and controller's entry point to the ZMP kernel: about p the wrench has no horizontal moment and
-    its vertical moment is M_z (the moment transfer n_p = n_O − p × f, computed here with numpy's cross product),
-    and it gives the post-processing's ZMP on a real gait."""
+    its vertical moment is M_z (the moment transfer n_p = n_O − p × f, computed here with numpy's cross product:
+    the independent check). On a real gait it gives the post-processing's ZMP bit for bit, which only shows that
+    both read the one kernel."""
     from rungait.dynamics.zmp import zmp_and_yaw
 
     rng = np.random.default_rng(7)

@@ -14,6 +14,14 @@ def test_skeleton_matches_planned_soles():
         np.testing.assert_allclose(sole, tr.sole_pos[:, :, k], atol=1e-12)
         np.testing.assert_allclose(np.linalg.norm(pts[f"{side}_knee"] - pts[f"{side}_hip"], axis=-1),
                                    tr.robot.thigh_length, atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(pts[f"{side}_ankle"] - pts[f"{side}_knee"], axis=-1),
+                                   tr.robot.shank_length, atol=1e-12)
+        # heel and toe: the sole's ends along its planned (flat, yaw-free) x axis, on the floor in stance
+        x0, x1, _, _ = tr.robot.sole_rectangle
+        np.testing.assert_allclose(pts[f"{side}_toe"] - pts[f"{side}_heel"], np.broadcast_to([x1 - x0, 0.0, 0.0],
+                                   pts[f"{side}_toe"].shape), atol=1e-12)
+        np.testing.assert_allclose(pts[f"{side}_heel"] - sole, np.broadcast_to([x0, 0.0, 0.0], sole.shape),
+                                   atol=1e-12)
 
 
 def test_gait_figures_are_written_and_not_blank(tmp_path):

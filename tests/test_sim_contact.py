@@ -8,11 +8,15 @@ import pytest
 from rungait.dynamics.friction import pivot_radius
 from rungait.robot import default_robot, rectangle_mean_distance
 from rungait.robot.mjcf import sole_contact
+from rungait.sim import SimOptions
 
 mujoco = pytest.importorskip("mujoco")
 
 ROBOT = default_robot()
 MU = 0.6
+# the plant's contact stiffness and step: the robot file's solref time constant, the default 0.5 ms plant step
+SOLREF = f'solref="{ROBOT.contact_time_constant!r} 1"'
+PLANT_STEP = SimOptions().timestep / SimOptions().physics_substeps
 
 
 def test_rectangle_mean_distance_is_the_friction_module_pivot_radius():
@@ -65,9 +69,10 @@ def _sole_block(grid):
         pos = [float(v) for v in np.array(g.pos) + [0.0, 0.0, ROBOT.ankle_height]]
         kind = "sphere" if g.type[0] == mujoco.mjtGeom.mjGEOM_SPHERE else "box"
         parts.append(f'<geom type="{kind}" size="{size}" pos="{pos[0]!r} {pos[1]!r} {pos[2]!r}" '
-                     f'friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4"/>')
-    return f"""<mujoco><option timestep="0.001" cone="elliptic" integrator="implicitfast" impratio="10"/>
-    <worldbody><geom type="plane" size="1 1 .1" friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4"/>
+                     f'friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4" {SOLREF}/>')
+    return f"""<mujoco><option timestep="{PLANT_STEP!r}" cone="elliptic" integrator="implicitfast" impratio="10"/>
+    <worldbody><geom type="plane" size="1 1 .1" friction="{MU} {c.torsional_coefficient(MU)!r} 0" condim="4"
+    {SOLREF}/>
     <body pos="{-cx!r} {-cy!r} 0"><freejoint/>
     <inertial pos="{cx!r} {cy!r} 0.01" mass="1.8" diaginertia="0.01 0.01 0.01"/>{"".join(parts)}</body>
     </worldbody></mujoco>"""
@@ -78,13 +83,14 @@ def _spin_rate(xml, torque):
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
     k = rectangle_mean_distance(*ROBOT.sole_half_sizes)
-    for _ in range(300):
+    settle, hold = round(0.3 / m.opt.timestep), round(0.6 / m.opt.timestep)
+    for _ in range(settle):
         mujoco.mj_step(m, d)
     d.xfrc_applied[1, 5] = torque * MU * 1.8 * 9.81 * k
     rates = []
-    for i in range(600):
+    for i in range(hold):
         mujoco.mj_step(m, d)
-        if i >= 300:
+        if i >= hold // 2:
             rates.append(d.qvel[5])
     return float(np.mean(rates))
 

@@ -262,3 +262,30 @@ def test_substeps_hold_the_command_and_average_the_contact_wrench(plan, sub):
             got[s] += wrench_about_origin(d.cfrc_ext[feet], d.subtree_com[trunk]) / sub
     np.testing.assert_allclose(rec.foot_wrench[:k_end], got, rtol=1e-12, atol=1e-12)
     assert got[:, :, 2].max() > 0.5 * WEIGHT and rec.timestep == 1e-3 and rec.t.shape == ref.t.shape
+
+
+def test_a_plant_step_too_coarse_for_the_sole_contact_is_refused(tmp_path):
+    """A contact time constant under 2 plant steps would be silently raised by MuJoCo: the library and the command
+    refuse it, naming the setting and the smallest number of substeps that fits."""
+    from typer.testing import CliRunner
+
+    from rungait.cli import app
+    from rungait.robot import load_robot
+    from rungait.robot.model import default_robot_path
+    from rungait.sim.options import plant_problems
+
+    p = tmp_path / "soft_step.toml"
+    p.write_text(default_robot_path().read_text().replace("contact_time_constant = 0.002",
+                                                           "contact_time_constant = 0.0015", 1))
+    robot = load_robot(p)
+    assert plant_problems(SimOptions(), robot) == []  # 0.5 ms plant: 3 steps
+    bad = plant_problems(SimOptions(physics_substeps=1), robot)
+    assert [b.field for b in bad] == ["physics_substeps"] and "physics_substeps >= 2" in bad[0].why
+    with pytest.raises(ConfigError, match="foot.contact_time_constant = 0.0015 s"):
+        build_model(robot, SimOptions(physics_substeps=1))
+    assert build_model(robot, SimOptions()).opt.timestep == pytest.approx(5e-4, rel=1e-15)
+    res = CliRunner().invoke(app, ["simulate", "--out", str(tmp_path / "o"), "--robot", str(p),
+                                   "--physics-substeps", "1", "--no-render", "--no-figures"])
+    assert res.exit_code == 2, res.output
+    assert "--physics-substeps" in res.output and "physics_substeps >= 2" in res.output
+    assert "Traceback" not in res.output and not (tmp_path / "o").exists()

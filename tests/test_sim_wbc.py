@@ -157,11 +157,12 @@ def _qp_cops(ctl, s, rec, ref):
 
 def test_the_cop_stays_a_margin_inside_the_support_unless_the_plan_is_closer_to_the_edge(run):
     """The feedback keeps a held foot's CoP ``cop_margin`` (7 mm) inside the contact points' hull; where the plan's
-    own CoP of that foot is closer to the edge, the bound is the plan's CoP. Real states of the nominal run: at
+    own CoP of that foot is closer to the edge, the bound is the plan's CoP. States of the nominal run: at
     0.08 s (double support, the plan's CoP behind the ankle, beyond the inset hull) the QP's CoPs press on the
-    plan's (one foot on it, the other within 0.5 mm); at 0.24 s (double support), with the trunk measured drifting
-    sideways at 0.2 m/s, the feedback pushes a foot's CoP sideways onto the 7 mm margin, and without the margin
-    past it, towards the hull's edge, where the soft contact lets the sole rock onto one row."""
+    plan's (one foot on it, the other within 0.5 mm); at 0.24 s (double support), with the recorded state altered to
+    a trunk drifting sideways at 0.2 m/s (a synthetic state: the stiff plant alone no longer drifts that far), the
+    feedback pushes a foot's CoP sideways onto the 7 mm margin, and without the margin
+    past it, towards the hull's edge, where the compliant contact lets the sole rock onto one row."""
     ref, rec = run
     m = WBC.wbc.cop_margin
     assert m == 0.007

@@ -167,9 +167,11 @@ def simulate(
     except ConfigError as exc:
         problems += [_as_flag(d) if d is not None else p for p, d in zip(exc.problems, exc.fields, strict=True)]
     if r is not None and options is not None:  # the wbc settings that depend on the robot (--compare runs wbc too)
+        from ..sim.options import plant_problems
         from ..sim.wbc import settings_problems
 
         problems += [_as_flag(d) for d in settings_problems(options.wbc, r, options.sole_grid)]
+        problems += [_as_flag(d) for d in plant_problems(options, r)]
     if problems:
         raise ConfigError(problems, source="simulate")
     assert r is not None and x is not None and options is not None

@@ -165,7 +165,8 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     render_text = ("" if rendered else "\n\nNo MuJoCo rendering: " + (render_notes[0] if render_notes else
                                                                       "no GIF was written") + ".")
     section = ReportSection("Physics check in MuJoCo", text=(
-        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 ms step) of "
+        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 kHz control, "
+        "0.5 ms plant step, 2 ms sole contact) of "
         "both gaits on the assumed floor and on the slippery floor of Fig. 10, measured up to a fall. Foot yaw "
         "slip is the sum of the stance feet's |yaw change| per stance phase; the last two columns compare the runs "
         "over the time all of them survived. See docs/simulation.md for the contact model, the controllers and "

@@ -98,7 +98,7 @@ def robot_to_mjcf(
     torque_limit: float | None = None,
     kp: float = 0.0,
     kv: float = 0.0,
-    timestep: float = 1e-3,
+    timestep: float = 5e-4,
 ) -> str:
     """The robot as an MJCF string (MuJoCo ≥ 3).
 
@@ -116,7 +116,9 @@ def robot_to_mjcf(
             ``ctrl − kp q − kv q̇`` (clipped to the torque limit), so ``ctrl = τ_ff + kp q_ref + kv q̇_ref`` is a
             PD servo with feedforward whose damping the ``implicitfast`` integrator treats implicitly. With
             kp = kv = 0 the actuator is a plain motor and ``ctrl`` is the torque.
-        timestep: the simulation time step [s].
+        timestep: the simulation time step [s]; the default, 0.5 ms, is the replay's plant step (1 kHz control, 2
+            plant steps each), at which the sole contact's time constant (``foot.contact_time_constant``, 2 ms for
+            the built-in robot) is 4 steps; MuJoCo raises a time constant below 2 steps to 2 steps.
     """
     mu = robot.mu if friction is None else float(friction)
     if not (math.isfinite(mu) and mu > 0):

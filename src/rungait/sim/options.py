@@ -289,3 +289,23 @@ class SimOptions:
     def sample_rate(self) -> float:
         """Plan samples per second, one per step [Hz]."""
         return 1.0 / self.timestep
+
+    @property
+    def plant_step(self) -> float:
+        """MuJoCo's integration step, timestep / physics_substeps [s]."""
+        return self.timestep / self.physics_substeps
+
+
+def plant_problems(options: SimOptions, robot: Any) -> list[FieldProblem]:
+    """The plant settings that do not fit the robot: a sole contact time constant (``foot.contact_time_constant``,
+    MuJoCo's ``solref``) shorter than 2 plant steps, which MuJoCo would silently raise to 2 plant steps (so the
+    plant would not be the robot file's)."""
+    tc, step = float(robot.contact_time_constant), options.plant_step
+    if tc >= 2.0 * step * (1.0 - 1e-12):
+        return []
+    need = math.ceil(2.0 * options.timestep / tc - 1e-9)
+    return [FieldProblem("physics_substeps", options.physics_substeps,
+                         f"the plant step timestep / physics_substeps = {step:g} s is more than half the robot's "
+                         f"foot.contact_time_constant = {tc:g} s, which MuJoCo would then silently raise to "
+                         f"{2.0 * step:g} s: use physics_substeps >= {need} (or a smaller timestep, or a larger "
+                         "foot.contact_time_constant in the robot file)")]

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..robot import Robot, default_robot
-from .options import Controller, SimOptions
+from .options import Controller, SimOptions, plant_problems
 
 __all__ = [
     "Reference",
@@ -188,7 +188,13 @@ def wrench_about_origin(cfrc_ext: np.ndarray, subtree_com: np.ndarray) -> np.nda
 
 
 def build_model(robot: Robot, options: SimOptions) -> Any:
-    """The MuJoCo model of ``robot`` for these options (the PD servo lives in the actuators)."""
+    """The MuJoCo model of ``robot`` for these options (the PD servo lives in the actuators).
+
+    Raises:
+        ConfigError: the plant step is too coarse for the robot's sole contact (:func:`plant_problems`)."""
+    problems = plant_problems(options, robot)
+    if problems:
+        raise ConfigError(problems, source="simulation options")
     mujoco = load_mujoco()
     wbc = options.controller is Controller.WBC
     pert = options.perturbation

@@ -334,7 +334,7 @@ class WholeBodyController:
         The support (the contact points' hull) inset by ``cop_margin``; on a side where the plan's own CoP of this
         foot (its planned wrench, in the measured sole frame) lies closer to the edge than that, the bound is the
         plan's CoP, and at most the hull. So the controller can always do what the plan does, but its feedback
-        does not push the CoP onto the edge, where the soft contact lets the sole rock onto one row of points.
+        does not push the CoP onto the edge, where the compliant contact lets the sole rock onto one row of points.
         """
         x0, x1, y0, y1 = self.box
         m = self.settings.cop_margin
