@@ -102,12 +102,15 @@ integrator="implicitfast"/>
 
 @pytest.mark.parametrize("offset", [(0.02, 0.0), (0.04, 0.01), (0.035, -0.015)])
 def test_mujoco_contact_forces_and_spin_onset_match_the_model(offset):
-    """MuJoCo's soft contact settles on the same shares (to 0.5 % of the load), and the sole holds 0.9 of
-    μ F_z κ(c) (turning < 0.2° in 0.5 s) but spins at 1.2 of it (> 2°)."""
+    """MuJoCo's contact (the plant's: 2 ms solref, 0.5 ms step) settles on the same shares (to 0.5 % of the load),
+    and the sole holds 0.9 and 1.0 of μ F_z κ(c) (turning < 0.05° in 0.5 s) but spins at 1.5 of it (> 45°).
+    In between the stiff contact alternates stick and slip (at 1.1 and 1.2: 0.3–240° in 0.5 s, not monotonic in
+    the torque), so the onset is located to within 1.0–1.5 κ here; the running replays are the finer test."""
     mu, cop = 0.6, CENTRE + np.asarray(offset)
     mujoco, model = _mujoco_foot(mu, cop)
     data = mujoco.MjData(model)
-    for _ in range(1500):
+    half_second = round(0.5 / model.opt.timestep)
+    for _ in range(3 * half_second):  # settle for 1.5 s
         mujoco.mj_step(model, data)
     w = np.zeros(6)
     measured = np.zeros(len(SC.points))
@@ -119,15 +122,15 @@ def test_mujoco_contact_forces_and_spin_onset_match_the_model(offset):
     np.testing.assert_allclose(measured / measured.sum(), rigid_sole_pressure(SC.points, cop), atol=5e-3)
     kappa = rigid_sole_yaw_radius(SC.points, SC.torsion_length, cop)
     turned = {}
-    for frac in (0.9, 1.2):
+    for frac in (0.9, 1.0, 1.5):
         d = mujoco.MjData(model)
-        for _ in range(500):
+        for _ in range(half_second):  # settle
             mujoco.mj_step(model, d)
         d.xfrc_applied[1, 5] = frac * mu * weight * kappa
-        for _ in range(500):
+        for _ in range(half_second):  # 0.5 s under the yaw torque
             mujoco.mj_step(model, d)
         turned[frac] = abs(np.degrees(2.0 * np.arctan2(d.qpos[6], d.qpos[3])))
-    assert turned[0.9] < 0.2 and turned[1.2] > 2.0
+    assert turned[0.9] < 0.05 and turned[1.0] < 0.05 and turned[1.5] > 45.0
 
 
 def test_bounds_are_invariant_to_the_soles_heading_and_sum_over_the_feet():

@@ -96,13 +96,16 @@ def _spin_rate(xml, torque):
 
 
 def test_mujoco_spin_limit_of_the_grid_and_of_the_box():
-    """Measured, not assumed. The grid holds below the uniform-pressure limit μ F_z k and starts to spin just above
-    it (MuJoCo's soft friction then lets it creep faster as the torque grows). The plain box, on its four corners,
-    holds to about μ F_z √(r_c² + k²) = 2.12 μ F_z k for this sole and then spins freely."""
+    """Measured, not assumed (the plant's contact: 2 ms solref, 0.5 ms step). The grid holds below the
+    uniform-pressure limit μ F_z k (a creep of 5e-5 rad/s at 0.95) and starts to spin just above it (4e-4 rad/s at
+    1.05, 8e-4 at 1.1, 3e-3 at 1.2, 8e-3 at 1.4: MuJoCo's regularised friction lets it slide faster as the torque
+    grows). The plain box, on its four corners, holds to about μ F_z √(r_c² + k²) = 2.12 μ F_z k for this sole and
+    then spins freely."""
     grid = _sole_block((8, 5))
-    assert _spin_rate(grid, 0.95) < 1e-3
-    assert _spin_rate(grid, 1.10) > 5 * _spin_rate(grid, 0.95)
-    assert _spin_rate(grid, 1.10) > 5e-3
+    creep = _spin_rate(grid, 0.95)
+    assert creep < 2e-4
+    assert _spin_rate(grid, 1.10) > 5 * creep
+    assert _spin_rate(grid, 1.40) > 5e-3
     X, Y = ROBOT.sole_half_sizes
     k = rectangle_mean_distance(X, Y)
     corner = math.hypot(math.hypot(X, Y), k) / k
