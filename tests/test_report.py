@@ -110,3 +110,13 @@ def test_markdown_inline_code_becomes_code_and_html_stays_escaped():
     out = markdown_table_to_html("runs of `oblpso` <b>\n| algorithm | NFC |\n|---|---:|\n| OBL-PSO (`oblpso`) | 105 |")
     assert "<p>runs of <code>oblpso</code> &lt;b&gt;</p>" in out
     assert "<td>OBL-PSO (<code>oblpso</code>)</td>" in out and "`" not in out
+
+
+def test_a_wide_table_scrolls_inside_its_box_instead_of_running_off_the_page():
+    """The MuJoCo comparison has 18 columns: every table sits in a box that scrolls sideways."""
+    html = markdown_table_to_html("|" + "|".join(f"column {i}" for i in range(18)) + "|\n|" + "---|" * 18 + "\n|"
+                                  + "|".join("1.234567" for _ in range(18)) + "|")
+    assert html.startswith('<div class="wide"><table>') and html.endswith("</table></div>")
+    from rungait.report import _CSS
+
+    assert "div.wide{overflow-x:auto" in _CSS

@@ -36,6 +36,7 @@ figure{margin:1.2em 0;text-align:center}
 figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#555;margin-top:.3em}
 table{border-collapse:collapse;margin:1em 0;font-size:.9em}
+div.wide{overflow-x:auto;max-width:100%}
 caption{caption-side:top;text-align:left;font-weight:600;padding-bottom:.3em}
 th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left;vertical-align:top}
 th{background:#f0f0f0}
@@ -116,7 +117,7 @@ def _cell(tag: str, value: Any) -> str:
 
 
 def _table_html(rows: Sequence[Sequence[Any]], headers: Sequence[Any] | None = None, caption: str = "") -> str:
-    out = ["<table>"]
+    out = ['<div class="wide"><table>']  # a table wider than the page scrolls inside its box
     if caption:
         out.append(f"<caption>{_e(caption)}</caption>")
     if headers:
@@ -124,7 +125,7 @@ def _table_html(rows: Sequence[Sequence[Any]], headers: Sequence[Any] | None = N
     out.append("<tbody>")
     for row in rows:
         out.append("<tr>" + "".join(_cell("td", c) for c in row) + "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "\n".join(out)
 
 
