@@ -61,6 +61,9 @@ _terminate = _interrupt  # SIGTERM is handled like Ctrl-C
 
 def main() -> None:
     """Console entry point: exit 130 on Ctrl-C (or SIGTERM), at any moment, never with a traceback."""
+    from .allocator import tune_allocator
+
+    tune_allocator()  # keep the evaluations' temporaries on the heap (rungait.allocator; results unchanged)
     try:
         signal.signal(signal.SIGINT, _interrupt)
         signal.signal(signal.SIGTERM, _interrupt)

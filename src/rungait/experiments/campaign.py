@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ..allocator import tune_allocator
 from ..errors import ConfigError
 from ..io import check_output_file, package_versions, to_jsonable, write_json
 from ..optim import CountingProblem, Problem, Result, minimize
@@ -164,6 +165,7 @@ def execute_task(task: RunTask) -> dict[str, Any]:
     The record is a pure function of the task: no timings, host names or dates, so that a resumed or
     differently-parallelised campaign writes the very same records.
     """
+    tune_allocator()  # the worker's evaluations reuse their freed arrays (rungait.allocator; results unchanged)
     res, log = _run(task)
     best_obj = None
     if res.best_x is not None:
