@@ -24,6 +24,7 @@ import numba
 import numpy as np
 
 from _harness import best_of, cpu_best_of
+from rungait.allocator import tune_allocator
 from rungait.dynamics import analyse_motion, inverse_dynamics
 from rungait.gait import generate_gaits, nominal_params, param_bounds
 from rungait.objectives import evaluate_gaits, evaluate_trajectory
@@ -124,13 +125,16 @@ def bare_pinocchio_loop(traj, robot):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--plain-allocator", action="store_true",
+                    help="leave glibc's allocator as it is (the command line tunes it: rungait.allocator)")
     args = ap.parse_args()
+    tuned = False if args.plain_allocator else tune_allocator()
     robot = default_robot()
     lo, hi = param_bounds(robot)
     rng = np.random.default_rng(0)
     t_n = generate_gaits(nominal_params(robot), robot).t.size
     print(f"rungait evaluation benchmark: {t_n} samples per gait (100 Hz), numba threads = "
-          f"{numba.get_num_threads()}")
+          f"{numba.get_num_threads()}, allocator {'tuned as the command line does' if tuned else 'as glibc left it'}")
     print(f"{'batch':>6} {'evaluate [ms/gait]':>19} {'gait gen':>10} {'dyn+obj':>10} {'kernel-only path':>17}")
     per_gait = {}
     for n in (1, 40, 400):
