@@ -77,11 +77,12 @@ def _label(name: str, kw: dict[str, Any]) -> str:
 def _pymoo_front(name: str, **kw: Any) -> Callable[[], np.ndarray]:
     def front() -> np.ndarray:
         from pymoo.problems import get_problem
-        from pymoo.util.ref_dirs import get_reference_directions
+
+        from rungait.optim.pymoo_adapters import das_dennis
 
         p = get_problem(name, **kw)
         if p.n_obj == 3 and name.startswith(("dtlz", "c1dtlz", "c3dtlz", "wfg")):
-            pf = p.pareto_front(get_reference_directions("das-dennis", 3, n_partitions=30))
+            pf = p.pareto_front(das_dennis(3, 30))
         elif name.startswith(("zdt", "wfg")):
             pf = p.pareto_front(n_pareto_points=2000) if name != "zdt3" else p.pareto_front(n_points=400)
         else:
@@ -157,13 +158,13 @@ def _wfg_sphere_front(m: int) -> Callable[[], np.ndarray]:
     distance variables at 0.35, which is not optimal for WFG8 and WFG9, and WFG9's own front takes no point count."""
 
     def front() -> np.ndarray:
-        from pymoo.util.ref_dirs import get_reference_directions
+        from rungait.optim.pymoo_adapters import das_dennis
 
         if m == 2:
             t = np.linspace(0.0, np.pi / 2, 2000)
             D = np.column_stack([np.cos(t), np.sin(t)])
         else:
-            D = get_reference_directions("das-dennis", m, n_partitions=30)
+            D = das_dennis(m, 30)
             D = D / np.linalg.norm(D, axis=1, keepdims=True)
         return D * (2.0 * np.arange(1, m + 1))
 

@@ -1,9 +1,9 @@
-"""Benchmark: the MuJoCo replay of the 4.8 s nominal run, against a bare ``mj_step`` loop in the same process.
+"""Benchmark: the MuJoCo replay of the nominal run (3.2 s), against a bare ``mj_step`` loop in the same process.
 
 Run: ``.venv/bin/python benchmarks/bench_sim.py [--repeats 3]``. Not a test: it prints a table.
 
 For each setting (time step, controller, sole contact) it prints the best of ``--repeats`` wall times of
-``replay`` (stepping, control and recording; the fall rule is switched off, so a run ends at 4.8 s or when the
+``replay`` (stepping, control and recording; the fall rule is switched off, so a run ends at the plan's end or when the
 fallen trunk, which does not collide, sinks through the floor), its
 real-time factor (simulated seconds per wall second), and its ratio to a bare loop of ``mj_step`` calls with the
 same model, steps and servo commands and nothing recorded, which is the cost of MuJoCo alone. Settings are named by
@@ -26,12 +26,12 @@ from rungait.robot import default_robot
 from rungait.sim import Controller, Reference, SimOptions, build_model, reference_from_plan, replay
 
 
-def bare_loop(m: mujoco.MjModel, ref: Reference, ctrl: np.ndarray, n: int, ref_step: float) -> None:
-    """The same model and servo commands (planned torque + PD), with nothing recorded and no controller code."""
+def bare_loop(m: mujoco.MjModel, ref: Reference, ctrl: np.ndarray, n: int, sub: int) -> None:
+    """The same model and servo commands (planned torque + PD, each held over ``sub`` plant steps), with nothing
+    recorded and no controller code."""
     d = mujoco.MjData(m)
     d.qpos[:] = ref.qpos0
     d.qvel[:] = ref.qvel0
-    sub = round(ref_step / m.opt.timestep)  # plant steps per control step, the command held over them
     for s in range(n):
         d.ctrl[:] = ctrl[s]
         for _ in range(sub):
@@ -63,9 +63,8 @@ def main() -> None:
         m = build_model(robot, opts)
         ctrl = ref.tau + opts.kp * ref.q + opts.kv * ref.qd
         steps = rec.t.shape[0] - 1
-        t_bare = best_of(lambda m=m, ref=ref, ctrl=ctrl, steps=steps, dt=opts.timestep: bare_loop(m, ref, ctrl, steps,
-                                                                                                 dt),
-                         args.repeats)
+        t_bare = best_of(lambda m=m, ref=ref, ctrl=ctrl, steps=steps, sub=opts.physics_substeps: bare_loop(
+            m, ref, ctrl, steps, sub), args.repeats)
         fell = replay(ref, robot, dataclasses.replace(opts, fall_height=0.5, fall_tilt=math.radians(45)))
         fall = f"{fell.fall_time:.3f} s" if fell.fell else "no fall"
         print(f"{name:<34} {t_replay:>10.3f} {rec.t[-1] / t_replay:>7.1f} {t_bare:>17.3f} {t_replay / t_bare:>12.2f}"

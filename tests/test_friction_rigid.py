@@ -87,11 +87,10 @@ def _mujoco_foot(mu: float, cop: np.ndarray, mass: float = 3.692):
     mujoco = pytest.importorskip("mujoco")
     from rungait.sim import SimOptions
 
-    opts = SimOptions()
     fr = (f'friction="{mu} {mu * SC.torsion_length} 0" condim="4" '
           f'solref="{ROBOT.contact_time_constant!r} 1"')
     pts = "\n".join(f'<geom type="sphere" size="0.001" pos="{x} {y} 0.001" {fr}/>' for x, y in SC.points)
-    xml = f"""<mujoco><option timestep="{opts.timestep / opts.physics_substeps!r}" cone="elliptic" impratio="10"
+    xml = f"""<mujoco><option timestep="{SimOptions().plant_step!r}" cone="elliptic" impratio="10"
 integrator="implicitfast"/>
 <worldbody><geom type="plane" size="1 1 0.1" {fr}/>
 <body name="foot"><freejoint/><inertial pos="{cop[0]} {cop[1]} 0.3" mass="{mass}" diaginertia="0.01 0.01 0.01"/>

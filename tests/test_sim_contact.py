@@ -16,7 +16,7 @@ ROBOT = default_robot()
 MU = 0.6
 # the plant's contact stiffness and step: the robot file's solref time constant, the default 0.5 ms plant step
 SOLREF = f'solref="{ROBOT.contact_time_constant!r} 1"'
-PLANT_STEP = SimOptions().timestep / SimOptions().physics_substeps
+PLANT_STEP = SimOptions().plant_step
 
 
 def test_rectangle_mean_distance_is_the_friction_module_pivot_radius():

@@ -42,6 +42,7 @@ __all__ = [
     "PymooNSGA3",
     "PymooProblem",
     "from_pymoo",
+    "das_dennis",
     "reference_directions",
     "to_pymoo_problem",
 ]
@@ -379,15 +380,20 @@ class PymooCMAES(PymooAlgorithm):
         super().__init__(_cmaes, **kwargs)
 
 
+def das_dennis(n_obj: int, partitions: int) -> FloatArray:
+    """pymoo's Das & Dennis lattice of unit-simplex points, ``partitions`` divisions per axis (the generator its
+    ``"das-dennis"`` reference directions come from)."""
+    from pymoo.util.reference_direction import UniformReferenceDirectionFactory
+
+    return np.asarray(UniformReferenceDirectionFactory(n_obj, n_partitions=partitions)(), dtype=float)
+
+
 def reference_directions(n_obj: int) -> FloatArray:
     """Default reference directions (Das & Dennis lattice): 100 for 2 objectives, 91 for 3 (12 partitions), then
     8, 6, 5, 4 ... partitions as the objectives grow (at least 2), as usual for NSGA-III and MOEA/D."""
-    from pymoo.util.ref_dirs import get_reference_directions
-
     if n_obj < 2:
         raise ValueError(f"reference directions need at least 2 objectives, got {n_obj}")
-    partitions = {2: 99, 3: 12, 4: 8, 5: 6, 6: 5}.get(n_obj, 4 if n_obj <= 8 else 3)
-    return np.asarray(get_reference_directions("das-dennis", n_obj, n_partitions=partitions), dtype=float)
+    return das_dennis(n_obj, {2: 99, 3: 12, 4: 8, 5: 6, 6: 5}.get(n_obj, 4 if n_obj <= 8 else 3))
 
 
 class _RefDirAlgorithm(PymooAlgorithm):

@@ -132,6 +132,7 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
 
     try:
         from ..sim.gl import RenderSkipped
+        from ..sim.options import SimOptions
         from ..sim.replay import load_mujoco
         from ..sim.run import replay_dir, replay_key
         from .simulate import compare_gaits, render_simulation
@@ -164,9 +165,11 @@ def _physics_section(out: Path, nominal_x: np.ndarray, best_x: np.ndarray, robot
     rendered = [f for f in rendered if Path(f.path).exists()]
     render_text = ("" if rendered else "\n\nNo MuJoCo rendering: " + (render_notes[0] if render_notes else
                                                                       "no GIF was written") + ".")
+    plant = SimOptions()  # compare_gaits replays with the default options
     section = ReportSection("Physics check in MuJoCo", text=(
-        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; 1 kHz control, "
-        "0.5 ms plant step, 2 ms sole contact) of "
+        "Replay (pd: planned torques + PD servos, open loop; wbc: the whole-body QP controller; "
+        f"{plant.sample_rate:g} Hz control, {1e3 * plant.plant_step:g} ms plant step, "
+        f"{1e3 * robot.contact_time_constant:g} ms sole contact) of "
         "both gaits on the assumed floor and on the slippery floor of Fig. 10, measured up to a fall. Foot yaw "
         "slip is the sum of the stance feet's |yaw change| per stance phase; the last two columns compare the runs "
         "over the time all of them survived. See docs/simulation.md for the contact model, the controllers and "

@@ -209,8 +209,8 @@ def measure(record: SimRecord, reference: Reference, robot: Robot, options: SimO
         "real_time_factor": record.real_time_factor,
         "timestep_s": dt,
         "physics_substeps": options.physics_substeps,
-        # the sole-floor contact's solref time constant as MuJoCo uses it (it raises one below 2 plant steps to that)
-        "contact_time_constant_s": max(robot.contact_time_constant, 2.0 * dt / options.physics_substeps),
+        # the sole-floor contact's solref time constant (build_model refuses one MuJoCo would raise to 2 plant steps)
+        "contact_time_constant_s": robot.contact_time_constant,
         "wall_time_s": record.wall_time,
         "qp_solves": int(record.qp_solve_times.size),
         "qp_solve_time_us_median": (float(1e6 * np.median(record.qp_solve_times))

@@ -202,7 +202,7 @@ def build_model(robot: Robot, options: SimOptions) -> Any:
     xml = robot.to_mjcf(
         sole_grid=options.sole_grid, friction=mu * pert.floor_friction_scale, torque_limit=options.torque_limit,
         kp=0.0 if wbc else options.kp, kv=0.0 if wbc else options.kv,
-        timestep=options.timestep / options.physics_substeps,
+        timestep=options.plant_step,
     )
     m = mujoco.MjModel.from_xml_string(xml)
     if pert.trunk_mass_scale != 1.0:
