@@ -37,12 +37,13 @@ def test_json_has_the_documented_keys_and_matches_the_api():
 
 
 def test_zmp_safety_is_stated_and_can_be_the_optimisers():
-    # the nominal gait at 250 Hz: 4.36 mm between samples, so inside the support but not 5 mm inside
+    # the nominal gait at 250 Hz: 2.70 mm at the contact-edge probes (4.36 mm between the regular samples), so
+    # inside the support but not 5 mm inside
     plain, strict = run_json(), run_json("--zmp-safety", "5")
     assert plain["zmp_safety_m"] == 0.0 and plain["feasible"] is True
     assert strict["zmp_safety_m"] == pytest.approx(0.005) and strict["feasible"] is False
     assert strict["violated"] == ["zmp_support"]
-    assert plain["checked_zmp_margin_m"] == pytest.approx(0.00436, abs=1e-5) == strict["checked_zmp_margin_m"]
+    assert plain["checked_zmp_margin_m"] == pytest.approx(0.00270, abs=1e-5) == strict["checked_zmp_margin_m"]
     assert plain["checked_zmp_margin_m"] < plain["min_zmp_margin_m"]
     res = runner.invoke(app, ["evaluate", "--zmp-safety", "5"])
     assert "feasible (ZMP at least 5 mm inside): no (zmp_support)" in res.stdout

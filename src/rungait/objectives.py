@@ -67,7 +67,9 @@ from .dynamics import (
 from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
-from .gait import PARAM_NAMES, GaitOptions, GaitTrajectory, generate_gaits
+from .gait import PARAM_NAMES, GaitOptions, GaitTrajectory
+from .gait.edges import contact_edge_times
+from .gait.generator import GaitPlan, plan_gaits
 from .gait.params import check_trajectory
 from .robot import Robot, default_robot
 
@@ -165,6 +167,10 @@ class EvaluationOptions:
             touchdown and take-off is not a friction demand).
         zmp_safety: the ``zmp_support`` constraint asks the ZMP to stay this far inside the support [m] (0: on
             the edge is enough; ``rungait run`` and ``optimize`` ask for 5 mm).
+        edge_probes: also evaluate the plan at dense probe instants around every contact edge
+            (:func:`rungait.gait.edges.contact_edge_times`) and fold them into the ZMP, yaw, normal-force and cone
+            constraints and the critical friction: what the regular samples miss where f_z crosses the masking
+            thresholds (docs/model.md §11). Only :func:`evaluate_gaits` has a plan to probe.
     """
 
     model: str = "full"
@@ -178,6 +184,7 @@ class EvaluationOptions:
     cone_fraction: float = 0.8
     cone_fz_min_fraction: float = 0.05
     zmp_safety: float = 0.0
+    edge_probes: bool = True
 
     def __post_init__(self) -> None:
         problems = []
@@ -210,6 +217,8 @@ class EvaluationOptions:
         cf = self.cone_fz_min_fraction
         if not (isinstance(cf, (int, float)) and np.isfinite(cf) and 0 <= cf < 1):
             problems.append(f"cone_fz_min_fraction = {cf!r}: must be in [0, 1)")
+        if not isinstance(self.edge_probes, bool):
+            problems.append(f"edge_probes = {self.edge_probes!r}: must be true or false")
         if problems:
             raise ConfigError(problems, source="evaluation options")
 
@@ -219,6 +228,29 @@ def constraint_names(options: EvaluationOptions | None = None) -> tuple[str, ...
     opts = options or EvaluationOptions()
     return (BASE_CONSTRAINT_NAMES + (("flight_residual",) if opts.flight_tolerance is not None else ())
             + (("flight_momentum",) if opts.momentum_tolerance is not None else ()))
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeCheck:
+    """What the probes at the contact edges found (:attr:`EvaluationOptions.edge_probes`), per gait (N,); NaN (or
+    −inf for the maxima) where no probe had the quantity defined.
+
+    Attributes:
+        times: (N, E) the probe instants [s].
+        zmp_margin: the smallest ZMP margin to the support edge [m].
+        yaw_excess: the largest max(M_z − upper, lower − M_z) [N·m] (> 0: the foot spins).
+        spin: the largest |M_z − m| / h, the share of the friction bounds' half width used (m, h: their centre
+            and half width) [-].
+        friction_ratio: the largest |f_xy| / f_z where f_z > ``cone_fz_min_fraction`` m g [-].
+        normal_force: the largest −tolerance·m g − f_z on a contact probe [N] (> 0: the floor would have to pull).
+    """
+
+    times: np.ndarray
+    zmp_margin: np.ndarray
+    yaw_excess: np.ndarray
+    spin: np.ndarray
+    friction_ratio: np.ndarray
+    normal_force: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,6 +270,7 @@ class GaitEvaluation:
         tau: (N, T, 12) joint torques [N·m]. ground_wrench: (N, T, 6) [f, n] world frame about the origin [N, N·m].
         flight_residual_force, flight_residual_moment: (N, T) ‖m(c̈ − g)‖ [N] and ‖L̇_G‖ [N·m] in flight, else 0.
         options: the evaluation options used.
+        edge: what the probes at the contact edges found, folded into the constraints (None: not probed).
     """
 
     objectives: np.ndarray
@@ -257,6 +290,7 @@ class GaitEvaluation:
     flight_residual_force: np.ndarray
     flight_residual_moment: np.ndarray
     options: EvaluationOptions
+    edge: EdgeCheck | None = None
 
     objective_names: tuple[str, ...] = OBJECTIVE_NAMES
 
@@ -282,8 +316,10 @@ class GaitEvaluation:
     @property
     def checked_zmp_margin(self) -> np.ndarray:
         """(N,) the ZMP margin the ``zmp_support`` constraint checks [m]: the smaller of the sampled minimum and
-        the lower bound between samples (docs/model.md §7); at most :attr:`min_zmp_margin`."""
-        return np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
+        the estimate between samples (docs/model.md §11) and the contact-edge probes; at most
+        :attr:`min_zmp_margin`."""
+        m = np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
+        return m if self.edge is None else np.fmin(m, self.edge.zmp_margin)
 
     def feasible_at(self, zmp_safety: float) -> np.ndarray:
         """(N,) bool: feasible with the ``zmp_support`` constraint asking ``zmp_safety`` [m] instead of the
@@ -315,12 +351,22 @@ class GaitEvaluation:
         """(N,) the smallest floor friction coefficient at which the gait neither slides nor spins [-]: the larger of
         max |f_xy|/f_z and μ·max |M_z − m|/h, with m = (upper + lower)/2 and h = (upper − lower)/2 the centre and
         half width of the friction bounds (for the rigid and pivot models m does not depend on μ and h is
-        proportional to it, so this is exact; for the CWC an estimate)."""
+        proportional to it, so this is exact; for the CWC an estimate). With the contact-edge probes, over them
+        too."""
         mu = self.options.mu if self.options.mu is not None else self.trajectory.robot.mu
         fr = self.dynamics.friction
         with np.errstate(invalid="ignore", divide="ignore"):
-            spin = mu * _nanmax(np.abs(self._yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower)))
-        return np.fmax(spin, _nanmax(self.friction_ratio))
+            spin = _nanmax(np.abs(self._yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower)))
+        return np.fmax(mu * self._with_edge(spin, "spin"), self.max_friction_ratio)
+
+    @property
+    def max_friction_ratio(self) -> np.ndarray:
+        """(N,) the largest |f_xy| / f_z the gait needs [-] (:attr:`friction_ratio`; with the edge probes, over them
+        too)."""
+        return self._with_edge(_nanmax(self.friction_ratio), "friction_ratio")
+
+    def _with_edge(self, sampled: np.ndarray, field: str) -> np.ndarray:
+        return sampled if self.edge is None else np.fmax(sampled, getattr(self.edge, field))
 
     def flight_phases(self, i: int = 0) -> list[dict[str, Any]]:
         """Per flight of gait ``i``: start and end [s], the force residual ‖m(c̈ − g)‖ mean and max [body weights],
@@ -424,7 +470,7 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
         "checked_zmp_margin_m": lambda: float(ev.checked_zmp_margin[i]),
         "sample_rate_Hz": lambda: float(1.0 / ev.trajectory.dt),
         "critical_friction": lambda: critical_friction_coefficient(ev, i),
-        "max_friction_ratio": lambda: float(np.nanmax(ev.friction_ratio[i])),
+        "max_friction_ratio": lambda: float(ev.max_friction_ratio[i]),
         "flight_residual": lambda: {
             "force_integral_Ns": float(fl.force_integral[i]),
             "moment_integral_Nms": float(fl.moment_integral[i]),
@@ -498,21 +544,59 @@ def evaluate_gaits(
     """
     rb = default_robot() if robot is None else robot
     opts, gait_kwargs = _split_options(options, kwargs)
-    traj = generate_gaits(params, rb, **gait_kwargs)
-    return evaluate_trajectory(traj, opts)
+    plan = plan_gaits(params, rb, **gait_kwargs)
+    traj = plan.sample()
+    edge = edge_check(plan, opts, traj.dt if traj.t.size > 1 else 0.0) if opts.edge_probes else None
+    return _evaluate(traj, opts, edge)
 
 
 def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None = None) -> GaitEvaluation:
-    """Score already generated gaits (see :func:`evaluate_gaits`)."""
-    traj = check_trajectory(traj)  # shapes, the robot; non-finite poses made harmless (scored infeasible)
+    """Score already generated gaits (see :func:`evaluate_gaits`). A trajectory alone has no plan to probe between
+    its samples: the contact-edge probes (:attr:`EvaluationOptions.edge_probes`) are not taken."""
+    return _evaluate(traj, options or EvaluationOptions(), None)
+
+
+def _dynamics(traj: GaitTrajectory, opts: EvaluationOptions, dt: float) -> tuple[GaitDynamics, np.ndarray]:
+    """The per-sample dynamics of a checked trajectory and the ZMP margin of the evaluation's model (N, T) [m]."""
+    dyn = analyse_motion(traj, traj.robot, dt, friction_model=opts.friction_model, mu=opts.mu,
+                         fz_min_fraction=opts.fz_min_fraction)
+    margin = dyn.zmp_margin if opts.model == "full" else signed_distance(dyn.support, dyn.zmp_pointmass)
+    return dyn, margin
+
+
+def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None, sample_period: float = 0.0) -> EdgeCheck:
+    """Evaluate ``plan`` at the probe instants around its contact edges
+    (:func:`~rungait.gait.edges.contact_edge_times` for the ZMP's and the cone's thresholds, clusters spanning
+    ``sample_period`` [s], default the plan's own) and reduce what the constraints read to (N,) worsts."""
     opts = options or EvaluationOptions()
+    rb = plan.robot
+    h = sample_period if sample_period > 0 else 1.0 / plan.options.sample_rate
+    times = contact_edge_times(plan.timeline, plan.com, rb.gravity,
+                               (opts.fz_min_fraction, opts.cone_fz_min_fraction), h)
+    probe = check_trajectory(plan.sample(times))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        dyn, margin = _dynamics(probe, opts, 0.0)
+        yaw = dyn.yaw_moment if opts.model == "full" else dyn.yaw_moment_pointmass
+        fr = dyn.friction
+        weight = dyn.inverse.total_mass * dyn.inverse.gravity
+        on = probe.contact.any(axis=-1)
+        fz = dyn.ground_wrench[..., 2]
+        normal = _nanmax(np.where(on, -NORMAL_FORCE_TOL * weight - fz, np.nan))
+        return EdgeCheck(
+            times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(np.fmax(yaw - fr.upper, fr.lower - yaw)),
+            spin=_nanmax(np.abs(yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower))),
+            friction_ratio=_nanmax(friction_ratio(dyn, probe.contact, opts.cone_fz_min_fraction)),
+            normal_force=normal,
+        )
+
+
+def _evaluate(traj: GaitTrajectory, opts: EvaluationOptions, edge: EdgeCheck | None) -> GaitEvaluation:
+    traj = check_trajectory(traj)  # shapes, the robot; non-finite poses made harmless (scored infeasible)
     rb = traj.robot
     dt = traj.dt if traj.t.size > 1 else 0.0  # a single sample is an instant: integrals vanish
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        dyn = analyse_motion(traj, rb, dt, friction_model=opts.friction_model, mu=opts.mu,
-                             fz_min_fraction=opts.fz_min_fraction)
-        margin = dyn.zmp_margin if opts.model == "full" else signed_distance(dyn.support, dyn.zmp_pointmass)
-        objectives, constraints = _score(traj, dyn, margin, rb, opts)
+        dyn, margin = _dynamics(traj, opts, dt)
+        objectives, constraints = _score(traj, dyn, margin, rb, opts, edge)
     bad = ~(np.isfinite(objectives).all(axis=1) & np.isfinite(constraints).all(axis=1))
     objectives = np.where(np.isfinite(objectives), objectives, OBJECTIVE_PENALTY)
     constraints = np.where(np.isfinite(constraints), constraints, VIOLATION_PENALTY)
@@ -536,6 +620,7 @@ def evaluate_trajectory(traj: GaitTrajectory, options: EvaluationOptions | None 
         flight_residual_force=dyn.flight.force,
         flight_residual_moment=dyn.flight.moment,
         options=opts,
+        edge=edge,
     )
 
 
@@ -687,14 +772,16 @@ def friction_ratio(dyn: GaitDynamics, contact: np.ndarray, fz_min_fraction: floa
         return np.where(on, np.hypot(w[..., 0], w[..., 1]) / w[..., 2], np.nan)
 
 
-def _friction_cone(dyn: GaitDynamics, traj: GaitTrajectory, opts: EvaluationOptions, mu: float) -> np.ndarray:
+def _friction_cone(dyn: GaitDynamics, traj: GaitTrajectory, opts: EvaluationOptions, mu: float,
+                   edge: EdgeCheck | None = None) -> np.ndarray:
     ratio = friction_ratio(dyn, traj.contact, opts.cone_fz_min_fraction)
-    worst = _nanmax(ratio)
+    worst = _nanmax(ratio) if edge is None else np.fmax(_nanmax(ratio), edge.friction_ratio)
     return np.where(np.isfinite(worst), (worst - opts.cone_fraction * mu) / mu, -1.0)
 
 
 def _score(
-    traj: GaitTrajectory, dyn: GaitDynamics, margin: np.ndarray, rb: Robot, opts: EvaluationOptions
+    traj: GaitTrajectory, dyn: GaitDynamics, margin: np.ndarray, rb: Robot, opts: EvaluationOptions,
+    edge: EdgeCheck | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     X, Y = rb.sole_half_sizes
     mu = rb.mu if opts.mu is None else opts.mu
@@ -746,19 +833,27 @@ def _score(
     j_v = r[:, 5] * dt
     objectives = np.stack([j_e, j_h, j_v], axis=-1)
 
-    # constraints: worst sample, normalised; the ZMP and yaw margins also bound what happens between samples
+    # constraints: worst sample, normalised; the ZMP and yaw margins also estimate what happens between samples,
+    # and the contact-edge probes (if taken) add what the samples miss where f_z crosses the masking thresholds
     moment_scale = mu * pivot_radius(X, Y) * weight
-    g_zmp = (opts.zmp_safety - np.fmin(r[:, 6], _lower_between_samples(margin))) / Y
+    m_zmp = np.fmin(r[:, 6], _lower_between_samples(margin))
     excess = np.fmax(yaw - fr.upper, fr.lower - yaw)
-    g_yaw = np.fmax(r[:, 7], -_lower_between_samples(-excess)) / moment_scale
-    g_fz = r[:, 8] / weight
+    m_yaw = np.fmax(r[:, 7], -_lower_between_samples(-excess))
+    f_n = r[:, 8]
+    if edge is not None:
+        m_zmp, m_yaw, f_n = np.fmin(m_zmp, edge.zmp_margin), np.fmax(m_yaw, edge.yaw_excess), np.fmax(
+            f_n, edge.normal_force)
+    g_zmp = (opts.zmp_safety - m_zmp) / Y
+    g_yaw = m_yaw / moment_scale
+    g_fz = f_n / weight
     g_joint = r[:, 9]
     g_reach = r[:, 10] / Y
     g_clear = r[:, 11] / Y
     # a gait without contact samples has no ZMP / yaw value at all: that is a violation, not a pass
     g_zmp = np.where(n_valid > 0, g_zmp, np.nan)
     g_yaw = np.where(n_valid > 0, g_yaw, np.nan)
-    cols = [g_zmp, g_yaw, g_fz, _friction_cone(dyn, traj, opts, mu), g_joint, g_reach, g_clear, np.zeros(traj.n)]
+    cols = [g_zmp, g_yaw, g_fz, _friction_cone(dyn, traj, opts, mu, edge), g_joint, g_reach, g_clear,
+            np.zeros(traj.n)]
     if opts.flight_tolerance is not None:
         cols.append(dyn.flight.relative - opts.flight_tolerance)
     if opts.momentum_tolerance is not None:

@@ -261,9 +261,15 @@ def check_trajectory(traj: Any) -> Any:
     x = as_param_batch(np.asarray(getattr(traj, "params", np.zeros((0, 0)))))
     t = np.asarray(getattr(traj, "t", None), dtype=float)
     problems: list[str] = []
-    if t.ndim != 1 or t.size < 1 or not np.isfinite(t).all() or (t.size > 1 and not (np.diff(t) > 0).all()):
-        problems.append(f"t: shape {t.shape}; need (T,) finite, strictly increasing sample times [s]")
-    n, n_t = x.shape[0], t.shape[0] if t.ndim == 1 else -1
+    n = x.shape[0]
+    if t.ndim == 2 and t.shape[0] == n and t.shape[1] >= 1 and np.isfinite(t).all():
+        n_t = t.shape[1]  # per-gait probe instants (GaitPlan.sample): no integrals are taken over them
+    elif t.ndim != 1 or t.size < 1 or not np.isfinite(t).all() or (t.size > 1 and not (np.diff(t) > 0).all()):
+        problems.append(f"t: shape {t.shape}; need (T,) finite, strictly increasing sample times [s] (or (N, T) "
+                        "finite per-gait probe instants)")
+        n_t = -1
+    else:
+        n_t = t.shape[0]
     for name, tail in _TRAJ_SHAPES.items():
         a = np.asarray(getattr(traj, name, None))
         want = (n, n_t, *tail) if tail is not None else None

@@ -20,7 +20,8 @@ class GaitTrajectory:
     Attributes:
         robot: the robot the gait was planned for.
         params: (N, 6) gait parameters ``[d_xs, d_xe, D_s, theta_trunk, H_f, S_f]``.
-        t: (T,) sample times [s].
+        t: (T,) sample times [s], or (N, T) per-gait probe instants (:meth:`GaitPlan.sample
+            <rungait.gait.generator.GaitPlan.sample>`; such a trajectory has no sample period).
         base_pos: (N, T, 3) base origin [m].
         base_rot: (N, T, 3, 3) base orientation (world from base).
         base_quat: (N, T, 4) the same as a unit quaternion, ``x y z w``.
@@ -71,7 +72,9 @@ class GaitTrajectory:
 
     @property
     def dt(self) -> float:
-        """Sample period [s]."""
+        """Sample period [s] (ValueError for per-gait probe instants, which have none)."""
+        if np.ndim(self.t) != 1:
+            raise ValueError("this trajectory holds per-gait probe instants (t is (N, T)): it has no sample period")
         return float(self.t[1] - self.t[0])
 
     @property

@@ -54,7 +54,7 @@ from .feet import sole_motion
 from .spline import ClampedCubicSpline
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Timeline
 
-__all__ = ["BaseMotion", "euler_motion", "euler_rotation", "joint_motion", "plan_nodes", "resolve_base",
+__all__ = ["BaseMotion", "BasePlan", "euler_motion", "euler_rotation", "joint_motion", "plan_nodes", "resolve_base",
            "nominal_orientation"]
 
 _YAW_EXCURSION = 0.2  # [rad]: an rms trunk yaw that weighs like 5 % of the friction limit used (rms)
@@ -440,16 +440,30 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     return e
 
 
-def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray,
-                 t: np.ndarray) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
-    """Base motion at the sample times ``t`` (T,), the planning nodes (N, K) [s] and the trunk angles at them
-    (N, K, 3) [rad]. Gaits the legs cannot follow give non-finite or wild values, never an exception."""
+@dataclass(frozen=True, eq=False)
+class BasePlan:
+    """The solved base at the planning nodes: node times (N, K) [s], base positions (N, K, 3) [m] and trunk ZYX
+    angles (N, K, 3) [rad]; :meth:`motion` splines them to any times."""
+
+    nodes: np.ndarray
+    pos: np.ndarray
+    angles: np.ndarray
+
+    def motion(self, t: np.ndarray) -> BaseMotion:
+        """The base motion at times ``t`` (T,) or (N, T) [s]: the clamped cubic spline through the nodes (at rest
+        at both ends)."""
+        with np.errstate(all="ignore"):
+            return _spline_motion(self.nodes, self.pos, self.angles, t)
+
+
+def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
+    """The base solved at the planning nodes (steps 1–5 of the table above). Gaits the legs cannot follow give
+    non-finite or wild values, never an exception."""
     with np.errstate(all="ignore"):
-        return _resolve_base(robot, options, tl, com, theta, t)
+        return _resolve_base(robot, options, tl, com, theta)
 
 
-def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray,
-                  t: np.ndarray) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
+def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
     nodes, phase = plan_nodes(tl, options)
     c = com.evaluate(nodes)[0]
     soles = sole_motion(nodes, tl, robot.hip_width, options.swing_height)
@@ -495,5 +509,5 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         polish += 1
     if polish:  # polish the base for the final trunk angles
         p, _ = solve_base(robot, c, rot, soles[0], p, polish, inv)
-    return _spline_motion(nodes, p, e, t), nodes, e
+    return BasePlan(nodes, p, e)
 

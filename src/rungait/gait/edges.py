@@ -1,0 +1,121 @@
+"""Contact edges: the instants where a check that masks small normal forces switches on or off, and a dense
+cluster of probe instants at each, so that what happens between the regular samples there is seen.
+
+The ZMP, the yaw moment and the friction ratio are only defined where the normal force exceeds a fraction of
+m g (:data:`~rungait.dynamics.zmp.FZ_MIN_FRACTION`, the cone's ``cone_fz_min_fraction``). After a touchdown and
+before a take-off f_z crosses that threshold between two regular samples, and the margins are smallest right
+there (the ZMP is a moment over a small force). A grid of period h misses up to h of the defined set at each
+crossing; the 1 kHz check that accepts a gait sees it. The probes fill that gap with the 1 kHz check's own
+instants (the grid j·δ, δ = duration / round(duration / :data:`EDGE_SPACING`), the instants of
+``GaitOptions(sample_rate=1000).sample_times()``), K = ⌈h / δ⌉ + 1 of them per cluster:
+
+=======================  ===================================================================================
+edge                     probe instants
+=======================  ===================================================================================
+touchdown (flight →      the first K grid instants at or after t*, the instant the CoM plan's f_z =
+stance)                  m (c̈_z + g) rises through f·m g on the stance's first half (bisection), for each
+                         threshold fraction f
+take-off (stance →       the last K grid instants at or before t*, where f_z falls through f·m g on the
+flight)                  stance's second half
+lift-off, touchdown in   the K grid instants on each side of the boundary b between double and single
+double support           support (the support polygon changes there; f_z stays near m g)
+=======================  ===================================================================================
+
+Each cluster spans at least one regular period, so it reaches the first regular sample on the defined side, and
+there the evaluation at any rate agrees with the 1 kHz check. It is not a bound: between the 1 kHz instants, and
+at the threshold itself, the margin can be smaller still (docs/model.md §11 gives the numbers). The crossing is
+found on the planned CoM (the motion's own f_z agrees with it to the base spline's interpolation error), and
+bisection finds one crossing: a stance whose f_z rose, fell and rose again within its first half would be probed at
+one of them. A stance whose f_z never reaches the threshold before its middle is probed at the middle, harmlessly.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .com import ComPlan
+from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
+
+__all__ = ["EDGE_SPACING", "contact_edge_times", "force_crossing"]
+
+#: the probes' largest spacing [s] (the 1 kHz check's period)
+EDGE_SPACING = 1e-3
+#: bisection steps of the threshold crossing (a stance half of 0.1 s to 0.1 s / 2^30 ≈ 0.1 ns)
+_BISECTION_STEPS = 30
+
+
+def force_crossing(com: ComPlan, lo: np.ndarray, hi: np.ndarray, fraction: np.ndarray | float, gravity: float,
+                   rising: np.ndarray | bool) -> np.ndarray:
+    """(N, E) the instants [s] in [lo, hi] (each (N, E), or (N,)) where the planned normal force m (c̈_z + g)
+    crosses ``fraction``·m g (upwards where ``rising``; both broadcast against (N, E)), by bisection on the CoM
+    plan, all at once; ``hi`` (rising) or ``lo`` (falling) where it never reaches it there."""
+    a, b = np.array(lo, dtype=float, ndmin=2), np.array(hi, dtype=float, ndmin=2)
+    if np.ndim(lo) == 1:
+        a, b = a.T, b.T
+    shape = np.broadcast_shapes(a.shape, b.shape, np.shape(fraction), np.shape(rising))
+    a, b = np.broadcast_to(a, shape).copy(), np.broadcast_to(b, shape).copy()
+    target = (np.asarray(fraction, dtype=float) - 1.0) * gravity  # c̈_z at the threshold: m (c̈_z + g) = f m g
+    up = np.broadcast_to(np.asarray(rising, dtype=bool), shape)
+    for _ in range(_BISECTION_STEPS):
+        mid = 0.5 * (a + b)
+        above = com.evaluate(mid)[2][..., 2] >= target
+        # rising: the crossing is before mid if mid is already above; falling: after mid if mid is still above
+        left = above == up
+        a, b = np.where(left, a, mid), np.where(left, mid, b)
+    out = np.where(up, b, a)
+    return out[:, 0] if np.ndim(lo) == 1 and out.shape[1] == 1 else out
+
+
+def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
+                       sample_period: float) -> np.ndarray:
+    """Probe instants (N, E) [s], sorted per gait, at every contact edge of the plan (the table above).
+
+    Args:
+        tl, com: the gaits' timeline and CoM plan. gravity: g [m/s²].
+        fractions: the normal-force thresholds, fractions of m g, whose crossings are probed.
+        sample_period: h, the regular samples' period [s]; each cluster spans it.
+    """
+    if not (math.isfinite(sample_period) and sample_period > 0):
+        raise ValueError(f"sample_period = {sample_period!r}: must be a finite number > 0 [s]")
+    kind, bounds = tl.kind, tl.bounds
+    end = bounds[:, -1]
+    n_grid = np.maximum(np.round(end / EDGE_SPACING), 1.0)
+    delta = (end / n_grid)[:, None]  # (N, 1) the 1 kHz check's period, as np.linspace spaces it
+    k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9)) + 1
+    k = np.arange(k_n)[None, :]
+
+    def after(t: np.ndarray) -> np.ndarray:  # the first K grid instants at or after t (N,)
+        return (np.ceil(t[:, None] / delta - 1e-9) + k) * delta
+
+    def before(t: np.ndarray) -> np.ndarray:  # the last K grid instants at or before t
+        return (np.floor(t[:, None] / delta + 1e-9) - k) * delta
+
+    # the edges: (lo, hi, fraction, rising) of each threshold crossing, and the double-support boundaries
+    los, his, fracs, ups, bounds_ds = [], [], [], [], []
+    for ph in np.nonzero(kind == PHASE_STANCE)[0]:
+        t0, t1 = bounds[:, ph], bounds[:, ph + 1]
+        mid = 0.5 * (t0 + t1)
+        for side, other in ((0, ph - 1), (1, ph + 1)):
+            if not 0 <= other < kind.size:
+                continue
+            if kind[other] == PHASE_FLIGHT:
+                for f in sorted(set(fractions)):
+                    los.append(t0 if side == 0 else mid)
+                    his.append(mid if side == 0 else t1)
+                    fracs.append(f)
+                    ups.append(side == 0)
+            elif kind[other] == PHASE_DOUBLE:
+                bounds_ds.append(t0 if side == 0 else t1)
+    out = []
+    if los:
+        up = np.array(ups)
+        tc = force_crossing(com, np.stack(los, axis=1), np.stack(his, axis=1), np.array(fracs), gravity, up)
+        out += [after(tc[:, j]) if up[j] else before(tc[:, j]) for j in range(up.size)]
+    for b in bounds_ds:
+        out += [after(b), before(b)]
+    if not out:
+        return np.zeros((bounds.shape[0], 0))
+    t = np.concatenate(out, axis=1)
+    return np.sort(np.clip(t, bounds[:, :1], end[:, None]), axis=1)

@@ -1,0 +1,118 @@
+"""Contact-edge probes: where they are (on the 1 kHz check's grid, from the first defined instant of each masked
+gap), the threshold crossing against scipy's root finder, and what they change in the constraints."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from rungait.dynamics.zmp import FZ_MIN_FRACTION
+from rungait.gait import GaitOptions, nominal_params, param_bounds
+from rungait.gait.edges import EDGE_SPACING, contact_edge_times, force_crossing
+from rungait.gait.generator import plan_gaits
+from rungait.gait.timeline import PHASE_FLIGHT, PHASE_STANCE
+from rungait.objectives import evaluate_gaits
+from rungait.robot import default_robot
+
+ROBOT = default_robot()
+G = ROBOT.gravity
+
+# two uniform draws (seed 11 of 600) that pass every constraint at 250 Hz without the probes and fail zmp_support
+# and yaw_friction at 1 kHz: the minimum lies 1-4 ms after a touchdown, just above the 0.1 m g mask
+MISSED = np.array([
+    [0.018996718653917933, 0.05893388581668288, 0.06675158026558996, 0.25424779427890704, 0.0038931142161882475,
+     0.13133116031035208],
+    [0.04187298596683926, 0.048194907821410886, 0.06685860201049176, 0.027480765116621, 0.009840482104514454,
+     0.1633501831297119],
+])
+
+
+def _params(n: int, seed: int) -> np.ndarray:
+    lo, hi = param_bounds(ROBOT)
+    rng = np.random.default_rng(seed)
+    return np.vstack([nominal_params(ROBOT), MISSED, lo + (hi - lo) * rng.random((n, 6))])
+
+
+def _fz(plan, t: np.ndarray) -> np.ndarray:
+    """The planned normal force over m g at times t (N, M)."""
+    return plan.com.evaluate(t)[2][..., 2] / G + 1.0
+
+
+def test_force_crossing_matches_brentq_on_every_touchdown_and_takeoff():
+    plan = plan_gaits(_params(5, 3), ROBOT)
+    tl = plan.timeline
+    checked = 0
+    for ph in np.nonzero(tl.kind == PHASE_STANCE)[0]:
+        t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
+        mid = 0.5 * (t0 + t1)
+        for rising, other, (lo, hi) in ((True, ph - 1, (t0, mid)), (False, ph + 1, (mid, t1))):
+            if tl.kind[other] != PHASE_FLIGHT:
+                continue
+            got = force_crossing(plan.com, lo, hi, FZ_MIN_FRACTION, G, rising)
+            for i in range(plan.params.shape[0]):
+                def f(t, i=i):
+                    return float(_fz(plan, np.full((plan.params.shape[0], 1), t))[i, 0] - FZ_MIN_FRACTION)
+                if f(lo[i]) * f(hi[i]) > 0:
+                    continue  # no crossing on this half
+                ref = brentq(f, lo[i], hi[i], xtol=1e-13)
+                assert got[i] == pytest.approx(ref, abs=1e-9)
+                checked += 1
+    assert checked >= 40
+
+
+def test_probes_sit_on_the_1khz_grid_and_start_at_the_first_defined_instant():
+    plan = plan_gaits(_params(5, 4), ROBOT)
+    tl = plan.timeline
+    h = 1.0 / 250.0
+    times = contact_edge_times(tl, plan.com, G, (FZ_MIN_FRACTION,), h)
+    grid = GaitOptions(sample_rate=1000.0).sample_times()
+    assert np.all(np.diff(times, axis=1) >= 0)
+    # every probe is one of the 1 kHz check's instants (to rounding)
+    near = np.abs(times[..., None] - grid).min(axis=-1)
+    assert near.max() < 1e-12
+    assert np.isclose(grid[1] - grid[0], EDGE_SPACING)
+    # at every touchdown the earliest probe in the stance's first half has f_z >= threshold, the grid instant before
+    # it f_z < threshold, and the cluster spans at least one 250 Hz period
+    fz = _fz(plan, times)
+    n_td = 0
+    for ph in np.nonzero(tl.kind == PHASE_STANCE)[0]:
+        if tl.kind[ph - 1] != PHASE_FLIGHT:
+            continue
+        t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
+        for i in range(times.shape[0]):
+            inside = (times[i] >= t0[i]) & (times[i] <= 0.5 * (t0[i] + t1[i]))
+            first = times[i, inside].min()
+            assert fz[i, np.nonzero(times[i] == first)[0][0]] >= FZ_MIN_FRACTION - 1e-9
+            prev = np.full((times.shape[0], 1), first - EDGE_SPACING)
+            assert _fz(plan, prev)[i, 0] < FZ_MIN_FRACTION + 1e-9
+            assert times[i, inside].max() - first >= h - 1e-12
+            n_td += 1
+    assert n_td >= 18
+
+
+def test_probes_catch_what_250hz_missed_and_change_nothing_at_1khz():
+    x = np.vstack([nominal_params(ROBOT), MISSED])
+    plain = evaluate_gaits(x, ROBOT, sample_rate=250.0, edge_probes=False)
+    probed = evaluate_gaits(x, ROBOT, sample_rate=250.0)
+    dense = evaluate_gaits(x, ROBOT, sample_rate=1000.0, edge_probes=False)
+    assert plain.feasible[1:].all()  # the regular 250 Hz check passes them ...
+    assert not dense.feasible[1:].any()  # ... the 1 kHz check does not ...
+    assert not probed.feasible[1:].any()  # ... and neither does 250 Hz with the probes
+    for i in (1, 2):
+        assert {"zmp_support", "yaw_friction"} <= set(probed.violated(i))
+        # the probes' margin is the 1 kHz margin's near the edge: within 0.5 mm of it, never above the sampled one
+        assert probed.checked_zmp_margin[i] <= plain.checked_zmp_margin[i]
+        assert abs(probed.checked_zmp_margin[i] - dense.min_zmp_margin[i]) < 5e-4
+    assert probed.feasible[0]  # the nominal gait stays feasible
+    # at 1 kHz every probe is a regular sample: the constraints do not move by a bit
+    np.testing.assert_array_equal(evaluate_gaits(x, ROBOT, sample_rate=1000.0).constraints, dense.constraints)
+
+
+def test_probed_verdicts_at_250hz_are_never_kinder_than_1khz():
+    x = _params(150, 11)
+    coarse = evaluate_gaits(x, ROBOT, sample_rate=250.0)
+    dense = evaluate_gaits(x[coarse.feasible], ROBOT, sample_rate=1000.0)
+    assert coarse.feasible.sum() >= 3
+    assert dense.feasible.all()
+    assert np.all(coarse.checked_zmp_margin[coarse.feasible] <= dense.min_zmp_margin + 2e-4)
