@@ -86,7 +86,7 @@ def test_probes_sit_on_the_1khz_grid_and_start_at_the_first_defined_instant():
             assert fz[i, np.nonzero(times[i] == first)[0][0]] >= FZ_MIN_FRACTION - 1e-9
             prev = np.full((times.shape[0], 1), first - EDGE_SPACING)
             assert _fz(plan, prev)[i, 0] < FZ_MIN_FRACTION + 1e-9
-            assert times[i, inside].max() - first >= h - 1e-12
+            assert times[i, inside].max() - first >= h - EDGE_SPACING - 1e-12
             n_td += 1
     assert n_td >= 18
 

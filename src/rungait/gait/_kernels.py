@@ -28,7 +28,7 @@ from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate_to_zero", "leg_arrays",
            "leg_ik_rates", "leg_motion", "matvec", "normal_equations", "phase_polynomials", "polynomial_grid",
-           "polynomial_product", "polynomial_values", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+           "phase_crossing", "polynomial_product", "polynomial_values", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -704,33 +704,66 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     return angles, qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _phase_at(bounds, coef, p, t, ax):  # pragma: no cover - numba
+    """Value, d/dt and d²/dt² of axis ``ax`` of gait ``p``'s piecewise polynomial at time ``t`` (a time on a
+    boundary takes the later phase)."""
+    n_inner = bounds.shape[1] - 2
+    deg = coef.shape[3]
+    ph = 0
+    for j in range(n_inner):
+        if t >= bounds[p, j + 1]:
+            ph += 1
+    t0 = bounds[p, ph]
+    dur = bounds[p, ph + 1] - t0
+    s = (t - t0) / dur
+    # Horner for the value, the first derivative and half the second, in one pass
+    y = coef[p, ph, ax, deg - 1]
+    d1 = 0.0
+    d2 = 0.0
+    for j in range(deg - 2, -1, -1):
+        d2 = d2 * s + d1
+        d1 = d1 * s + y
+        y = y * s + coef[p, ph, ax, j]
+    return y, d1 / dur, 2.0 * d2 / (dur * dur)
+
+
 @njit(cache=True, error_model="numpy")
 def _phase_poly_rows(lo, hi, bounds, coef, tt, pos, vel, acc):  # pragma: no cover - numba
     n_t = tt.shape[1]
-    n_inner = bounds.shape[1] - 2
-    deg = coef.shape[3]
     for p in range(lo, hi):
         for k in range(n_t):
-            t = tt[p, k]
-            ph = 0
-            for j in range(n_inner):  # a time on a boundary takes the later phase
-                if t >= bounds[p, j + 1]:
-                    ph += 1
-            t0 = bounds[p, ph]
-            dur = bounds[p, ph + 1] - t0
-            s = (t - t0) / dur
             for ax in range(3):
-                # Horner for the value, the first derivative and half the second, in one pass
-                y = coef[p, ph, ax, deg - 1]
-                d1 = 0.0
-                d2 = 0.0
-                for j in range(deg - 2, -1, -1):
-                    d2 = d2 * s + d1
-                    d1 = d1 * s + y
-                    y = y * s + coef[p, ph, ax, j]
-                pos[p, k, ax] = y
-                vel[p, k, ax] = d1 / dur
-                acc[p, k, ax] = 2.0 * d2 / (dur * dur)
+                pos[p, k, ax], vel[p, k, ax], acc[p, k, ax] = _phase_at(bounds, coef, p, tt[p, k], ax)
+
+
+@njit(cache=True, error_model="numpy")
+def _crossing_rows(bounds, coef, lo, hi, ax, target, rising, steps, out):  # pragma: no cover - numba
+    n, e = lo.shape
+    for p in range(n):
+        for j in range(e):
+            a, b = lo[p, j], hi[p, j]
+            for _ in range(steps):
+                mid = 0.5 * (a + b)
+                above = _phase_at(bounds, coef, p, mid, ax)[2] >= target[j]
+                if above == rising[j]:
+                    b = mid
+                else:
+                    a = mid
+            out[p, j] = b if rising[j] else a
+
+
+def phase_crossing(bounds: np.ndarray, coef: np.ndarray, lo: np.ndarray, hi: np.ndarray, axis: int,
+                   target: np.ndarray, rising: np.ndarray, steps: int) -> np.ndarray:
+    """(N, E) the instants [s] in [lo, hi] (N, E) where the second time derivative of axis ``axis`` of the
+    piecewise polynomials of :func:`phase_polynomials` crosses ``target`` (E,) (upwards where ``rising`` (E,)),
+    by ``steps`` bisection steps each, compiled: ``hi`` (rising) or ``lo`` (falling) where it stays below."""
+    lo_, hi_ = (np.ascontiguousarray(v, dtype=np.float64) for v in (lo, hi))
+    out = np.empty(lo_.shape)
+    _crossing_rows(np.ascontiguousarray(bounds, dtype=np.float64), np.ascontiguousarray(coef, dtype=np.float64),
+                   lo_, hi_, int(axis), np.ascontiguousarray(target, dtype=np.float64),
+                   np.ascontiguousarray(rising, dtype=np.bool_), int(steps), out)
+    return out
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -7,7 +7,7 @@ before a take-off f_z crosses that threshold between two regular samples, and th
 there (the ZMP is a moment over a small force). A grid of period h misses up to h of the defined set at each
 crossing; the 1 kHz check that accepts a gait sees it. The probes fill that gap with the 1 kHz check's own
 instants (the grid j·δ, δ = duration / round(duration / :data:`EDGE_SPACING`), the instants of
-``GaitOptions(sample_rate=1000).sample_times()``), K = ⌈h / δ⌉ + 1 of them per cluster:
+``GaitOptions(sample_rate=1000).sample_times()``), K = ⌈h / δ⌉ of them per cluster:
 
 =======================  ===================================================================================
 edge                     probe instants
@@ -21,8 +21,9 @@ lift-off, touchdown in   the K grid instants on each side of the boundary b betw
 double support           support (the support polygon changes there; f_z stays near m g)
 =======================  ===================================================================================
 
-Each cluster spans at least one regular period, so it reaches the first regular sample on the defined side, and
-there the evaluation at any rate agrees with the 1 kHz check. It is not a bound: between the 1 kHz instants, and
+The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
+instant is a regular one), so a cluster holds every 1 kHz instant of the gap, and there the evaluation at any rate
+agrees with the 1 kHz check; at 1 kHz the one probe is the first defined regular sample. It is not a bound: between the 1 kHz instants, and
 at the threshold itself, the margin can be smaller still (docs/model.md §11 gives the numbers). The crossing is
 found on the planned CoM (the motion's own f_z agrees with it to the base spline's interpolation error), and
 bisection finds one crossing: a stance whose f_z rose, fell and rose again within its first half would be probed at
@@ -35,6 +36,7 @@ import math
 
 import numpy as np
 
+from ._kernels import phase_crossing
 from .com import ComPlan
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
 
@@ -48,24 +50,18 @@ _BISECTION_STEPS = 30
 
 def force_crossing(com: ComPlan, lo: np.ndarray, hi: np.ndarray, fraction: np.ndarray | float, gravity: float,
                    rising: np.ndarray | bool) -> np.ndarray:
-    """(N, E) the instants [s] in [lo, hi] (each (N, E), or (N,)) where the planned normal force m (c̈_z + g)
-    crosses ``fraction``·m g (upwards where ``rising``; both broadcast against (N, E)), by bisection on the CoM
-    plan, all at once; ``hi`` (rising) or ``lo`` (falling) where it never reaches it there."""
-    a, b = np.array(lo, dtype=float, ndmin=2), np.array(hi, dtype=float, ndmin=2)
-    if np.ndim(lo) == 1:
-        a, b = a.T, b.T
-    shape = np.broadcast_shapes(a.shape, b.shape, np.shape(fraction), np.shape(rising))
-    a, b = np.broadcast_to(a, shape).copy(), np.broadcast_to(b, shape).copy()
-    target = (np.asarray(fraction, dtype=float) - 1.0) * gravity  # c̈_z at the threshold: m (c̈_z + g) = f m g
-    up = np.broadcast_to(np.asarray(rising, dtype=bool), shape)
-    for _ in range(_BISECTION_STEPS):
-        mid = 0.5 * (a + b)
-        above = com.evaluate(mid)[2][..., 2] >= target
-        # rising: the crossing is before mid if mid is already above; falling: after mid if mid is still above
-        left = above == up
-        a, b = np.where(left, a, mid), np.where(left, mid, b)
-    out = np.where(up, b, a)
-    return out[:, 0] if np.ndim(lo) == 1 and out.shape[1] == 1 else out
+    """The instants [s] in [lo, hi] ((N, E) each, or (N,)) where the planned normal force m (c̈_z + g) crosses
+    ``fraction``·m g (upwards where ``rising``; both scalars or (E,)), by bisection on the CoM plan's polynomials
+    (compiled: :func:`rungait.gait._kernels.phase_crossing`); ``hi`` (rising) or ``lo`` (falling) where it never
+    reaches it there. Returns the shape of ``lo``."""
+    lo_, hi_ = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    one = lo_.ndim == 1
+    lo2, hi2 = (lo_[:, None], hi_[:, None]) if one else (lo_, hi_)
+    e = lo2.shape[1]
+    target = (np.broadcast_to(np.asarray(fraction, dtype=float), (e,)) - 1.0) * gravity  # c̈_z: m(c̈_z + g) = f m g
+    up = np.broadcast_to(np.asarray(rising, dtype=bool), (e,))
+    out = phase_crossing(com.bounds, com.coef, lo2, hi2, 2, target, up, _BISECTION_STEPS)
+    return out[:, 0] if one else out
 
 
 def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
@@ -83,7 +79,7 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     end = bounds[:, -1]
     n_grid = np.maximum(np.round(end / EDGE_SPACING), 1.0)
     delta = (end / n_grid)[:, None]  # (N, 1) the 1 kHz check's period, as np.linspace spaces it
-    k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9)) + 1
+    k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9))
     k = np.arange(k_n)[None, :]
 
     def after(t: np.ndarray) -> np.ndarray:  # the first K grid instants at or after t (N,)

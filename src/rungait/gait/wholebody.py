@@ -30,6 +30,7 @@ residual there is measured, not assumed (tests/test_gait_physics.py, docs/model.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -163,7 +164,11 @@ def solve_base(robot: Robot, com: np.ndarray, rot: np.ndarray, sole: np.ndarray,
 
 def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarray) -> BaseMotion:
     """Clamped cubic spline of (p, e) through the nodes (at rest at both ends), evaluated at ``t``."""
-    spline = ClampedCubicSpline.fit(nodes, np.concatenate([p, e], axis=-1))
+    return _evaluate_motion(ClampedCubicSpline.fit(nodes, np.concatenate([p, e], axis=-1)), t)
+
+
+def _evaluate_motion(spline: ClampedCubicSpline, t: np.ndarray) -> BaseMotion:
+    """The base motion of a spline of (p, e) at ``t``."""
     y, dy, ddy = spline.evaluate(t)
     rot, quat, w, wd = euler_motion(y[..., 3:], dy[..., 3:], ddy[..., 3:])
     return BaseMotion(y[..., :3], dy[..., :3], ddy[..., :3], rot, quat, w, wd)
@@ -449,11 +454,16 @@ class BasePlan:
     pos: np.ndarray
     angles: np.ndarray
 
-    def motion(self, t: np.ndarray) -> BaseMotion:
-        """The base motion at times ``t`` (T,) or (N, T) [s]: the clamped cubic spline through the nodes (at rest
-        at both ends)."""
+    @cached_property
+    def spline(self) -> ClampedCubicSpline:
+        """The clamped cubic spline of (p, e) through the nodes (at rest at both ends), fitted once."""
         with np.errstate(all="ignore"):
-            return _spline_motion(self.nodes, self.pos, self.angles, t)
+            return ClampedCubicSpline.fit(self.nodes, np.concatenate([self.pos, self.angles], axis=-1))
+
+    def motion(self, t: np.ndarray) -> BaseMotion:
+        """The base motion at times ``t`` (T,) or (N, T) [s], from :attr:`spline`."""
+        with np.errstate(all="ignore"):
+            return _evaluate_motion(self.spline, t)
 
 
 def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
