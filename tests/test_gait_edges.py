@@ -116,3 +116,21 @@ def test_probed_verdicts_at_250hz_are_never_kinder_than_1khz():
     assert coarse.feasible.sum() >= 3
     assert dense.feasible.all()
     assert np.all(coarse.checked_zmp_margin[coarse.feasible] <= dense.min_zmp_margin + 2e-4)
+
+
+def test_plan_sample_refuses_bad_times_and_matches_generate_gaits():
+    x = np.vstack([nominal_params(ROBOT), MISSED[0]])
+    plan = plan_gaits(x, ROBOT, sample_rate=250.0)
+    for bad in (np.array([0.1, np.nan]), np.zeros((3, 4)), np.zeros((2, 0)), np.zeros((2, 2, 2))):
+        with pytest.raises(ValueError, match="finite times"):
+            plan.sample(bad)
+    from rungait.gait import generate_gaits
+    ref = generate_gaits(x, ROBOT, sample_rate=250.0)
+    got = plan.sample()
+    np.testing.assert_array_equal(got.q, ref.q)
+    np.testing.assert_array_equal(got.base_pos, ref.base_pos)
+    # per-gait instants give each gait's own samples: gait 1 at gait 0's times is the common-time trajectory
+    t2 = np.stack([ref.t[:50], ref.t[:50]])
+    np.testing.assert_array_equal(plan.sample(t2).qdd[1], ref.qdd[1, :50])
+    with pytest.raises(ValueError, match="probe instants"):
+        _ = plan.sample(t2).dt

@@ -478,6 +478,12 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
             "flight_time_s": float(fl.flight_duration[i]),
         },
         "flights": lambda: ev.flight_phases(i),
+        "contact_edge_probes": lambda: None if ev.edge is None else {
+            "count": int(ev.edge.times.shape[1]),
+            "min_zmp_margin_m": float(ev.edge.zmp_margin[i]),
+            "max_yaw_excess_Nm": float(ev.edge.yaw_excess[i]),
+            "max_friction_ratio": float(ev.edge.friction_ratio[i]),
+        },
         "step_mismatch_m": lambda: float(np.asarray(ev.trajectory.step_mismatch)[i]),
         "stance_dip_m": lambda: float(np.asarray(ev.trajectory.stance_dip)[i]),
     }
@@ -491,7 +497,8 @@ DETAILED_SUMMARY_FIELDS = (
     "params", "model", "friction_model", "objectives", "max_abs_yaw_moment_Nm", "min_friction_margin_Nm",
     "min_zmp_margin_m", "checked_zmp_margin_m", "zmp_inside_support", "feasible", "zmp_safety_m", "violated",
     "constraints", "sample_rate_Hz",
-    "critical_friction", "max_friction_ratio", "flight_residual", "flights", "step_mismatch_m", "stance_dip_m",
+    "critical_friction", "max_friction_ratio", "flight_residual", "flights", "contact_edge_probes", "step_mismatch_m",
+    "stance_dip_m",
 )
 
 

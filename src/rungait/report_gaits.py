@@ -80,7 +80,7 @@ def comparison_rows(nominal: GaitEvaluation, optimised: GaitEvaluation,
     else:
         rows.append(["feasible", "", _yes(a), _yes(b), ""])
     num("min ZMP margin to the support edge", "mm", a.min_zmp_margin[0], b.min_zmp_margin[0], 1e3, 3)
-    num("ZMP margin, lower bound between samples (checked)", "mm", a.checked_zmp_margin[0],
+    num("ZMP margin, checked (between samples and at contact edges)", "mm", a.checked_zmp_margin[0],
         b.checked_zmp_margin[0], 1e3, 3)
     num("max |M_z| (yaw moment)", "N·m", a.max_abs_yaw_moment[0], b.max_abs_yaw_moment[0], 1.0, 3)
     num("min friction-moment margin", "N·m", a.min_friction_margin[0], b.min_friction_margin[0], 1.0, 3)
@@ -173,8 +173,9 @@ def interpretation(nominal: GaitEvaluation, optimised: GaitEvaluation, *, sample
     out = []
     if bool(b.feasible[0]):
         out.append(f"The optimised gait is feasible (checked at {sample_rate:g} Hz): its ZMP stays inside the "
-                   f"support polygon with at least {fmt(1e3 * b.min_zmp_margin[0], 2)} mm to spare (nominal gait: "
-                   f"{fmt(1e3 * a.min_zmp_margin[0], 2)} mm), and its yaw moment stays within the friction limit "
+                   f"support polygon with at least {fmt(1e3 * b.checked_zmp_margin[0], 2)} mm to spare, checked "
+                   f"between the samples and at every contact edge (nominal gait: "
+                   f"{fmt(1e3 * a.checked_zmp_margin[0], 2)} mm), and its yaw moment stays within the friction limit "
                    f"with at least {fmt(b.min_friction_margin[0], 2)} N·m to spare (nominal: "
                    f"{fmt(a.min_friction_margin[0], 2)} N·m).")
     else:

@@ -72,7 +72,8 @@ def _table(s: dict[str, Any]) -> str:
               f"  {'max |M_z|':<24} {s['max_abs_yaw_moment_Nm']:>12.6g} N·m",
               f"  {'min friction margin':<24} {s['min_friction_margin_Nm']:>12.6g} N·m",
               f"  {'min ZMP margin':<24} {s['min_zmp_margin_m']:>12.6g} m",
-              f"  {'ZMP margin, checked':<24} {s['checked_zmp_margin_m']:>12.6g} m (lower bound between samples)",
+              f"  {'ZMP margin, checked':<24} {s['checked_zmp_margin_m']:>12.6g} m "
+              "(between samples and at the contact edges)",
               f"  {'ZMP inside support':<24} {'yes' if s['zmp_inside_support'] else 'NO':>12}",
               f"  {'flight residual':<24} {s['flight_residual']['force_integral_Ns']:>12.6g} N·s"
               f" ({s['flight_residual']['mean_body_weights']:.3g} body weights)",

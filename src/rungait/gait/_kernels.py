@@ -28,7 +28,8 @@ from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate_to_zero", "leg_arrays",
            "leg_ik_rates", "leg_motion", "matvec", "normal_equations", "phase_polynomials", "polynomial_grid",
-           "phase_crossing", "polynomial_product", "polynomial_values", "solve_base_nodes", "whole_body_com", "PARALLEL_MIN_SAMPLES"]
+           "phase_crossing", "polynomial_product", "polynomial_values", "solve_base_nodes", "whole_body_com",
+           "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.

@@ -23,11 +23,12 @@ double support           support (the support polygon changes there; f_z stays n
 
 The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
 instant is a regular one), so a cluster holds every 1 kHz instant of the gap, and there the evaluation at any rate
-agrees with the 1 kHz check; at 1 kHz the one probe is the first defined regular sample. It is not a bound: between the 1 kHz instants, and
-at the threshold itself, the margin can be smaller still (docs/model.md §11 gives the numbers). The crossing is
-found on the planned CoM (the motion's own f_z agrees with it to the base spline's interpolation error), and
-bisection finds one crossing: a stance whose f_z rose, fell and rose again within its first half would be probed at
-one of them. A stance whose f_z never reaches the threshold before its middle is probed at the middle, harmlessly.
+agrees with the 1 kHz check; at 1 kHz the one probe is the first defined regular sample. It is not a bound:
+between the 1 kHz instants, and at the threshold itself, the margin can be smaller still (docs/model.md §11 gives
+the numbers). The crossing is found on the planned CoM (the motion's own f_z agrees with it to the base spline's
+interpolation error), and bisection finds one crossing: a stance whose f_z rose, fell and rose again within its
+first half would be probed at one of them. A stance whose f_z never reaches the threshold before its middle is
+probed at the middle, harmlessly.
 """
 
 from __future__ import annotations

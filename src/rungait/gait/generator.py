@@ -53,6 +53,9 @@ class GaitPlan:
         trajectory has no sample period and no integrals are taken over it) [s]."""
         rb, tl = self.robot, self.timeline
         t = self.options.sample_times() if t is None else np.asarray(t, dtype=float)
+        n = self.params.shape[0]
+        if not ((t.ndim == 1 or (t.ndim == 2 and t.shape[0] == n)) and t.shape[-1] >= 1 and np.isfinite(t).all()):
+            raise ValueError(f"t: shape {t.shape}; need (T,) or ({n}, T) finite times [s], T >= 1")
         base = self.base.motion(t)
         sole_pos, sole_vel, sole_acc, contact = sole_motion(t, tl, rb.hip_width, self.options.swing_height)
         q, qd, qdd, reach = joint_motion(rb, base, sole_pos, sole_vel, sole_acc)
