@@ -72,7 +72,8 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     Args:
         tl, com: the gaits' timeline and CoM plan. gravity: g [m/s²].
         fractions: the normal-force thresholds, fractions of m g, whose crossings are probed.
-        sample_period: h, the regular samples' period [s]; each cluster spans it.
+        sample_period: h, the regular samples' period [s]: each cluster holds the K = ⌈h / δ⌉ grid instants from
+            the edge, every 1 kHz instant up to the first regular sample.
     """
     if not (math.isfinite(sample_period) and sample_period > 0):
         raise ValueError(f"sample_period = {sample_period!r}: must be a finite number > 0 [s]")
