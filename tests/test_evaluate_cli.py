@@ -44,9 +44,10 @@ def test_zmp_safety_is_stated_and_can_be_the_optimisers():
     assert strict["zmp_safety_m"] == pytest.approx(0.005) and strict["feasible"] is False
     assert strict["violated"] == ["zmp_support"]
     assert plain["checked_zmp_margin_m"] == pytest.approx(0.00270, abs=1e-5) == strict["checked_zmp_margin_m"]
-    assert plain["checked_zmp_margin_m"] < plain["min_zmp_margin_m"]
+    # here a contact-edge probe sets both the smallest margin and the checked one (the regular samples: 5.25 mm)
     edge = plain["contact_edge_probes"]
-    assert edge["count"] == 96 and edge["min_zmp_margin_m"] == pytest.approx(plain["checked_zmp_margin_m"], abs=1e-15)
+    assert edge["count"] == 136 and edge["min_zmp_margin_m"] == pytest.approx(plain["checked_zmp_margin_m"], abs=1e-15)
+    assert plain["min_zmp_margin_m"] == pytest.approx(edge["min_zmp_margin_m"], abs=1e-15)
     assert 0 < edge["max_friction_ratio"] <= plain["max_friction_ratio"]
     res = runner.invoke(app, ["evaluate", "--zmp-safety", "5"])
     assert "feasible (ZMP at least 5 mm inside): no (zmp_support)" in res.stdout

@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from rungait.dynamics.zmp import FZ_MIN_FRACTION
 from rungait.gait import GaitOptions, nominal_params, param_bounds
-from rungait.gait.edges import EDGE_SPACING, contact_edge_times, force_crossing
+from rungait.gait.edges import EDGE_GUARD, EDGE_SPACING, contact_edge_times, force_crossing
 from rungait.gait.generator import plan_gaits
 from rungait.gait.timeline import PHASE_FLIGHT, PHASE_STANCE
 from rungait.objectives import evaluate_gaits
@@ -72,8 +72,8 @@ def test_probes_sit_on_the_1khz_grid_and_start_at_the_first_defined_instant():
     near = np.abs(times[..., None] - grid).min(axis=-1)
     assert near.max() < 1e-12
     assert np.isclose(grid[1] - grid[0], EDGE_SPACING)
-    # at every touchdown the earliest probe in the stance's first half has f_z >= threshold, the grid instant before
-    # it f_z < threshold, and the cluster spans at least one 250 Hz period
+    # at every touchdown: EDGE_GUARD probes below the planned threshold, then the first instant at or above it,
+    # then the rest of the cluster, spanning at least one 250 Hz period from there
     fz = _fz(plan, times)
     n_td = 0
     for ph in np.nonzero(tl.kind == PHASE_STANCE)[0]:
@@ -82,11 +82,14 @@ def test_probes_sit_on_the_1khz_grid_and_start_at_the_first_defined_instant():
         t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
         for i in range(times.shape[0]):
             inside = (times[i] >= t0[i]) & (times[i] <= 0.5 * (t0[i] + t1[i]))
-            first = times[i, inside].min()
-            assert fz[i, np.nonzero(times[i] == first)[0][0]] >= FZ_MIN_FRACTION - 1e-9
-            prev = np.full((times.shape[0], 1), first - EDGE_SPACING)
-            assert _fz(plan, prev)[i, 0] < FZ_MIN_FRACTION + 1e-9
-            assert times[i, inside].max() - first >= h - EDGE_SPACING - 1e-12
+            ti, fi = times[i, inside], fz[i, inside]
+            above = np.nonzero(fi >= FZ_MIN_FRACTION)[0]
+            j = above[0]
+            assert j <= EDGE_GUARD and np.all(fi[:j] < FZ_MIN_FRACTION)
+            # the EDGE_GUARD grid instants before the first defined one are probed too (in flight, if need be)
+            for g in range(1, EDGE_GUARD + 1):
+                assert np.min(np.abs(times[i] - (ti[j] - g * EDGE_SPACING))) < 1e-9
+            assert ti.max() - ti[j] >= h - EDGE_SPACING - 1e-12
             n_td += 1
     assert n_td >= 18
 
@@ -134,3 +137,52 @@ def test_plan_sample_refuses_bad_times_and_matches_generate_gaits():
     np.testing.assert_array_equal(plan.sample(t2).qdd[1], ref.qdd[1, :50])
     with pytest.raises(ValueError, match="probe instants"):
         _ = plan.sample(t2).dt
+
+
+# a gait whose largest friction ratio at 1 kHz lies at an instant where the planned f_z is still below the cone's
+# 0.05 m g and the motion's own f_z above it (0.0492 against 0.0566 m g, 1 ms before a take-off): the guard instants
+CONE_EDGE = [0.044239246299755654, 0.03594097045919282, 0.09295500013302253, 0.15176141352675954,
+             0.014693391968130763, 0.23743169381001478]
+
+
+def test_guard_instants_catch_the_cone_where_plan_and_motion_disagree_on_the_threshold():
+    dense = evaluate_gaits(CONE_EDGE, ROBOT, sample_rate=1000.0, edge_probes=False)
+    plain = evaluate_gaits(CONE_EDGE, ROBOT, sample_rate=250.0, edge_probes=False)
+    probed = evaluate_gaits(CONE_EDGE, ROBOT, sample_rate=250.0)
+    assert plain.max_friction_ratio[0] < dense.max_friction_ratio[0] - 0.05  # the regular samples miss it
+    assert probed.max_friction_ratio[0] == pytest.approx(dense.max_friction_ratio[0], rel=1e-12)
+    k = probed.constraint_names.index("friction_cone")
+    assert probed.constraints[0, k] == pytest.approx(dense.constraints[0, k], rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["full", "pointmass"])
+def test_each_probe_quantity_is_folded_into_its_constraint(model):
+    from rungait.dynamics.friction import pivot_radius
+    x = np.vstack([nominal_params(ROBOT), MISSED, CONE_EDGE])
+    plain = evaluate_gaits(x, ROBOT, sample_rate=250.0, edge_probes=False, model=model)
+    probed = evaluate_gaits(x, ROBOT, sample_rate=250.0, model=model)
+    e = probed.edge
+    X, Y = ROBOT.sole_half_sizes
+    weight = ROBOT.total_mass * ROBOT.gravity
+    mu = ROBOT.mu
+    col = {n: probed.constraint_names.index(n) for n in ("zmp_support", "yaw_friction", "normal_force",
+                                                          "friction_cone")}
+    g0, g1 = plain.constraints, probed.constraints
+    np.testing.assert_allclose(g1[:, col["zmp_support"]], np.fmax(g0[:, col["zmp_support"]], -e.zmp_margin / Y),
+                               rtol=0, atol=1e-14)
+    np.testing.assert_allclose(g1[:, col["yaw_friction"]],
+                               np.fmax(g0[:, col["yaw_friction"]], e.yaw_excess / (mu * pivot_radius(X, Y) * weight)),
+                               rtol=0, atol=1e-14)
+    np.testing.assert_allclose(g1[:, col["normal_force"]], np.fmax(g0[:, col["normal_force"]], e.normal_force / weight),
+                               rtol=0, atol=1e-14)
+    np.testing.assert_allclose(g1[:, col["friction_cone"]],
+                               np.fmax(g0[:, col["friction_cone"]], (e.friction_ratio - 0.8 * mu) / mu),
+                               rtol=0, atol=1e-14)
+    # the probes moved something on these gaits, and the summaries agree with the verdict
+    assert np.any(g1[:, col["zmp_support"]] > g0[:, col["zmp_support"]])
+    assert np.any(g1[:, col["friction_cone"]] > g0[:, col["friction_cone"]])
+    np.testing.assert_array_equal(probed.zmp_inside_support, probed.min_zmp_margin >= 0)
+    assert np.all(probed.min_zmp_margin <= plain.min_zmp_margin)
+    assert np.all(probed.min_friction_margin <= plain.min_friction_margin)
+    np.testing.assert_allclose(probed.critical_friction,
+                               np.fmax(plain.critical_friction, np.fmax(mu * e.spin, e.friction_ratio)), rtol=1e-12)

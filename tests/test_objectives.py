@@ -196,11 +196,12 @@ def test_checked_zmp_margin_is_what_the_zmp_constraint_uses():
         y = default_robot().sole_half_sizes[1]
         assert ev.checked_zmp_margin[0] == pytest.approx(safety - g * y, abs=1e-12)
         assert ev.checked_zmp_margin[0] <= ev.min_zmp_margin[0]
-    assert 0.0026 < ev.checked_zmp_margin[0] < 0.0028 < 0.005 < ev.min_zmp_margin[0] < 0.006
-    # the contact-edge probes set it (2.70 mm); the regular samples alone give 4.36 mm between them
-    assert ev.checked_zmp_margin[0] == pytest.approx(ev.edge.zmp_margin[0], abs=1e-15)
+    assert 0.0026 < ev.checked_zmp_margin[0] < 0.0028 < 0.005
+    # the contact-edge probes set it (2.70 mm), and the smallest margin with it; the regular samples alone give
+    # 5.25 mm at the samples and 4.36 mm between them
+    assert ev.checked_zmp_margin[0] == pytest.approx(ev.edge.zmp_margin[0], abs=1e-15) == ev.min_zmp_margin[0]
     plain = evaluate_gaits(nominal_params(), sample_rate=250, zmp_safety=0.005, edge_probes=False)
-    assert 0.004 < plain.checked_zmp_margin[0] < 0.005
+    assert 0.004 < plain.checked_zmp_margin[0] < 0.005 < plain.min_zmp_margin[0] < 0.006
     assert "zmp_support" in ev.violated(0)
 
 

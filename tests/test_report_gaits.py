@@ -90,7 +90,6 @@ def test_paragraph_follows_the_numbers(two_gaits):
     text = interpretation(a, b, sample_rate=100, floor_mu=0.9, critical_mu=critical_friction_coefficient)
     assert text.startswith("The optimised gait is feasible (checked at 100 Hz)")
     assert f"{fmt(1e3 * b.checked_zmp_margin[0], 2)} mm to spare, checked between the samples" in text
-    assert b.checked_zmp_margin[0] <= b.min_zmp_margin[0]
     assert f"μ* = {fmt(critical_friction_coefficient(b), 3)}" in text
     assert "neither gait spins" in text
     # on a floor slipperier than both gaits' critical friction, the paragraph says that they spin

@@ -305,21 +305,24 @@ class GaitEvaluation:
 
     @property
     def min_friction_margin(self) -> np.ndarray:
-        """(N,) min over contact samples of the distance of M_z to the nearer friction bound [N·m] (< 0: slips)."""
-        return _nanmin(self.dynamics.friction.margin(self._yaw))
+        """(N,) min over contact samples (and the contact-edge probes, if taken) of the distance of M_z to the
+        nearer friction bound [N·m] (< 0: slips)."""
+        m = _nanmin(self.dynamics.friction.margin(self._yaw))
+        return m if self.edge is None else np.fmin(m, -self.edge.yaw_excess)
 
     @property
     def min_zmp_margin(self) -> np.ndarray:
-        """(N,) min signed distance of the ZMP to the support-polygon edge [m] (< 0: outside)."""
-        return _nanmin(self.zmp_margin)
+        """(N,) min signed distance of the ZMP to the support-polygon edge over the samples (and the contact-edge
+        probes, if taken) [m] (< 0: outside)."""
+        m = _nanmin(self.zmp_margin)
+        return m if self.edge is None else np.fmin(m, self.edge.zmp_margin)
 
     @property
     def checked_zmp_margin(self) -> np.ndarray:
         """(N,) the ZMP margin the ``zmp_support`` constraint checks [m]: the smaller of the sampled minimum and
         the estimate between samples (docs/model.md §11) and the contact-edge probes; at most
         :attr:`min_zmp_margin`."""
-        m = np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
-        return m if self.edge is None else np.fmin(m, self.edge.zmp_margin)
+        return np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
 
     def feasible_at(self, zmp_safety: float) -> np.ndarray:
         """(N,) bool: feasible with the ``zmp_support`` constraint asking ``zmp_safety`` [m] instead of the
@@ -332,7 +335,7 @@ class GaitEvaluation:
 
     @property
     def zmp_inside_support(self) -> np.ndarray:
-        """(N,) bool: the ZMP stays in the support polygon on every sample where it is defined."""
+        """(N,) bool: the ZMP stays in the support polygon on every sample (and probe) where it is defined."""
         return np.asarray(self.min_zmp_margin >= 0)
 
     @property

@@ -12,23 +12,24 @@ instants (the grid j·δ, δ = duration / round(duration / :data:`EDGE_SPACING`)
 =======================  ===================================================================================
 edge                     probe instants
 =======================  ===================================================================================
-touchdown (flight →      the first K grid instants at or after t*, the instant the CoM plan's f_z =
-stance)                  m (c̈_z + g) rises through f·m g on the stance's first half (bisection), for each
-                         threshold fraction f
-take-off (stance →       the last K grid instants at or before t*, where f_z falls through f·m g on the
-flight)                  stance's second half
+touchdown (flight →      :data:`EDGE_GUARD` grid instants before t* and the first K at or after it; t* is the
+stance)                  instant the CoM plan's f_z = m (c̈_z + g) rises through f·m g on the stance's first
+                         half (bisection), for each threshold fraction f
+take-off (stance →       the last K grid instants at or before t* and :data:`EDGE_GUARD` after it; t* is where
+flight)                  f_z falls through f·m g on the stance's second half
 lift-off, touchdown in   the K grid instants on each side of the boundary b between double and single
 double support           support (the support polygon changes there; f_z stays near m g)
 =======================  ===================================================================================
 
 The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
 instant is a regular one), so a cluster holds every 1 kHz instant of the gap, and there the evaluation at any rate
-agrees with the 1 kHz check; at 1 kHz the one probe is the first defined regular sample. It is not a bound:
-between the 1 kHz instants, and at the threshold itself, the margin can be smaller still (docs/model.md §11 gives
-the numbers). The crossing is found on the planned CoM (the motion's own f_z agrees with it to the base spline's
-interpolation error), and bisection finds one crossing: a stance whose f_z rose, fell and rose again within its
-first half would be probed at one of them. A stance whose f_z never reaches the threshold before its middle is
-probed at the middle, harmlessly.
+agrees with the 1 kHz check's samples; at 1 kHz the probes are regular samples. It is not a bound: between the
+1 kHz instants, and at the threshold itself, the margin can be smaller still, and the 1 kHz check's estimate
+between its samples is not repeated on the probes (docs/model.md §11 gives the numbers). The crossing is found on
+the planned CoM (the motion's own f_z agrees with it to the base spline's interpolation error, hence the guard
+instants), and bisection finds one crossing: a stance whose f_z rose, fell and rose again within its first half
+would be probed at one of them. A stance whose f_z never reaches the threshold before its middle is probed at the
+middle, harmlessly.
 """
 
 from __future__ import annotations
@@ -41,10 +42,15 @@ from ._kernels import phase_crossing
 from .com import ComPlan
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
 
-__all__ = ["EDGE_SPACING", "contact_edge_times", "force_crossing"]
+__all__ = ["EDGE_GUARD", "EDGE_SPACING", "contact_edge_times", "force_crossing"]
 
 #: the probes' largest spacing [s] (the 1 kHz check's period)
 EDGE_SPACING = 1e-3
+#: grid instants probed on the masked side of each threshold crossing as well: t* is found on the planned CoM, and
+#: the motion's own f_z differs from the plan's by the base spline's interpolation error (up to ~0.007 m g before a
+#: take-off, ~1 ms there), so the first instant the check defines can lie before t* (after it, for a take-off);
+#: a guard instant where f_z is below the threshold is masked and costs nothing but its evaluation
+EDGE_GUARD = 2
 #: bisection steps of the threshold crossing (a stance half of 0.1 s to 0.1 s / 2^30 ≈ 0.1 ns)
 _BISECTION_STEPS = 30
 
@@ -82,13 +88,12 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     n_grid = np.maximum(np.round(end / EDGE_SPACING), 1.0)
     delta = (end / n_grid)[:, None]  # (N, 1) the 1 kHz check's period, as np.linspace spaces it
     k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9))
-    k = np.arange(k_n)[None, :]
 
-    def after(t: np.ndarray) -> np.ndarray:  # the first K grid instants at or after t (N,)
-        return (np.ceil(t[:, None] / delta - 1e-9) + k) * delta
+    def after(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the first K grid instants at or after t (N,)
+        return (np.ceil(t[:, None] / delta - 1e-9) + np.arange(-guard, k_n)[None, :]) * delta
 
-    def before(t: np.ndarray) -> np.ndarray:  # the last K grid instants at or before t
-        return (np.floor(t[:, None] / delta + 1e-9) - k) * delta
+    def before(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the last K grid instants at or before t
+        return (np.floor(t[:, None] / delta + 1e-9) - np.arange(-guard, k_n)[None, :]) * delta
 
     # the edges: (lo, hi, fraction, rising) of each threshold crossing, and the double-support boundaries
     los, his, fracs, ups, bounds_ds = [], [], [], [], []
@@ -110,7 +115,7 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     if los:
         up = np.array(ups)
         tc = force_crossing(com, np.stack(los, axis=1), np.stack(his, axis=1), np.array(fracs), gravity, up)
-        out += [after(tc[:, j]) if up[j] else before(tc[:, j]) for j in range(up.size)]
+        out += [after(tc[:, j], EDGE_GUARD) if up[j] else before(tc[:, j], EDGE_GUARD) for j in range(up.size)]
     for b in bounds_ds:
         out += [after(b), before(b)]
     if not out:
