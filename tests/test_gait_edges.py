@@ -49,7 +49,7 @@ def test_force_crossing_matches_brentq_on_every_touchdown_and_takeoff():
         for rising, other, (lo, hi) in ((True, ph - 1, (t0, mid)), (False, ph + 1, (mid, t1))):
             if tl.kind[other] != PHASE_FLIGHT:
                 continue
-            got = force_crossing(plan.com, lo, hi, FZ_MIN_FRACTION, G, rising)
+            got = force_crossing(plan.com, lo[:, None], hi[:, None], FZ_MIN_FRACTION, G, rising)[:, 0]
             for i in range(plan.params.shape[0]):
                 def f(t, i=i):
                     return float(_fz(plan, np.full((plan.params.shape[0], 1), t))[i, 0] - FZ_MIN_FRACTION)

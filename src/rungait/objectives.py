@@ -357,9 +357,7 @@ class GaitEvaluation:
         proportional to it, so this is exact; for the CWC an estimate). With the contact-edge probes, over them
         too."""
         mu = self.options.mu if self.options.mu is not None else self.trajectory.robot.mu
-        fr = self.dynamics.friction
-        with np.errstate(invalid="ignore", divide="ignore"):
-            spin = _nanmax(np.abs(self._yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower)))
+        spin = _nanmax(self.dynamics.friction.usage(self._yaw))
         return np.fmax(mu * self._with_edge(spin, "spin"), self.max_friction_ratio)
 
     @property
@@ -556,7 +554,7 @@ def evaluate_gaits(
     opts, gait_kwargs = _split_options(options, kwargs)
     plan = plan_gaits(params, rb, **gait_kwargs)
     traj = plan.sample()
-    edge = edge_check(plan, opts, traj.dt if traj.t.size > 1 else 0.0) if opts.edge_probes else None
+    edge = edge_check(plan, opts) if opts.edge_probes else None
     return _evaluate(traj, opts, edge)
 
 
@@ -574,13 +572,14 @@ def _dynamics(traj: GaitTrajectory, opts: EvaluationOptions, dt: float) -> tuple
     return dyn, margin
 
 
-def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None, sample_period: float = 0.0) -> EdgeCheck:
+def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None) -> EdgeCheck:
     """Evaluate ``plan`` at the probe instants around its contact edges
-    (:func:`~rungait.gait.edges.contact_edge_times` for the ZMP's and the cone's thresholds, clusters spanning
-    ``sample_period`` [s], default the plan's own) and reduce what the constraints read to (N,) worsts."""
+    (:func:`~rungait.gait.edges.contact_edge_times` for the ZMP's and the cone's thresholds, clusters reaching the
+    first of the plan's regular samples) and reduce what the constraints read to (N,) worsts."""
     opts = options or EvaluationOptions()
     rb = plan.robot
-    h = sample_period if sample_period > 0 else 1.0 / plan.options.sample_rate
+    t = plan.options.sample_times()
+    h = float(t[1] - t[0]) if t.size > 1 else 1.0 / plan.options.sample_rate
     times = contact_edge_times(plan.timeline, plan.com, rb.gravity,
                                (opts.fz_min_fraction, opts.cone_fz_min_fraction), h)
     probe = check_trajectory(plan.sample(times))
@@ -593,8 +592,7 @@ def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None, sample_
         fz = dyn.ground_wrench[..., 2]
         normal = _nanmax(np.where(on, -NORMAL_FORCE_TOL * weight - fz, np.nan))
         return EdgeCheck(
-            times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(np.fmax(yaw - fr.upper, fr.lower - yaw)),
-            spin=_nanmax(np.abs(yaw - 0.5 * (fr.upper + fr.lower)) / (0.5 * (fr.upper - fr.lower))),
+            times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(fr.excess(yaw)), spin=_nanmax(fr.usage(yaw)),
             friction_ratio=_nanmax(friction_ratio(dyn, probe.contact, opts.cone_fz_min_fraction)),
             normal_force=normal,
         )
@@ -847,12 +845,12 @@ def _score(
     # and the contact-edge probes (if taken) add what the samples miss where f_z crosses the masking thresholds
     moment_scale = mu * pivot_radius(X, Y) * weight
     m_zmp = np.fmin(r[:, 6], _lower_between_samples(margin))
-    excess = np.fmax(yaw - fr.upper, fr.lower - yaw)
-    m_yaw = np.fmax(r[:, 7], -_lower_between_samples(-excess))
+    m_yaw = np.fmax(r[:, 7], -_lower_between_samples(-fr.excess(yaw)))
     f_n = r[:, 8]
     if edge is not None:
-        m_zmp, m_yaw, f_n = np.fmin(m_zmp, edge.zmp_margin), np.fmax(m_yaw, edge.yaw_excess), np.fmax(
-            f_n, edge.normal_force)
+        m_zmp = np.fmin(m_zmp, edge.zmp_margin)
+        m_yaw = np.fmax(m_yaw, edge.yaw_excess)
+        f_n = np.fmax(f_n, edge.normal_force)
     g_zmp = (opts.zmp_safety - m_zmp) / Y
     g_yaw = m_yaw / moment_scale
     g_fz = f_n / weight

@@ -375,6 +375,16 @@ class FrictionBounds:
         """min(upper − M_z, M_z − lower) [N·m]: ≥ 0 when the sole does not spin."""
         return np.minimum(self.upper - yaw, yaw - self.lower)
 
+    def excess(self, yaw: np.ndarray) -> np.ndarray:
+        """max(M_z − upper, lower − M_z) [N·m], NaN only where both are (np.fmax): > 0 when the sole spins."""
+        return np.fmax(yaw - self.upper, self.lower - yaw)
+
+    def usage(self, yaw: np.ndarray) -> np.ndarray:
+        """|M_z − m| / h, the share of the bounds' half width h the yaw moment uses, about their centre m [-]: 1 on
+        a bound (for the rigid and pivot models, m does not depend on μ and h is proportional to it)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.abs(yaw - 0.5 * (self.upper + self.lower)) / (0.5 * (self.upper - self.lower))
+
 
 def friction_moment_limit(
     contact_wrench: np.ndarray,

@@ -47,8 +47,9 @@ __all__ = ["EDGE_GUARD", "EDGE_SPACING", "contact_edge_times", "force_crossing"]
 #: the probes' largest spacing [s] (the 1 kHz check's period)
 EDGE_SPACING = 1e-3
 #: grid instants probed on the masked side of each threshold crossing as well: t* is found on the planned CoM, and
-#: the motion's own f_z differs from the plan's by the base spline's interpolation error (up to ~0.007 m g before a
-#: take-off, ~1 ms there), so the first instant the check defines can lie before t* (after it, for a take-off);
+#: the motion's own f_z differs from the plan's by the base spline's interpolation error (a review found 0.0566
+#: against 0.0492 m g 1 ms before a take-off), so the first instant the check defines can lie before t* (after it,
+#: for a take-off);
 #: a guard instant where f_z is below the threshold is masked and costs nothing but its evaluation
 EDGE_GUARD = 2
 #: bisection steps of the threshold crossing (a stance half of 0.1 s to 0.1 s / 2^30 ≈ 0.1 ns)
@@ -57,18 +58,14 @@ _BISECTION_STEPS = 30
 
 def force_crossing(com: ComPlan, lo: np.ndarray, hi: np.ndarray, fraction: np.ndarray | float, gravity: float,
                    rising: np.ndarray | bool) -> np.ndarray:
-    """The instants [s] in [lo, hi] ((N, E) each, or (N,)) where the planned normal force m (c̈_z + g) crosses
+    """(N, E) the instants [s] in [lo, hi] (N, E) where the planned normal force m (c̈_z + g) crosses
     ``fraction``·m g (upwards where ``rising``; both scalars or (E,)), by bisection on the CoM plan's polynomials
     (compiled: :func:`rungait.gait._kernels.phase_crossing`); ``hi`` (rising) or ``lo`` (falling) where it never
-    reaches it there. Returns the shape of ``lo``."""
-    lo_, hi_ = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    one = lo_.ndim == 1
-    lo2, hi2 = (lo_[:, None], hi_[:, None]) if one else (lo_, hi_)
-    e = lo2.shape[1]
+    reaches it there."""
+    e = np.shape(lo)[1]
     target = (np.broadcast_to(np.asarray(fraction, dtype=float), (e,)) - 1.0) * gravity  # c̈_z: m(c̈_z + g) = f m g
     up = np.broadcast_to(np.asarray(rising, dtype=bool), (e,))
-    out = phase_crossing(com.bounds, com.coef, lo2, hi2, 2, target, up, _BISECTION_STEPS)
-    return out[:, 0] if one else out
+    return phase_crossing(com.bounds, com.coef, lo, hi, 2, target, up, _BISECTION_STEPS)
 
 
 def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
