@@ -107,7 +107,7 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     sa = min(max(a * sk / c, -1.0), 1.0)
     ca = math.sqrt((1.0 - sa) * (1.0 + sa))
     # ankle roll = atan2(r1, r2), wrapped into [−π/2, π/2] (the foot may face either way along the shank)
-    hr = math.hypot(r1, r2)
+    hr = math.sqrt(r1 * r1 + r2 * r2)
     sgn = 1.0 if r2 > 0.0 else (-1.0 if r2 < 0.0 else 0.0)  # np.sign, including sign(0) = 0
     if r2 != 0.0:
         car, sar = sgn * r2 / hr, sgn * r1 / hr
@@ -117,7 +117,7 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
         car, sar = 1.0, 0.0
     # ankle pitch = −β − α, β = atan2(r0, sign(r2)·|(r1, r2)|)
     shr = sgn * hr
-    hb = math.hypot(r0, shr)
+    hb = math.sqrt(r0 * r0 + shr * shr)
     cb, sb = (shr / hb, r0 / hb) if hb > 0.0 else (1.0, 0.0)
     cap, sap = cb * ca - sb * sa, -(sb * ca + cb * sa)
     # rr = foot_rot · Rx(−roll) · Ry(−pitch − knee): only the five entries the hip angles need
@@ -131,12 +131,12 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     rr20 = m20 * cy + m22 * (-sy)
     rr22 = m20 * sy + m22 * cy
     # hip yaw = atan2(−rr01, rr11), hip roll = atan2(rr21, ·), hip pitch = atan2(−rr20, rr22)
-    hz = math.hypot(rr01, rr11)
+    hz = math.sqrt(rr01 * rr01 + rr11 * rr11)
     cz, sz = (rr11 / hz, -rr01 / hz) if hz > 0.0 else (1.0, 0.0)
     xr = -rr01 * sz + rr11 * cz
-    hx = math.hypot(rr21, xr)
+    hx = math.sqrt(rr21 * rr21 + xr * xr)
     c1, s1 = (xr / hx, rr21 / hx) if hx > 0.0 else (1.0, 0.0)
-    hp = math.hypot(rr20, rr22)
+    hp = math.sqrt(rr20 * rr20 + rr22 * rr22)
     c2, s2 = (rr22 / hp, -rr20 / hp) if hp > 0.0 else (1.0, 0.0)
     cs = (cz, sz, c1, s1, c2, s2, ck, sk, cap, sap, car, sar)
     parts = (u, sa, r0, shr, r1, r2, rr01, rr11, rr21, xr, rr20, rr22)

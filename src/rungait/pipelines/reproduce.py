@@ -55,13 +55,14 @@ __all__ = ["REPRODUCE_ALGORITHMS", "REPRODUCE_CAMPAIGN", "ReproduceOutcome", "aa
 REPRODUCE_ALGORITHMS = ("oblpso", "oblpso-noobl", "oblpso-nodk", "pso", "ga", "nsga2", "cmaes")
 
 #: ``reproduce``'s campaign unless a config file is given (docs/experiments.md: measured wall times). The VTR is
-#: f* of 2 long runs (6000 evaluations) each of OBL-PSO and PSO, plus 5 % (the GA's reference runs end 5e-5 above
-#: their f* and never set it, so they are not run); a run is stuck when it has not reached the VTR after
-#: MAX_NFC = 1500 evaluations (OBL-PSO needs 104 on average, the GA 762: docs/experiments.md).
+#: f* of 2 long runs (3000 evaluations) each of OBL-PSO and PSO, plus 5 % (the GA's reference runs end 5e-5 above
+#: their f* and never set it, so they are not run; in 6000-evaluation reference runs every run was within 1e-4 of
+#: its final best by evaluation 2000 and within 1e-6 by 4584: docs/experiments.md). A run is stuck when it has not
+#: reached the VTR after MAX_NFC = 1500 evaluations (OBL-PSO needs 181 on average, the GA 827).
 REPRODUCE_CAMPAIGN: dict[str, Any] = {
     "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
     "problem": "gait", "problem_options": {"sample_rate": 250.0},
-    "vtr": {"rel_tol": 0.05, "reference_trials": 2, "reference_max_nfc": 6000,
+    "vtr": {"rel_tol": 0.05, "reference_trials": 2, "reference_max_nfc": 3000,
             "reference_algorithms": ["oblpso", "pso"]},
 }
 
