@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from rungait.dynamics.zmp import FZ_MIN_FRACTION
 from rungait.gait import GaitOptions, nominal_params, param_bounds
-from rungait.gait.edges import EDGE_GUARD, EDGE_SPACING, contact_edge_times, force_crossing
+from rungait.gait.edges import EDGE_GUARD, EDGE_SPACING, EDGE_STENCIL, contact_edge_times, force_crossing
 from rungait.gait.generator import plan_gaits
 from rungait.gait.timeline import PHASE_FLIGHT, PHASE_STANCE
 from rungait.objectives import evaluate_gaits
@@ -85,13 +85,18 @@ def test_probes_sit_on_the_1khz_grid_and_start_at_the_first_defined_instant():
             ti, fi = times[i, inside], fz[i, inside]
             above = np.nonzero(fi >= FZ_MIN_FRACTION)[0]
             j = above[0]
-            assert j <= EDGE_GUARD and np.all(fi[:j] < FZ_MIN_FRACTION)
-            # the EDGE_GUARD grid instants before the first defined one are probed too (in flight, if need be)
-            for g in range(1, EDGE_GUARD + 1):
+            assert j <= EDGE_GUARD + EDGE_STENCIL and np.all(fi[:j] < FZ_MIN_FRACTION)
+            # the EDGE_GUARD grid instants before the first defined one are probed too (in flight, if need be), and
+            # EDGE_STENCIL more for the estimate between samples, on both sides
+            for g in range(1, EDGE_GUARD + EDGE_STENCIL + 1):
                 assert np.min(np.abs(times[i] - (ti[j] - g * EDGE_SPACING))) < 1e-9
-            assert ti.max() - ti[j] >= h - EDGE_SPACING - 1e-12
+            assert ti.max() - ti[j] >= h - EDGE_SPACING + EDGE_STENCIL * EDGE_SPACING - 1e-12
             n_td += 1
     assert n_td >= 18
+    # each instant once per gait (a row with fewer ends by repeating its last)
+    for i in range(times.shape[0]):
+        u = np.unique(times[i])
+        assert np.array_equal(times[i, :u.size], u) and np.all(times[i, u.size:] == u[-1])
 
 
 def test_probes_catch_what_250hz_missed_and_change_nothing_at_1khz():
@@ -104,9 +109,10 @@ def test_probes_catch_what_250hz_missed_and_change_nothing_at_1khz():
     assert not probed.feasible[1:].any()  # ... and neither does 250 Hz with the probes
     for i in (1, 2):
         assert {"zmp_support", "yaw_friction"} <= set(probed.violated(i))
-        # the probes' margin is the 1 kHz margin's near the edge: within 0.5 mm of it, never above the sampled one
+        # the probes' checked margin is the 1 kHz check's near the edge (samples and estimate between them), never
+        # above the regular samples' one
         assert probed.checked_zmp_margin[i] <= plain.checked_zmp_margin[i]
-        assert abs(probed.checked_zmp_margin[i] - dense.min_zmp_margin[i]) < 5e-4
+        assert abs(probed.checked_zmp_margin[i] - dense.checked_zmp_margin[i]) < 5e-4
     assert probed.feasible[0]  # the nominal gait stays feasible
     # at 1 kHz every probe is a regular sample: the constraints do not move by a bit
     np.testing.assert_array_equal(evaluate_gaits(x, ROBOT, sample_rate=1000.0).constraints, dense.constraints)
@@ -168,10 +174,13 @@ def test_each_probe_quantity_is_folded_into_its_constraint(model):
     col = {n: probed.constraint_names.index(n) for n in ("zmp_support", "yaw_friction", "normal_force",
                                                           "friction_cone")}
     g0, g1 = plain.constraints, probed.constraints
-    np.testing.assert_allclose(g1[:, col["zmp_support"]], np.fmax(g0[:, col["zmp_support"]], -e.zmp_margin / Y),
+    np.testing.assert_allclose(g1[:, col["zmp_support"]],
+                               np.fmax(np.fmax(g0[:, col["zmp_support"]], -e.zmp_margin / Y), -e.zmp_between / Y),
                                rtol=0, atol=1e-14)
+    limit = mu * pivot_radius(X, Y) * weight
     np.testing.assert_allclose(g1[:, col["yaw_friction"]],
-                               np.fmax(g0[:, col["yaw_friction"]], e.yaw_excess / (mu * pivot_radius(X, Y) * weight)),
+                               np.fmax(np.fmax(g0[:, col["yaw_friction"]], e.yaw_excess / limit),
+                                       e.yaw_between / limit),
                                rtol=0, atol=1e-14)
     np.testing.assert_allclose(g1[:, col["normal_force"]], np.fmax(g0[:, col["normal_force"]], e.normal_force / weight),
                                rtol=0, atol=1e-14)
@@ -186,3 +195,85 @@ def test_each_probe_quantity_is_folded_into_its_constraint(model):
     assert np.all(probed.min_friction_margin <= plain.min_friction_margin)
     np.testing.assert_allclose(probed.critical_friction,
                                np.fmax(plain.critical_friction, np.fmax(mu * e.spin, e.friction_ratio)), rtol=1e-12)
+
+
+def _numpy_between(f: np.ndarray) -> np.ndarray:
+    """The estimate between regular samples written with numpy, as the check was before it was compiled: on each
+    interval min(ends) − max(h²|f″| at the ends)/8, the ends' second differences copied from their neighbours."""
+    d2 = np.abs(f[:, 2:] - 2.0 * f[:, 1:-1] + f[:, :-2])
+    d2 = np.concatenate([d2[:, :1], d2, d2[:, -1:]], axis=1)
+    seg = np.fmin(f[:, :-1], f[:, 1:]) - np.fmax(d2[:, :-1], d2[:, 1:]) / 8.0
+    seg = np.where(np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:]) & np.isfinite(seg), seg, np.inf)
+    return np.where(np.isfinite(seg).any(axis=1), seg.min(axis=1), np.nan), seg, d2
+
+
+def _masked(rng: np.random.Generator, n: int, t: int) -> np.ndarray:
+    """Smooth rows with masked (NaN) runs, as a margin that is undefined in flight."""
+    s = np.linspace(0.0, 1.0, t)
+    f = np.sin(2 * np.pi * (s[None, :] * rng.uniform(1, 4, (n, 1)) + rng.random((n, 1)))) * 1e-2
+    f += rng.normal(0.0, 1e-4, (n, t))
+    for i in range(n):
+        a = int(rng.integers(0, t - 8))
+        f[i, a:a + int(rng.integers(1, 8))] = np.nan
+    return f
+
+
+def test_estimate_between_samples_matches_numpy_on_the_regular_grid():
+    from rungait.objectives import _lower_between_samples
+    f = _masked(np.random.default_rng(5), 12, 80)
+    ref, _, _ = _numpy_between(f)
+    np.testing.assert_array_equal(_lower_between_samples(f), ref)
+    # fewer than three samples: the sampled minimum
+    np.testing.assert_array_equal(_lower_between_samples(f[:, :2]), np.fmin(f[:, 0], f[:, 1]))
+    assert np.isnan(_lower_between_samples(np.full((1, 5), np.nan))[0])
+
+
+def test_estimate_on_grid_subsets_is_the_whole_grid_estimate_where_both_ends_have_both_neighbours():
+    from rungait.objectives import _lower_between_samples
+    rng = np.random.default_rng(6)
+    f = _masked(rng, 10, 90)
+    _, seg, _ = _numpy_between(f)
+    checked = 0
+    for _ in range(20):
+        # sorted grid indices with repeats (probe clusters overlap), the values at them
+        idx = np.sort(rng.choice(90, size=(10, 40), replace=True), axis=1)
+        got = _lower_between_samples(np.take_along_axis(f, idx, axis=1), idx)
+        for i in range(10):
+            have = set(idx[i].tolist())
+            ok = [j for j in range(1, 88) if {j - 1, j, j + 1, j + 2} <= have and np.isfinite(seg[i, j])]
+            want = min(seg[i, j] for j in ok) if ok else np.nan
+            np.testing.assert_array_equal(got[i], want)
+            checked += len(ok)
+    assert checked > 100
+    with pytest.raises(ValueError, match="grid"):
+        _lower_between_samples(f, np.zeros((2, 3), dtype=int))
+
+
+def test_probes_repeat_the_1khz_estimate_between_samples():
+    x = _params(30, 12)
+    dense = evaluate_gaits(x, ROBOT, sample_rate=1000.0, edge_probes=False)
+    probed_1k = evaluate_gaits(x, ROBOT, sample_rate=1000.0)
+    coarse = evaluate_gaits(x, ROBOT, sample_rate=250.0)
+    # at 1 kHz the probes' intervals are the check's own: never below its estimate, and equal to it where the
+    # check's worst interval lies in a cluster
+    e1 = probed_1k.edge.zmp_between
+    ok = np.isfinite(e1)
+    assert ok.sum() >= 25
+    assert np.all(e1[ok] >= dense.checked_zmp_margin[ok])
+    assert np.any(e1 == dense.checked_zmp_margin)
+    # at 250 Hz the clusters hold the 1 kHz ones and more of the 1 kHz check's intervals, with the same values:
+    # between the check's estimate and the 1 kHz probes' (the crossings come from the plan, not the sample rate)
+    e4 = coarse.edge.zmp_between
+    assert np.all(e4[ok] >= dense.checked_zmp_margin[ok]) and np.all(e4[ok] <= e1[ok])
+    y1, y4 = probed_1k.edge.yaw_between, coarse.edge.yaw_between
+    fin = np.isfinite(y1)
+    assert np.all(y4[fin] >= y1[fin])
+    k = coarse.constraint_names.index("zmp_support")
+    Y = ROBOT.sole_half_sizes[1]
+    fin4 = np.isfinite(e4)
+    assert np.all(coarse.constraints[fin4, k] >= -e4[fin4] / Y)
+    # so where the 1 kHz check's worst estimate between samples lies at an edge (below every sample), the 250 Hz
+    # checked margin is at most that estimate: any ZMP safety the 1 kHz check refuses there, 250 Hz refuses too
+    at_edge = (dense.checked_zmp_margin == e1) & (dense.checked_zmp_margin < dense.min_zmp_margin - 1e-5)
+    assert at_edge.sum() >= 1
+    assert np.all(coarse.checked_zmp_margin[at_edge] <= dense.checked_zmp_margin[at_edge])

@@ -68,7 +68,7 @@ from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
 from .gait import PARAM_NAMES, GaitOptions, GaitTrajectory
-from .gait.edges import contact_edge_times
+from .gait.edges import contact_edge_times, edge_grid_index
 from .gait.generator import GaitPlan, plan_gaits
 from .gait.params import check_trajectory
 from .robot import Robot, default_robot
@@ -243,6 +243,9 @@ class EdgeCheck:
             and half width) [-].
         friction_ratio: the largest |f_xy| / f_z where f_z > ``cone_fz_min_fraction`` m g [-].
         normal_force: the largest −tolerance·m g − f_z on a contact probe [N] (> 0: the floor would have to pull).
+        zmp_between, yaw_between: the estimates between neighbouring probes (:func:`_lower_between_samples` on
+            the 1 kHz grid) of the smallest ZMP margin [m] and the largest yaw excess [N·m]: what the 1 kHz check
+            estimates between its samples there, bit for bit.
     """
 
     times: np.ndarray
@@ -251,6 +254,8 @@ class EdgeCheck:
     spin: np.ndarray
     friction_ratio: np.ndarray
     normal_force: np.ndarray
+    zmp_between: np.ndarray
+    yaw_between: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,7 +327,8 @@ class GaitEvaluation:
         """(N,) the ZMP margin the ``zmp_support`` constraint checks [m]: the smaller of the sampled minimum and
         the estimate between samples (docs/model.md §11) and the contact-edge probes; at most
         :attr:`min_zmp_margin`."""
-        return np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
+        m = np.fmin(self.min_zmp_margin, _lower_between_samples(self.zmp_margin))
+        return m if self.edge is None else np.fmin(m, self.edge.zmp_between)
 
     def feasible_at(self, zmp_safety: float) -> np.ndarray:
         """(N,) bool: feasible with the ``zmp_support`` constraint asking ``zmp_safety`` [m] instead of the
@@ -484,6 +490,8 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
             "min_zmp_margin_m": float(ev.edge.zmp_margin[i]),
             "max_yaw_excess_Nm": float(ev.edge.yaw_excess[i]),
             "max_friction_ratio": float(ev.edge.friction_ratio[i]),
+            "zmp_margin_between_m": float(ev.edge.zmp_between[i]),
+            "yaw_excess_between_Nm": float(ev.edge.yaw_between[i]),
         },
         "step_mismatch_m": lambda: float(np.asarray(ev.trajectory.step_mismatch)[i]),
         "stance_dip_m": lambda: float(np.asarray(ev.trajectory.stance_dip)[i]),
@@ -591,10 +599,13 @@ def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None) -> Edge
         on = probe.contact.any(axis=-1)
         fz = dyn.ground_wrench[..., 2]
         normal = _nanmax(np.where(on, -NORMAL_FORCE_TOL * weight - fz, np.nan))
+        grid = edge_grid_index(plan.timeline, times)
+        excess = fr.excess(yaw)
         return EdgeCheck(
-            times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(fr.excess(yaw)), spin=_nanmax(fr.usage(yaw)),
+            times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(excess), spin=_nanmax(fr.usage(yaw)),
             friction_ratio=_nanmax(friction_ratio(dyn, probe.contact, opts.cone_fz_min_fraction)),
-            normal_force=normal,
+            normal_force=normal, zmp_between=_lower_between_samples(margin, grid),
+            yaw_between=-_lower_between_samples(-excess, grid),
         )
 
 
@@ -755,18 +766,77 @@ def _score_range(lo, hi, ins, buf, out):  # pragma: no cover - numba
         out[g, 11] = c_max
 
 
-def _lower_between_samples(f: np.ndarray) -> np.ndarray:
+def _lower_between_samples(f: np.ndarray, grid: np.ndarray | None = None) -> np.ndarray:
     """(N,) a lower bound of f (N, T) between its samples, NaN-aware: on each interval the smaller end value minus
     h²/8 · max|f″| with f″ from the second differences at its two ends (the error bound of linear interpolation).
-    A margin read at the optimiser's 100 Hz then stays close to what a 1 kHz check finds (docs/model.md §7).
-    """
-    if f.shape[1] < 3:
-        return _nanmin(f)
-    d2 = np.abs(f[:, 2:] - 2.0 * f[:, 1:-1] + f[:, :-2])  # h²·|f″| at the interior samples
-    d2 = np.concatenate([d2[:, :1], d2, d2[:, -1:]], axis=1)
-    seg = np.fmin(f[:, :-1], f[:, 1:]) - np.fmax(d2[:, :-1], d2[:, 1:]) / 8.0
-    both = np.isfinite(f[:, :-1]) & np.isfinite(f[:, 1:])
-    return _nanmin(np.where(both, seg, np.nan))
+    A margin read at the optimiser's rate then stays close to what a 1 kHz check finds (docs/model.md §11).
+
+    ``grid`` None: f holds a gait's regular samples (interval j: samples j, j + 1; at the first and the last sample
+    f″ is the neighbour's). ``grid`` (N, T) int: the indices of f's instants on a uniform grid, sorted per gait,
+    repeats allowed (the contact-edge probes on the 1 kHz grid): only intervals between grid neighbours count, and
+    only where both ends have both their grid neighbours, so that each estimate is the one a check on the whole
+    grid makes there, bit for bit. Compiled (:func:`_between_rows`)."""
+    f = np.ascontiguousarray(f, dtype=np.float64)
+    k = np.zeros((0, 0), dtype=np.int64) if grid is None else np.ascontiguousarray(grid, dtype=np.int64)
+    if k.shape[0] and k.shape != f.shape:
+        raise ValueError(f"grid: shape {k.shape}, need the values' {f.shape}")
+    out = np.empty(f.shape[0])
+    _between_rows(f, k, out)
+    return out
+
+
+@njit(cache=True)
+def _second_difference(fp, fc, fn):  # pragma: no cover - numba
+    """h²·|f″| at the middle of three neighbours, as numpy evaluates f[2:] − 2 f[1:-1] + f[:-2]."""
+    return abs(fn - 2.0 * fc + fp)
+
+
+@njit(cache=True)
+def _between_rows(f, k, out):  # pragma: no cover - numba
+    n, m = f.shape
+    on_grid = k.shape[0] > 0
+    kk = np.empty(m, dtype=np.int64)
+    ff = np.empty(m)
+    d2 = np.empty(m)
+    has = np.zeros(m, dtype=np.bool_)
+    for g in range(n):
+        # the distinct instants in order (repeats of a probe instant carry the same value)
+        c = 0
+        for j in range(m):
+            kj = k[g, j] if on_grid else j
+            if c and kk[c - 1] == kj:
+                continue
+            kk[c] = kj
+            ff[c] = f[g, j]
+            c += 1
+        best = np.inf
+        found = False
+        if not on_grid and c < 3:  # too few samples for a second difference: the sampled minimum
+            for j in range(c):
+                if math.isfinite(ff[j]) and ff[j] < best:
+                    best = ff[j]
+                    found = True
+            out[g] = best if found else np.nan
+            continue
+        # h²|f″| at every instant with both grid neighbours; on the regular grid the two ends copy their neighbour's
+        for j in range(c):
+            has[j] = 0 < j < c - 1 and kk[j - 1] == kk[j] - 1 and kk[j + 1] == kk[j] + 1
+            d2[j] = _second_difference(ff[j - 1], ff[j], ff[j + 1]) if has[j] else np.nan
+        if not on_grid:
+            d2[0] = d2[1]
+            d2[c - 1] = d2[c - 2]
+        for j in range(c - 1):
+            if kk[j + 1] != kk[j] + 1 or not (math.isfinite(ff[j]) and math.isfinite(ff[j + 1])):
+                continue
+            if on_grid and not (has[j] and has[j + 1]):
+                continue  # an estimate a check on the whole grid would not make the same way
+            a, b = d2[j], d2[j + 1]
+            top = b if a != a else (a if b != b else max(a, b))  # np.fmax
+            seg = min(ff[j], ff[j + 1]) - top / 8.0
+            if math.isfinite(seg) and seg < best:
+                best = seg
+                found = True
+        out[g] = best if found else np.nan
 
 
 def friction_ratio(dyn: GaitDynamics, contact: np.ndarray, fz_min_fraction: float) -> np.ndarray:
@@ -848,8 +918,8 @@ def _score(
     m_yaw = np.fmax(r[:, 7], -_lower_between_samples(-fr.excess(yaw)))
     f_n = r[:, 8]
     if edge is not None:
-        m_zmp = np.fmin(m_zmp, edge.zmp_margin)
-        m_yaw = np.fmax(m_yaw, edge.yaw_excess)
+        m_zmp = np.fmin(np.fmin(m_zmp, edge.zmp_margin), edge.zmp_between)
+        m_yaw = np.fmax(np.fmax(m_yaw, edge.yaw_excess), edge.yaw_between)
         f_n = np.fmax(f_n, edge.normal_force)
     g_zmp = (opts.zmp_safety - m_zmp) / Y
     g_yaw = m_yaw / moment_scale

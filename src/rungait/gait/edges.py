@@ -21,15 +21,19 @@ lift-off, touchdown in   the K grid instants on each side of the boundary b betw
 double support           support (the support polygon changes there; f_z stays near m g)
 =======================  ===================================================================================
 
+Every cluster also carries :data:`EDGE_STENCIL` grid instants at either end: the neighbours the 1 kHz check's
+estimate between its samples (h²/8·|f″| from second differences) needs, so that the probes repeat that estimate,
+bit for bit, on every interval of the cluster (``objectives._lower_between_samples`` with the probes' grid indices,
+:func:`edge_grid_index`).
+
 The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
 instant is a regular one), so a cluster holds every 1 kHz instant of the gap, and there the evaluation at any rate
-agrees with the 1 kHz check's samples; at 1 kHz the probes are regular samples. It is not a bound: between the
-1 kHz instants, and at the threshold itself, the margin can be smaller still, and the 1 kHz check's estimate
-between its samples is not repeated on the probes (docs/model.md §11 gives the numbers). The crossing is found on
-the planned CoM (the motion's own f_z agrees with it to the base spline's interpolation error, hence the guard
-instants), and bisection finds one crossing: a stance whose f_z rose, fell and rose again within its first half
-would be probed at one of them. A stance whose f_z never reaches the threshold before its middle is probed at the
-middle, harmlessly.
+agrees with the 1 kHz check, samples and estimate; at 1 kHz the probes are regular samples and change nothing. It is
+not a bound: between the 1 kHz instants, and at the threshold itself, the margin can be smaller still
+(docs/model.md §11 gives the numbers). The crossing is found on the planned CoM (the motion's own f_z agrees with
+it to the base spline's interpolation error, hence the guard instants), and bisection finds one crossing: a stance
+whose f_z rose, fell and rose again within its first half would be probed at one of them. A stance whose f_z never
+reaches the threshold before its middle is probed at the middle, harmlessly.
 """
 
 from __future__ import annotations
@@ -42,7 +46,8 @@ from ._kernels import phase_crossing
 from .com import ComPlan
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
 
-__all__ = ["EDGE_GUARD", "EDGE_SPACING", "contact_edge_times", "force_crossing"]
+__all__ = ["EDGE_GUARD", "EDGE_SPACING", "EDGE_STENCIL", "contact_edge_times", "edge_grid_index", "force_crossing",
+           "grid_period"]
 
 #: the probes' largest spacing [s] (the 1 kHz check's period)
 EDGE_SPACING = 1e-3
@@ -52,6 +57,10 @@ EDGE_SPACING = 1e-3
 #: for a take-off);
 #: a guard instant where f_z is below the threshold is masked and costs nothing but its evaluation
 EDGE_GUARD = 2
+#: grid instants added at both ends of every cluster: the neighbours the 1 kHz check's estimate between its samples
+#: (h²/8·|f″| from second differences, objectives._lower_between_samples) needs at each end of each interval, so
+#: that the probes repeat that estimate, bit for bit, on every interval of the cluster and the one after it
+EDGE_STENCIL = 2
 #: bisection steps of the threshold crossing (a stance half of 0.1 s to 0.1 s / 2^30 ≈ 0.1 ns)
 _BISECTION_STEPS = 30
 
@@ -68,9 +77,22 @@ def force_crossing(com: ComPlan, lo: np.ndarray, hi: np.ndarray, fraction: np.nd
     return phase_crossing(com.bounds, com.coef, lo, hi, 2, target, up, _BISECTION_STEPS)
 
 
+def grid_period(tl: Timeline) -> np.ndarray:
+    """(N, 1) the period δ [s] of the grid the probes sit on: the 1 kHz check's, duration / round(duration /
+    :data:`EDGE_SPACING`), as ``np.linspace`` spaces ``GaitOptions(sample_rate=1000).sample_times()``."""
+    end = tl.bounds[:, -1]
+    return (end / np.maximum(np.round(end / EDGE_SPACING), 1.0))[:, None]
+
+
+def edge_grid_index(tl: Timeline, t: np.ndarray) -> np.ndarray:
+    """(N, E) int: the index of each probe instant ``t`` (N, E) [s] on the grid of :func:`grid_period`."""
+    return np.rint(t / grid_period(tl)).astype(np.int64)
+
+
 def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
                        sample_period: float) -> np.ndarray:
-    """Probe instants (N, E) [s], sorted per gait, at every contact edge of the plan (the table above).
+    """Probe instants (N, E) [s], sorted per gait and each once (a row with fewer repeats its last), at every
+    contact edge of the plan (the table above).
 
     Args:
         tl, com: the gaits' timeline and CoM plan. gravity: g [m/s²].
@@ -82,15 +104,15 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
         raise ValueError(f"sample_period = {sample_period!r}: must be a finite number > 0 [s]")
     kind, bounds = tl.kind, tl.bounds
     end = bounds[:, -1]
-    n_grid = np.maximum(np.round(end / EDGE_SPACING), 1.0)
-    delta = (end / n_grid)[:, None]  # (N, 1) the 1 kHz check's period, as np.linspace spaces it
+    delta = grid_period(tl)
     k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9))
+    s_n = EDGE_STENCIL
 
     def after(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the first K grid instants at or after t (N,)
-        return (np.ceil(t[:, None] / delta - 1e-9) + np.arange(-guard, k_n)[None, :]) * delta
+        return (np.ceil(t[:, None] / delta - 1e-9) + np.arange(-guard - s_n, k_n + s_n)[None, :]) * delta
 
     def before(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the last K grid instants at or before t
-        return (np.floor(t[:, None] / delta + 1e-9) - np.arange(-guard, k_n)[None, :]) * delta
+        return (np.floor(t[:, None] / delta + 1e-9) - np.arange(-guard - s_n, k_n + s_n)[None, :]) * delta
 
     # the edges: (lo, hi, fraction, rising) of each threshold crossing, and the double-support boundaries
     los, his, fracs, ups, bounds_ds = [], [], [], [], []
@@ -117,5 +139,18 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
         out += [after(b), before(b)]
     if not out:
         return np.zeros((bounds.shape[0], 0))
-    t = np.concatenate(out, axis=1)
-    return np.sort(np.clip(t, bounds[:, :1], end[:, None]), axis=1)
+    t = np.sort(np.clip(np.concatenate(out, axis=1), bounds[:, :1], end[:, None]), axis=1)
+    return _distinct(t)
+
+
+def _distinct(t: np.ndarray) -> np.ndarray:
+    """Sorted rows (N, E) without their repeats (the clusters of the two thresholds at one edge overlap), as
+    (N, E') with E' the most distinct instants of any row; shorter rows end by repeating their last instant."""
+    new = np.ones(t.shape, dtype=bool)
+    new[:, 1:] = t[:, 1:] != t[:, :-1]
+    count = new.sum(axis=1)
+    width = int(count.max()) if t.size else 0
+    order = np.argsort(~new, axis=1, kind="stable")[:, :width]  # the distinct instants first, in order
+    out = np.take_along_axis(t, order, axis=1)
+    last = np.take_along_axis(out, (count - 1)[:, None], axis=1)
+    return np.where(np.arange(width)[None, :] < count[:, None], out, last)
