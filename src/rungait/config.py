@@ -57,7 +57,7 @@ POPULATION_CAP = 100_000
 
 #: below this many samples per thread the compiled kernels (gait IK, Newton–Euler, post-processing, scores) run
 #: their serial loop: waking the thread pool costs more than it saves
-PARALLEL_MIN_SAMPLES = 1024
+PARALLEL_MIN_SAMPLES = 4096
 
 
 def _number(v: Any) -> bool:
