@@ -168,9 +168,10 @@ class EvaluationOptions:
         zmp_safety: the ``zmp_support`` constraint asks the ZMP to stay this far inside the support [m] (0: on
             the edge is enough; ``rungait run`` and ``optimize`` ask for 5 mm).
         edge_probes: also evaluate the plan at dense probe instants around every contact edge
-            (:func:`rungait.gait.edges.contact_edge_times`) and fold them into the ZMP, yaw, normal-force and cone
-            constraints and the critical friction: what the regular samples miss where f_z crosses the masking
-            thresholds (docs/model.md §11). Only :func:`evaluate_gaits` has a plan to probe.
+            (:func:`rungait.gait.edges.contact_edge_times`) and fold them, and the 1 kHz check's estimate between
+            samples on them, into the ZMP, yaw, normal-force and cone constraints and the critical friction: what
+            the regular samples miss where f_z crosses the masking thresholds (docs/model.md §11). Only
+            :func:`evaluate_gaits` has a plan to probe.
     """
 
     model: str = "full"
