@@ -277,3 +277,35 @@ def test_probes_repeat_the_1khz_estimate_between_samples():
     at_edge = (dense.checked_zmp_margin == e1) & (dense.checked_zmp_margin < dense.min_zmp_margin - 1e-5)
     assert at_edge.sum() >= 1
     assert np.all(coarse.checked_zmp_margin[at_edge] <= dense.checked_zmp_margin[at_edge])
+
+
+def test_probe_grid_is_the_1khz_samples_also_for_durations_ending_on_half_a_millisecond():
+    # 0.800375 s cycles: duration 3.2015 s; duration / 1e-3 and duration * 1000 round to different sample counts
+    opts = GaitOptions(cycle_time=0.800375, sample_rate=250.0)
+    x = np.vstack([nominal_params(ROBOT), MISSED])
+    plan = plan_gaits(x, ROBOT, opts)
+    times = contact_edge_times(plan.timeline, plan.com, G, (FZ_MIN_FRACTION, 0.05), 1.0 / 250.0)
+    grid = GaitOptions(cycle_time=0.800375, sample_rate=1000.0).sample_times()
+    assert np.isin(times, grid).all()  # every probe is exactly one of the 1 kHz check's instants
+    dense = evaluate_gaits(x, ROBOT, cycle_time=0.800375, sample_rate=1000.0, edge_probes=False)
+    probed = evaluate_gaits(x, ROBOT, cycle_time=0.800375, sample_rate=1000.0)
+    k = dense.constraint_names.index("zmp_support")
+    np.testing.assert_array_equal(probed.constraints[:, k], dense.constraints[:, k])
+
+
+def test_estimate_refuses_a_grid_it_cannot_read():
+    from rungait.objectives import _lower_between_samples
+    f = np.zeros((2, 5))
+    for bad, why in ((np.array([[0, 2, 1, 3, 4]] * 2), "sorted"), (np.zeros((2, 5)), "integers"),
+                     (np.zeros((0, 5), dtype=int), "shape"), (np.full((2, 5), 2**62), "2\\*\\*62")):
+        with pytest.raises(ValueError, match=why):
+            _lower_between_samples(f, bad)
+
+
+def test_the_summary_counts_each_gaits_own_probes():
+    from rungait.objectives import evaluation_summary
+    x = np.vstack([nominal_params(ROBOT), MISSED, CONE_EDGE])
+    ev = evaluate_gaits(x, ROBOT, sample_rate=250.0)
+    counts = [evaluation_summary(ev, i, detailed=True)["contact_edge_probes"]["count"] for i in range(4)]
+    assert counts == [np.unique(ev.edge.times[i]).size for i in range(4)]
+    assert counts[0] == 132 and max(counts) == ev.edge.times.shape[1]

@@ -246,7 +246,7 @@ class EdgeCheck:
         normal_force: the largest −tolerance·m g − f_z on a contact probe [N] (> 0: the floor would have to pull).
         zmp_between, yaw_between: the estimates between neighbouring probes (:func:`_lower_between_samples` on
             the 1 kHz grid) of the smallest ZMP margin [m] and the largest yaw excess [N·m]: what the 1 kHz check
-            estimates between its samples there, bit for bit.
+            estimates between its samples there (from the same values, to rounding).
     """
 
     times: np.ndarray
@@ -487,7 +487,7 @@ def _summary_fields(ev: GaitEvaluation, i: int) -> dict[str, Callable[[], Any]]:
         },
         "flights": lambda: ev.flight_phases(i),
         "contact_edge_probes": lambda: None if ev.edge is None else {
-            "count": int(ev.edge.times.shape[1]),
+            "count": int(np.unique(ev.edge.times[i]).size),
             "min_zmp_margin_m": float(ev.edge.zmp_margin[i]),
             "max_yaw_excess_Nm": float(ev.edge.yaw_excess[i]),
             "max_friction_ratio": float(ev.edge.friction_ratio[i]),
@@ -774,15 +774,29 @@ def _lower_between_samples(f: np.ndarray, grid: np.ndarray | None = None) -> np.
 
     ``grid`` None: f holds a gait's regular samples (interval j: samples j, j + 1; at the first and the last sample
     f″ is the neighbour's). ``grid`` (N, T) int: the indices of f's instants on a uniform grid, sorted per gait,
-    repeats allowed (the contact-edge probes on the 1 kHz grid): only intervals between grid neighbours count, and
-    only where both ends have both their grid neighbours, so that each estimate is the one a check on the whole
-    grid makes there, bit for bit. Compiled (:func:`_between_rows`)."""
+    repeats allowed (the contact-edge probes on the 1 kHz grid; a repeated index keeps its first value): only
+    intervals between grid neighbours count, and only where both ends have both their grid neighbours, so that
+    each estimate is the one a check on the whole grid makes there from the same values. Compiled
+    (:func:`_between_rows`); ValueError for a grid of another shape, not integer, or not sorted."""
     f = np.ascontiguousarray(f, dtype=np.float64)
-    k = np.zeros((0, 0), dtype=np.int64) if grid is None else np.ascontiguousarray(grid, dtype=np.int64)
-    if k.shape[0] and k.shape != f.shape:
-        raise ValueError(f"grid: shape {k.shape}, need the values' {f.shape}")
+    if f.ndim != 2:
+        raise ValueError(f"f: shape {f.shape}, need (N, T)")
+    if grid is None:
+        k = np.zeros((0, 0), dtype=np.int64)
+    else:
+        g = np.asarray(grid)
+        problems = []
+        if g.shape != f.shape:
+            problems.append(f"shape {g.shape}, need the values' {f.shape}")
+        elif not np.issubdtype(g.dtype, np.integer):
+            problems.append(f"dtype {g.dtype}, need integers")
+        elif g.size and not (np.all(np.diff(g, axis=1) >= 0) and np.abs(g).max() < 2**62):
+            problems.append("indices must be sorted per row and below 2**62 in magnitude")
+        if problems:
+            raise ValueError("grid: " + "; ".join(problems))
+        k = np.ascontiguousarray(g, dtype=np.int64)
     out = np.empty(f.shape[0])
-    _between_rows(f, k, out)
+    _between_rows(f, k, grid is not None, out)
     return out
 
 
@@ -793,9 +807,8 @@ def _second_difference(fp, fc, fn):  # pragma: no cover - numba
 
 
 @njit(cache=True)
-def _between_rows(f, k, out):  # pragma: no cover - numba
+def _between_rows(f, k, on_grid, out):  # pragma: no cover - numba
     n, m = f.shape
-    on_grid = k.shape[0] > 0
     kk = np.empty(m, dtype=np.int64)
     ff = np.empty(m)
     d2 = np.empty(m)

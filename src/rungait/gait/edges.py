@@ -22,13 +22,14 @@ double support           support (the support polygon changes there; f_z stays n
 =======================  ===================================================================================
 
 Every cluster also carries :data:`EDGE_STENCIL` grid instants at either end: the neighbours the 1 kHz check's
-estimate between its samples (h²/8·|f″| from second differences) needs, so that the probes repeat that estimate,
-bit for bit, on every interval of the cluster (``objectives._lower_between_samples`` with the probes' grid indices,
-:func:`edge_grid_index`).
+estimate between its samples (h²/8·|f″| from second differences) needs, so that the probes repeat that estimate
+on every interval of the cluster (``objectives._lower_between_samples`` with the probes' grid indices,
+:func:`edge_grid_index`), from the values the 1 kHz check has there (to rounding: the rigid sole's pressure solve
+starts from the previous sample's solution, so a probe's yaw excess can differ from the sample's by ~1e-12 N·m).
 
 The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
 instant is a regular one), so a cluster holds every 1 kHz instant of the gap, and there the evaluation at any rate
-agrees with the 1 kHz check, samples and estimate; at 1 kHz the probes are regular samples and change nothing. It is
+agrees with the 1 kHz check, samples and estimate; at 1 kHz the probes are regular samples. It is
 not a bound: between the 1 kHz instants, and at the threshold itself, the margin can be smaller still
 (docs/model.md §11 gives the numbers). The crossing is found on the planned CoM (the motion's own f_z agrees with
 it to the base spline's interpolation error, hence the guard instants), and bisection finds one crossing: a stance
@@ -46,11 +47,13 @@ from ._kernels import phase_crossing
 from .com import ComPlan
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
 
-__all__ = ["EDGE_GUARD", "EDGE_SPACING", "EDGE_STENCIL", "contact_edge_times", "edge_grid_index", "force_crossing",
-           "grid_period"]
+__all__ = ["EDGE_GUARD", "EDGE_RATE", "EDGE_SPACING", "EDGE_STENCIL", "contact_edge_times", "edge_grid_index",
+           "force_crossing", "grid_period"]
 
+#: the rate of the check the probes sit on [Hz] (the 1 kHz acceptance check's)
+EDGE_RATE = 1000.0
 #: the probes' largest spacing [s] (the 1 kHz check's period)
-EDGE_SPACING = 1e-3
+EDGE_SPACING = 1.0 / EDGE_RATE
 #: grid instants probed on the masked side of each threshold crossing as well: t* is found on the planned CoM, and
 #: the motion's own f_z differs from the plan's by the base spline's interpolation error (a review found 0.0566
 #: against 0.0492 m g 1 ms before a take-off), so the first instant the check defines can lie before t* (after it,
@@ -59,7 +62,7 @@ EDGE_SPACING = 1e-3
 EDGE_GUARD = 2
 #: grid instants added at both ends of every cluster: the neighbours the 1 kHz check's estimate between its samples
 #: (h²/8·|f″| from second differences, objectives._lower_between_samples) needs at each end of each interval, so
-#: that the probes repeat that estimate, bit for bit, on every interval of the cluster and the one after it
+#: that the probes repeat that estimate on every interval of the cluster and the one after it
 EDGE_STENCIL = 2
 #: bisection steps of the threshold crossing (a stance half of 0.1 s to 0.1 s / 2^30 ≈ 0.1 ns)
 _BISECTION_STEPS = 30
@@ -78,10 +81,11 @@ def force_crossing(com: ComPlan, lo: np.ndarray, hi: np.ndarray, fraction: np.nd
 
 
 def grid_period(tl: Timeline) -> np.ndarray:
-    """(N, 1) the period δ [s] of the grid the probes sit on: the 1 kHz check's, duration / round(duration /
-    :data:`EDGE_SPACING`), as ``np.linspace`` spaces ``GaitOptions(sample_rate=1000).sample_times()``."""
+    """(N, 1) the period δ [s] of the grid the probes sit on: the 1 kHz check's, duration / n with
+    n = round(duration · :data:`EDGE_RATE`), the very division ``GaitOptions(sample_rate=1000).sample_times()``
+    makes (``np.linspace`` puts its instants at j·δ), so that every probe instant is one of its samples."""
     end = tl.bounds[:, -1]
-    return (end / np.maximum(np.round(end / EDGE_SPACING), 1.0))[:, None]
+    return (end / np.maximum(np.round(end * EDGE_RATE), 1.0))[:, None]
 
 
 def edge_grid_index(tl: Timeline, t: np.ndarray) -> np.ndarray:
