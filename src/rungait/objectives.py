@@ -68,7 +68,7 @@ from .dynamics.friction import pivot_radius
 from .dynamics.zmp import FZ_MIN_FRACTION
 from .errors import ConfigError
 from .gait import PARAM_NAMES, GaitOptions, GaitTrajectory
-from .gait.edges import contact_edge_times, edge_grid_index
+from .gait.edges import contact_edge_indices, edge_times
 from .gait.generator import GaitPlan, plan_gaits
 from .gait.params import check_trajectory
 from .robot import Robot, default_robot
@@ -583,14 +583,15 @@ def _dynamics(traj: GaitTrajectory, opts: EvaluationOptions, dt: float) -> tuple
 
 def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None) -> EdgeCheck:
     """Evaluate ``plan`` at the probe instants around its contact edges
-    (:func:`~rungait.gait.edges.contact_edge_times` for the ZMP's and the cone's thresholds, clusters reaching the
+    (:func:`~rungait.gait.edges.contact_edge_indices` for the ZMP's and the cone's thresholds, clusters reaching the
     first of the plan's regular samples) and reduce what the constraints read to (N,) worsts."""
     opts = options or EvaluationOptions()
     rb = plan.robot
     t = plan.options.sample_times()
     h = float(t[1] - t[0]) if t.size > 1 else 1.0 / plan.options.sample_rate
-    times = contact_edge_times(plan.timeline, plan.com, rb.gravity,
-                               (opts.fz_min_fraction, opts.cone_fz_min_fraction), h)
+    grid = contact_edge_indices(plan.timeline, plan.com, rb.gravity,
+                                (opts.fz_min_fraction, opts.cone_fz_min_fraction), h)
+    times = edge_times(plan.timeline, grid)
     probe = check_trajectory(plan.sample(times))
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         dyn, margin = _dynamics(probe, opts, 0.0)
@@ -600,7 +601,6 @@ def edge_check(plan: GaitPlan, options: EvaluationOptions | None = None) -> Edge
         on = probe.contact.any(axis=-1)
         fz = dyn.ground_wrench[..., 2]
         normal = _nanmax(np.where(on, -NORMAL_FORCE_TOL * weight - fz, np.nan))
-        grid = edge_grid_index(plan.timeline, times)
         excess = fr.excess(yaw)
         return EdgeCheck(
             times=times, zmp_margin=_nanmin(margin), yaw_excess=_nanmax(excess), spin=_nanmax(fr.usage(yaw)),

@@ -24,7 +24,7 @@ double support           support (the support polygon changes there; f_z stays n
 Every cluster also carries :data:`EDGE_STENCIL` grid instants at either end: the neighbours the 1 kHz check's
 estimate between its samples (h²/8·|f″| from second differences) needs, so that the probes repeat that estimate
 on every interval of the cluster (``objectives._lower_between_samples`` with the probes' grid indices,
-:func:`edge_grid_index`), from the values the 1 kHz check has there (to rounding: the rigid sole's pressure solve
+:func:`contact_edge_indices`), from the values the 1 kHz check has there (to rounding: the rigid sole's pressure solve
 starts from the previous sample's solution, so a probe's yaw excess can differ from the sample's by ~1e-12 N·m).
 
 The first regular sample on the defined side lies within K grid instants of t* (at 250 Hz every fourth 1 kHz
@@ -47,8 +47,8 @@ from ._kernels import phase_crossing
 from .com import ComPlan
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, Timeline
 
-__all__ = ["EDGE_GUARD", "EDGE_RATE", "EDGE_SPACING", "EDGE_STENCIL", "contact_edge_times", "edge_grid_index",
-           "force_crossing", "grid_period"]
+__all__ = ["EDGE_GUARD", "EDGE_RATE", "EDGE_SPACING", "EDGE_STENCIL", "contact_edge_indices", "contact_edge_times",
+           "edge_times", "force_crossing", "grid_period"]
 
 #: the rate of the check the probes sit on [Hz] (the 1 kHz acceptance check's)
 EDGE_RATE = 1000.0
@@ -84,19 +84,30 @@ def grid_period(tl: Timeline) -> np.ndarray:
     """(N, 1) the period δ [s] of the grid the probes sit on: the 1 kHz check's, duration / n with
     n = round(duration · :data:`EDGE_RATE`), the very division ``GaitOptions(sample_rate=1000).sample_times()``
     makes (``np.linspace`` puts its instants at j·δ), so that every probe instant is one of its samples."""
-    end = tl.bounds[:, -1]
-    return (end / np.maximum(np.round(end * EDGE_RATE), 1.0))[:, None]
+    return tl.bounds[:, -1:] / _grid_intervals(tl)
 
 
-def edge_grid_index(tl: Timeline, t: np.ndarray) -> np.ndarray:
-    """(N, E) int: the index of each probe instant ``t`` (N, E) [s] on the grid of :func:`grid_period`."""
-    return np.rint(t / grid_period(tl)).astype(np.int64)
+def _grid_intervals(tl: Timeline) -> np.ndarray:
+    """(N, 1) n = round(duration · :data:`EDGE_RATE`) (at least 1), the grid's intervals and its last index."""
+    return np.maximum(np.round(tl.bounds[:, -1:] * EDGE_RATE), 1.0)
+
+
+def edge_times(tl: Timeline, index: np.ndarray) -> np.ndarray:
+    """(N, E) the instants [s] of grid indices ``index`` (N, E) (:func:`contact_edge_indices`): index · δ, the
+    grid's end at its last index."""
+    return np.clip(index * grid_period(tl), tl.bounds[:, :1], tl.bounds[:, -1:])
 
 
 def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
                        sample_period: float) -> np.ndarray:
-    """Probe instants (N, E) [s], sorted per gait and each once (a row with fewer repeats its last), at every
-    contact edge of the plan (the table above).
+    """Probe instants (N, E) [s] of :func:`contact_edge_indices` (the same arguments)."""
+    return edge_times(tl, contact_edge_indices(tl, com, gravity, fractions, sample_period))
+
+
+def contact_edge_indices(tl: Timeline, com: ComPlan, gravity: float, fractions: tuple[float, ...],
+                         sample_period: float) -> np.ndarray:
+    """Probe instants (N, E) as indices on the grid of :func:`grid_period` (int), sorted per gait and each once
+    (a row with fewer repeats its last), at every contact edge of the plan (the table above).
 
     Args:
         tl, com: the gaits' timeline and CoM plan. gravity: g [m/s²].
@@ -107,16 +118,15 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     if not (math.isfinite(sample_period) and sample_period > 0):
         raise ValueError(f"sample_period = {sample_period!r}: must be a finite number > 0 [s]")
     kind, bounds = tl.kind, tl.bounds
-    end = bounds[:, -1]
     delta = grid_period(tl)
     k_n = max(1, math.ceil(sample_period / EDGE_SPACING - 1e-9))
     s_n = EDGE_STENCIL
 
     def after(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the first K grid instants at or after t (N,)
-        return (np.ceil(t[:, None] / delta - 1e-9) + np.arange(-guard - s_n, k_n + s_n)[None, :]) * delta
+        return np.ceil(t[:, None] / delta - 1e-9) + np.arange(-guard - s_n, k_n + s_n)[None, :]
 
     def before(t: np.ndarray, guard: int = 0) -> np.ndarray:  # the last K grid instants at or before t
-        return (np.floor(t[:, None] / delta + 1e-9) - np.arange(-guard - s_n, k_n + s_n)[None, :]) * delta
+        return np.floor(t[:, None] / delta + 1e-9) - np.arange(-guard - s_n, k_n + s_n)[None, :]
 
     # the edges: (lo, hi, fraction, rising) of each threshold crossing, and the double-support boundaries
     los, his, fracs, ups, bounds_ds = [], [], [], [], []
@@ -142,13 +152,13 @@ def contact_edge_times(tl: Timeline, com: ComPlan, gravity: float, fractions: tu
     for b in bounds_ds:
         out += [after(b), before(b)]
     if not out:
-        return np.zeros((bounds.shape[0], 0))
-    t = np.sort(np.clip(np.concatenate(out, axis=1), bounds[:, :1], end[:, None]), axis=1)
-    return _distinct(t)
+        return np.zeros((bounds.shape[0], 0), dtype=np.int64)
+    index = np.clip(np.concatenate(out, axis=1), 0.0, _grid_intervals(tl))
+    return _distinct(np.sort(index, axis=1).astype(np.int64))
 
 
 def _distinct(t: np.ndarray) -> np.ndarray:
-    """Sorted rows (N, E) without their repeats (the clusters of the two thresholds at one edge overlap), as
+    """Sorted integer rows (N, E) without their repeats (the clusters of the two thresholds at one edge overlap), as
     (N, E') with E' the most distinct instants of any row; shorter rows end by repeating their last instant."""
     new = np.ones(t.shape, dtype=bool)
     new[:, 1:] = t[:, 1:] != t[:, :-1]
