@@ -37,19 +37,19 @@ def test_json_has_the_documented_keys_and_matches_the_api():
 
 
 def test_zmp_safety_is_stated_and_can_be_the_optimisers():
-    # the nominal gait at 250 Hz: 2.70 mm at the contact-edge probes, 2.34 mm in the 1 kHz estimate between two of
-    # them (4.36 mm between the regular samples), so inside the support but not 5 mm inside
+    # the nominal gait at 250 Hz: 1.66 mm at the contact-edge probes, 1.40 mm in the 1 kHz estimate between two of
+    # them (6.00 mm between the regular samples), so inside the support but not 5 mm inside
     plain, strict = run_json(), run_json("--zmp-safety", "5")
     assert plain["zmp_safety_m"] == 0.0 and plain["feasible"] is True
     assert strict["zmp_safety_m"] == pytest.approx(0.005) and strict["feasible"] is False
     assert strict["violated"] == ["zmp_support"]
-    assert plain["checked_zmp_margin_m"] == pytest.approx(0.00234, abs=1e-5) == strict["checked_zmp_margin_m"]
+    assert plain["checked_zmp_margin_m"] == pytest.approx(0.00140, abs=1e-5) == strict["checked_zmp_margin_m"]
     # here the contact-edge probes set the smallest margin (a probe) and the checked one (the estimate between two
-    # probes; the regular samples: 5.25 mm)
+    # probes; the regular samples: 6.00 mm)
     edge = plain["contact_edge_probes"]
     assert edge["count"] == 132
     assert edge["zmp_margin_between_m"] == pytest.approx(plain["checked_zmp_margin_m"], abs=1e-15)
-    assert edge["min_zmp_margin_m"] == pytest.approx(0.00270, abs=1e-5)
+    assert edge["min_zmp_margin_m"] == pytest.approx(0.00166, abs=1e-5)
     assert plain["min_zmp_margin_m"] == pytest.approx(edge["min_zmp_margin_m"], abs=1e-15)
     assert edge["max_yaw_excess_Nm"] < edge["yaw_excess_between_Nm"] < 0  # the nominal gait never spins
     assert 0 < edge["max_friction_ratio"] <= plain["max_friction_ratio"]

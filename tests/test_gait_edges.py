@@ -114,8 +114,10 @@ def test_probes_catch_what_250hz_missed_and_change_nothing_at_1khz():
         assert probed.checked_zmp_margin[i] <= plain.checked_zmp_margin[i]
         assert abs(probed.checked_zmp_margin[i] - dense.checked_zmp_margin[i]) < 5e-4
     assert probed.feasible[0]  # the nominal gait stays feasible
-    # at 1 kHz every probe is a regular sample: the constraints do not move by a bit
-    np.testing.assert_array_equal(evaluate_gaits(x, ROBOT, sample_rate=1000.0).constraints, dense.constraints)
+    # at 1 kHz every probe is a regular sample: the constraints move by rounding only (the rigid sole's pressure
+    # solve starts from the previous sample's solution, so a probe's yaw excess can differ in the last bits)
+    np.testing.assert_allclose(evaluate_gaits(x, ROBOT, sample_rate=1000.0).constraints, dense.constraints,
+                               rtol=1e-13, atol=1e-16)
 
 
 def test_probed_verdicts_at_250hz_are_never_kinder_than_1khz():
@@ -267,7 +269,8 @@ def test_probes_repeat_the_1khz_estimate_between_samples():
     assert np.all(e4[ok] >= dense.checked_zmp_margin[ok]) and np.all(e4[ok] <= e1[ok])
     y1, y4 = probed_1k.edge.yaw_between, coarse.edge.yaw_between
     fin = np.isfinite(y1)
-    assert np.all(y4[fin] >= y1[fin])
+    # to rounding: the rigid sole's pressure solve starts from the previous sample's solution (docs/model.md §11)
+    assert np.all(y4[fin] >= y1[fin] - 1e-15)
     k = coarse.constraint_names.index("zmp_support")
     Y = ROBOT.sole_half_sizes[1]
     fin4 = np.isfinite(e4)
@@ -309,3 +312,48 @@ def test_the_summary_counts_each_gaits_own_probes():
     counts = [evaluation_summary(ev, i, detailed=True)["contact_edge_probes"]["count"] for i in range(4)]
     assert counts == [np.unique(ev.edge.times[i]).size for i in range(4)]
     assert counts[0] == 132 and max(counts) == ev.edge.times.shape[1]
+
+
+#: gaits a review found feasible at the optimiser's rate but not at 1 kHz (with the zmp_safety it used [m]) while the
+#: base was a cubic spline: each one's margin had a V-shaped dip at the last stance node before a take-off, where a
+#: cubic's jerk jumps and the estimate between samples (smooth f) does not see the kink
+KINKED = (
+    ([0.014700910442504291, 0.034808760597204016, 0.06974134885176998, 0.1568621991375696, 0.0061006827986141285,
+      0.1942550287062147], 0.005),
+    ([0.05526480529576191, 0.06361568733300345, 0.06892718360181285, 0.008527453229957438, 0.0047650744474671955,
+      0.18606530845199826], 0.002),
+    ([0.0187255332892624, 0.03950545548942008, 0.066414565238232, 0.2989245519519019, 0.0062557015566290656,
+      0.1975064347842055], 0.0),
+)
+
+
+@pytest.mark.parametrize("x, safety", KINKED)
+def test_the_reviews_kinked_gaits_get_the_1khz_verdict_at_every_rate(x, safety):
+    dense = evaluate_gaits(x, ROBOT, sample_rate=1000.0, zmp_safety=safety)
+    for rate in (100.0, 200.0, 250.0):
+        coarse = evaluate_gaits(x, ROBOT, sample_rate=rate, zmp_safety=safety)
+        assert bool(coarse.feasible[0]) == bool(dense.feasible[0])
+        assert coarse.checked_zmp_margin[0] <= dense.checked_zmp_margin[0] + 2e-4
+
+
+def test_the_base_motion_has_no_jerk_jump_inside_a_phase():
+    """The base spline is C⁴ inside every phase, so the motion's acceleration has no kink at a planning node (the
+    ZMP of a cubic-splined base had one at every node); at a phase start the jerk may jump. Jerk from central
+    differences of the sampled acceleration, 0.02 ms on either side of every node."""
+    plan = plan_gaits(np.vstack([nominal_params(ROBOT), KINKED[0][0]]), ROBOT)
+    nodes, breaks = plan.base.nodes, plan.base.breaks
+    eps = 1e-5
+    inner = nodes[:, 1:-1]
+
+    def jerk(t):
+        m0, m1 = plan.base.motion(t - 0.5 * eps), plan.base.motion(t + 0.5 * eps)
+        return (m1.acc - m0.acc) / eps
+
+    left, right = jerk(inner - 2 * eps), jerk(inner + 2 * eps)
+    # over 4·eps a smooth jerk moves by about 4 eps · snap; a jump at a phase start is of the order of the jerk itself
+    jump = np.linalg.norm(right - left, axis=-1)
+    size = np.linalg.norm(jerk(np.linspace(0.0, plan.options.duration, 400)), axis=-1).max(axis=1, keepdims=True)
+    smooth = ~breaks[1:-1]
+    assert np.all(jump[:, smooth] < 0.005 * size)
+    assert np.all(jump[:, ~smooth].max(axis=1) > 0.1 * size[:, 0])
+    assert breaks.sum() == plan.timeline.n_phases - 1  # every phase start but the first

@@ -44,7 +44,7 @@ def plans():
     draw of 400, the first two feasible on μ = 1 at the optimiser's 250 Hz) planned at 1 kHz."""
     seeds = domain_knowledge_params()
     ev = evaluate_gaits(seeds, sample_rate=100, mu=1.0)
-    picks = [0] + [int(i) for i in np.flatnonzero(ev.feasible)[1:] if i != 0][::7][:2]
+    picks = [0] + [int(i) for i in np.flatnonzero(ev.feasible)[1:] if i != 0][::4][:2]
     assert len(picks) == 3
     lo, hi = param_bounds(ROBOT)
     rng = np.random.default_rng(np.random.SeedSequence(20261216, spawn_key=(10,)))
@@ -191,10 +191,10 @@ def test_each_new_constraint_fails_on_a_gait_built_to_violate_it():
     g = raw.constraint_dict()
     assert g["flight_momentum"] > 10 and ok.constraint_dict()["flight_momentum"] < -0.3
     assert raw.dynamics.flight.moment_integral_max[0] > 0.1
-    # a long flight (H_f = 23 mm) that the fixed 12 nodes per flight cannot make consistent: ∫‖L̇_G‖ 0.013 N·m·s
+    # a long flight (H_f = 23 mm) that the fixed 12 nodes per flight cannot make consistent: ∫‖L̇_G‖ 0.012 N·m·s
     long = evaluate_gaits([0.0277, 0.0631, 0.0415, 0.0908, 0.0233, 0.0807])
     assert long.violated() == ["flight_momentum"]
-    assert long.dynamics.flight.moment_integral_max[0] == pytest.approx(0.0131, abs=5e-4)
+    assert long.dynamics.flight.moment_integral_max[0] == pytest.approx(0.0117, abs=5e-4)
     # joint limits: the paper's 1.2 s cycle with the nominal parameters needs a deeper crouch than the knee allows
     crouch = evaluate_gaits(x, cycle_time=1.2)
     assert crouch.constraint_dict()["joint_limits"] > 0.1 and ok.constraint_dict()["joint_limits"] < 0

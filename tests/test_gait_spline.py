@@ -1,76 +1,5 @@
 import numpy as np
 import pytest
-from scipy.interpolate import CubicSpline
-
-from rungait.gait.spline import ClampedCubicSpline
-
-
-@pytest.fixture
-def random_splines():
-    rng = np.random.default_rng(0)
-    n, k, d = 6, 11, 3
-    t = np.cumsum(rng.uniform(0.05, 1.0, (n, k)), axis=1)  # knot times differ per particle
-    f = rng.normal(size=(n, k, d))
-    m0, mn = rng.normal(size=(n, d)), rng.normal(size=(n, d))
-    return t, f, m0, mn
-
-
-def test_matches_scipy_clamped_spline(random_splines):
-    t, f, m0, mn = random_splines
-    s = ClampedCubicSpline.fit(t, f, m0, mn)
-    te = np.linspace(t[:, 0].max(), t[:, -1].min(), 301)
-    y, dy, ddy = s.evaluate(te)
-    worst = 0.0
-    for n in range(t.shape[0]):
-        for d in range(f.shape[2]):
-            ref = CubicSpline(t[n], f[n, :, d], bc_type=((1, m0[n, d]), (1, mn[n, d])))
-            for nu, ours in enumerate((y, dy, ddy)):
-                worst = max(worst, np.abs(ref(te, nu) - ours[n, :, d]).max() / (1 + np.abs(ref(te, nu)).max()))
-    assert worst < 1e-12
-
-
-def test_per_particle_sample_times(random_splines):
-    t, f, m0, mn = random_splines
-    s = ClampedCubicSpline.fit(t, f, m0, mn)
-    te = t[:, :1] + np.linspace(0, 1, 50)[None, :] * (t[:, -1:] - t[:, :1])
-    y, _, _ = s.evaluate(te)
-    for n in range(t.shape[0]):
-        ref = CubicSpline(t[n], f[n, :, 0], bc_type=((1, m0[n, 0]), (1, mn[n, 0])))
-        np.testing.assert_allclose(y[n, :, 0], ref(te[n]), rtol=0, atol=1e-12)
-
-
-def test_interpolates_and_clamps(random_splines):
-    t, f, m0, mn = random_splines
-    s = ClampedCubicSpline.fit(t, f, m0, mn)
-    y, dy, _ = s.evaluate(t[0])
-    np.testing.assert_allclose(y[0], f[0], atol=1e-13)
-    np.testing.assert_allclose(dy[0, 0], m0[0], atol=1e-12)
-    np.testing.assert_allclose(dy[0, -1], mn[0], atol=1e-12)
-
-
-def test_c2_at_every_knot(random_splines):
-    t, f, m0, mn = random_splines
-    s = ClampedCubicSpline.fit(t, f, m0, mn)
-    inner = t[:, 1:-1]
-    k = np.arange(1, t.shape[1] - 1)
-    left = s.evaluate(inner, interval=k - 1)  # the piece ending at the knot
-    right = s.evaluate(inner, interval=k)  # the piece starting there
-    for a, b in zip(left, right, strict=True):
-        assert np.abs(a - b).max() < 1e-10 * (1 + np.abs(a).max())
-
-
-def test_two_knots_is_the_hermite_cubic():
-    t = np.array([[0.0, 2.0]])
-    f = np.array([[[1.0], [3.0]]])
-    s = ClampedCubicSpline.fit(t, f, 0.5, -1.0)
-    ref = CubicSpline(t[0], f[0, :, 0], bc_type=((1, 0.5), (1, -1.0)))
-    te = np.linspace(0, 2, 9)
-    np.testing.assert_allclose(s.evaluate(te)[0][0, :, 0], ref(te), atol=1e-14)
-
-
-def test_rejects_non_increasing_knots():
-    with pytest.raises(ValueError, match="particle 0, knots 1 and 2"):
-        ClampedCubicSpline.fit(np.array([[0.0, 1.0, 1.0]]), np.zeros((1, 3, 1)))
 
 
 def test_phase_polynomials_match_numpy_polynomial():
@@ -98,3 +27,102 @@ def test_phase_polynomials_match_numpy_polynomial():
                 np.testing.assert_allclose(acc[p, k, ax], P.polyval(s, P.polyder(c, 2)) / dur**2, rtol=1e-10,
                                            atol=1e-8)
     assert pos[0, 0, 0] == pytest.approx(P.polyval(0.0, coef[0, 2, 0]))  # t on bounds[2]: phase 2 at s = 0
+
+
+# ------------------------------------------------------------------------------------------------------------------
+# the base motion's clamped quintic spline, against scipy's make_interp_spline(k=5)
+
+def _quintic_case(k: int, seed: int = 1):
+    rng = np.random.default_rng(seed)
+    n, d = 4, 3
+    t = np.cumsum(rng.uniform(0.05, 1.0, (n, k)), axis=1)
+    f = rng.normal(size=(n, k, d))
+    ends = tuple(rng.normal(size=(n, d)) for _ in range(4))  # v_0, v_n, a_0, a_n
+    return t, f, ends
+
+
+@pytest.mark.parametrize("k", [2, 3, 4, 7, 40])
+def test_quintic_matches_scipy_make_interp_spline(k):
+    from scipy.interpolate import make_interp_spline
+
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    t, f, (v0, vn, a0, an) = _quintic_case(k)
+    s = ClampedQuinticSpline.fit(t, f, v0, vn, a0, an)
+    worst = 0.0
+    for p in range(t.shape[0]):
+        te = np.linspace(t[p, 0], t[p, -1], 301)
+        ours = s.evaluate(np.broadcast_to(te, (t.shape[0], te.size)))
+        for j in range(f.shape[2]):
+            ref = make_interp_spline(t[p], f[p, :, j], k=5,
+                                     bc_type=([(1, v0[p, j]), (2, a0[p, j])], [(1, vn[p, j]), (2, an[p, j])]))
+            for nu in range(3):
+                r = ref(te, nu)
+                worst = max(worst, np.abs(r - ours[nu][p, :, j]).max() / (1 + np.abs(r).max()))
+    assert worst < 1e-11
+
+
+def _one_sided(s, knots_inner, k_idx):
+    return s.evaluate(knots_inner, interval=k_idx - 1), s.evaluate(knots_inner, interval=k_idx)
+
+
+def test_quintic_is_c4_inside_and_c2_at_breaks():
+    """C⁴ at every knot but the breaks; at a break value, rate and acceleration still match, the jerk may jump,
+    and the snap vanishes on both sides (the end condition that replaces continuity there). The derivatives beyond
+    the second by finite differences of the compiled evaluation (scipy's k=5 spline has no breaks)."""
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    t, f, _ = _quintic_case(9, seed=3)
+    brk = np.zeros(9, dtype=bool)
+    brk[4] = True
+    s = ClampedQuinticSpline.fit(t, f, breaks=brk)
+    inner = t[:, 1:-1]
+    k_idx = np.arange(1, 8)
+    left, right = _one_sided(s, inner, k_idx)
+    for a, b in zip(left, right, strict=True):  # value, rate, acceleration: continuous everywhere
+        assert np.abs(a - b).max() < 1e-9 * (1 + np.abs(a).max())
+    eps = 1e-4
+
+    def acc(tt, iv):
+        return s.evaluate(tt, interval=iv)[2]
+
+    # jerk and snap from one-sided differences of the acceleration on each piece
+    jl = (acc(inner, k_idx - 1) - acc(inner - eps, k_idx - 1)) / eps
+    jr = (acc(inner + eps, k_idx) - acc(inner, k_idx)) / eps
+    jump = np.abs(jl - jr)[:, :, 0]
+    scale = np.abs(jl).max()
+    smooth = np.delete(jump, 3, axis=1)  # knot index 4 is column 3 of the interior knots
+    assert smooth.max() < 1e-2 * scale  # continuous to the difference's O(eps) error
+    assert jump[:, 3].max() > 10 * smooth.max()  # the break lets the jerk jump
+    snap_l = (acc(inner[:, 3:4], 3) - 2 * acc(inner[:, 3:4] - eps, 3) + acc(inner[:, 3:4] - 2 * eps, 3)) / eps**2
+    snap_r = (acc(inner[:, 3:4] + 2 * eps, 4) - 2 * acc(inner[:, 3:4] + eps, 4) + acc(inner[:, 3:4], 4)) / eps**2
+    snap_scale = np.abs(s.evaluate(inner, interval=k_idx)[2]).max() / np.diff(t, axis=1).min() ** 2
+    assert np.abs(snap_l).max() < 1e-3 * snap_scale and np.abs(snap_r).max() < 1e-3 * snap_scale
+
+
+def test_quintic_reproduces_a_quintic_polynomial():
+    """A single quintic polynomial is its own spline (any knots, exact end rates and accelerations, no breaks)."""
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    c = np.array([0.3, -1.0, 0.5, 2.0, -0.7, 0.25])
+    poly = np.polynomial.Polynomial(c)
+    t = np.array([[0.0, 0.3, 0.5, 1.1, 1.4, 2.0]])
+    f = poly(t)[..., None]
+    d1, d2 = poly.deriv(1), poly.deriv(2)
+    s = ClampedQuinticSpline.fit(t, f, d1(0.0), d1(2.0), d2(0.0), d2(2.0))
+    te = np.linspace(0, 2, 41)
+    y, dy, ddy = s.evaluate(te)
+    for ours, ref in ((y, poly), (dy, d1), (ddy, d2)):
+        np.testing.assert_allclose(ours[0, :, 0], ref(te), rtol=0, atol=1e-11)
+
+
+def test_quintic_rejects_bad_input():
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    with pytest.raises(ValueError, match="particle 0, knots 1 and 2"):
+        ClampedQuinticSpline.fit(np.array([[0.0, 1.0, 1.0]]), np.zeros((1, 3, 1)))
+    with pytest.raises(ValueError, match="breaks"):
+        ClampedQuinticSpline.fit(np.array([[0.0, 1.0, 2.0]]), np.zeros((1, 3, 1)), breaks=np.zeros(2, dtype=bool))
+    s = ClampedQuinticSpline.fit(np.array([[0.0, 1.0, 2.0]]), np.zeros((1, 3, 1)))
+    with pytest.raises(ValueError, match="interval indices"):
+        s.evaluate(np.array([0.5]), interval=np.array([2]))

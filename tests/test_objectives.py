@@ -188,23 +188,25 @@ def test_the_objectives_table_names_every_column():
 
 
 def test_checked_zmp_margin_is_what_the_zmp_constraint_uses():
-    # the nominal gait at 250 Hz: sampled minimum 5.25 mm, at the contact-edge probes 2.70 mm, between two of them
-    # 2.34 mm (the 1 kHz check's estimate), so a 5 mm safety rejects it
+    # the nominal gait at 250 Hz: sampled minimum 6.00 mm, at the contact-edge probes 1.66 mm, between two of them
+    # 1.40 mm (the 1 kHz check's estimate), so a 5 mm safety rejects it
     for safety in (0.0, 0.005):
         ev = evaluate_gaits(nominal_params(), sample_rate=250, zmp_safety=safety)
         g = ev.constraints[0, ev.constraint_names.index("zmp_support")]
         y = default_robot().sole_half_sizes[1]
         assert ev.checked_zmp_margin[0] == pytest.approx(safety - g * y, abs=1e-12)
         assert ev.checked_zmp_margin[0] <= ev.min_zmp_margin[0]
-    assert 0.0023 < ev.checked_zmp_margin[0] < 0.0024 < 0.005
-    # the contact-edge probes set it (the estimate between two of them), and the smallest margin (a probe, 2.70 mm);
-    # the regular samples alone give 5.25 mm at the samples and 4.36 mm between them
+    assert 0.0013 < ev.checked_zmp_margin[0] < 0.0015 < 0.005
+    # the contact-edge probes set it (the estimate between two of them), and the smallest margin (a probe, 1.66 mm);
+    # the regular samples alone give 6.00 mm at the samples and between them: without the probes a 5 mm safety
+    # would let it through
     assert ev.checked_zmp_margin[0] == pytest.approx(ev.edge.zmp_between[0], abs=1e-15)
-    assert 0.0026 < ev.edge.zmp_margin[0] == ev.min_zmp_margin[0] < 0.0028
+    assert 0.0016 < ev.edge.zmp_margin[0] == ev.min_zmp_margin[0] < 0.0017
     # and it is the 1 kHz check's, bit for bit
     assert ev.checked_zmp_margin[0] == evaluate_gaits(nominal_params(), sample_rate=1000).checked_zmp_margin[0]
     plain = evaluate_gaits(nominal_params(), sample_rate=250, zmp_safety=0.005, edge_probes=False)
-    assert 0.004 < plain.checked_zmp_margin[0] < 0.005 < plain.min_zmp_margin[0] < 0.006
+    assert 0.005 < plain.checked_zmp_margin[0] <= plain.min_zmp_margin[0] < 0.0065
+    assert "zmp_support" not in plain.violated(0)
     assert "zmp_support" in ev.violated(0)
 
 

@@ -304,14 +304,14 @@ def test_cli_wbc_run_writes_every_metric(tmp_path):
 
 
 def test_the_nominal_gait_on_its_slippery_floor(plan):
-    """The whole nominal run on a floor of 1.1x its planned critical friction (0.564): the CoP criterion is met
+    """The whole nominal run on a floor of 1.1x its planned critical friction (0.5685): the CoP criterion is met
     (measured 9.2 mm) and the 1 deg foot-turn criterion (measured 0.70 deg; the turn is the soft contact's creep
     more than slip, ±0.3 deg from floor to floor; 0.85-0.96 deg on floors 0.003 and 0.006 either side)."""
     from rungait.objectives import critical_friction_coefficient
     from rungait.sim.run import simulate_gait
 
     mu = 1.1 * float(critical_friction_coefficient(plan))
-    assert mu == pytest.approx(0.5640, abs=1e-3)
+    assert mu == pytest.approx(0.5685, abs=1e-3)
     s = simulate_gait(nominal_params(), ROBOT, dataclasses.replace(WBC, friction=mu)).summary
     assert not s["fell"] and s["touchdown_error_ms_max"] <= 5.0
     assert s["cop_error_rms_mm"] <= 10.0

@@ -4,14 +4,14 @@ from ._kernels import leg_ik_rates
 from .generator import generate_gaits
 from .ik import leg_ik
 from .params import PARAM_NAMES, PARAM_UNITS, as_param_batch, nominal_params, param_bounds, parse_params
-from .spline import ClampedCubicSpline
+from .spline import ClampedQuinticSpline
 from .timeline import GaitOptions, Timeline, plan_timeline
 from .trajectory import GaitTrajectory
 
 __all__ = [
     "PARAM_NAMES",
     "PARAM_UNITS",
-    "ClampedCubicSpline",
+    "ClampedQuinticSpline",
     "GaitOptions",
     "GaitTrajectory",
     "Timeline",

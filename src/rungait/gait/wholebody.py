@@ -9,7 +9,8 @@ step   what
 1      trunk orientation e = (roll, pitch, yaw) [rad] (ZYX), nominally (0, θ_trunk ramp, 0)
 2      base position p [m] from the CoM: p ← p + K⁻¹(c_plan − c(p, e, soles)), a fixed point over leg IK and
        forward kinematics (K: the CoM's sensitivity to the base with the soles held, a constant of the robot)
-3      a clamped cubic spline through the nodes' (p, e) gives ṗ, p̈, ė, ë; the legs follow by IK and the leg
+3      a clamped quintic spline through the nodes' (p, e) (C⁴ inside a phase, C² where one starts:
+       :class:`~rungait.gait.spline.ClampedQuinticSpline`) gives ṗ, p̈, ė, ë; the legs follow by IK and the leg
        Jacobian (:func:`joint_motion`)
 4      at the flight nodes, Newton–Euler gives the wrench W the motion would need; W is affine in the base
        acceleration a_b = (p̈, ω̇), W = W₀ + A a_b with A from six unit accelerations at zero velocity (the
@@ -52,11 +53,11 @@ from ._kernels import (
 )
 from .com import ComPlan, quintic_hermite, standing_offset
 from .feet import sole_motion
-from .spline import ClampedCubicSpline
+from .spline import ClampedQuinticSpline
 from .timeline import PHASE_DOUBLE, PHASE_FLIGHT, PHASE_STANCE, GaitOptions, Timeline
 
-__all__ = ["BaseMotion", "BasePlan", "euler_motion", "euler_rotation", "joint_motion", "plan_nodes", "resolve_base",
-           "nominal_orientation"]
+__all__ = ["BaseMotion", "BasePlan", "euler_motion", "euler_rotation", "joint_motion", "phase_breaks", "plan_nodes",
+           "resolve_base", "nominal_orientation"]
 
 _YAW_EXCURSION = 0.2  # [rad]: an rms trunk yaw that weighs like 5 % of the friction limit used (rms)
 _YAW_TERMS = 2  # interior shape functions per stance of the trunk-yaw correction
@@ -162,12 +163,21 @@ def solve_base(robot: Robot, com: np.ndarray, rot: np.ndarray, sole: np.ndarray,
     return solve_base_nodes(com, rot, sole, guess, iterations, leg_arrays(robot), tree_arrays(robot), inv)
 
 
-def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarray) -> BaseMotion:
-    """Clamped cubic spline of (p, e) through the nodes (at rest at both ends), evaluated at ``t``."""
-    return _evaluate_motion(ClampedCubicSpline.fit(nodes, np.concatenate([p, e], axis=-1)), t)
+def _spline_motion(nodes: np.ndarray, p: np.ndarray, e: np.ndarray, t: np.ndarray, breaks: np.ndarray
+                   ) -> BaseMotion:
+    """Clamped quintic spline of (p, e) through the nodes (at rest at both ends, C² only at ``breaks``),
+    evaluated at ``t``."""
+    return _evaluate_motion(ClampedQuinticSpline.fit(nodes, np.concatenate([p, e], axis=-1), breaks=breaks), t)
 
 
-def _evaluate_motion(spline: ClampedCubicSpline, t: np.ndarray) -> BaseMotion:
+def phase_breaks(phase: np.ndarray) -> np.ndarray:
+    """(K,) bool: the nodes where a phase starts (the contact changes), where the base spline is only C²."""
+    out = np.zeros(phase.shape, dtype=bool)
+    out[1:-1] = phase[1:-1] != phase[:-2]
+    return out
+
+
+def _evaluate_motion(spline: ClampedQuinticSpline, t: np.ndarray) -> BaseMotion:
     """The base motion of a spline of (p, e) at ``t``."""
     y, dy, ddy = spline.evaluate(t)
     rot, quat, w, wd = euler_motion(y[..., 3:], dy[..., 3:], ddy[..., 3:])
@@ -423,7 +433,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     for it in range(options.stance_yaw_iterations + 1):
         e_it = e.copy()
         e_it[..., 2] += matvec(phi, z)
-        motion = _spline_motion(nodes, p, e_it, nodes[:, st])
+        motion = _spline_motion(nodes, p, e_it, nodes[:, st], phase_breaks(phase))
         inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
         w = inv_st.ground_wrench
         zmp = zmp_and_yaw(w)[0]
@@ -447,18 +457,22 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
 
 @dataclass(frozen=True, eq=False)
 class BasePlan:
-    """The solved base at the planning nodes: node times (N, K) [s], base positions (N, K, 3) [m] and trunk ZYX
-    angles (N, K, 3) [rad]; :meth:`motion` splines them to any times."""
+    """The solved base at the planning nodes: node times (N, K) [s], base positions (N, K, 3) [m], trunk ZYX
+    angles (N, K, 3) [rad] and (K,) the nodes where a phase starts (:func:`phase_breaks`); :meth:`motion` splines
+    them to any times."""
 
     nodes: np.ndarray
     pos: np.ndarray
     angles: np.ndarray
+    breaks: np.ndarray
 
     @cached_property
-    def spline(self) -> ClampedCubicSpline:
-        """The clamped cubic spline of (p, e) through the nodes (at rest at both ends), fitted once."""
+    def spline(self) -> ClampedQuinticSpline:
+        """The clamped quintic spline of (p, e) through the nodes (at rest at both ends, C² only at
+        :attr:`breaks`), fitted once."""
         with np.errstate(all="ignore"):
-            return ClampedCubicSpline.fit(self.nodes, np.concatenate([self.pos, self.angles], axis=-1))
+            return ClampedQuinticSpline.fit(self.nodes, np.concatenate([self.pos, self.angles], axis=-1),
+                                            breaks=self.breaks)
 
     def motion(self, t: np.ndarray) -> BaseMotion:
         """The base motion at times ``t`` (T,) or (N, T) [s], from :attr:`spline`."""
@@ -492,7 +506,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
     owner = np.searchsorted(flights, fl_phase)  # position in fl_all → its flight's entry in rep
     a_inv = None
     for _ in range(options.momentum_iterations):
-        motion = _spline_motion(nodes, p, e, nodes[:, fl_all])
+        motion = _spline_motion(nodes, p, e, nodes[:, fl_all], phase_breaks(phase))
         w = _needed(robot, motion, fl_soles).ground_wrench  # type: ignore[arg-type]
         if a_inv is None:  # quasi-Newton: the map of the first iteration serves them all
             mid = BaseMotion(*(getattr(motion, f)[:, rep] for f in BaseMotion.__dataclass_fields__))
@@ -519,5 +533,5 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         polish += 1
     if polish:  # polish the base for the final trunk angles
         p, _ = solve_base(robot, c, rot, soles[0], p, polish, inv)
-    return BasePlan(nodes, p, e)
+    return BasePlan(nodes, p, e, phase_breaks(phase))
 
