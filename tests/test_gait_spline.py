@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def test_phase_polynomials_match_numpy_polynomial():
@@ -126,3 +128,51 @@ def test_quintic_rejects_bad_input():
     s = ClampedQuinticSpline.fit(np.array([[0.0, 1.0, 2.0]]), np.zeros((1, 3, 1)))
     with pytest.raises(ValueError, match="interval indices"):
         s.evaluate(np.array([0.5]), interval=np.array([2]))
+
+
+def _jerk_snap(s, piece, tau):
+    """p‴ and p⁗ of piece ``piece`` at local time τ, from its stored coefficients (c₃, c₄, c₅)."""
+    c = s.coefficients[:, piece]
+    return (6 * c[..., 0] + 24 * c[..., 1] * tau + 60 * c[..., 2] * tau**2, 24 * c[..., 1] + 120 * c[..., 2] * tau)
+
+
+@given(k=st.integers(3, 12), seed=st.integers(0, 2**31 - 1), spread=st.floats(0.0, 3.0))
+@settings(max_examples=60, deadline=None)
+def test_quintic_meets_its_conditions_for_any_breaks(k, seed, spread):
+    """For random knots (spacings over up to 3 decades), values, end states and break patterns, the fit meets the
+    conditions it solves: interpolation, the end rates and accelerations, p‴ and p⁗ continuous at every ordinary
+    interior knot, p⁗ = 0 on both sides of every break; value, rate and acceleration continuous everywhere."""
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    rng = np.random.default_rng(seed)
+    n, d = 2, 2
+    t = np.cumsum(10.0 ** rng.uniform(-spread, 0.0, (n, k)), axis=1)
+    f = rng.normal(size=(n, k, d))
+    v0, vn, a0, an = (rng.normal(size=(n, d)) for _ in range(4))
+    brk = np.zeros(k, dtype=bool)
+    brk[1:-1] = rng.random(k - 2) < 0.4
+    s = ClampedQuinticSpline.fit(t, f, v0, vn, a0, an, breaks=brk)
+    h = np.diff(t, axis=1)
+    size = 1.0 + np.abs(f).max() + np.abs(np.stack([v0, vn, a0, an])).max()
+
+    def tol(m, i):  # the natural size of the m-th derivative near knot i, with the finer of its two pieces
+        hh = h[:, max(i - 1, 0):i + 1].min(axis=1, keepdims=True)
+        return 1e-9 * size / np.minimum(hh, 1.0) ** m
+
+    y0, dy0, ddy0 = s.evaluate(t[:, :1], interval=np.zeros((n, 1), dtype=np.int64))
+    y1, dy1, ddy1 = s.evaluate(t[:, -1:], interval=np.full((n, 1), k - 2))
+    np.testing.assert_allclose(dy0[:, 0], v0, rtol=0, atol=1e-12 * size)
+    np.testing.assert_allclose(ddy0[:, 0], a0, rtol=0, atol=1e-12 * size)
+    assert np.all(np.abs(dy1[:, 0] - vn) <= tol(1, k - 1)) and np.all(np.abs(ddy1[:, 0] - an) <= tol(2, k - 1))
+    for i in range(1, k - 1):
+        left = s.evaluate(t[:, i:i + 1], interval=np.full((n, 1), i - 1))
+        right = s.evaluate(t[:, i:i + 1], interval=np.full((n, 1), i))
+        for m, (a, b) in enumerate(zip(left, right, strict=True)):
+            assert np.all(np.abs(a[:, 0] - b[:, 0]) <= tol(m, i))
+        np.testing.assert_allclose(right[0][:, 0], f[:, i], rtol=0, atol=1e-12 * size)
+        jl, sl = _jerk_snap(s, i - 1, h[:, i - 1, None])
+        jr, sr = _jerk_snap(s, i, 0.0)
+        if brk[i]:
+            assert np.all(np.abs(sl) <= tol(4, i)) and np.all(np.abs(sr) <= tol(4, i))
+        else:
+            assert np.all(np.abs(jl - jr) <= tol(3, i)) and np.all(np.abs(sl - sr) <= tol(4, i))
