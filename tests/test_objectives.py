@@ -56,9 +56,28 @@ def test_single_param_set_and_batch_agree(batch):
     x, ev = batch
     one = evaluate_gaits(x[2], ROBOT)
     assert one.objectives.shape == (1, 3)
-    # the same gait alone or in a batch: equal to rounding (bit-identity is promised across thread counts only)
-    np.testing.assert_allclose(one.objectives[0], ev.objectives[2], rtol=1e-9)
-    np.testing.assert_allclose(one.constraints[0], ev.constraints[2], rtol=1e-9, atol=1e-12)
+    # the same gait alone or in a batch: bit for bit
+    np.testing.assert_array_equal(one.objectives[0], ev.objectives[2])
+    np.testing.assert_array_equal(one.constraints[0], ev.constraints[2])
+
+
+def test_a_gaits_evaluation_does_not_depend_on_its_batch():
+    """Every gait's objectives and constraints are the same bits whether it is evaluated in a batch of 60, in
+    chunks of 15 or alone, unreachable and wild gaits included (until 2026-12-17 the trunk correction took one
+    row's node fractions for the whole batch and numpy summed an F-ordered view in a batch-dependent order: 74 of
+    100 uniform draws moved, by up to 2e-3 relative)."""
+    lo, hi = param_bounds(ROBOT)
+    rng = np.random.default_rng(np.random.SeedSequence(20261217, spawn_key=(3,)))
+    x = np.vstack([nominal_params(ROBOT), lo + (hi - lo) * rng.random((59, 6))])
+    whole = evaluate_gaits(x, ROBOT, sample_rate=100.0)
+    parts = [evaluate_gaits(x[i:i + 15], ROBOT, sample_rate=100.0) for i in range(0, 60, 15)]
+    np.testing.assert_array_equal(np.concatenate([p.objectives for p in parts]), whole.objectives)
+    np.testing.assert_array_equal(np.concatenate([p.constraints for p in parts]), whole.constraints)
+    for i in (0, 17, 44):
+        one = evaluate_gaits(x[i], ROBOT, sample_rate=100.0)
+        np.testing.assert_array_equal(one.objectives[0], whole.objectives[i])
+        np.testing.assert_array_equal(one.constraints[0], whole.constraints[i])
+    assert (~whole.feasible).sum() >= 40  # mostly infeasible draws: the wild gaits are what amplified rounding
 
 
 def test_nominal_gait_values_are_physical(batch):

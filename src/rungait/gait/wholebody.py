@@ -133,6 +133,13 @@ def nominal_orientation(t: np.ndarray, theta: np.ndarray, options: GaitOptions) 
     return e, ed, edd
 
 
+def node_fractions(m: int) -> np.ndarray:
+    """(m,) where a phase's m planning nodes sit, as fractions of the phase [-] (the first at its start): half
+    uniform, half Chebyshev, denser at the phase ends. The same numbers for every gait."""
+    u = np.arange(m) / m
+    return 0.5 * u + 0.25 * (1.0 - np.cos(np.pi * u))
+
+
 def plan_nodes(tl: Timeline, options: GaitOptions) -> tuple[np.ndarray, np.ndarray]:
     """Planning grid: node times (N, K) [s] and, per node, the phase index (K,) (a boundary node belongs to the
     phase it starts; the last node to the last phase)."""
@@ -141,8 +148,7 @@ def plan_nodes(tl: Timeline, options: GaitOptions) -> tuple[np.ndarray, np.ndarr
     times, phase = [], []
     for ph, kind in enumerate(tl.kind):
         m = per_kind[int(kind)]
-        u = np.arange(m) / m
-        s = 0.5 * u + 0.25 * (1.0 - np.cos(np.pi * u))  # half uniform, half Chebyshev: denser at the phase ends
+        s = node_fractions(m)
         t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
         times.append(t0[:, None] + (t1 - t0)[:, None] * s[None, :])
         phase += [ph] * m
@@ -271,10 +277,11 @@ def _correction(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, dedd: np.nda
     def blend(ph: int, p0: np.ndarray, p1: np.ndarray) -> None:
         idx = np.nonzero(phase == ph)[0]
         t0, t1 = tl.bounds[:, ph], tl.bounds[:, ph + 1]
-        s = (nodes[:, idx] - t0[:, None]) / (t1 - t0)[:, None]
         _, v0, a0 = ends.get(ph - 1, (zero,) * 3)
         v1, a1 = starts.get(ph + 1, (zero,) * 2)
-        out[:, idx] = _hermite(p0, v0, a0, p1, v1, a1, t1 - t0, s[0])
+        # the nodes' own fractions of the phase, the same for every gait (recovering them from the node times as
+        # (t − t0)/(t1 − t0) differs per gait by rounding, and one row's would serve the whole batch)
+        out[:, idx] = _hermite(p0, v0, a0, p1, v1, a1, t1 - t0, node_fractions(idx.size))
 
     for ph in stances[1:-1]:
         blend(ph, zero, zero)
@@ -282,7 +289,9 @@ def _correction(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, dedd: np.nda
     # the mean pitch increment over them, the start and stop stances blend into and out of that offset
     running = (phase > first) & (phase < stop)
     offset = zero.copy()
-    offset[:, 1] = out[:, running, 1].mean(axis=1)
+    # a C-contiguous copy: numpy sums each row pairwise whatever the batch (the fancy-indexed view is F-ordered, and
+    # numpy's order of summation over it depends on how many rows there are: a gait's plan then depended on its batch)
+    offset[:, 1] = np.ascontiguousarray(out[:, running, 1]).mean(axis=1)
     out[:, running, 1] -= offset[:, 1:2]
     blend(first, zero, -offset)
     blend(stop, -offset, zero)
