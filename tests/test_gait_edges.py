@@ -333,7 +333,7 @@ def test_the_reviews_kinked_gaits_get_the_1khz_verdict_at_every_rate(x, safety):
     for rate in (100.0, 200.0, 250.0):
         coarse = evaluate_gaits(x, ROBOT, sample_rate=rate, zmp_safety=safety)
         assert bool(coarse.feasible[0]) == bool(dense.feasible[0])
-        assert coarse.checked_zmp_margin[0] <= dense.checked_zmp_margin[0] + 2e-4
+        assert coarse.checked_zmp_margin[0] <= dense.checked_zmp_margin[0] + 1e-6
 
 
 def test_the_base_motion_has_no_jerk_jump_inside_a_phase():

@@ -176,3 +176,23 @@ def test_quintic_meets_its_conditions_for_any_breaks(k, seed, spread):
             assert np.all(np.abs(sl) <= tol(4, i)) and np.all(np.abs(sr) <= tol(4, i))
         else:
             assert np.all(np.abs(jl - jr) <= tol(3, i)) and np.all(np.abs(sl - sr) <= tol(4, i))
+
+
+def test_quintic_next_to_a_short_interval_is_accurate_up_to_a_spacing_ratio_of_1e4():
+    """An isolated interval 1e4 times shorter than its neighbours (the documented range: the (v, a) system is badly
+    conditioned beyond it), against scipy's B-spline solve, on the piece values and the knot accelerations."""
+    from scipy.interpolate import make_interp_spline
+
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    rng = np.random.default_rng(7)
+    h = np.array([0.62, 0.62e-4, 1.27, 0.9])
+    t = np.concatenate([[0.0], np.cumsum(h)])[None, :]
+    f = rng.normal(size=(1, t.shape[1], 1))
+    s = ClampedQuinticSpline.fit(t, f, 0.3, -0.2, 0.1, 0.4)
+    ref = make_interp_spline(t[0], f[0, :, 0], k=5, bc_type=([(1, 0.3), (2, 0.1)], [(1, -0.2), (2, 0.4)]))
+    acc = ref(t[0], 2)
+    np.testing.assert_allclose(s.accelerations[0, :, 0], acc, rtol=1e-7, atol=1e-7 * np.abs(acc).max())  # 2.3e-8 here
+    te = np.linspace(0.0, t[0, -1], 201)
+    y = s.evaluate(te)[0][0, :, 0]
+    np.testing.assert_allclose(y, ref(te), rtol=0, atol=1e-8 * (1 + np.abs(ref(te)).max()))

@@ -73,8 +73,13 @@ class ClampedQuinticSpline:
     with v and a given at both ends: a block-tridiagonal system of 2 × 2 blocks, solved by a block Thomas sweep
     (compiled, one particle and one dimension per iteration). The end conditions are scipy's
     ``make_interp_spline(t, f, k=5, bc_type=([(1, v₀), (2, a₀)], [(1, v_n), (2, a_n)]))``, the reference of the
-    tests. At a break knot the spline is only C²: its two equations are p⁗ = 0 on either side (the jerk may jump; a
-    CoM in flight has no jerk and no snap), in place of the continuity of p‴ and p⁗.
+    tests. At a break knot the spline is only C²: its two equations are p⁗ = 0 on either side (the jerk may jump),
+    in place of the continuity of p‴ and p⁗: the quintic counterpart of a natural spline's end condition, chosen
+    for what it measures (docs/model.md, *Splines*). Break flags on the first and last knot are ignored.
+
+    Accuracy: the (v, a) form of the system is badly conditioned where one interval is far shorter than its
+    neighbours: the accelerations are within ~1e-8 relative for adjacent spacing ratios up to 1e4, 2e-7 at 1e5
+    and 5e-4 at 1e6 (the planner's nodes stay within ~1e2 of each other).
 
     Attributes:
         knots: (N, K) strictly increasing knot times [s]. values: (N, K, D). rates, accelerations: (N, K, D) the
