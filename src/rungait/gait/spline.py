@@ -153,66 +153,87 @@ def _fit_quintic_rows(t, f, v0, vn, a0, an, brk, v, a):  # pragma: no cover - nu
 
     in the unknowns x_i = (v_i, a_i h̄_i), h̄_i = (hL + hR)/2 (the acceleration scaled to a rate, for conditioning),
     i = 1 … K − 2; the known ends move to the right-hand side. Block Thomas: C'_i = (D_i − B_i C'_{i−1})⁻¹ C_i,
-    r'_i = (D_i − B_i C'_{i−1})⁻¹ (r_i − B_i r'_{i−1}), then x_i = r'_i − C'_i x_{i+1} backwards."""
+    r'_i = (D_i − B_i C'_{i−1})⁻¹ (r_i − B_i r'_{i−1}), then x_i = r'_i − C'_i x_{i+1} backwards. The matrix
+    sweep depends on the knots only: it runs once per particle, and the right-hand sides once per dimension."""
     n_batch, k, d = f.shape
-    cp = np.empty((k, 2, 2))
+    cp = np.empty((k, 2, 2))  # C'_i, the same for every dimension (the matrix depends on the knots only)
+    mi = np.empty((k, 4))  # (D_i − B_i C'_{i−1})⁻¹, row-major
+    bm = np.empty((k, 4))  # B_i, row-major
+    pw = np.empty((k, 4))  # 1/hL, 1/hR, 1/hL³, 1/hR³
+    ce = np.empty(4)  # C_{K−2}, for the known end
     rp = np.empty((k, 2))
     for p in range(n_batch):
         for j in range(d):
             v[p, 0, j], a[p, 0, j] = v0[p, j], a0[p, j]
             v[p, k - 1, j], a[p, k - 1, j] = vn[p, j], an[p, j]
-            if k == 2:
-                continue
+        if k == 2:
+            continue
+        sl1 = sr1 = 0.0
+        for i in range(1, k - 1):  # the matrix sweep, once per particle
+            hl = t[p, i] - t[p, i - 1]
+            hr = t[p, i + 1] - t[p, i]
+            il, ir = 1.0 / hl, 1.0 / hr
+            il2, ir2 = il * il, ir * ir
+            il3, ir3 = il2 * il, ir2 * ir
+            sc = 0.5 * (hl + hr)  # a_i = x_i[1] / sc
+            sl = 0.5 * (hl + (t[p, i - 1] - t[p, i - 2] if i >= 2 else hl))
+            sr = 0.5 * (hr + (t[p, i + 2] - t[p, i + 1] if i + 2 <= k - 1 else hr))
+            # block rows: equation 3 and 4; columns: (v, a·scale) of i−1, i, i+1
+            b00, b01 = -24.0 * il2, -3.0 * il / sl
+            b10, b11 = -168.0 * il3, -24.0 * il2 / sl
+            d00, d01 = 36.0 * (ir2 - il2), 9.0 * (il + ir) / sc
+            d10, d11 = -192.0 * (il3 + ir3), 36.0 * (il2 - ir2) / sc
+            c00, c01 = 24.0 * ir2, -3.0 * ir / sr
+            c10, c11 = -168.0 * ir3, 24.0 * ir2 / sr
+            if brk[i]:  # C² only: p⁗ = 0 on both sides (row 0: the left piece's, row 1: the right piece's)
+                b00, b01, d00, d01, c00, c01 = b10, b11, -192.0 * il3, 36.0 * il2 / sc, 0.0, 0.0
+                b10, b11, d10, d11 = 0.0, 0.0, 192.0 * ir3, 36.0 * ir2 / sc
+                c10, c11 = 168.0 * ir3, -24.0 * ir2 / sr
+            if i == 1:
+                sl1 = sl
+                m00, m01, m10, m11 = d00, d01, d10, d11
+            else:
+                q = cp[i - 1]
+                m00 = d00 - (b00 * q[0, 0] + b01 * q[1, 0])
+                m01 = d01 - (b00 * q[0, 1] + b01 * q[1, 1])
+                m10 = d10 - (b10 * q[0, 0] + b11 * q[1, 0])
+                m11 = d11 - (b10 * q[0, 1] + b11 * q[1, 1])
+            if i == k - 2:
+                sr1 = sr
+                ce[0], ce[1], ce[2], ce[3] = c00, c01, c10, c11
+            det = m00 * m11 - m01 * m10
+            i00, i01, i10, i11 = m11 / det, -m01 / det, -m10 / det, m00 / det
+            cp[i, 0, 0] = i00 * c00 + i01 * c10
+            cp[i, 0, 1] = i00 * c01 + i01 * c11
+            cp[i, 1, 0] = i10 * c00 + i11 * c10
+            cp[i, 1, 1] = i10 * c01 + i11 * c11
+            mi[i, 0], mi[i, 1], mi[i, 2], mi[i, 3] = i00, i01, i10, i11
+            bm[i, 0], bm[i, 1], bm[i, 2], bm[i, 3] = b00, b01, b10, b11
+            pw[i, 0], pw[i, 1], pw[i, 2], pw[i, 3] = il, ir, il3, ir3
+        for j in range(d):  # the right-hand sides and the back substitution, per dimension
             for i in range(1, k - 1):
-                hl = t[p, i] - t[p, i - 1]
-                hr = t[p, i + 1] - t[p, i]
+                il, ir, il3, ir3 = pw[i, 0], pw[i, 1], pw[i, 2], pw[i, 3]
+                b00, b01, b10, b11 = bm[i, 0], bm[i, 1], bm[i, 2], bm[i, 3]
                 dl = f[p, i, j] - f[p, i - 1, j]
                 dr = f[p, i + 1, j] - f[p, i, j]
-                il, ir = 1.0 / hl, 1.0 / hr
-                il2, ir2 = il * il, ir * ir
-                il3, ir3 = il2 * il, ir2 * ir
-                sc = 0.5 * (hl + hr)  # a_i = x_i[1] / sc
-                sl = 0.5 * (hl + (t[p, i - 1] - t[p, i - 2] if i >= 2 else hl))
-                sr = 0.5 * (hr + (t[p, i + 2] - t[p, i + 1] if i + 2 <= k - 1 else hr))
-                # block rows: equation 3 and 4; columns: (v, a·scale) of i−1, i, i+1
-                b00, b01 = -24.0 * il2, -3.0 * il / sl
-                b10, b11 = -168.0 * il3, -24.0 * il2 / sl
-                d00, d01 = 36.0 * (ir2 - il2), 9.0 * (il + ir) / sc
-                d10, d11 = -192.0 * (il3 + ir3), 36.0 * (il2 - ir2) / sc
-                c00, c01 = 24.0 * ir2, -3.0 * ir / sr
-                c10, c11 = -168.0 * ir3, 24.0 * ir2 / sr
-                r0 = 60.0 * (dr * ir3 - dl * il3)
-                r1 = -360.0 * (dl * il3 * il + dr * ir3 * ir)
-                if brk[i]:  # C² only: p⁗ = 0 on both sides (row 0: the left piece's, row 1: the right piece's)
-                    b00, b01, d00, d01, c00, c01 = b10, b11, -192.0 * il3, 36.0 * il2 / sc, 0.0, 0.0
+                if brk[i]:
                     r0 = -360.0 * dl * il3 * il
-                    b10, b11, d10, d11 = 0.0, 0.0, 192.0 * ir3, 36.0 * ir2 / sc
-                    c10, c11 = 168.0 * ir3, -24.0 * ir2 / sr
                     r1 = 360.0 * dr * ir3 * ir
+                else:
+                    r0 = 60.0 * (dr * ir3 - dl * il3)
+                    r1 = -360.0 * (dl * il3 * il + dr * ir3 * ir)
                 if i == 1:  # the known start: (v_0, a_0) unscaled
-                    r0 -= b00 * v[p, 0, j] + b01 * sl * a[p, 0, j]
-                    r1 -= b10 * v[p, 0, j] + b11 * sl * a[p, 0, j]
-                    m00, m01, m10, m11 = d00, d01, d10, d11
+                    r0 -= b00 * v[p, 0, j] + b01 * sl1 * a[p, 0, j]
+                    r1 -= b10 * v[p, 0, j] + b11 * sl1 * a[p, 0, j]
                     s0, s1 = r0, r1
                 else:
-                    q = cp[i - 1]
-                    m00 = d00 - (b00 * q[0, 0] + b01 * q[1, 0])
-                    m01 = d01 - (b00 * q[0, 1] + b01 * q[1, 1])
-                    m10 = d10 - (b10 * q[0, 0] + b11 * q[1, 0])
-                    m11 = d11 - (b10 * q[0, 1] + b11 * q[1, 1])
                     s0 = r0 - (b00 * rp[i - 1, 0] + b01 * rp[i - 1, 1])
                     s1 = r1 - (b10 * rp[i - 1, 0] + b11 * rp[i - 1, 1])
                 if i == k - 2:  # the known end
-                    s0 -= c00 * v[p, k - 1, j] + c01 * sr * a[p, k - 1, j]
-                    s1 -= c10 * v[p, k - 1, j] + c11 * sr * a[p, k - 1, j]
-                det = m00 * m11 - m01 * m10
-                i00, i01, i10, i11 = m11 / det, -m01 / det, -m10 / det, m00 / det
-                cp[i, 0, 0] = i00 * c00 + i01 * c10
-                cp[i, 0, 1] = i00 * c01 + i01 * c11
-                cp[i, 1, 0] = i10 * c00 + i11 * c10
-                cp[i, 1, 1] = i10 * c01 + i11 * c11
-                rp[i, 0] = i00 * s0 + i01 * s1
-                rp[i, 1] = i10 * s0 + i11 * s1
+                    s0 -= ce[0] * v[p, k - 1, j] + ce[1] * sr1 * a[p, k - 1, j]
+                    s1 -= ce[2] * v[p, k - 1, j] + ce[3] * sr1 * a[p, k - 1, j]
+                rp[i, 0] = mi[i, 0] * s0 + mi[i, 1] * s1
+                rp[i, 1] = mi[i, 2] * s0 + mi[i, 3] * s1
             x0, x1 = rp[k - 2, 0], rp[k - 2, 1]
             for i in range(k - 2, 0, -1):
                 if i < k - 2:
