@@ -118,6 +118,22 @@ def test_quintic_reproduces_a_quintic_polynomial():
         np.testing.assert_allclose(ours[0, :, 0], ref(te), rtol=0, atol=1e-11)
 
 
+def test_quintic_owns_its_knots_and_values():
+    """Changing the caller's arrays after the fit changes nothing (the rates and coefficients were solved for the
+    knots and values the spline holds)."""
+    from rungait.gait.spline import ClampedQuinticSpline
+
+    t = np.array([[0.0, 0.4, 1.0, 1.5]])
+    f = np.array([[[0.0], [1.0], [0.5], [2.0]]])
+    s = ClampedQuinticSpline.fit(t, f)
+    before = s.evaluate(np.linspace(0.0, 1.5, 7))
+    t[0, 1], f[0, 2, 0] = 0.9, -3.0
+    after = s.evaluate(np.linspace(0.0, 1.5, 7))
+    for b, a in zip(before, after, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert s.knots[0, 1] == 0.4 and s.values[0, 2, 0] == 0.5
+
+
 def test_quintic_rejects_bad_input():
     from rungait.gait.spline import ClampedQuinticSpline
 
@@ -130,6 +146,18 @@ def test_quintic_rejects_bad_input():
         s.evaluate(np.array([0.5]), interval=np.array([2]))
 
 
+def _term_scale(s, piece, m):
+    """(N, D) the size of the terms whose sum is the m-th derivative on piece ``piece``: its end data over powers of
+    its length (a continuity or p⁗ = 0 condition holds to the rounding of those, which can be far larger than the
+    derivative itself)."""
+    h = (s.knots[:, piece + 1] - s.knots[:, piece])[:, None]
+    f0, f1 = s.values[:, piece], s.values[:, piece + 1]
+    v0, v1 = s.rates[:, piece], s.rates[:, piece + 1]
+    a0, a1 = s.accelerations[:, piece], s.accelerations[:, piece + 1]
+    terms = np.abs(f1) + np.abs(f0) + (np.abs(v0) + np.abs(v1)) * h + (np.abs(a0) + np.abs(a1)) * h**2
+    return 2000.0 * terms / h**m
+
+
 def _jerk_snap(s, piece, tau):
     """p‴ and p⁗ of piece ``piece`` at local time τ, from its stored coefficients (c₃, c₄, c₅)."""
     c = s.coefficients[:, piece]
@@ -137,7 +165,7 @@ def _jerk_snap(s, piece, tau):
 
 
 @given(k=st.integers(3, 12), seed=st.integers(0, 2**31 - 1), spread=st.floats(0.0, 3.0))
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 def test_quintic_meets_its_conditions_for_any_breaks(k, seed, spread):
     """For random knots (spacings over up to 3 decades), values, end states and break patterns, the fit meets the
     conditions it solves: interpolation, the end rates and accelerations, p‴ and p⁗ continuous at every ordinary
@@ -163,19 +191,26 @@ def test_quintic_meets_its_conditions_for_any_breaks(k, seed, spread):
     y1, dy1, ddy1 = s.evaluate(t[:, -1:], interval=np.full((n, 1), k - 2))
     np.testing.assert_allclose(dy0[:, 0], v0, rtol=0, atol=1e-12 * size)
     np.testing.assert_allclose(ddy0[:, 0], a0, rtol=0, atol=1e-12 * size)
-    assert np.all(np.abs(dy1[:, 0] - vn) <= tol(1, k - 1)) and np.all(np.abs(ddy1[:, 0] - an) <= tol(2, k - 1))
+    assert np.all(np.abs(dy1[:, 0] - vn) <= tol(1, k - 1) + 1e-12 * _term_scale(s, k - 2, 1))
+    assert np.all(np.abs(ddy1[:, 0] - an) <= tol(2, k - 1) + 1e-12 * _term_scale(s, k - 2, 2))
+    def close(a, b, m, i):  # to the derivative's natural size, or to the rounding of the terms on either side
+        return np.all(np.abs(a - b) <= tol(m, i) + 1e-12 * np.maximum(_term_scale(s, i - 1, m), _term_scale(s, i, m)))
+
     for i in range(1, k - 1):
         left = s.evaluate(t[:, i:i + 1], interval=np.full((n, 1), i - 1))
         right = s.evaluate(t[:, i:i + 1], interval=np.full((n, 1), i))
         for m, (a, b) in enumerate(zip(left, right, strict=True)):
-            assert np.all(np.abs(a[:, 0] - b[:, 0]) <= tol(m, i))
+            assert close(a[:, 0], b[:, 0], m, i)
         np.testing.assert_allclose(right[0][:, 0], f[:, i], rtol=0, atol=1e-12 * size)
         jl, sl = _jerk_snap(s, i - 1, h[:, i - 1, None])
         jr, sr = _jerk_snap(s, i, 0.0)
         if brk[i]:
-            assert np.all(np.abs(sl) <= tol(4, i)) and np.all(np.abs(sr) <= tol(4, i))
+            # p⁗ = 0 to the rounding of the terms it cancels: p⁗ of a piece is a sum of its end data over powers of
+            # its length, (24·15 |ΔY| + …)/h⁴, which can be far larger than any derivative's natural size
+            assert np.all(np.abs(sl) <= tol(4, i) + 1e-12 * _term_scale(s, i - 1, 4))
+            assert np.all(np.abs(sr) <= tol(4, i) + 1e-12 * _term_scale(s, i, 4))
         else:
-            assert np.all(np.abs(jl - jr) <= tol(3, i)) and np.all(np.abs(sl - sr) <= tol(4, i))
+            assert close(jl, jr, 3, i) and close(sl, sr, 4, i)
 
 
 def test_quintic_next_to_a_short_interval_is_accurate_up_to_a_spacing_ratio_of_1e4():

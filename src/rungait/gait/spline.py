@@ -106,7 +106,8 @@ class ClampedQuinticSpline:
                              f"{np.asarray(breaks).dtype}")
         a0 = np.ascontiguousarray(np.broadcast_to(np.asarray(start_acc, dtype=float), (n_batch, d)))
         an = np.ascontiguousarray(np.broadcast_to(np.asarray(end_acc, dtype=float), (n_batch, d)))
-        t, f = np.ascontiguousarray(t), np.ascontiguousarray(f)
+        t, f = np.array(t, dtype=float, order="C"), np.array(f, dtype=float, order="C")  # owned: the caller may
+        # change its arrays afterwards, and the rates and coefficients were solved for these
         v, a = np.empty((n_batch, k, d)), np.empty((n_batch, k, d))
         brk = np.zeros(k, dtype=np.bool_) if breaks is None else np.ascontiguousarray(breaks, dtype=np.bool_)
         _fit_quintic_rows(t, f, np.ascontiguousarray(v0), np.ascontiguousarray(vn), a0, an, brk, v, a)
