@@ -768,8 +768,9 @@ def _score_range(lo, hi, ins, buf, out):  # pragma: no cover - numba
 
 
 def _lower_between_samples(f: np.ndarray, grid: np.ndarray | None = None) -> np.ndarray:
-    """(N,) a lower bound of f (N, T) between its samples, NaN-aware: on each interval the smaller end value minus
-    h²/8 · max|f″| with f″ from the second differences at its two ends (the error bound of linear interpolation).
+    """(N,) an estimate of the lowest f (N, T) between its samples, NaN-aware: on each interval the smaller end
+    value minus h²/8 · max|f″| with f″ from the second differences at its two ends (the error bound of linear
+    interpolation if f″ stays within them: an estimate, not a bound).
     A margin read at the optimiser's rate then stays close to what a 1 kHz check finds (docs/model.md §11).
 
     ``grid`` None: f holds a gait's regular samples (interval j: samples j, j + 1; at the first and the last sample

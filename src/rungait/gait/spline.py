@@ -23,10 +23,9 @@ from numba import njit
 __all__ = ["ClampedQuinticSpline"]
 
 
-def _checked_inputs(
-    knots: np.ndarray, values: np.ndarray, start_slope: np.ndarray | float, end_slope: np.ndarray | float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Knots (N, K), values (N, K, D) and end slopes broadcast to (N, D), or a ValueError naming the problem."""
+def _checked_inputs(knots: np.ndarray, values: np.ndarray, *ends: np.ndarray | float) -> tuple[np.ndarray, ...]:
+    """Knots (N, K), values (N, K, D) and the end states broadcast to contiguous (N, D), or a ValueError naming
+    the problem."""
     t = np.asarray(knots, dtype=float)
     f = np.asarray(values, dtype=float)
     if t.ndim != 2 or f.ndim != 3 or f.shape[:2] != t.shape:
@@ -38,9 +37,8 @@ def _checked_inputs(
     if not np.all(h > 0):
         bad = np.argwhere(~(h > 0))[0]
         raise ValueError(f"knot times must increase strictly: particle {bad[0]}, knots {bad[1]} and {bad[1] + 1}")
-    m0 = np.broadcast_to(np.asarray(start_slope, dtype=float), (n_batch, d))
-    mn = np.broadcast_to(np.asarray(end_slope, dtype=float), (n_batch, d))
-    return t, f, m0, mn
+    return (t, f) + tuple(np.ascontiguousarray(np.broadcast_to(np.asarray(e, dtype=float), (n_batch, d)))
+                          for e in ends)
 
 
 @njit(cache=True, error_model="numpy")
@@ -71,11 +69,11 @@ class ClampedQuinticSpline:
 
     The interior (v_i, a_i) follow from continuity of p‴ and p⁗ at every interior knot (two equations per knot),
     with v and a given at both ends: a block-tridiagonal system of 2 × 2 blocks, solved by a block Thomas sweep
-    (compiled, one particle and one dimension per iteration). The end conditions are scipy's
-    ``make_interp_spline(t, f, k=5, bc_type=([(1, v₀), (2, a₀)], [(1, v_n), (2, a_n)]))``, the reference of the
-    tests. At a break knot the spline is only C²: its two equations are p⁗ = 0 on either side (the jerk may jump),
-    in place of the continuity of p‴ and p⁗: the quintic counterpart of a natural spline's end condition, chosen
-    for what it measures (docs/model.md, *Splines*). Break flags on the first and last knot are ignored.
+    (compiled: the matrix sweep once per particle, the right-hand sides once per dimension). The end conditions are
+    scipy's ``make_interp_spline(t, f, k=5, bc_type=([(1, v₀), (2, a₀)], [(1, v_n), (2, a_n)]))``, the reference of
+    the tests. At a break knot the spline is only C²: its two equations are p⁗ = 0 on either side (the jerk may
+    jump), in place of the continuity of p‴ and p⁗: the quintic counterpart of a natural spline's end condition,
+    chosen for what it measures (docs/model.md, *Splines*). Break flags on the first and last knot are ignored.
 
     Accuracy: the (v, a) form of the system is badly conditioned where one interval is far shorter than its
     neighbours: the accelerations are within ~1e-8 relative for adjacent spacing ratios up to 1e4, 2e-7 at 1e5
@@ -99,27 +97,19 @@ class ClampedQuinticSpline:
         """Fit splines through ``values`` (N, K, D) at ``knots`` (N, K) with the given end rates and accelerations,
         (N, D) or scalars (default: at rest at both ends); ``breaks`` (K,) bool marks the interior knots where the
         spline is only C² (default: none)."""
-        t, f, v0, vn = _checked_inputs(knots, values, start_slope, end_slope)
+        t, f, v0, vn, a0, an = _checked_inputs(knots, values, start_slope, end_slope, start_acc, end_acc)
         n_batch, k, d = f.shape
         if breaks is not None and (np.shape(breaks) != (k,) or np.asarray(breaks).dtype != np.bool_):
             raise ValueError(f"breaks: need a ({k},) bool array (one flag per knot), got {np.shape(breaks)} "
                              f"{np.asarray(breaks).dtype}")
-        a0 = np.ascontiguousarray(np.broadcast_to(np.asarray(start_acc, dtype=float), (n_batch, d)))
-        an = np.ascontiguousarray(np.broadcast_to(np.asarray(end_acc, dtype=float), (n_batch, d)))
         t, f = np.array(t, dtype=float, order="C"), np.array(f, dtype=float, order="C")  # owned: the caller may
         # change its arrays afterwards, and the rates and coefficients were solved for these
         v, a = np.empty((n_batch, k, d)), np.empty((n_batch, k, d))
         brk = np.zeros(k, dtype=np.bool_) if breaks is None else np.ascontiguousarray(breaks, dtype=np.bool_)
-        _fit_quintic_rows(t, f, np.ascontiguousarray(v0), np.ascontiguousarray(vn), a0, an, brk, v, a)
+        _fit_quintic_rows(t, f, v0, vn, a0, an, brk, v, a)
         c = np.empty((n_batch, k - 1, d, 3))
         _quintic_coefficients(t, f, v, a, c)
         return cls(knots=t, values=f, rates=v, accelerations=a, coefficients=c)
-
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """(N, K, D)."""
-        n, k, d = self.values.shape
-        return n, k, d
 
     def evaluate(self, t: np.ndarray, interval: np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

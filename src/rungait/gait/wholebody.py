@@ -413,7 +413,7 @@ def _solve_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndarray, phase: np.ndarray,
-                p: np.ndarray, e: np.ndarray, soles: tuple[np.ndarray, ...]) -> np.ndarray:
+                p: np.ndarray, e: np.ndarray, soles: tuple[np.ndarray, ...], breaks: np.ndarray) -> np.ndarray:
     """The trunk angles (N, K, 3) with the stance trunk-yaw correction (:func:`_yaw_design`) that minimises the
     stance feet's friction use (:func:`_stance_yaw_step`), ``stance_yaw_iterations`` damped Gauss–Newton steps.
 
@@ -442,7 +442,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     for it in range(options.stance_yaw_iterations + 1):
         e_it = e.copy()
         e_it[..., 2] += matvec(phi, z)
-        motion = _spline_motion(nodes, p, e_it, nodes[:, st], phase_breaks(phase))
+        motion = _spline_motion(nodes, p, e_it, nodes[:, st], breaks)
         inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
         w = inv_st.ground_wrench
         zmp = zmp_and_yaw(w)[0]
@@ -498,6 +498,7 @@ def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan,
 
 def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
     nodes, phase = plan_nodes(tl, options)
+    breaks = phase_breaks(phase)
     c = com.evaluate(nodes)[0]
     soles = sole_motion(nodes, tl, robot.hip_width, options.swing_height)
     e = nominal_orientation(nodes, theta, options)[0]
@@ -515,7 +516,7 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
     owner = np.searchsorted(flights, fl_phase)  # position in fl_all → its flight's entry in rep
     a_inv = None
     for _ in range(options.momentum_iterations):
-        motion = _spline_motion(nodes, p, e, nodes[:, fl_all], phase_breaks(phase))
+        motion = _spline_motion(nodes, p, e, nodes[:, fl_all], breaks)
         w = _needed(robot, motion, fl_soles).ground_wrench  # type: ignore[arg-type]
         if a_inv is None:  # quasi-Newton: the map of the first iteration serves them all
             mid = BaseMotion(*(getattr(motion, f)[:, rep] for f in BaseMotion.__dataclass_fields__))
@@ -537,10 +538,10 @@ def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan
         p, _ = solve_base(robot, c, rot, soles[0], p, 1, inv)
     polish = 1 if options.momentum_iterations else 0
     if options.stance_yaw_iterations:  # the trunk yaw moves the CoM a little: a second base iteration for it
-        e = _stance_yaw(robot, options, tl, nodes, phase, p, e, soles)
+        e = _stance_yaw(robot, options, tl, nodes, phase, p, e, soles, breaks)
         rot = euler_rotation(e)
         polish += 1
     if polish:  # polish the base for the final trunk angles
         p, _ = solve_base(robot, c, rot, soles[0], p, polish, inv)
-    return BasePlan(nodes, p, e, phase_breaks(phase))
+    return BasePlan(nodes, p, e, breaks)
 

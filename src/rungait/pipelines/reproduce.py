@@ -58,7 +58,7 @@ REPRODUCE_ALGORITHMS = ("oblpso", "oblpso-noobl", "oblpso-nodk", "pso", "ga", "n
 #: f* of 2 long runs (3000 evaluations) each of OBL-PSO and PSO, plus 5 % (the GA's reference runs end 5e-5 above
 #: their f* and never set it, so they are not run; in 6000-evaluation reference runs every run was within 1e-4 of
 #: its final best by evaluation 2000 and within 1e-6 by 4584: docs/experiments.md). A run is stuck when it has not
-#: reached the VTR after MAX_NFC = 1500 evaluations (OBL-PSO needs 177.5 on average, the GA 886.5).
+#: reached the VTR after MAX_NFC = 1500 evaluations (the mean NFCs each algorithm needs: README, Table 2).
 REPRODUCE_CAMPAIGN: dict[str, Any] = {
     "algorithms": list(REPRODUCE_ALGORITHMS), "trials": 60, "max_nfc": 1500,
     "problem": "gait", "problem_options": {"sample_rate": 250.0},
