@@ -56,8 +56,11 @@ POPULATION_CAP = 100_000
 
 
 #: below this many samples per thread the compiled kernels (gait IK, Newton–Euler, post-processing, scores) run
-#: their serial loop: waking the thread pool costs more than it saves
-PARALLEL_MIN_SAMPLES = 4096
+#: their serial loop: waking the thread pool costs more than it saves. 256 was measured on 2 cores (benchmarks/
+#: bench_threshold.py): the planner's passes over 40 gaits' flight or stance nodes (2,000–3,000 samples) then run
+#: on every thread, which took the full evaluation at batch 40 from 4.30 to 3.57 ms per gait; 4096 left them serial.
+#: Results do not depend on it: each sample writes only its own rows
+PARALLEL_MIN_SAMPLES = 256
 
 
 def _number(v: Any) -> bool:
