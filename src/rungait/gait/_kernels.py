@@ -1,11 +1,12 @@
 """Compiled leg IK and joint rates (:func:`leg_ik_rates`; :func:`~rungait.gait.ik.leg_ik` is its angles only) in
 one numba pass, and the planner's other node kernels (whole-body CoM, base solve, leg motion, phase polynomials).
 
-One leg-sample is one loop iteration that touches only scalars and a few scratch arrays allocated once per thread
-chunk; the closed-form IK gives each joint angle's cosine and sine without trigonometry, and the 6×6 leg Jacobian
-is factorised once (LU with partial pivoting) and used for both q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇).
+One leg-sample is one loop iteration that touches only scalars; the closed-form IK gives each joint angle's cosine
+and sine without trigonometry, and the leg's 6×6 Jacobian system splits into two 3 × 3 systems (the hip's three
+axes meet in a point, the ankle's two pass through the ankle point), solved by their adjugates for both
+q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion (:func:`_leg_sample_io`).
 
-Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero pivot gives inf and is
+Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero determinant gives inf and is
 reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time. No ``fastmath``.
 The angles, rates and accelerations are tested against Pinocchio's forward kinematics, frame velocity and classical
 acceleration (tests/test_gait_ik.py: 1e-10 rad, 1e-9 rad/s, 1e-8 rad/s²). Samples are independent, so the
@@ -163,16 +164,28 @@ def _angles_of(parts):  # pragma: no cover - numba
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
+def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     """One leg-sample: q, q̇, q̈ and the reach violation, reading row ``i`` of ``ins`` = (ankle (M, 3), foot_rot
     (M, 3, 3), twist (M, 6), twist_rate (M, 6)) and writing row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol
     (M',), singular (M',) bool, cq, sq (M', 6)), so that a fused caller can pass one-row inputs and write straight
     into its (N·T·2, …) outputs. ``q`` with no rows skips the angles (their arctangents), ``cq`` and ``sq`` with
-    rows also get the angles' cosines and sines. ``scratch`` = (ax, pt (6, 3), lu (6, 6), piv (6,) int, y (6,))
-    is the caller's."""
+    rows also get the angles' cosines and sines. Scalars only: nothing is allocated or stored between the steps.
+
+    The rates solve J q̇ = ξ in the leg's structure (docs/model.md §13). The three hip axes meet at the hip and
+    the two ankle axes pass through the ankle point p, so with the twist taken about the hip, ξ₀ = (v − ω × p, ω),
+    the linear rows hold the knee and ankle joints only:
+
+        [k × z₃, p × z₄, p × z₅] (q̇₃, q̇₄, q̇₅) = v − ω × p,      [z₀, z₁, z₂] (q̇₀, q̇₁, q̇₂) = ω − Σⱼ₌₃⁵ zⱼ q̇ⱼ
+
+    (k the knee point; every point relative to the hip), two 3 × 3 solves by their adjugates. q̈ solves the same
+    two systems with ξ̇ − J̇q̇, the bias taken by the chain's recursion (ω_<j the angular velocity of the links
+    before joint j, żⱼ = ω_<j × zⱼ):
+
+        J̇q̇ = (Σⱼ [żⱼ × (p − pⱼ) + zⱼ × (ṗ − ṗⱼ)] q̇ⱼ,  Σⱼ żⱼ q̇ⱼ),  ṗⱼ = 0 (hip), ω_<3 × k (knee), ṗ (ankle).
+
+    A leg whose system is exactly singular (a zero determinant) is flagged in ``singular``."""
     ankle, foot_rot, twist, twist_rate = ins
     q, qd, qdd, viol, singular, cq, sq = outs
-    ax, pt, lu, piv, y = scratch
     a, b = leg.thigh, leg.shank
     cs, violation, parts = _leg_solve(i, ankle, foot_rot, leg)
     viol[o] = violation
@@ -186,154 +199,105 @@ def _leg_sample_io(i, o, ins, leg, outs, scratch):  # pragma: no cover - numba
     # ---- the chain: joint axes and points relative to the hip, base frame ----
     # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
     c0, s0, c1, s1, c2, s2, c3, s3, c4, s4, _, _ = cs  # cos/sin of each angle, from the IK
-    # R1 columns: (c0, s0, 0), (−s0, c0, 0), (0, 0, 1)
-    ax[0, 0], ax[0, 1], ax[0, 2] = 0.0, 0.0, 1.0
-    ax[1, 0], ax[1, 1], ax[1, 2] = c0, s0, 0.0
-    # R2 = R1 Rx: col0 = R1 col0; col1 = c1 col1 + s1 col2; col2 = −s1 col1 + c1 col2
-    a0x, a0y, a0z = c0, s0, 0.0
+    # axes: z0 = ẑ (hip yaw), z1 = R1 x̂ (hip roll), z2 = z3 = z4 = R2 ŷ (the pitch axes), z5 = R5 x̂ (ankle roll)
+    z1x, z1y = c0, s0
+    a0x, a0y, a0z = c0, s0, 0.0  # R2's columns
     a1x, a1y, a1z = -s0 * c1, c0 * c1, s1
     a2x, a2y, a2z = -s0 * (-s1), c0 * (-s1), c1
-    ax[2, 0], ax[2, 1], ax[2, 2] = a1x, a1y, a1z  # every pitch axis is R2's y column
-    ax[3, 0], ax[3, 1], ax[3, 2] = a1x, a1y, a1z
-    ax[4, 0], ax[4, 1], ax[4, 2] = a1x, a1y, a1z
     # R3 = R2 Ry(q2): col0 = c col0 − s col2; col2 = s col0 + c col2 (col1 unchanged)
     b0x, b0y, b0z = a0x * c2 + a2x * (-s2), a0y * c2 + a2y * (-s2), a0z * c2 + a2z * (-s2)
     b2x, b2y, b2z = a0x * s2 + a2x * c2, a0y * s2 + a2y * c2, a0z * s2 + a2z * c2
     d0x, d0y, d0z = b0x * c3 + b2x * (-s3), b0y * c3 + b2y * (-s3), b0z * c3 + b2z * (-s3)
     d2x, d2y, d2z = b0x * s3 + b2x * c3, b0y * s3 + b2y * c3, b0z * s3 + b2z * c3
-    ax[5, 0] = d0x * c4 + d2x * (-s4)  # ankle-roll axis: R5's x column
-    ax[5, 1] = d0y * c4 + d2y * (-s4)
-    ax[5, 2] = d0z * c4 + d2z * (-s4)
+    z5x = d0x * c4 + d2x * (-s4)  # ankle-roll axis: R5's x column
+    z5y = d0y * c4 + d2y * (-s4)
+    z5z = d0z * c4 + d2z * (-s4)
     kx, ky, kz = -a * b2x, -a * b2y, -a * b2z  # knee point
     px, py, pz = kx - b * d2x, ky - b * d2y, kz - b * d2z  # ankle point
-    for j in range(3):
-        pt[j, 0], pt[j, 1], pt[j, 2] = 0.0, 0.0, 0.0
-    pt[3, 0], pt[3, 1], pt[3, 2] = kx, ky, kz
-    pt[4, 0], pt[4, 1], pt[4, 2] = px, py, pz
-    pt[5, 0], pt[5, 1], pt[5, 2] = px, py, pz
 
-    # ---- geometric Jacobian: column j = [z_j × (p − p_j); z_j] ----
-    for j in range(6):
-        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
-        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
-        lu[0, j] = zy * dz - zz * dy
-        lu[1, j] = zz * dx - zx * dz
-        lu[2, j] = zx * dy - zy * dx
-        lu[3, j] = zx
-        lu[4, j] = zy
-        lu[5, j] = zz
-    # LU with partial pivoting (first largest |pivot|, as LAPACK's idamax), in place; L has a unit diagonal
-    for k in range(6):
-        p = k
-        best = abs(lu[k, k])
-        for r in range(k + 1, 6):
-            v = abs(lu[r, k])
-            if v > best:
-                best = v
-                p = r
-        piv[k] = p
-        if p != k:
-            for col in range(6):
-                tmp = lu[k, col]
-                lu[k, col] = lu[p, col]
-                lu[p, col] = tmp
-        if lu[k, k] == 0.0:
-            singular[o] = True  # numpy.linalg.solve would raise; the wrapper does
-        inv = 1.0 / lu[k, k]  # scale the column by the reciprocal pivot, as LAPACK's getrf does
-        for r in range(k + 1, 6):
-            f = lu[r, k] * inv
-            lu[r, k] = f
-            for col in range(k + 1, 6):
-                lu[r, col] -= f * lu[k, col]
+    # ---- the two 3 × 3 systems, by their adjugates ----
+    # M = [m3 m4 m5]: m3 = k × z3, m4 = p × z4, m5 = p × z5 (z3 = z4 = a1)
+    m3x, m3y, m3z = ky * a1z - kz * a1y, kz * a1x - kx * a1z, kx * a1y - ky * a1x
+    m4x, m4y, m4z = py * a1z - pz * a1y, pz * a1x - px * a1z, px * a1y - py * a1x
+    m5x, m5y, m5z = py * z5z - pz * z5y, pz * z5x - px * z5z, px * z5y - py * z5x
+    # rows of M⁻¹ · det M: m4 × m5, m5 × m3, m3 × m4
+    u0x, u0y, u0z = m4y * m5z - m4z * m5y, m4z * m5x - m4x * m5z, m4x * m5y - m4y * m5x
+    u1x, u1y, u1z = m5y * m3z - m5z * m3y, m5z * m3x - m5x * m3z, m5x * m3y - m5y * m3x
+    u2x, u2y, u2z = m3y * m4z - m3z * m4y, m3z * m4x - m3x * m4z, m3x * m4y - m3y * m4x
+    det_m = m3x * u0x + m3y * u0y + m3z * u0z
+    # Z = [z0 z1 z2] = [ẑ, (c0, s0, 0), a1]: rows of Z⁻¹ · det Z: z1 × a1, a1 × ẑ, ẑ × z1
+    w0x, w0y, w0z = z1y * a1z, -z1x * a1z, z1x * a1y - z1y * a1x
+    w1x, w1y = a1y, -a1x
+    w2x, w2y = -z1y, z1x
+    det_z = w0z  # ẑ · (z1 × a1) = cos(hip roll)
+    if det_m == 0.0 or det_z == 0.0:
+        singular[o] = True  # numpy.linalg.solve would raise; the wrapper does
+    inv_m = 1.0 / det_m
+    inv_z = 1.0 / det_z
 
     # ---- q̇ = J⁻¹ ξ ----
-    for r in range(6):
-        y[r] = twist[i, r]
-    _lu_solve(lu, piv, y)
-    for r in range(6):
-        qd[o, r] = y[r]
+    vx, vy, vz = twist[i, 0], twist[i, 1], twist[i, 2]
+    wx, wy, wz = twist[i, 3], twist[i, 4], twist[i, 5]
+    hx, hy, hz = vx - (wy * pz - wz * py), vy - (wz * px - wx * pz), vz - (wx * py - wy * px)  # v − ω × p
+    r3 = (u0x * hx + u0y * hy + u0z * hz) * inv_m
+    r4 = (u1x * hx + u1y * hy + u1z * hz) * inv_m
+    r5 = (u2x * hx + u2y * hy + u2z * hz) * inv_m
+    gx = wx - (a1x * (r3 + r4) + z5x * r5)
+    gy = wy - (a1y * (r3 + r4) + z5y * r5)
+    gz = wz - (a1z * (r3 + r4) + z5z * r5)
+    r0 = (w0x * gx + w0y * gy + w0z * gz) * inv_z
+    r1 = (w1x * gx + w1y * gy) * inv_z
+    r2 = (w2x * gx + w2y * gy) * inv_z
+    qd[o, 0], qd[o, 1], qd[o, 2], qd[o, 3], qd[o, 4], qd[o, 5] = r0, r1, r2, r3, r4, r5
 
-    # ---- J̇ q̇: axis j turns with the links before it, points move with the earlier joints ----
-    pdx, pdy, pdz = 0.0, 0.0, 0.0  # ankle velocity ṗ = Σ z_j × (p − p_j) q̇_j
-    for j in range(6):
-        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
-        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
-        w = qd[o, j]
-        pdx += (zy * dz - zz * dy) * w
-        pdy += (zz * dx - zx * dz) * w
-        pdz += (zx * dy - zy * dx) * w
-    wx, wy, wz = 0.0, 0.0, 0.0  # angular velocity of link j's parent
-    blx, bly, blz = 0.0, 0.0, 0.0
-    bax, bay, baz = 0.0, 0.0, 0.0
-    for j in range(6):
-        vx, vy, vz = 0.0, 0.0, 0.0  # velocity of joint point j from the joints before it
-        for k in range(j):
-            ex, ey, ez = pt[j, 0] - pt[k, 0], pt[j, 1] - pt[k, 1], pt[j, 2] - pt[k, 2]
-            w = qd[o, k]
-            vx += (ax[k, 1] * ez - ax[k, 2] * ey) * w
-            vy += (ax[k, 2] * ex - ax[k, 0] * ez) * w
-            vz += (ax[k, 0] * ey - ax[k, 1] * ex) * w
-        zx, zy, zz = ax[j, 0], ax[j, 1], ax[j, 2]
-        # ż_j = ω × z_j
-        tx, ty, tz = wy * zz - wz * zy, wz * zx - wx * zz, wx * zy - wy * zx
-        w = qd[o, j]
-        bax += tx * w
-        bay += ty * w
-        baz += tz * w
-        dx, dy, dz = px - pt[j, 0], py - pt[j, 1], pz - pt[j, 2]
-        ux, uy, uz = pdx - vx, pdy - vy, pdz - vz
-        blx += ((ty * dz - tz * dy) + (zy * uz - zz * uy)) * w
-        bly += ((tz * dx - tx * dz) + (zz * ux - zx * uz)) * w
-        blz += ((tx * dy - ty * dx) + (zx * uy - zy * ux)) * w
-        wx += zx * w
-        wy += zy * w
-        wz += zz * w
+    # ---- J̇ q̇ by the chain's recursion; ṗ = v ----
+    # ω_<1 = z0 q̇0 = (0, 0, r0); ż1 = ω_<1 × z1
+    t1x, t1y, t1z = -r0 * z1y, r0 * z1x, 0.0
+    o2x, o2y, o2z = z1x * r1, z1y * r1, r0  # ω_<2
+    t2x, t2y, t2z = o2y * a1z - o2z * a1y, o2z * a1x - o2x * a1z, o2x * a1y - o2y * a1x  # ż2
+    o3x, o3y, o3z = o2x + a1x * r2, o2y + a1y * r2, o2z + a1z * r2  # ω_<3
+    t3x, t3y, t3z = o3y * a1z - o3z * a1y, o3z * a1x - o3x * a1z, o3x * a1y - o3y * a1x  # ż3 = ż4 − …
+    o4x, o4y, o4z = o3x + a1x * r3, o3y + a1y * r3, o3z + a1z * r3  # ω_<4
+    t4x, t4y, t4z = o4y * a1z - o4z * a1y, o4z * a1x - o4x * a1z, o4x * a1y - o4y * a1x  # ż4
+    o5x, o5y, o5z = o4x + a1x * r4, o4y + a1y * r4, o4z + a1z * r4  # ω_<5
+    t5x, t5y, t5z = o5y * z5z - o5z * z5y, o5z * z5x - o5x * z5z, o5x * z5y - o5y * z5x  # ż5
+    bax = t1x * r1 + t2x * r2 + t3x * r3 + t4x * r4 + t5x * r5
+    bay = t1y * r1 + t2y * r2 + t3y * r3 + t4y * r4 + t5y * r5
+    baz = t1z * r1 + t2z * r2 + t3z * r3 + t4z * r4 + t5z * r5
+    # linear: hip joints (pⱼ = 0): Σ (żⱼ × p) q̇ⱼ + ω_<3 × ṗ; knee: [ż3 × (p − k) + z3 × (ṗ − ω_<3 × k)] q̇3;
+    # the ankle joints sit at p and move with it: nothing
+    sx, sy, sz = t1x * r1 + t2x * r2, t1y * r1 + t2y * r2, t1z * r1 + t2z * r2
+    blx = (sy * pz - sz * py) + (o3y * vz - o3z * vy)
+    bly = (sz * px - sx * pz) + (o3z * vx - o3x * vz)
+    blz = (sx * py - sy * px) + (o3x * vy - o3y * vx)
+    ex, ey, ez = px - kx, py - ky, pz - kz
+    nx = vx - (o3y * kz - o3z * ky)  # ṗ − ṗ_knee
+    ny = vy - (o3z * kx - o3x * kz)
+    nz = vz - (o3x * ky - o3y * kx)
+    blx += ((t3y * ez - t3z * ey) + (a1y * nz - a1z * ny)) * r3
+    bly += ((t3z * ex - t3x * ez) + (a1z * nx - a1x * nz)) * r3
+    blz += ((t3x * ey - t3y * ex) + (a1x * ny - a1y * nx)) * r3
 
-    # ---- q̈ = J⁻¹ (ξ̇ − J̇ q̇), with the same factorisation ----
-    y[0] = twist_rate[i, 0] - blx
-    y[1] = twist_rate[i, 1] - bly
-    y[2] = twist_rate[i, 2] - blz
-    y[3] = twist_rate[i, 3] - bax
-    y[4] = twist_rate[i, 4] - bay
-    y[5] = twist_rate[i, 5] - baz
-    _lu_solve(lu, piv, y)
-    for r in range(6):
-        qdd[o, r] = y[r]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _lu_solve(lu, piv, y):  # pragma: no cover - numba
-    """Solve (P L U) x = y in place for the 6×6 factorisation of :func:`_leg_sample_io`."""
-    for k in range(6):  # the row swaps, in the order they were made
-        p = piv[k]
-        if p != k:
-            tmp = y[k]
-            y[k] = y[p]
-            y[p] = tmp
-    for r in range(1, 6):  # L, unit diagonal
-        s = y[r]
-        for col in range(r):
-            s -= lu[r, col] * y[col]
-        y[r] = s
-    for r in range(5, -1, -1):  # U
-        s = y[r]
-        for col in range(r + 1, 6):
-            s -= lu[r, col] * y[col]
-        y[r] = s / lu[r, r]
-
-
-@njit(cache=True, error_model="numpy")
-def _leg_scratch():  # pragma: no cover - numba
-    """(ax, pt, lu, piv, y): one leg-sample's work arrays for :func:`_leg_sample_io`."""
-    return np.empty((6, 3)), np.empty((6, 3)), np.empty((6, 6)), np.empty(6, dtype=np.int64), np.empty(6)
+    # ---- q̈ = J⁻¹ (ξ̇ − J̇ q̇), the same two systems ----
+    vx, vy, vz = twist_rate[i, 0] - blx, twist_rate[i, 1] - bly, twist_rate[i, 2] - blz
+    wx, wy, wz = twist_rate[i, 3] - bax, twist_rate[i, 4] - bay, twist_rate[i, 5] - baz
+    hx, hy, hz = vx - (wy * pz - wz * py), vy - (wz * px - wx * pz), vz - (wx * py - wy * px)
+    r3 = (u0x * hx + u0y * hy + u0z * hz) * inv_m
+    r4 = (u1x * hx + u1y * hy + u1z * hz) * inv_m
+    r5 = (u2x * hx + u2y * hy + u2z * hz) * inv_m
+    gx = wx - (a1x * (r3 + r4) + z5x * r5)
+    gy = wy - (a1y * (r3 + r4) + z5y * r5)
+    gz = wz - (a1z * (r3 + r4) + z5z * r5)
+    qdd[o, 0] = (w0x * gx + w0y * gy + w0z * gz) * inv_z
+    qdd[o, 1] = (w1x * gx + w1y * gy) * inv_z
+    qdd[o, 2] = (w2x * gx + w2y * gy) * inv_z
+    qdd[o, 3], qdd[o, 4], qdd[o, 5] = r3, r4, r5
 
 
 @njit(cache=True, error_model="numpy")
 def _serial(ins, leg, outs):  # pragma: no cover - numba
-    # scratch, once per call: the per-sample loop allocates nothing
-    scratch = _leg_scratch()
     for i in range(ins[0].shape[0]):
-        _leg_sample_io(i, i, ins, leg, outs, scratch)
+        _leg_sample_io(i, i, ins, leg, outs)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -341,10 +305,9 @@ def _parallel(ins, leg, n_chunks, outs):  # pragma: no cover - numba
     m = ins[0].shape[0]
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
-        # scratch, once per chunk; each sample writes only its own output rows, so the split cannot change results
-        scratch = _leg_scratch()
+        # each sample writes only its own output rows, so the split cannot change results
         for i in range(ch * step, min(m, (ch + 1) * step)):
-            _leg_sample_io(i, i, ins, leg, outs, scratch)
+            _leg_sample_io(i, i, ins, leg, outs)
 
 
 def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarray:
@@ -615,7 +578,6 @@ def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
     tw = np.empty((1, 6))
     tr = np.empty((1, 6))
     ins = (ank, fr, tw, tr)
-    scratch = _leg_scratch()
     for i in range(lo, hi):
         for r in range(3):
             for c in range(3):
@@ -652,7 +614,7 @@ def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
             ank[0, 0], ank[0, 1], ank[0, 2] = u0 - hips[f, 0], u1 - hips[f, 1], u2 - hips[f, 2]
             tw[0, 0], tw[0, 1], tw[0, 2], tw[0, 3], tw[0, 4], tw[0, 5] = ud0, ud1, ud2, -w0, -w1, -w2
             tr[0, 0], tr[0, 1], tr[0, 2], tr[0, 3], tr[0, 4], tr[0, 5] = a0, a1, a2, -e0, -e1, -e2
-            _leg_sample_io(0, 2 * i + f, ins, leg, outs, scratch)
+            _leg_sample_io(0, 2 * i + f, ins, leg, outs)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
