@@ -56,11 +56,12 @@ POPULATION_CAP = 100_000
 
 
 #: below this many samples per thread the compiled kernels (gait IK, Newton–Euler, post-processing, scores) run
-#: their serial loop: waking the thread pool costs more than it saves. 256 was measured on 2 cores (benchmarks/
-#: bench_threshold.py): the planner's passes over 40 gaits' flight or stance nodes (2,000–3,000 samples) then run
-#: on every thread, which took the full evaluation at batch 40 from 4.30 to 3.57 ms per gait; 4096 left them serial.
-#: Results do not depend on it: each sample writes only its own rows
-PARALLEL_MIN_SAMPLES = 256
+#: their serial loop: waking the thread pool costs more than it saves, and with a core busy a parallel pass waits for
+#: the thread that core holds. Measured by benchmarks/bench_threshold.py (2026-12-17, 2 cores, batch 40 at 100 Hz,
+#: median of interleaved rounds): 256 is 8 % faster than 4096 on the idle machine (3.29 against 3.60 ms per gait) and
+#: 23 % slower with one core busy (7.45 against 6.07; at batch 10 92 % slower), so 4096 stays. Results do not depend
+#: on it: each sample writes only its own rows
+PARALLEL_MIN_SAMPLES = 4096
 
 
 def _number(v: Any) -> bool:

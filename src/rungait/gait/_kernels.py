@@ -39,7 +39,7 @@ REACH = 1.0 - 1e-6
 #: below this many planning nodes per thread the node kernels (whole-body CoM, base solve) run serially: a node
 #: costs several leg-samples (two leg IKs and the tree's forward kinematics per pass), so the threshold is lower
 #: than :data:`PARALLEL_MIN_SAMPLES` (both measured by benchmarks/bench_threshold.py)
-PARALLEL_MIN_NODES = 64
+PARALLEL_MIN_NODES = 1024
 
 
 class LegArrays(NamedTuple):
