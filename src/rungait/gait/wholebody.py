@@ -439,10 +439,15 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     z = best = np.zeros((n, phi.shape[-1]))
     best_cost = np.full(n, np.inf)
     a_yaw = None
+    # the loop changes the trunk yaw only: the other five coordinates are fitted and evaluated once (the fit solves
+    # each coordinate on its own, so the motion is the same, bit for bit, as a fit of all six per iteration)
+    held = ClampedQuinticSpline.fit(nodes, np.concatenate([p, e[..., :2]], axis=-1), breaks=breaks
+                                    ).evaluate(nodes[:, st])
     for it in range(options.stance_yaw_iterations + 1):
-        e_it = e.copy()
-        e_it[..., 2] += matvec(phi, z)
-        motion = _spline_motion(nodes, p, e_it, nodes[:, st], breaks)
+        yaw = e[..., 2:] + matvec(phi, z)[..., None]
+        turned = ClampedQuinticSpline.fit(nodes, yaw, breaks=breaks).evaluate(nodes[:, st])
+        y, dy, ddy = (np.concatenate([h, r], axis=-1) for h, r in zip(held, turned, strict=True))
+        motion = BaseMotion(y[..., :3], dy[..., :3], ddy[..., :3], *euler_motion(y[..., 3:], dy[..., 3:], ddy[..., 3:]))
         inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
         w = inv_st.ground_wrench
         zmp = zmp_and_yaw(w)[0]
@@ -452,7 +457,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
             a_yaw = _wrench_map(robot, motion, st_soles[0], (5,))[..., 0].reshape(n, st_ph.size, m_st, 6)
         shape = (n, st_ph.size, m_st)
         cost, gn = _stance_yaw_step(w.reshape(shape + (6,)), (bounds[0].reshape(shape), bounds[1].reshape(shape)),
-                                    a_yaw, phi, phi_dd, h_st, h_all, e_it[..., 2], weight)
+                                    a_yaw, phi, phi_dd, h_st, h_all, yaw[..., 0], weight)
         better = cost < best_cost
         best_cost = np.where(better, cost, best_cost)
         best = np.where(better[:, None], z, best)
