@@ -105,6 +105,7 @@ def main() -> None:
     numba.set_num_threads(1)
     evaluate_gaits(x, robot)  # compile and warm up
     t_eval = best_of(lambda: evaluate_gaits(x, robot), args.repeats) / n
+    t_samples = generate_gaits(x, robot).t.size
 
     census = Census()
     census.wrap(wholebody, "leg_motion", "leg motion", _samples)
@@ -116,17 +117,18 @@ def main() -> None:
     per_item = {}
     for kernel, (fn, a, kw, items) in census.captured.items():
         per_item[kernel] = best_of(lambda fn=fn, a=a, kw=kw: fn(*a, **kw), args.repeats) / items
-    t_samples = generate_gaits(x, robot).t.size
 
     print(f"work census: batch {n}, {t_samples} regular samples per gait (100 Hz), one thread; kernel cost per "
           "item timed on the largest captured call")
     kernels = ("leg motion", "Newton-Euler", "CoM evaluation")
     print(f"{'stage':<22}" + "".join(f"{k + ' /gait':>22}" for k in kernels) + f"{'CPU [ms/gait]':>16}")
     total_kernel = 0.0
+    stage_cost = {}
     for st in STAGES:
         counts = [census.items.get((st, k), 0) / n for k in kernels]
         cost = sum(c * per_item.get(k, 0.0) for c, k in zip(counts, kernels, strict=True))
         total_kernel += cost
+        stage_cost[st] = cost
         print(f"{st:<22}" + "".join(f"{c:>22.0f}" for c in counts) + f"{cost * 1e3:>16.3f}")
     print(f"{'per item [µs]':<22}" + "".join(f"{per_item.get(k, 0.0) * 1e6:>22.3f}" for k in kernels))
     print(f"kernels {total_kernel * 1e3:.3f} ms of the measured {t_eval * 1e3:.3f} ms per gait on one thread; the "
@@ -146,6 +148,11 @@ def main() -> None:
           f"4x target leaves {t_bare / 4 * 1e3:.3f} ms/gait for the whole evaluation on {threads} threads")
     print(f"the regular samples' leg motion and Newton-Euler alone, on {threads} threads without loss: "
           f"{floor * 1e3:.3f} ms/gait = {t_bare / floor:.2f}x the bare loop, before any planning, probe or objective")
+    planner = sum(stage_cost[st] for st in STAGES[:3]) / threads
+    other = (t_eval - total_kernel) / threads
+    print(f"the planner's kernels (momentum, stance yaw, base solve) on {threads} threads without loss: "
+          f"{planner * 1e3:.3f} ms/gait; everything else outside the kernels, were it parallel too: "
+          f"{other * 1e3:.3f} ms/gait")
     numba.set_num_threads(threads)
 
 
