@@ -235,19 +235,12 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     inv_m = 1.0 / det_m
     inv_z = 1.0 / det_z
 
+    geo = (px, py, pz, a1x, a1y, a1z, z5x, z5y, z5z, u0x, u0y, u0z, u1x, u1y, u1z, u2x, u2y, u2z, inv_m,
+           w0x, w0y, w0z, w1x, w1y, w2x, w2y, inv_z)
+
     # ---- q̇ = J⁻¹ ξ ----
     vx, vy, vz = twist[i, 0], twist[i, 1], twist[i, 2]
-    wx, wy, wz = twist[i, 3], twist[i, 4], twist[i, 5]
-    hx, hy, hz = vx - (wy * pz - wz * py), vy - (wz * px - wx * pz), vz - (wx * py - wy * px)  # v − ω × p
-    r3 = (u0x * hx + u0y * hy + u0z * hz) * inv_m
-    r4 = (u1x * hx + u1y * hy + u1z * hz) * inv_m
-    r5 = (u2x * hx + u2y * hy + u2z * hz) * inv_m
-    gx = wx - (a1x * (r3 + r4) + z5x * r5)
-    gy = wy - (a1y * (r3 + r4) + z5y * r5)
-    gz = wz - (a1z * (r3 + r4) + z5z * r5)
-    r0 = (w0x * gx + w0y * gy + w0z * gz) * inv_z
-    r1 = (w1x * gx + w1y * gy) * inv_z
-    r2 = (w2x * gx + w2y * gy) * inv_z
+    r0, r1, r2, r3, r4, r5 = _rates_of(geo, vx, vy, vz, twist[i, 3], twist[i, 4], twist[i, 5])
     qd[o, 0], qd[o, 1], qd[o, 2], qd[o, 3], qd[o, 4], qd[o, 5] = r0, r1, r2, r3, r4, r5
 
     # ---- J̇ q̇ by the chain's recursion; ṗ = v ----
@@ -279,19 +272,29 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     blz += ((t3x * ey - t3y * ex) + (a1x * ny - a1y * nx)) * r3
 
     # ---- q̈ = J⁻¹ (ξ̇ − J̇ q̇), the same two systems ----
-    vx, vy, vz = twist_rate[i, 0] - blx, twist_rate[i, 1] - bly, twist_rate[i, 2] - blz
-    wx, wy, wz = twist_rate[i, 3] - bax, twist_rate[i, 4] - bay, twist_rate[i, 5] - baz
-    hx, hy, hz = vx - (wy * pz - wz * py), vy - (wz * px - wx * pz), vz - (wx * py - wy * px)
+    a0, a1, a2, a3, a4, a5 = _rates_of(geo, twist_rate[i, 0] - blx, twist_rate[i, 1] - bly, twist_rate[i, 2] - blz,
+                                       twist_rate[i, 3] - bax, twist_rate[i, 4] - bay, twist_rate[i, 5] - baz)
+    qdd[o, 0], qdd[o, 1], qdd[o, 2], qdd[o, 3], qdd[o, 4], qdd[o, 5] = a0, a1, a2, a3, a4, a5
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
+    """The joint rates (or accelerations) for a twist (or its rate less J̇q̇) (v, ω) of the ankle point and the foot:
+    :func:`_leg_sample_io`'s two 3 × 3 systems by their adjugates. ``geo`` = (the ankle point p, the pitch axis, the
+    ankle-roll axis, the rows of M's adjugate and 1/det M, the rows of Z's adjugate and 1/det Z)."""
+    (px, py, pz, a1x, a1y, a1z, z5x, z5y, z5z, u0x, u0y, u0z, u1x, u1y, u1z, u2x, u2y, u2z, inv_m,
+     w0x, w0y, w0z, w1x, w1y, w2x, w2y, inv_z) = geo
+    hx, hy, hz = vx - (wy * pz - wz * py), vy - (wz * px - wx * pz), vz - (wx * py - wy * px)  # v − ω × p
     r3 = (u0x * hx + u0y * hy + u0z * hz) * inv_m
     r4 = (u1x * hx + u1y * hy + u1z * hz) * inv_m
     r5 = (u2x * hx + u2y * hy + u2z * hz) * inv_m
     gx = wx - (a1x * (r3 + r4) + z5x * r5)
     gy = wy - (a1y * (r3 + r4) + z5y * r5)
     gz = wz - (a1z * (r3 + r4) + z5z * r5)
-    qdd[o, 0] = (w0x * gx + w0y * gy + w0z * gz) * inv_z
-    qdd[o, 1] = (w1x * gx + w1y * gy) * inv_z
-    qdd[o, 2] = (w2x * gx + w2y * gy) * inv_z
-    qdd[o, 3], qdd[o, 4], qdd[o, 5] = r3, r4, r5
+    r0 = (w0x * gx + w0y * gy + w0z * gz) * inv_z
+    r1 = (w1x * gx + w1y * gy) * inv_z
+    r2 = (w2x * gx + w2y * gy) * inv_z
+    return r0, r1, r2, r3, r4, r5
 
 
 @njit(cache=True, error_model="numpy")
