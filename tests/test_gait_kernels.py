@@ -218,3 +218,30 @@ def test_leg_cosines_and_sines_are_those_of_the_angles_and_newton_euler_takes_th
     w = inverse_dynamics(tr, ROBOT).ground_wrench
     w2 = inverse_dynamics(tr, ROBOT, cos_sin=(np.cos(tr.q), np.sin(tr.q))).ground_wrench
     np.testing.assert_allclose(w2, w, rtol=1e-12, atol=1e-9)
+
+
+def test_a_leg_folded_onto_its_hip_gets_nan_rates_in_the_planner_and_raises_in_leg_ik_rates():
+    """With thigh = shank an ankle target at the hip folds the knee completely: the Jacobian is exactly singular.
+    leg_ik_rates raises like numpy.linalg.solve; the planner's leg_motion gives that leg NaN rates (the gait is then
+    scored infeasible), the other leg and the other samples their exact values, and never raises."""
+    from rungait.gait import leg_ik_rates
+    from rungait.gait._kernels import leg_motion
+
+    leg = leg_arrays(ROBOT)
+    assert leg.thigh == leg.shank
+    with pytest.raises(np.linalg.LinAlgError):
+        leg_ik_rates(np.array([0.0, 0.0, -1e-12]), np.eye(3), np.ones(6), np.ones(6), leg.thigh, leg.shank)
+    tr = generate_gaits(nominal_params(), ROBOT)
+    k = 40  # one sample whose left ankle is put at the left hip
+    pos, rot = tr.base_pos.copy(), tr.base_rot.copy()
+    base = (pos, rot, tr.base_lin_vel, tr.base_lin_acc, tr.base_ang_vel, tr.base_ang_acc)
+    soles = tr.sole_pos.copy()
+    soles[0, k, 0] = pos[0, k] + rot[0, k] @ leg.hips[0] - np.array([0.0, 0.0, leg.ankle_height])
+    q, qd, qdd, reach = leg_motion(base, (soles, tr.sole_vel, tr.sole_acc), leg)
+    bad = ~np.isfinite(qd).all(axis=-1)
+    assert bad[0, k] and bad.sum() == 1  # that sample only
+    assert np.isnan(qd[0, k, :6]).all() and np.isnan(qdd[0, k, :6]).all()  # the left leg
+    np.testing.assert_array_equal(qd[0, k, 6:], tr.qd[0, k, 6:])  # the right leg untouched
+    # the target is projected onto the inner shell (the knee folded) and the distance reported
+    assert np.isfinite(q[0, k]).all() and q[0, k, 3] == pytest.approx(np.pi) and 0 < reach[0, k, 0] < 1e-9
+    np.testing.assert_array_equal(np.delete(qd[0], k, axis=0), np.delete(tr.qd[0], k, axis=0))

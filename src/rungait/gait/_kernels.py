@@ -352,10 +352,11 @@ def leg_ik_rates(
         ``(q, qd, qdd, reach_violation)``: (..., 6) joint angles [rad] (hip yaw, hip roll, hip pitch, knee, ankle
         pitch, ankle roll), velocities [rad/s], accelerations [rad/s²], and (...) the distance the target lies
         outside the reachable shell [m], 0 when reachable. Unreachable targets are projected onto the shell, so
-        all outputs stay finite.
+        the angles stay finite; so do the rates, unless the projected leg is exactly singular (below).
 
     Raises:
-        numpy.linalg.LinAlgError: if the Jacobian of some sample is exactly singular, as ``numpy.linalg.solve``.
+        numpy.linalg.LinAlgError: if the Jacobian of some sample is exactly singular, as ``numpy.linalg.solve``
+            (with thigh = shank: a target within about a nanometre of the hip, which folds the knee completely).
     """
     ankle, foot_rot = np.asarray(ankle), np.asarray(foot_rot)
     twist, twist_rate = np.asarray(twist), np.asarray(twist_rate)
@@ -645,8 +646,9 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     u̇ = Rᵀ(ṡ − ṗ) − ω_b × u and ü = Rᵀ(s̈ − p̈) − ω_b × Rᵀ(ṡ − ṗ) − ω̇_b × u − ω_b × u̇ (ω_b = Rᵀω); the foot
     twist relative to the base is (u̇, −ω_b). Then :func:`leg_ik_rates` per leg.
 
-    Raises:
-        numpy.linalg.LinAlgError: if a leg's Jacobian is exactly singular.
+    A leg whose Jacobian is exactly singular (an ankle target within about a nanometre of the hip folds the knee
+    completely when thigh = shank) gets NaN rates and accelerations, never an exception: the planner's steps drop
+    non-finite corrections and the evaluation scores such a gait infeasible (its ``finite`` constraint).
     """
     pos, rot, vel, acc, w, wd = base
     shape = np.broadcast_shapes(pos.shape[:-1], rot.shape[:-2], soles[0].shape[:-2])
@@ -665,7 +667,8 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     else:
         _motion_range(0, m, bases, sole, leg, outs)
     if singular.any():
-        raise np.linalg.LinAlgError("Singular matrix")
+        qd[singular] = np.nan
+        qdd[singular] = np.nan
     angles = (cq.reshape(shape + (12,)), sq.reshape(shape + (12,))) if cos_sin else q.reshape(shape + (12,))
     return angles, qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
 
