@@ -171,9 +171,9 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     into its (N·T·2, …) outputs. ``q`` with no rows skips the angles (their arctangents), ``cq`` and ``sq`` with
     rows also get the angles' cosines and sines. Scalars only: nothing is allocated or stored between the steps.
 
-    The rates solve J q̇ = ξ in the leg's structure (docs/model.md §13). The three hip axes meet at the hip and
-    the two ankle axes pass through the ankle point p, so with the twist taken about the hip, ξ₀ = (v − ω × p, ω),
-    the linear rows hold the knee and ankle joints only:
+    The rates solve J q̇ = ξ in the leg's structure (docs/model.md §4, *Inverse kinematics*). The three hip axes
+    meet at the hip and the two ankle axes pass through the ankle point p, so with the twist taken about the hip,
+    ξ₀ = (v − ω × p, ω), the linear rows hold the knee and ankle joints only:
 
         [k × z₃, p × z₄, p × z₅] (q̇₃, q̇₄, q̇₅) = v − ω × p,      [z₀, z₁, z₂] (q̇₀, q̇₁, q̇₂) = ω − Σⱼ₌₃⁵ zⱼ q̇ⱼ
 
@@ -231,7 +231,7 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     w2x, w2y = -z1y, z1x
     det_z = w0z  # ẑ · (z1 × a1) = cos(hip roll)
     if det_m == 0.0 or det_z == 0.0:
-        singular[o] = True  # numpy.linalg.solve would raise; the wrapper does
+        singular[o] = True  # leg_ik_rates raises, as numpy.linalg.solve would; leg_motion gives NaN rates
     inv_m = 1.0 / det_m
     inv_z = 1.0 / det_z
 
@@ -249,7 +249,7 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     o2x, o2y, o2z = z1x * r1, z1y * r1, r0  # ω_<2
     t2x, t2y, t2z = o2y * a1z - o2z * a1y, o2z * a1x - o2x * a1z, o2x * a1y - o2y * a1x  # ż2
     o3x, o3y, o3z = o2x + a1x * r2, o2y + a1y * r2, o2z + a1z * r2  # ω_<3
-    t3x, t3y, t3z = o3y * a1z - o3z * a1y, o3z * a1x - o3x * a1z, o3x * a1y - o3y * a1x  # ż3 = ż4 − …
+    t3x, t3y, t3z = o3y * a1z - o3z * a1y, o3z * a1x - o3x * a1z, o3x * a1y - o3y * a1x  # ż3
     o4x, o4y, o4z = o3x + a1x * r3, o3y + a1y * r3, o3z + a1z * r3  # ω_<4
     t4x, t4y, t4z = o4y * a1z - o4z * a1y, o4z * a1x - o4x * a1z, o4x * a1y - o4y * a1x  # ż4
     o5x, o5y, o5z = o4x + a1x * r4, o4y + a1y * r4, o4z + a1z * r4  # ω_<5

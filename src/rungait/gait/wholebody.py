@@ -185,7 +185,11 @@ def phase_breaks(phase: np.ndarray) -> np.ndarray:
 
 def _evaluate_motion(spline: ClampedQuinticSpline, t: np.ndarray) -> BaseMotion:
     """The base motion of a spline of (p, e) at ``t``."""
-    y, dy, ddy = spline.evaluate(t)
+    return _motion_of(*spline.evaluate(t))
+
+
+def _motion_of(y: np.ndarray, dy: np.ndarray, ddy: np.ndarray) -> BaseMotion:
+    """The base motion of (p, e) (…, 6) and its first two time derivatives."""
     rot, quat, w, wd = euler_motion(y[..., 3:], dy[..., 3:], ddy[..., 3:])
     return BaseMotion(y[..., :3], dy[..., :3], ddy[..., :3], rot, quat, w, wd)
 
@@ -446,8 +450,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     for it in range(options.stance_yaw_iterations + 1):
         yaw = e[..., 2:] + matvec(phi, z)[..., None]
         turned = ClampedQuinticSpline.fit(nodes, yaw, breaks=breaks).evaluate(nodes[:, st])
-        y, dy, ddy = (np.concatenate([h, r], axis=-1) for h, r in zip(held, turned, strict=True))
-        motion = BaseMotion(y[..., :3], dy[..., :3], ddy[..., :3], *euler_motion(y[..., 3:], dy[..., 3:], ddy[..., 3:]))
+        motion = _motion_of(*(np.concatenate([h, r], axis=-1) for h, r in zip(held, turned, strict=True)))
         inv_st = _needed(robot, motion, st_soles, contact)  # type: ignore[arg-type]
         w = inv_st.ground_wrench
         zmp = zmp_and_yaw(w)[0]
