@@ -1,6 +1,7 @@
 """The running procedure: phases, their times, the contact schedule and the whole-body CoM plan.
 
-Procedure (defaults: cycle 1.2 s, so a step takes T_st = 0.6 s; two periodic cycles; 4.8 s in all)::
+Procedure (defaults: cycle 0.8 s, so a step takes T_st = 0.4 s; two periodic cycles; 3.2 s in all; the paper's
+1.2 s cycle is ``cycle_time=1.2``, 4.8 s in all: docs/model.md §4, *The cycle*)::
 
     phase            interval                       feet          CoM (docs/model.md §4)
     start            [0, T_st]                      both          from rest to the state of the first stance
@@ -46,9 +47,11 @@ class GaitOptions:
     """Options of the running procedure.
 
     Attributes:
-        cycle_time: one running cycle = two steps [s]; the paper's 1.2 s.
-        running_cycles: periodic cycles between the start and the stop gait; 2 gives the paper's 4.8 s.
-        sample_rate: samples per second of the returned trajectory [Hz]; default 100 Hz (481 samples over 4.8 s).
+        cycle_time: one running cycle = two steps [s]; default 0.8 s, the paper's is 1.2 s (docs/model.md §4: with
+            a stance force that vanishes at touchdown and take-off, 1.2 s needs a 10–16 cm stance dip).
+        running_cycles: periodic cycles between the start and the stop gait; 2 gives 3.2 s (the paper's 4.8 s at
+            its 1.2 s cycle).
+        sample_rate: samples per second of the returned trajectory [Hz]; default 100 Hz (321 samples over 3.2 s).
         hip_height_ratio: hip height above the ankle at touchdown and take-off, and standing, as a fraction of
             thigh + shank [-]. The stance dip below it follows from the impulse balance (docs/model.md §4).
         swing_height: apex height of the swing sole above the floor [m].
