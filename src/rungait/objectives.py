@@ -644,7 +644,7 @@ def _evaluate(traj: GaitTrajectory, opts: EvaluationOptions, edge: EdgeCheck | N
     )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _nan_max_update(m, v):  # pragma: no cover - numba
     """One step of ndarray.max: NaN is sticky."""
     return v if (v > m or v != v) else m
@@ -684,12 +684,12 @@ class ScoreInputs(NamedTuple):
     z_bound: float
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _score_sums(ins, out):  # pragma: no cover - numba
     _score_range(0, ins.power.shape[0], ins, np.empty(ins.power.shape[1]), out)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _score_sums_parallel(n_chunks, ins, out):  # pragma: no cover - numba
     n = ins.power.shape[0]
     step = (n + n_chunks - 1) // n_chunks
@@ -697,7 +697,7 @@ def _score_sums_parallel(n_chunks, ins, out):  # pragma: no cover - numba
         _score_range(ch * step, min(n, (ch + 1) * step), ins, np.empty(ins.power.shape[1]), out)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _score_range(lo, hi, ins, buf, out):  # pragma: no cover - numba
     """Per gait g in [lo, hi) of :class:`ScoreInputs` ``ins`` (p = ``ins.power``, (N, T)): the time reductions of
     :func:`_score` (sums in sample order, NaN-propagating maxima); ``buf`` (T,) is the caller's scratch.
@@ -801,13 +801,13 @@ def _lower_between_samples(f: np.ndarray, grid: np.ndarray | None = None) -> np.
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _second_difference(fp, fc, fn):  # pragma: no cover - numba
     """h²·|f″| at the middle of three neighbours, as numpy evaluates f[2:] − 2 f[1:-1] + f[:-2]."""
     return abs(fn - 2.0 * fc + fp)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _between_rows(f, k, on_grid, out):  # pragma: no cover - numba
     n, m = f.shape
     kk = np.empty(m, dtype=np.int64)

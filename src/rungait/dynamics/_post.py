@@ -31,7 +31,7 @@ from .zmp import zmp_point
 __all__ = ["PARALLEL_MIN_SAMPLES", "FlightSums", "PostInputs", "PostOutputs", "postprocess", "series_sum"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def series_sum(a, s, n):  # pragma: no cover - numba
     """Σ a[s : s + n], summed in order [same units as a]."""
     r = 0.0
@@ -100,7 +100,7 @@ class FlightSums(NamedTuple):
     moment_integral_max: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
     """Samples ``lo`` to ``hi`` of :class:`PostInputs` ``ins`` into :class:`PostOutputs` ``outs``; ``pts``
     (8, 2) and ``hull`` (17, 2) are the caller's scratch."""
@@ -165,14 +165,14 @@ def _post_range(lo, hi, ins, outs, pts, hull):  # pragma: no cover - numba
             moment_rate[i, 2] = gz
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _post_serial(ins, outs):  # pragma: no cover - numba
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
     _post_range(0, ins.wrench.shape[0], ins, outs, pts, hull)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _post_parallel(n_chunks, ins, outs):  # pragma: no cover - numba
     m = ins.wrench.shape[0]
     step = (m + n_chunks - 1) // n_chunks
@@ -183,7 +183,7 @@ def _post_parallel(n_chunks, ins, outs):  # pragma: no cover - numba
         _post_range(ch * step, min(m, (ch + 1) * step), ins, outs, pts, hull)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _flight_sums(force, moment, contact, n_t, dt, weight, sums):  # pragma: no cover - numba
     """Per gait (rows of ``n_t`` samples) into :class:`FlightSums` ``sums``: ∫ force and moment dt over the flight
     samples (rectangle rule), flight duration, relative residual, and the largest ∫ moment dt over one flight."""

@@ -26,7 +26,7 @@ from numba import njit
 __all__ = ["FlightResidual", "double_support_share", "mask_runs"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def double_support_share(px: float, py: float, clx: float, cly: float, crx: float, cry: float) -> float:
     """Share α_R ∈ [0, 1] of the ground wrench carried by the right foot in double support (ZMP-projection rule).
 

@@ -107,7 +107,7 @@ def cwc_yaw_bounds(
     return tmin, tmax
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _shares(points, cx, cy, lam, p):  # pragma: no cover - numba
     """Rigid-plate pressure shares p (P,) [-] for a CoP (cx, cy) [m] inside the points' bounding box, by a
     semismooth Newton iteration on the dual of min ½‖p‖² s.t. Σ p_i (1, x_i, y_i) = (1, cx, cy), p ≥ 0 (strictly
@@ -183,7 +183,7 @@ def _shares(points, cx, cy, lam, p):  # pragma: no cover - numba
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _onto_hull(box, cx, cy):  # pragma: no cover - numba
     """The CoP (cx, cy) [m] moved into the points' box ``box[0:4]``, _INSET inside its edges (on a box of zero
     width, its middle)."""
@@ -198,7 +198,7 @@ def _onto_hull(box, cx, cy):  # pragma: no cover - numba
     return cx, cy
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _yaw_radius(points, kt, box, cx, cy, lam, p):  # pragma: no cover - numba
     """κ(c) = Σ p_i √(|r_i − c|² + k_t²) [m] for the CoP (cx, cy) in the sole frame: 0 outside the sole (box[4:8]);
     a CoP between the points' hull (box[0:4]) and the sole's edge is taken on the hull."""
@@ -216,7 +216,7 @@ def _yaw_radius(points, kt, box, cx, cy, lam, p):  # pragma: no cover - numba
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rigid_row(n, cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower):  # pragma: no cover - numba
     nan = np.nan
     lam = np.zeros((2, 3))
@@ -258,13 +258,13 @@ def _rigid_row(n, cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower):  #
         lower[n, t] = lever - cap
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _rigid_parallel(cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower):  # pragma: no cover - numba
     for n in prange(zmp.shape[0]):
         _rigid_row(n, cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rigid_serial(cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower):  # pragma: no cover - numba
     for n in range(zmp.shape[0]):
         _rigid_row(n, cw, sc, sr, zmp, valid, mu, points, kt, box, upper, lower)

@@ -120,7 +120,7 @@ class BodyPoses:
     sole_center: np.ndarray
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _tree_link(tree, b, cq, sq, rot, pos):  # pragma: no cover - numba
     """Body b's rotation and origin from its parent's, for the cosine ``cq`` and sine ``sq`` of its joint angle."""
     pp = tree.parent[b]
@@ -138,7 +138,7 @@ def _tree_link(tree, b, cq, sq, rot, pos):  # pragma: no cover - numba
         rot[b, r, cj] = -sq * ri + cq * rj
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def _tree_root(base_pos, base_rot, rot, pos):  # pragma: no cover - numba
     for r in range(3):
         pos[0, r] = base_pos[r]
@@ -146,7 +146,7 @@ def _tree_root(base_pos, base_rot, rot, pos):  # pragma: no cover - numba
             rot[0, r, c] = base_rot[r, c]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
     """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
     pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares
@@ -156,7 +156,7 @@ def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - num
         _tree_link(tree, b, np.cos(q[b - 1]), np.sin(q[b - 1]), rot, pos)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, nogil=True, inline="always")
 def tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos):  # pragma: no cover - numba
     """:func:`tree_poses` for joint angles given by their cosines ``cq`` and sines ``sq`` (B − 1,): a caller that
     has them without trigonometry (the leg IK) saves two transcendental calls per joint."""
@@ -165,7 +165,7 @@ def tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos):  # pragma: no cov
         _tree_link(tree, b, cq[b - 1], sq[b - 1], rot, pos)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _fk_kernel(tree, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover - numba
     m_samples = q.shape[0]
     nb = tree.parent.shape[0]

@@ -110,7 +110,7 @@ class InverseDynamics:
         return w
 
 
-@njit(cache=True, fastmath={"contract", "nsz", "arcp"})
+@njit(cache=True, nogil=True, fastmath={"contract", "nsz", "arcp"})
 def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
     """Samples lo..hi-1. One call per chunk: a call per sample cost as much as the sample.
 
@@ -337,20 +337,20 @@ def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
         apow[i] = pw
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ne_scratch(nb):  # pragma: no cover - numba
     """One sample's per-body work arrays (R, P, W, DW, A, Z, F) for :func:`_ne_range`."""
     return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)),
             np.zeros((nb, 3)), np.empty((nb, 6)))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ne_serial(tree, ins, outs):  # pragma: no cover - numba
     # scratch, once per call: the per-sample loop allocates nothing
     _ne_range(0, ins[8].shape[0], tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, nogil=True, parallel=True)
 def _ne_parallel(tree, ins, n_chunks, outs):  # pragma: no cover - numba
     m_samples = ins[8].shape[0]
     step = (m_samples + n_chunks - 1) // n_chunks

@@ -37,7 +37,7 @@ class SupportPolygon:
     center: np.ndarray
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # pragma: no cover - numba
     """Support polygon of sample ``i`` into ``verts[i]``, ``count[i]``; ``pts`` (8, 2), ``hull`` (17, 2) scratch."""
     n = 0
@@ -92,7 +92,7 @@ def hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull):  # 
     count[i] = k
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _hull_kernel(sole_pos, sole_rot, local, use, verts, count):  # pragma: no cover - numba
     pts = np.empty((8, 2))
     hull = np.empty((17, 2))
@@ -100,7 +100,7 @@ def _hull_kernel(sole_pos, sole_rot, local, use, verts, count):  # pragma: no co
         hull_sample(i, sole_pos, sole_rot, local, use, verts, count, pts, hull)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
     """Signed distance of (px, py) to the polygon of sample ``i`` (NaN if either is undefined)."""
     n = count[i]
@@ -130,7 +130,7 @@ def distance_sample(verts, count, i, px, py):  # pragma: no cover - numba
     return d_line if inside else -d_seg
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _distance_kernel(verts, count, point, out):  # pragma: no cover - numba
     for i in range(verts.shape[0]):
         out[i] = distance_sample(verts, count, i, point[i, 0], point[i, 1])

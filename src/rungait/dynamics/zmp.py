@@ -34,7 +34,7 @@ __all__ = ["FZ_MIN_FRACTION", "zmp_and_yaw", "zmp_point"]
 FZ_MIN_FRACTION = 0.10
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def zmp_point(fx, fy, fz, nx, ny, nz):  # pragma: no cover - numba
     """The one implementation of the ZMP and the yaw moment about it: for a ground wrench (f, n_O) about the world
     origin [N, N·m], p = (−n_Oy / f_z, n_Ox / f_z) [m] and M_z = n_Oz − p_x f_y + p_y f_x [N·m] (non-finite where
@@ -45,7 +45,7 @@ def zmp_point(fx, fy, fz, nx, ny, nz):  # pragma: no cover - numba
     return px, py, nz - px * fy + py * fx
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _zmp_rows(w, zmp, yaw):  # pragma: no cover - numba
     for i in range(w.shape[0]):
         zmp[i, 0], zmp[i, 1], yaw[i] = zmp_point(w[i, 0], w[i, 1], w[i, 2], w[i, 3], w[i, 4], w[i, 5])

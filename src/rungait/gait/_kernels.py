@@ -79,7 +79,7 @@ def leg_arrays(robot: Robot) -> LegArrays:
     return out
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     """Inverse kinematics (leg_ik) of row ``i`` as the cosine and sine of each joint angle, without an angle:
     ``cs`` = (cos, sin) of hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll (12 values), the reach
@@ -144,7 +144,7 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     return cs, violation, parts
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _angles_of(parts):  # pragma: no cover - numba
     """The six joint angles [rad] (hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll) from the ``parts``
     of :func:`_leg_solve`."""
@@ -163,7 +163,7 @@ def _angles_of(parts):  # pragma: no cover - numba
     return hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     """One leg-sample: q, q̇, q̈ and the reach violation, reading row ``i`` of ``ins`` = (ankle (M, 3), foot_rot
     (M, 3, 3), twist (M, 6), twist_rate (M, 6)) and writing row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol
@@ -277,7 +277,7 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     qdd[o, 0], qdd[o, 1], qdd[o, 2], qdd[o, 3], qdd[o, 4], qdd[o, 5] = a0, a1, a2, a3, a4, a5
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
     """The joint rates (or accelerations) for a twist (or its rate less J̇q̇) (v, ω) of the ankle point and the foot:
     :func:`_leg_sample_io`'s two 3 × 3 systems by their adjugates. ``geo`` = (the ankle point p, the pitch axis, the
@@ -297,13 +297,13 @@ def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
     return r0, r1, r2, r3, r4, r5
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _serial(ins, leg, outs):  # pragma: no cover - numba
     for i in range(ins[0].shape[0]):
         _leg_sample_io(i, i, ins, leg, outs)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _parallel(ins, leg, n_chunks, outs):  # pragma: no cover - numba
     m = ins[0].shape[0]
     step = (m + n_chunks - 1) // n_chunks
@@ -385,14 +385,14 @@ def leg_ik_rates(
     return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _com_scratch(nb):  # pragma: no cover - numba
     """(ank, fr, cq, sq, rot, pos): one node's work arrays for :func:`_com_at`."""
     return (np.empty((1, 3)), np.empty((1, 3, 3)), np.empty(nb - 1), np.empty(nb - 1), np.empty((nb, 3, 3)),
             np.empty((nb, 3)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover - numba
     """Whole-body CoM (x, y, z) [m] and the worst leg's reach violation [m] of one base pose (3,), (3, 3) with flat
     soles at ``sole`` (2, 3): leg IK, then the tree's forward kinematics
@@ -428,7 +428,7 @@ def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover -
     return cx / total, cy / total, cz / total, worst
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _com_range(lo, hi, base_pos, base_rot, sole, leg, tree, out, reach):  # pragma: no cover - numba
     """Rows lo … hi − 1 of :func:`whole_body_com`."""
     scratch = _com_scratch(tree.parent.shape[0])
@@ -436,7 +436,7 @@ def _com_range(lo, hi, base_pos, base_rot, sole, leg, tree, out, reach):  # prag
         out[i, 0], out[i, 1], out[i, 2], reach[i] = _com_at(base_pos[i], base_rot[i], sole[i], leg, tree, scratch)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _com_parallel(n_chunks, base_pos, base_rot, sole, leg, tree, out, reach):  # pragma: no cover - numba
     m = base_pos.shape[0]
     step = (m + n_chunks - 1) // n_chunks
@@ -471,7 +471,7 @@ def whole_body_com(base_pos: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
 JACOBIAN_STEP = 1e-5
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _inverse_jacobian(j, inv):  # pragma: no cover - numba
     """``inv`` ← j⁻¹ for the 3 × 3 CoM Jacobian ``j``; a Jacobian that is not finite or has |det| ≤ 10⁻⁹ (legs the
     IK cannot follow) is replaced by 0.65·I, the standing one's order of magnitude, so that such a gait is planned
@@ -501,7 +501,7 @@ def _inverse_jacobian(j, inv):  # pragma: no cover - numba
     inv[2, 2] = (j[0, 0] * j[1, 1] - j[0, 1] * j[1, 0]) / det
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solve_range(lo, hi, target, base_rot, sole, guess, iterations, fresh, leg, tree, pos, inv
                  ):  # pragma: no cover - numba
     """Rows lo … hi − 1 of :func:`solve_base_nodes`."""
@@ -533,7 +533,7 @@ def _solve_range(lo, hi, target, base_rot, sole, guess, iterations, fresh, leg, 
             pos[i, r] = p[r]
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _solve_parallel(n_chunks, target, base_rot, sole, guess, iterations, fresh, leg, tree, pos, inv
                     ):  # pragma: no cover - numba
     m = target.shape[0]
@@ -569,7 +569,7 @@ def solve_base_nodes(target: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
     return pos.reshape(shape + (3,)), k_inv.reshape(shape + (3, 3))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
     """Rows lo … hi − 1 of :func:`leg_motion`: the ankle target and its twist in the base frame from the base and
     sole motion (world frame), then :func:`_leg_sample_io` for each leg. ``base`` = (position, rotation, velocity,
@@ -621,7 +621,7 @@ def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
             _leg_sample_io(0, 2 * i + f, ins, leg, outs)
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _motion_parallel(n_chunks, base, soles, leg, outs):  # pragma: no cover - numba
     m = base[0].shape[0]
     step = (m + n_chunks - 1) // n_chunks
@@ -673,7 +673,7 @@ def leg_motion(base: tuple[np.ndarray, ...], soles: tuple[np.ndarray, np.ndarray
     return angles, qd.reshape(shape + (12,)), qdd.reshape(shape + (12,)), viol.reshape(shape + (2,))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _phase_at(bounds, coef, p, t, ax):  # pragma: no cover - numba
     """Value, d/dt and d²/dt² of axis ``ax`` of gait ``p``'s piecewise polynomial at time ``t`` (a time on a
     boundary takes the later phase)."""
@@ -697,7 +697,7 @@ def _phase_at(bounds, coef, p, t, ax):  # pragma: no cover - numba
     return y, d1 / dur, 2.0 * d2 / (dur * dur)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _phase_poly_rows(lo, hi, bounds, coef, tt, pos, vel, acc):  # pragma: no cover - numba
     n_t = tt.shape[1]
     for p in range(lo, hi):
@@ -706,7 +706,7 @@ def _phase_poly_rows(lo, hi, bounds, coef, tt, pos, vel, acc):  # pragma: no cov
                 pos[p, k, ax], vel[p, k, ax], acc[p, k, ax] = _phase_at(bounds, coef, p, tt[p, k], ax)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _crossing_rows(bounds, coef, lo, hi, ax, target, rising, steps, out):  # pragma: no cover - numba
     n, e = lo.shape
     for p in range(n):
@@ -735,7 +735,7 @@ def phase_crossing(bounds: np.ndarray, coef: np.ndarray, lo: np.ndarray, hi: np.
     return out
 
 
-@njit(cache=True, parallel=True, error_model="numpy")
+@njit(cache=True, nogil=True, parallel=True, error_model="numpy")
 def _phase_poly_parallel(n_chunks, bounds, coef, tt, pos, vel, acc):  # pragma: no cover - numba
     n = tt.shape[0]
     step = (n + n_chunks - 1) // n_chunks
@@ -765,7 +765,7 @@ def phase_polynomials(bounds: np.ndarray, coef: np.ndarray, t: np.ndarray
     return pos, vel, acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _euler_rows(e, ed, edd, rates, rot, quat, w, wd):  # pragma: no cover - numba
     """Rows of :func:`euler_kinematics`: R (and with ``rates`` the quaternion, ω, ω̇) of ZYX angles, row by row."""
     for i in range(e.shape[0]):
@@ -813,7 +813,7 @@ def euler_kinematics(e: np.ndarray, ed: np.ndarray | None = None, edd: np.ndarra
     return rot.reshape(shape + (3, 3)), quat.reshape(shape + (4,)), w.reshape(shape + (3,)), wd.reshape(shape + (3,))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _matvec_rows(m, v, out):  # pragma: no cover - numba
     for i in range(m.shape[0]):
         for r in range(m.shape[1]):
@@ -834,8 +834,8 @@ def matvec(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out.reshape(shape + (n_r,))
 
 
-@njit(cache=True, error_model="numpy")
-def _normal_rows(g, w, r, a, b):  # pragma: no cover - numba
+@njit(cache=True, nogil=True, error_model="numpy")
+def _normal_rows(g, w, r, a, b, with_matrix):  # pragma: no cover - numba
     n_m, n_z = g.shape[1], g.shape[2]
     for i in range(g.shape[0]):
         for p in range(n_z):
@@ -843,6 +843,8 @@ def _normal_rows(g, w, r, a, b):  # pragma: no cover - numba
             for m in range(n_m):
                 sb = sb + g[i, m, p] * w[i, m] * r[i, m]
             b[i, p] = sb
+            if not with_matrix:
+                continue
             for q in range(p, n_z):
                 sa = 0.0
                 for m in range(n_m):
@@ -851,22 +853,24 @@ def _normal_rows(g, w, r, a, b):  # pragma: no cover - numba
                 a[i, q, p] = sa
 
 
-def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray, with_matrix: bool = True
+                     ) -> tuple[np.ndarray | None, np.ndarray]:
     """The normal equations of weighted least squares per batch row: A = Gᵀ W G (N, Z, Z) and b = Gᵀ W r (N, Z)
     for G (N, M, Z), weights w (N, M) and residuals r (N, M), summed left to right over M (the same bits whatever
-    the batch, unlike a BLAS path chosen by shape, alignment and thread count)."""
+    the batch, unlike a BLAS path chosen by shape, alignment and thread count). ``with_matrix=False``: b only (A is
+    None), for a G and w that do not change between calls."""
     g = np.ascontiguousarray(g, dtype=np.float64)
     w = np.ascontiguousarray(w, dtype=np.float64)
     r = np.ascontiguousarray(r, dtype=np.float64)
     if g.ndim != 3 or w.shape != g.shape[:2] or r.shape != g.shape[:2]:
         raise ValueError(f"normal_equations needs G (N, M, Z) and w, r (N, M), got {g.shape}, {w.shape}, {r.shape}")
     n, _, n_z = g.shape
-    a, b = np.empty((n, n_z, n_z)), np.empty((n, n_z))
-    _normal_rows(g, w, r, a, b)
-    return a, b
+    a, b = np.empty((n, n_z, n_z) if with_matrix else (0, 0, 0)), np.empty((n, n_z))
+    _normal_rows(g, w, r, a, b, with_matrix)
+    return (a if with_matrix else None), b
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _horner(c, r, s):  # pragma: no cover - numba
     """Row r of the ascending coefficients c (R, D) at s, by Horner's rule from the highest power (no fused
     multiply-add: the same bits as numpy's ``y * s + c``)."""
@@ -877,19 +881,19 @@ def _horner(c, r, s):  # pragma: no cover - numba
     return y
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _horner_rows(c, s, out):  # pragma: no cover - numba
     for r in range(c.shape[0]):
         out[r] = _horner(c, r, s[r])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _horner_at(c, s, out):  # pragma: no cover - numba
     for r in range(c.shape[0]):
         out[r] = _horner(c, r, s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _horner_grid(c, s, out):  # pragma: no cover - numba
     for r in range(c.shape[0]):
         for k in range(s.shape[0]):
@@ -924,7 +928,7 @@ def polynomial_grid(c: np.ndarray, s: np.ndarray) -> np.ndarray:
     return out.reshape(shape + (out.shape[1],))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _zero_end_rows(t, a, e, v):  # pragma: no cover - numba
     n, m, d = a.shape
     for i in range(n):
@@ -956,7 +960,7 @@ def integrate_to_zero(t: np.ndarray, a: np.ndarray) -> tuple[np.ndarray, np.ndar
     return e, v
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _poly_mul_rows(a, b, out):  # pragma: no cover - numba
     """out ← a·b row by row for ascending coefficients (R, D), truncated to D terms; the terms of b above its
     highest coefficient that is non-zero in any row are skipped, and the products are added in order of b's

@@ -107,6 +107,11 @@ class ComPlan:
     step_mismatch: np.ndarray
     stance_dip: np.ndarray
 
+    def rows(self, rows: slice) -> ComPlan:
+        """The plan of the gaits ``rows`` only."""
+        return ComPlan(self.bounds[rows], self.coef[rows], self.landing_offset[rows], self.takeoff_offset[rows],
+                       self.step_mismatch[rows], self.stance_dip[rows])
+
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM position [m], velocity [m/s] and acceleration [m/s²], each (N, T, 3), at times ``t`` (T,) or (N, T).
 

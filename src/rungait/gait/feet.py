@@ -18,14 +18,14 @@ from .timeline import ContactInterval, Timeline
 
 __all__ = ["sole_motion"]
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _smoothstep(u):  # pragma: no cover - numba
     """Quintic 10u³ − 15u⁴ + 6u⁵ and its derivatives in u."""
     return (math.pow(u, 3.0) * (10 - 15 * u + 6 * (u * u)), 30 * (u * u) * ((1 - u) * (1 - u)),
             60 * u * (1 - u) * (1 - 2 * u))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _airborne(starts, ends, p, t, side):  # pragma: no cover - numba
     """The foot with contact intervals ``starts``/``ends`` (N, C) is off the ground just after (side +1) or
     before (−1) the time t in row p."""
@@ -36,7 +36,7 @@ def _airborne(starts, ends, p, t, side):  # pragma: no cover - numba
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _one_sole(tt, starts, ends, xs, o_starts, o_ends, lateral, swing_height, flight, f, pos, vel, acc, on
               ):  # pragma: no cover - numba
     """Sole ``f``'s rows of :func:`sole_motion` (written into (N, T, 2, 3) and (N, T, 2)) from its contact intervals

@@ -41,7 +41,7 @@ def _checked_inputs(knots: np.ndarray, values: np.ndarray, *ends: np.ndarray | f
                           for e in ends)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _interval(knots, p, t):  # pragma: no cover - numba
     """Number of interior knots of particle ``p`` at or before ``t``: the piece holding ``t`` (0 for NaN)."""
     lo, hi = 1, knots.shape[1] - 1  # count the knots[p, 1:-1] <= t by bisection (they increase strictly)
@@ -131,7 +131,7 @@ class ClampedQuinticSpline:
         return y, dy, ddy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _fit_quintic_rows(t, f, v0, vn, a0, an, brk, v, a):  # pragma: no cover - numba
     """Rates ``v`` and accelerations ``a`` (N, K, D) of the clamped quintic splines.
 
@@ -236,7 +236,7 @@ def _fit_quintic_rows(t, f, v0, vn, a0, an, brk, v, a):  # pragma: no cover - nu
                 a[p, i, j] = x1 / sc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _quintic_coefficients(t, f, v, a, c):  # pragma: no cover - numba
     """``c`` (N, K − 1, D, 3): each piece's (c₃, c₄, c₅) from its ends' (f, v, a) (the class docstring)."""
     n_batch, k, d = f.shape
@@ -255,7 +255,7 @@ def _quintic_coefficients(t, f, v, a, c):  # pragma: no cover - numba
                 c[p, i, j, 2] = (6.0 * yy - 3.0 * vv * h + 0.5 * aa * h * h) * ih3 * ih2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _evaluate_quintic_rows(knots, values, rates, accs, coef, t, iv, y, dy, ddy):  # pragma: no cover - numba
     """Fill ``y``, ``dy``, ``ddy`` (N, T, D) at ``t`` (N, T); ``iv`` (N, T) forces the pieces unless it is empty."""
     n, n_t = t.shape

@@ -140,6 +140,10 @@ class ContactInterval:
     end: np.ndarray
     x: np.ndarray
 
+    def rows(self, rows: slice) -> ContactInterval:
+        """The same interval for the gaits ``rows`` only."""
+        return ContactInterval(self.start[rows], self.end[rows], self.x[rows])
+
 
 @dataclass(frozen=True, eq=False)
 class Timeline:
@@ -163,6 +167,12 @@ class Timeline:
     @property
     def n_phases(self) -> int:
         return int(self.kind.size)
+
+    def rows(self, rows: slice) -> Timeline:
+        """The timeline of the gaits ``rows`` only (the phase kinds and stance feet are every gait's)."""
+        return Timeline(self.bounds[rows], self.kind, self.stance_foot,
+                        tuple(tuple(c.rows(rows) for c in foot) for foot in self.contacts),  # type: ignore[arg-type]
+                        self.flight_time[rows], self.stance_time[rows])
 
 
 def plan_timeline(params: np.ndarray, robot: Robot, options: GaitOptions) -> Timeline:

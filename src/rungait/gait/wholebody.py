@@ -41,6 +41,7 @@ from ..dynamics.newton_euler import InverseDynamics, inverse_dynamics
 from ..dynamics.zmp import FZ_MIN_FRACTION, zmp_and_yaw
 from ..robot import Robot
 from ..robot.mjcf import sole_contact
+from ..threads import map_rows
 from ._kernels import (
     euler_kinematics,
     integrate_to_zero,
@@ -355,8 +356,8 @@ def _yaw_design(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, k: int, m_st
 
 
 def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col: np.ndarray, phi: np.ndarray,
-                     phi_dd: np.ndarray, h: np.ndarray, h_all: np.ndarray, psi: np.ndarray, weight: float
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     phi_dd: np.ndarray, h: np.ndarray, h_all: np.ndarray, psi: np.ndarray, weight: float,
+                     a_psi: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The merit (N,) and one damped Gauss–Newton step (N, Z) of the trunk-yaw coefficients that minimise (each gait
     on its own row: no quantity mixes rows)
 
@@ -370,7 +371,8 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     ``w`` (N, S, M, 6): the wrenches the motion needs at the stance nodes; ``bounds`` (lower, upper) (N, S, M)
     there [N·m]; ``a_col`` (N, S, M, 6): ∂W/∂ω̇_z (the yaw column of the wrench map at each stance node);
     ``phi``, ``phi_dd``: :func:`_yaw_design`; ``h`` (N, S, M) and ``h_all`` (N, K): quadrature weights [s];
-    ``psi`` (N, K) [rad]; ``weight`` m g [N]."""
+    ``psi`` (N, K) [rad]; ``weight`` m g [N]; ``a_psi`` (N, Z, Z): Φᵀ diag(h_all) Φ, which does not change between
+    iterations (computed here if None)."""
     n = w.shape[0]
     lower, upper = bounds
     half = np.maximum(0.5 * (upper - lower), 0.004 * weight)  # floored: 20 % of m g at a 2 cm yaw radius
@@ -389,7 +391,9 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     r, hh = u.reshape(n, -1), h.reshape(n, -1)
     lam = (0.05 / _YAW_EXCURSION) ** 2 * np.sum(hh, axis=1) / np.sum(h_all, axis=1)
     a_u, b_u = normal_equations(g, hh, r)
-    a_psi, b_psi = normal_equations(phi, h_all, psi)
+    a_fixed, b_psi = normal_equations(phi, h_all, psi, with_matrix=a_psi is None)
+    a_psi = a_fixed if a_psi is None else a_psi
+    assert a_psi is not None
     normal = a_u + lam[:, None, None] * a_psi
     rhs = b_u + lam[:, None] * b_psi
     t_st = np.maximum(np.sum(hh, axis=1), 1e-12)
@@ -443,6 +447,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
     z = best = np.zeros((n, phi.shape[-1]))
     best_cost = np.full(n, np.inf)
     a_yaw = None
+    a_psi = normal_equations(phi, h_all, np.zeros(h_all.shape))[0]  # the yaw term's matrix: the same every iteration
     # the loop changes the trunk yaw only: the other five coordinates are fitted and evaluated once (the fit solves
     # each coordinate on its own, so the motion is the same, bit for bit, as a fit of all six per iteration)
     held = ClampedQuinticSpline.fit(nodes, np.concatenate([p, e[..., :2]], axis=-1), breaks=breaks
@@ -460,7 +465,7 @@ def _stance_yaw(robot: Robot, options: GaitOptions, tl: Timeline, nodes: np.ndar
             a_yaw = _wrench_map(robot, motion, st_soles[0], (5,))[..., 0].reshape(n, st_ph.size, m_st, 6)
         shape = (n, st_ph.size, m_st)
         cost, gn = _stance_yaw_step(w.reshape(shape + (6,)), (bounds[0].reshape(shape), bounds[1].reshape(shape)),
-                                    a_yaw, phi, phi_dd, h_st, h_all, yaw[..., 0], weight)
+                                    a_yaw, phi, phi_dd, h_st, h_all, yaw[..., 0], weight, a_psi)
         better = cost < best_cost
         best_cost = np.where(better, cost, best_cost)
         best = np.where(better[:, None], z, best)
@@ -483,6 +488,14 @@ class BasePlan:
     angles: np.ndarray
     breaks: np.ndarray
 
+    @staticmethod
+    def concatenate(parts: list[BasePlan]) -> BasePlan:
+        """One plan of the gaits of ``parts`` in order (the parts share their phase breaks)."""
+        if len(parts) == 1:
+            return parts[0]
+        nodes, pos, angles = (np.concatenate([getattr(p, f) for p in parts]) for f in ("nodes", "pos", "angles"))
+        return BasePlan(nodes, pos, angles, parts[0].breaks)
+
     @cached_property
     def spline(self) -> ClampedQuinticSpline:
         """The clamped quintic spline of (p, e) through the nodes (at rest at both ends, C² only at
@@ -499,9 +512,14 @@ class BasePlan:
 
 def resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
     """The base solved at the planning nodes (steps 1–5 of the table above). Gaits the legs cannot follow give
-    non-finite or wild values, never an exception."""
-    with np.errstate(all="ignore"):
-        return _resolve_base(robot, options, tl, com, theta)
+    non-finite or wild values, never an exception. Each gait is solved on its own: a batch is split into row chunks
+    on threads (:func:`rungait.threads.map_rows`), with the same result bit for bit."""
+
+    def solve(rows: slice) -> BasePlan:
+        with np.errstate(all="ignore"):
+            return _resolve_base(robot, options, tl.rows(rows), com.rows(rows), theta[rows])
+
+    return BasePlan.concatenate(map_rows(solve, theta.shape[0]))
 
 
 def _resolve_base(robot: Robot, options: GaitOptions, tl: Timeline, com: ComPlan, theta: np.ndarray) -> BasePlan:
