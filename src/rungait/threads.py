@@ -11,7 +11,8 @@ kernel. Measured by ``benchmarks/bench_evaluate.py`` (README, *Performance*).
 
 A chunk runs with one numba thread (the setting is thread-local), so the kernels never nest thread pools. The
 split is off when the caller has one numba thread (``NUMBA_NUM_THREADS=1``, or ``numba.set_num_threads(1)``, as a
-campaign's worker processes do) and for batches of fewer than :data:`MIN_ROWS_PER_THREAD` rows per thread.
+campaign's worker processes do) and for batches of fewer than :data:`MIN_ROWS_PER_THREAD` rows per thread. It uses
+one chunk per numba thread; it was measured on 2 cores only (with more, the glue's share of the GIL limits it).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ MIN_ROWS_PER_THREAD = 12
 
 _lock = threading.Lock()
 _pool: ThreadPoolExecutor | None = None
+_pool_size = 0
 
 
 def row_chunks(n: int, threads: int) -> list[slice]:
@@ -44,19 +46,20 @@ def row_chunks(n: int, threads: int) -> list[slice]:
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
-    global _pool
+    """The process's pool, with at least ``workers`` threads (a smaller one is replaced once its work is done)."""
+    global _pool, _pool_size
     with _lock:
-        if _pool is None or _pool._max_workers < workers:
+        if _pool is None or _pool_size < workers:
             if _pool is not None:
                 _pool.shutdown(wait=False)
-            _pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rungait-rows")
+            _pool, _pool_size = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rungait-rows"), workers
         return _pool
 
 
 def _forget_pool() -> None:
     """In a forked child the parent's pool threads do not exist: start over."""
-    global _pool, _lock
-    _pool, _lock = None, threading.Lock()
+    global _pool, _pool_size, _lock
+    _pool, _pool_size, _lock = None, 0, threading.Lock()
 
 
 os.register_at_fork(after_in_child=_forget_pool)
