@@ -126,3 +126,17 @@ def test_every_compiled_kernel_releases_the_gil():
                         if isinstance(v, CPUDispatcher) and v.__module__ == info.name})
     assert len(kernels) >= 60  # the walk found the kernels (68 in 11 modules on 2026-12-17)
     assert [k for k, nogil in kernels.items() if not nogil] == []
+
+
+def test_callers_on_threads_of_their_own_share_the_pool_and_get_their_own_bits():
+    """Two callers at once (a threaded Dask worker, a user's thread pool): their chunks queue on one pool, nothing
+    waits on itself, and each gets what it gets alone."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    xa, xb = _batch(24), _batch(30)[::-1].copy()
+    alone = [plan_gaits(x, ROBOT).base.angles for x in (xa, xb)]
+    with ThreadPoolExecutor(2) as callers:
+        both = list(callers.map(lambda x: plan_gaits(x, ROBOT).base.angles, (xa, xb)))
+    for a, b in zip(alone, both, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(alone[0]).max() > 0.01  # real trunk angles
