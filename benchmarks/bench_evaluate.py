@@ -11,8 +11,9 @@ Run: ``.venv/bin/python benchmarks/bench_evaluate.py [--repeats 5]``. Not a test
   the timed loop, so the loop is charged for the dynamics only.
 * A second reference: a bare Python loop of Pinocchio ``rnea`` + ``computeCentroidalMomentumTimeVariation`` over
   the same gait's samples (no contact Jacobians, no ZMP), the least a per-sample loop must do.
-* The planner's row split (:mod:`rungait.threads`): the full evaluation at batches 16, 40 and 400 with the
-  batch split into row chunks on threads and in one pass, alternately in the same run.
+* The planner's row split (:mod:`rungait.threads`): the full evaluation at batches 16, 24, 40 and 400 with the
+  batch split into one row chunk per thread (forced, whatever the batch) and in one pass, in the same run, and
+  which of the two the default takes.
 * A flop floor: an operation count of the Newton–Euler kernel and the post-processing per sample, divided by
   this machine's measured dense matrix-multiply rate on all cores (the best it can do), gives the lowest time
   any implementation of the same arithmetic could reach.
@@ -198,17 +199,22 @@ def main() -> None:
               f"({t_k / t_n * 1e6:.2f} µs/sample) = {t_k / (floor * cores / nt):.1f}x the {nt}-core floor")
     numba.set_num_threads(cores)
     if cores > 1:  # the planner's row chunks on threads (rungait.threads) against one pass, in the same run
-        print("\nthe planner's batch split into row chunks on threads (rungait.threads), against one pass:")
-        for n in (16, 40, 400):
+        print(f"\nthe planner's batch split into {cores} row chunks on threads (rungait.threads), against one pass "
+              f"(the default splits from {threads.MIN_ROWS_PER_THREAD} rows per thread):")
+        keep = threads.MIN_ROWS_PER_THREAD
+        for n in (16, 24, 40, 400):
             xn = x[:n]
             reps = args.repeats if n < 400 else max(2, args.repeats // 2)
-            t_on = best_of(lambda xn=xn: evaluate_gaits(xn, robot), reps) / n
-            keep, threads.MIN_ROWS_PER_THREAD = threads.MIN_ROWS_PER_THREAD, 1 << 62
+            timed = {}
             try:
-                t_off = best_of(lambda xn=xn: evaluate_gaits(xn, robot), reps) / n
+                for label, rows in (("split", 1), ("one pass", 1 << 62)):
+                    threads.MIN_ROWS_PER_THREAD = rows
+                    timed[label] = best_of(lambda xn=xn: evaluate_gaits(xn, robot), reps) / n
             finally:
                 threads.MIN_ROWS_PER_THREAD = keep
-            print(f"  batch {n:>3}: {t_off * 1e3:.3f} -> {t_on * 1e3:.3f} ms/gait ({t_off / t_on:.2f}x)")
+            default = "split" if len(threads.row_chunks(n, cores)) > 1 else "one pass"
+            print(f"  batch {n:>3}: {timed['one pass'] * 1e3:.3f} -> {timed['split'] * 1e3:.3f} ms/gait "
+                  f"({timed['one pass'] / timed['split']:.2f}x); the default: {default}")
     print(f"dynamics + objectives at batch 400: {t_dyn400 / floor:.1f}x the floor; "
           f"full evaluation: {per_gait[400][0] / floor:.1f}x (gait generation not in the flop count)")
 

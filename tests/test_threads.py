@@ -3,8 +3,13 @@ the batch in order, and every compiled kernel releases the GIL (else the threads
 
 import importlib
 import multiprocessing
+import os
 import pkgutil
+import subprocess
+import sys
+import textwrap
 import threading
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -140,3 +145,74 @@ def test_callers_on_threads_of_their_own_share_the_pool_and_get_their_own_bits()
     for a, b in zip(alone, both, strict=True):
         np.testing.assert_array_equal(a, b)
     assert np.abs(alone[0]).max() > 0.01  # real trunk angles
+
+
+def _run(code: str, threads: int = 2) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), NUMBA_NUM_THREADS=str(threads))
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_callers_with_different_chunk_counts_never_find_the_pool_shut():
+    """A caller that needs more threads replaces the pool; it cannot do so between another caller's submissions
+    (each submission slowed by 10 ms here to widen any gap: the old code failed this with 'cannot schedule new
+    futures after shutdown')."""
+    out = _run("""
+        import threading, time, numba
+        from concurrent.futures import ThreadPoolExecutor
+        import rungait.threads as th
+        orig = ThreadPoolExecutor.submit
+        def slow(self, *a, **k):
+            time.sleep(0.01)
+            return orig(self, *a, **k)
+        ThreadPoolExecutor.submit = slow
+        errors, done = [], []
+        def caller(k):
+            numba.set_num_threads(k)
+            try:
+                for _ in range(4):
+                    done.append(sum(r.stop - r.start for r in th.map_rows(lambda r: r, 48)))
+            except Exception as e:
+                errors.append(repr(e))
+        for _ in range(4):
+            th._forget_pool()  # the pool starts small each round
+            a, b = threading.Thread(target=caller, args=(2,)), threading.Thread(target=caller, args=(4,))
+            a.start(); time.sleep(0.012); b.start(); a.join(); b.join()
+        print(errors, len(done), set(done))
+    """, threads=4)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[0] == "[] 32 {48}", out.stdout
+
+
+def test_a_thread_still_running_at_interpreter_shutdown_evaluates_inline():
+    """concurrent.futures stops taking work before the interpreter joins the other threads: a batch evaluated then
+    (a non-daemon thread, an atexit handler) runs as one pass instead of failing."""
+    out = _run("""
+        import atexit, threading, time
+        import numpy as np
+        from rungait.gait import nominal_params
+        from rungait.gait.generator import plan_gaits
+        x = np.tile(nominal_params(), (24, 1))
+        ref = plan_gaits(x).base.angles
+        def late():
+            time.sleep(1.0)
+            print("thread", np.array_equal(plan_gaits(x).base.angles, ref), flush=True)
+        atexit.register(lambda: print("atexit", np.array_equal(plan_gaits(x).base.angles, ref), flush=True))
+        threading.Thread(target=late).start()
+    """)
+    assert out.returncode == 0, out.stderr
+    assert "thread True" in out.stdout and "atexit True" in out.stdout, out.stdout + out.stderr
+
+
+def test_a_chunk_that_maps_again_runs_it_inline():
+    def inner(rows):
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # as if a chunk raised its thread count
+        return threads.map_rows(lambda r: (r, threading.current_thread().name), 40)
+
+    result = []
+    guard = threading.Thread(target=lambda: result.append(threads.map_rows(inner, 40)), daemon=True)
+    guard.start()
+    guard.join(timeout=60)
+    assert not guard.is_alive(), "a chunk mapping again waited on itself"
+    for part in result[0]:
+        assert len(part) == 1 and part[0][0] == slice(0, 40)

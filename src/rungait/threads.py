@@ -20,7 +20,7 @@ from __future__ import annotations
 import os
 import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, wait
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 from typing import TypeVar
 
 __all__ = ["MIN_ROWS_PER_THREAD", "map_rows", "row_chunks"]
@@ -35,6 +35,7 @@ MIN_ROWS_PER_THREAD = 12
 _lock = threading.Lock()
 _pool: ThreadPoolExecutor | None = None
 _pool_size = 0
+_in_pool = threading.local()  # .active: this thread is one of the pool's
 
 
 def row_chunks(n: int, threads: int) -> list[slice]:
@@ -45,15 +46,28 @@ def row_chunks(n: int, threads: int) -> list[slice]:
     return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
 
-def _executor(workers: int) -> ThreadPoolExecutor:
-    """The process's pool, with at least ``workers`` threads (a smaller one is replaced once its work is done)."""
+def _submit(run: Callable[[slice], T], chunks: list[slice]) -> list[Future[T]] | None:
+    """Submit every chunk to the process's pool (grown to ``len(chunks)`` threads if smaller: the old pool finishes
+    what it holds), all under the lock, so that no other caller can replace the pool in between. None if the pool
+    takes no work (the interpreter is shutting down: ``concurrent.futures`` stops its pools before it joins the
+    other threads, or an ``atexit`` handler runs); then nothing was submitted."""
     global _pool, _pool_size
     with _lock:
-        if _pool is None or _pool_size < workers:
+        if _pool is None or _pool_size < len(chunks):
             if _pool is not None:
                 _pool.shutdown(wait=False)
-            _pool, _pool_size = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rungait-rows"), workers
-        return _pool
+            _pool = ThreadPoolExecutor(max_workers=len(chunks), thread_name_prefix="rungait-rows")
+            _pool_size = len(chunks)
+        futures: list[Future[T]] = []
+        try:
+            for rows in chunks:
+                futures.append(_pool.submit(run, rows))
+        except RuntimeError:  # cannot schedule new futures after (interpreter) shutdown
+            for f in futures:
+                f.cancel()
+            wait(futures)
+            return None
+        return futures
 
 
 def _forget_pool() -> None:
@@ -68,17 +82,23 @@ os.register_at_fork(after_in_child=_forget_pool)
 def map_rows(fn: Callable[[slice], T], n: int) -> list[T]:
     """``fn`` on row chunks of a batch of ``n`` rows (:func:`row_chunks` for the caller's numba thread count), on
     threads of one numba thread each; the results in row order. ``fn`` must compute each row on its own. An
-    exception in a chunk is raised here, after every chunk has finished."""
+    exception in a chunk is raised here, after every chunk has finished (the first chunk's in row order).
+
+    Runs inline, as one chunk, inside a pool thread (a chunk that raised its numba thread count and mapped again
+    would otherwise wait on itself) and when the pool takes no work (at interpreter shutdown)."""
     import numba
 
     chunks = row_chunks(n, numba.get_num_threads())
-    if len(chunks) == 1:
-        return [fn(chunks[0])]
+    if len(chunks) == 1 or getattr(_in_pool, "active", False):
+        return [fn(slice(0, n))]
 
     def run(rows: slice) -> T:
+        _in_pool.active = True
         numba.set_num_threads(1)
         return fn(rows)
 
-    futures = [_executor(len(chunks)).submit(run, rows) for rows in chunks]
+    futures = _submit(run, chunks)
+    if futures is None:
+        return [fn(slice(0, n))]
     wait(futures)
     return [f.result() for f in futures]
