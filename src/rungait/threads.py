@@ -28,7 +28,7 @@ __all__ = ["MIN_ROWS_PER_THREAD", "map_rows", "row_chunks"]
 T = TypeVar("T")
 
 #: fewest rows a thread is given: below it the per-call glue, which holds the GIL, outweighs what the split saves
-#: (benchmarks/bench_evaluate.py, 2026-12-17, 2 cores, full evaluation at 100 Hz: batch 16 split in two 0.97–0.99x,
+#: (benchmarks/bench_evaluate.py, 2026-12-17, 2 cores, full evaluation at 100 Hz: batch 16 split in two 0.97–1.01x,
 #: batch 24 1.10x, batch 40 1.17–1.22x, batch 400 1.18–1.21x; with the other core busy, batch 40 0.98x)
 MIN_ROWS_PER_THREAD = 12
 
