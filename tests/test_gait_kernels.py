@@ -147,7 +147,7 @@ def test_matvec_matches_einsum_and_is_shape_independent():
 
 
 def test_normal_equations_match_numpy_and_are_batch_independent():
-    from rungait.gait._kernels import normal_equations
+    from rungait.gait._kernels import normal_equations, normal_rhs
 
     rng = np.random.default_rng(12)
     g, w, r = rng.normal(size=(4, 50, 7)), rng.uniform(0.1, 2.0, size=(4, 50)), rng.normal(size=(4, 50))
@@ -157,8 +157,7 @@ def test_normal_equations_match_numpy_and_are_batch_independent():
     assert np.array_equal(a, np.swapaxes(a, 1, 2))  # exactly symmetric
     a1, b1 = normal_equations(g[2:3], w[2:3], r[2:3])
     assert np.array_equal(a1[0], a[2]) and np.array_equal(b1[0], b[2])
-    none, b_only = normal_equations(g, w, r, with_matrix=False)  # the right-hand side alone: the same bits
-    assert none is None and np.array_equal(b_only, b)
+    assert np.array_equal(normal_rhs(g, w, r), b)  # the right-hand side alone: the same bits
     with pytest.raises(ValueError, match="normal_equations"):  # a shape that would read out of bounds
         normal_equations(g, w[:, :10], r)
     a2, b2 = normal_equations(np.full((1, 3, 2), np.nan), np.ones((1, 3)), np.ones((1, 3)))

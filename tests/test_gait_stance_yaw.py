@@ -147,6 +147,7 @@ def test_zmp_and_yaw_are_the_point_of_zero_horizontal_moment():
 
 
 def test_the_step_treats_each_gait_on_its_own_and_drops_a_non_finite_one():
+    from rungait.gait._kernels import normal_equations
     from rungait.gait.wholebody import _stance_yaw_step
 
     rng = np.random.default_rng(5)
@@ -161,12 +162,13 @@ def test_the_step_treats_each_gait_on_its_own_and_drops_a_non_finite_one():
     psi = rng.normal(size=(n, k))
     w[2, 0, 0, 5] = np.nan  # one gait's wrench is not finite
     psi[1, 3] = np.inf  # another's trunk yaw is not finite
-    cost, step = _stance_yaw_step(w, bounds, a_col, phi, phi_dd, h, h_all, psi, 37.0)
+    a_psi = normal_equations(phi, h_all, psi)[0]
+    cost, step = _stance_yaw_step(w, bounds, a_col, phi, phi_dd, h, h_all, psi, 37.0, a_psi)
     assert np.isfinite(cost[0]) and np.isfinite(step[0]).all()
     assert cost[1] == np.inf and np.all(step[1] == 0.0)  # dropped: no step, never "better"
     assert np.isfinite(cost[2]) and np.isfinite(step[2]).all()  # the non-finite node is left out, not the gait
     one = _stance_yaw_step(w[:1], (bounds[0][:1], bounds[1][:1]), a_col[:1], phi[:1], phi_dd[:1], h[:1],
-                           h_all[:1], psi[:1], 37.0)
+                           h_all[:1], psi[:1], 37.0, a_psi[:1])
     assert one[0][0] == cost[0] and np.array_equal(one[1][0], step[0])  # the same bits alone as in the batch
     # the step lowers the linearised merit of a well-posed gait
     assert cost[0] > 0

@@ -7,7 +7,8 @@ axes meet in a point, the ankle's two pass through the ankle point), solved by t
 q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion (:func:`_leg_sample_io`).
 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero determinant gives inf and is
-reported, the wrapper raises like ``numpy.linalg.solve``), which also saves ~10 % of the time. No ``fastmath``.
+reported: :func:`leg_ik_rates` raises like ``numpy.linalg.solve``, :func:`leg_motion` gives NaN rates), which also
+saves ~10 % of the time. No ``fastmath``.
 The angles, rates and accelerations are tested against Pinocchio's forward kinematics, frame velocity and classical
 acceleration (tests/test_gait_ik.py: 1e-10 rad, 1e-9 rad/s, 1e-8 rad/s²). Samples are independent, so the
 parallel and the serial paths give bit-identical results for any thread count.
@@ -28,9 +29,9 @@ from ..dynamics.kinematics import TreeArrays, tree_poses_cs
 from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate_to_zero", "leg_arrays",
-           "leg_ik_rates", "leg_motion", "matvec", "normal_equations", "phase_polynomials", "polynomial_grid",
-           "phase_crossing", "polynomial_product", "polynomial_values", "solve_base_nodes", "whole_body_com",
-           "PARALLEL_MIN_SAMPLES"]
+           "leg_ik_rates", "leg_motion", "matvec", "normal_equations", "normal_rhs", "phase_polynomials",
+           "polynomial_grid", "phase_crossing", "polynomial_product", "polynomial_values", "solve_base_nodes",
+           "whole_body_com", "PARALLEL_MIN_SAMPLES"]
 
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
@@ -853,12 +854,19 @@ def _normal_rows(g, w, r, a, b, with_matrix):  # pragma: no cover - numba
                 a[i, q, p] = sa
 
 
-def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray, with_matrix: bool = True
-                     ) -> tuple[np.ndarray | None, np.ndarray]:
+def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The normal equations of weighted least squares per batch row: A = Gᵀ W G (N, Z, Z) and b = Gᵀ W r (N, Z)
     for G (N, M, Z), weights w (N, M) and residuals r (N, M), summed left to right over M (the same bits whatever
-    the batch, unlike a BLAS path chosen by shape, alignment and thread count). ``with_matrix=False``: b only (A is
-    None), for a G and w that do not change between calls."""
+    the batch, unlike a BLAS path chosen by shape, alignment and thread count)."""
+    return _normal(g, w, r, True)
+
+
+def normal_rhs(g: np.ndarray, w: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """b = Gᵀ W r of :func:`normal_equations` alone, the same bits, for a G and w whose A does not change."""
+    return _normal(g, w, r, False)[1]
+
+
+def _normal(g: np.ndarray, w: np.ndarray, r: np.ndarray, with_matrix: bool) -> tuple[np.ndarray, np.ndarray]:
     g = np.ascontiguousarray(g, dtype=np.float64)
     w = np.ascontiguousarray(w, dtype=np.float64)
     r = np.ascontiguousarray(r, dtype=np.float64)
@@ -867,7 +875,7 @@ def normal_equations(g: np.ndarray, w: np.ndarray, r: np.ndarray, with_matrix: b
     n, _, n_z = g.shape
     a, b = np.empty((n, n_z, n_z) if with_matrix else (0, 0, 0)), np.empty((n, n_z))
     _normal_rows(g, w, r, a, b, with_matrix)
-    return (a if with_matrix else None), b
+    return a, b
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -171,7 +171,7 @@ class Timeline:
     def rows(self, rows: slice) -> Timeline:
         """The timeline of the gaits ``rows`` only (the phase kinds and stance feet are every gait's)."""
         return Timeline(self.bounds[rows], self.kind, self.stance_foot,
-                        tuple(tuple(c.rows(rows) for c in foot) for foot in self.contacts),  # type: ignore[arg-type]
+                        (tuple(c.rows(rows) for c in self.contacts[0]), tuple(c.rows(rows) for c in self.contacts[1])),
                         self.flight_time[rows], self.stance_time[rows])
 
 

@@ -49,6 +49,7 @@ from ._kernels import (
     leg_motion,
     matvec,
     normal_equations,
+    normal_rhs,
     polynomial_grid,
     solve_base_nodes,
 )
@@ -357,7 +358,7 @@ def _yaw_design(tl: Timeline, nodes: np.ndarray, phase: np.ndarray, k: int, m_st
 
 def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col: np.ndarray, phi: np.ndarray,
                      phi_dd: np.ndarray, h: np.ndarray, h_all: np.ndarray, psi: np.ndarray, weight: float,
-                     a_psi: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     a_psi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The merit (N,) and one damped Gauss–Newton step (N, Z) of the trunk-yaw coefficients that minimise (each gait
     on its own row: no quantity mixes rows)
 
@@ -371,8 +372,8 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     ``w`` (N, S, M, 6): the wrenches the motion needs at the stance nodes; ``bounds`` (lower, upper) (N, S, M)
     there [N·m]; ``a_col`` (N, S, M, 6): ∂W/∂ω̇_z (the yaw column of the wrench map at each stance node);
     ``phi``, ``phi_dd``: :func:`_yaw_design`; ``h`` (N, S, M) and ``h_all`` (N, K): quadrature weights [s];
-    ``psi`` (N, K) [rad]; ``weight`` m g [N]; ``a_psi`` (N, Z, Z): Φᵀ diag(h_all) Φ, which does not change between
-    iterations (computed here if None)."""
+    ``psi`` (N, K) [rad]; ``weight`` m g [N]; ``a_psi`` (N, Z, Z): Φᵀ diag(h_all) Φ (:func:`normal_equations`),
+    which does not change between iterations."""
     n = w.shape[0]
     lower, upper = bounds
     half = np.maximum(0.5 * (upper - lower), 0.004 * weight)  # floored: 20 % of m g at a 2 cm yaw radius
@@ -391,9 +392,7 @@ def _stance_yaw_step(w: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], a_col
     r, hh = u.reshape(n, -1), h.reshape(n, -1)
     lam = (0.05 / _YAW_EXCURSION) ** 2 * np.sum(hh, axis=1) / np.sum(h_all, axis=1)
     a_u, b_u = normal_equations(g, hh, r)
-    a_fixed, b_psi = normal_equations(phi, h_all, psi, with_matrix=a_psi is None)
-    a_psi = a_fixed if a_psi is None else a_psi
-    assert a_psi is not None
+    b_psi = normal_rhs(phi, h_all, psi)
     normal = a_u + lam[:, None, None] * a_psi
     rhs = b_u + lam[:, None] * b_psi
     t_st = np.maximum(np.sum(hh, axis=1), 1e-12)
