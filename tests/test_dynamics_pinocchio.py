@@ -231,3 +231,21 @@ def test_generated_gaits_match_pinocchio(pin_model):
     mz = n[..., 2] - px * f[..., 1] + py * f[..., 0]
     assert rel_err(dyn.zmp[:, idx][ok], np.stack([px, py], axis=-1)[ok]) < RTOL
     assert rel_err(dyn.yaw_moment[:, idx][ok], mz[ok]) < RTOL
+
+
+@pytest.mark.parametrize("t", [1, 15, 16, 17, 40])
+def test_blocks_of_samples_give_each_sample_its_own_result(t):
+    """The kernel works on blocks of NE_BLOCK samples: a sample's result is the same, bit for bit, wherever it sits
+    in a block (the last block partly filled), as computed alone; and the blocks hold no state between them."""
+    from rungait.dynamics.newton_euler import NE_BLOCK
+
+    assert NE_BLOCK == 16
+    mot = random_motion(1, t, seed=11 + t)
+    res = inverse_dynamics(mot, ROBOT)
+    for k in (0, t // 2, t - 1):
+        one = types.SimpleNamespace(**{f: v[:, k:k + 1] for f, v in vars(mot).items()})
+        alone = inverse_dynamics(one, ROBOT)
+        for f in ("tau", "ground_wrench", "contact_wrench", "rotational_moment", "com", "com_acc", "sole_pos",
+                  "sole_rot", "sole_center", "abs_power"):
+            np.testing.assert_array_equal(getattr(res, f)[:, k:k + 1], getattr(alone, f), err_msg=f)
+    assert np.all(np.isfinite(res.tau)) and np.abs(res.tau).max() > 1.0

@@ -1,7 +1,7 @@
 """Batched Newton–Euler inverse dynamics of the floating-base tree, with the contact wrench applied to the feet.
 
-One numba kernel does, per sample and with no allocation in its loop (scratch arrays are allocated once per
-thread chunk):
+One numba kernel does, for each sample (in blocks of samples, each step over a whole block: :func:`_ne_range`) and
+with no allocation in its loop (scratch arrays are allocated once per thread chunk):
 
 1. the forward recursion, world frame: body rotation R_b = R_p·Rot_k(q), origin p_b = p_p + R_p·o_b, angular
    velocity ω_b = ω_p + q̇ z_b, angular acceleration ω̇_b = ω̇_p + q̈ z_b + q̇ ω_p × z_b and origin acceleration
@@ -38,6 +38,9 @@ __all__ = ["MotionLike", "InverseDynamics", "inverse_dynamics", "FZ_EPS", "PARAL
 
 #: normal force [N] below which the kernel does not divide by f_z (the split falls back to 50/50)
 FZ_EPS = 1e-9
+
+#: samples per block of the kernel's structure-of-arrays scratch (:func:`_ne_range`)
+NE_BLOCK = 16
 
 
 class MotionLike(Protocol):
@@ -111,243 +114,271 @@ class InverseDynamics:
 
 
 @njit(cache=True, nogil=True, fastmath={"contract", "nsz", "arcp"})
-def _ne_range(lo, hi, tree, ins, scratch, outs):  # pragma: no cover - numba
-    """Samples lo..hi-1. One call per chunk: a call per sample cost as much as the sample.
+def _ne_range(lo, hi, tree, ins, outs):  # pragma: no cover - numba
+    """Samples lo..hi-1, in blocks of :data:`NE_BLOCK` samples. One call per chunk: a call per sample cost as much
+    as the sample.
+
+    Structure of arrays: the scratch holds a block of samples per body quantity, ``X[body, component, sample]``,
+    and every step of the recursion runs over the block's samples in its innermost loop, the same operation on each,
+    which the compiler turns into SIMD instructions. A sample at a time, the scalar form of the same arithmetic took
+    about 2.5× as long (benchmarks/bench_evaluate.py, the kernel alone). Each sample's operations and their order
+    are the same in both forms, and so are the results, bit for bit.
 
     ``tree`` is the robot's :class:`~rungait.dynamics.kinematics.TreeArrays`; ``ins`` = (base_pos, base_rot,
     base_w, base_a, base_dw, q, cq, sq, qd, qdd, contact) (M, …), cq and sq the cosines and sines of q if they
-    have rows (then q is not read); ``scratch`` = (R, P, W, DW, A, Z, F), one sample's
-    per-body work arrays; ``outs`` = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow) (M, …).
+    have rows (then q is not read); ``outs`` = (tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow)
+    (M, …).
     """
     parent, axis, origin, mass, com, inertia = tree.parent, tree.axis, tree.origin, tree.mass, tree.com, tree.inertia
     chain, foot, sole_off, sole_c, g = tree.chain, tree.foot, tree.sole_offset, tree.sole_center, tree.gravity
     base_pos, base_rot, base_w, base_a, base_dw, q, cq_in, sq_in, qd, qdd, contact = ins
     given = cq_in.shape[0] > 0
-    R, P, W, DW, A, Z, F = scratch
     tau, wrench, cwrench, rotm, comp, coma, solep, soler, solec, apow = outs
     nb = parent.shape[0]
+    # the scratch, allocated here: the compiler then knows that no two of these arrays overlap and vectorises the
+    # loops over a block's samples (passed in from the caller, the same loops took twice as long)
+    R = np.empty((nb, 9, NE_BLOCK))
+    P = np.empty((nb, 3, NE_BLOCK))
+    W = np.empty((nb, 3, NE_BLOCK))
+    DW = np.empty((nb, 3, NE_BLOCK))
+    A = np.empty((nb, 3, NE_BLOCK))
+    Z = np.zeros((nb, 3, NE_BLOCK))
+    F = np.empty((nb, 6, NE_BLOCK))
+    S = np.empty((9, NE_BLOCK))
+    C = np.empty((nb, 2, NE_BLOCK))
     mt = 0.0
     for b in range(nb):
         mt += mass[b]
-    for i in range(lo, hi):
-        rx = 0.0
-        ry = 0.0
-        rz = 0.0
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        ax_ = 0.0
-        ay_ = 0.0
-        az_ = 0.0
-        for b in range(nb):
-            if b == 0:
-                for r in range(3):
-                    P[0, r] = base_pos[i, r]
-                    W[0, r] = base_w[i, r]
-                    DW[0, r] = base_dw[i, r]
-                    A[0, r] = base_a[i, r]
-                    for c in range(3):
-                        R[0, r, c] = base_rot[i, r, c]
-            else:
-                pp = parent[b]
-                k = axis[b]
-                ci = (k + 1) % 3
-                cj = (k + 2) % 3
+    for i0 in range(lo, hi, NE_BLOCK):
+        n = min(NE_BLOCK, hi - i0)
+        # the root: the base's pose and motion
+        for j in range(n):
+            i = i0 + j
+            for r in range(3):
+                P[0, r, j] = base_pos[i, r]
+                W[0, r, j] = base_w[i, r]
+                DW[0, r, j] = base_dw[i, r]
+                A[0, r, j] = base_a[i, r]
+                for c in range(3):
+                    R[0, 3 * r + c, j] = base_rot[i, r, c]
+        # the joints' cosines and sines (given, or from q)
+        for b in range(1, nb):
+            for j in range(n):
+                i = i0 + j
+                if given:
+                    C[b, 0, j] = cq_in[i, b - 1]
+                    C[b, 1, j] = sq_in[i, b - 1]
+                else:
+                    C[b, 0, j] = np.cos(q[i, b - 1])
+                    C[b, 1, j] = np.sin(q[i, b - 1])
+        # 1. the forward recursion
+        for b in range(1, nb):
+            pp = parent[b]
+            k = axis[b]
+            ci = (k + 1) % 3
+            cj = (k + 2) % 3
+            o0 = origin[b, 0]
+            o1 = origin[b, 1]
+            o2 = origin[b, 2]
+            for j in range(n):
+                i = i0 + j
                 vb = qd[i, b - 1]
                 ab = qdd[i, b - 1]
-                if given:
-                    sq = sq_in[i, b - 1]
-                    cq = cq_in[i, b - 1]
-                else:
-                    sq = np.sin(q[i, b - 1])
-                    cq = np.cos(q[i, b - 1])
+                cq = C[b, 0, j]
+                sq = C[b, 1, j]
                 # r = R_p o_b, the joint offset in world axes
-                ox = R[pp, 0, 0] * origin[b, 0] + R[pp, 0, 1] * origin[b, 1] + R[pp, 0, 2] * origin[b, 2]
-                oy = R[pp, 1, 0] * origin[b, 0] + R[pp, 1, 1] * origin[b, 1] + R[pp, 1, 2] * origin[b, 2]
-                oz = R[pp, 2, 0] * origin[b, 0] + R[pp, 2, 1] * origin[b, 1] + R[pp, 2, 2] * origin[b, 2]
-                P[b, 0] = P[pp, 0] + ox
-                P[b, 1] = P[pp, 1] + oy
-                P[b, 2] = P[pp, 2] + oz
+                ox = R[pp, 0, j] * o0 + R[pp, 1, j] * o1 + R[pp, 2, j] * o2
+                oy = R[pp, 3, j] * o0 + R[pp, 4, j] * o1 + R[pp, 5, j] * o2
+                oz = R[pp, 6, j] * o0 + R[pp, 7, j] * o1 + R[pp, 8, j] * o2
+                P[b, 0, j] = P[pp, 0, j] + ox
+                P[b, 1, j] = P[pp, 1, j] + oy
+                P[b, 2, j] = P[pp, 2, j] + oz
                 for r in range(3):
-                    ri = R[pp, r, ci]
-                    rj = R[pp, r, cj]
-                    R[b, r, k] = R[pp, r, k]
-                    R[b, r, ci] = cq * ri + sq * rj
-                    R[b, r, cj] = -sq * ri + cq * rj
-                zx = R[pp, 0, k]
-                zy = R[pp, 1, k]
-                zz = R[pp, 2, k]
-                Z[b, 0] = zx
-                Z[b, 1] = zy
-                Z[b, 2] = zz
-                wx = W[pp, 0]
-                wy = W[pp, 1]
-                wz = W[pp, 2]
-                dwx = DW[pp, 0]
-                dwy = DW[pp, 1]
-                dwz = DW[pp, 2]
-                W[b, 0] = wx + vb * zx
-                W[b, 1] = wy + vb * zy
-                W[b, 2] = wz + vb * zz
-                DW[b, 0] = dwx + ab * zx + vb * (wy * zz - wz * zy)
-                DW[b, 1] = dwy + ab * zy + vb * (wz * zx - wx * zz)
-                DW[b, 2] = dwz + ab * zz + vb * (wx * zy - wy * zx)
+                    ri = R[pp, 3 * r + ci, j]
+                    rj = R[pp, 3 * r + cj, j]
+                    R[b, 3 * r + k, j] = R[pp, 3 * r + k, j]
+                    R[b, 3 * r + ci, j] = cq * ri + sq * rj
+                    R[b, 3 * r + cj, j] = -sq * ri + cq * rj
+                zx = R[pp, k, j]
+                zy = R[pp, 3 + k, j]
+                zz = R[pp, 6 + k, j]
+                Z[b, 0, j] = zx
+                Z[b, 1, j] = zy
+                Z[b, 2, j] = zz
+                wx = W[pp, 0, j]
+                wy = W[pp, 1, j]
+                wz = W[pp, 2, j]
+                dwx = DW[pp, 0, j]
+                dwy = DW[pp, 1, j]
+                dwz = DW[pp, 2, j]
+                W[b, 0, j] = wx + vb * zx
+                W[b, 1, j] = wy + vb * zy
+                W[b, 2, j] = wz + vb * zz
+                DW[b, 0, j] = dwx + ab * zx + vb * (wy * zz - wz * zy)
+                DW[b, 1, j] = dwy + ab * zy + vb * (wz * zx - wx * zz)
+                DW[b, 2, j] = dwz + ab * zz + vb * (wx * zy - wy * zx)
                 # w × r and w × (w × r)
                 tx = wy * oz - wz * oy
                 ty = wz * ox - wx * oz
                 tz = wx * oy - wy * ox
-                A[b, 0] = A[pp, 0] + (dwy * oz - dwz * oy) + (wy * tz - wz * ty)
-                A[b, 1] = A[pp, 1] + (dwz * ox - dwx * oz) + (wz * tx - wx * tz)
-                A[b, 2] = A[pp, 2] + (dwx * oy - dwy * ox) + (wx * ty - wy * tx)
-            # body CoM and its acceleration
-            sx = R[b, 0, 0] * com[b, 0] + R[b, 0, 1] * com[b, 1] + R[b, 0, 2] * com[b, 2]
-            sy = R[b, 1, 0] * com[b, 0] + R[b, 1, 1] * com[b, 1] + R[b, 1, 2] * com[b, 2]
-            sz = R[b, 2, 0] * com[b, 0] + R[b, 2, 1] * com[b, 1] + R[b, 2, 2] * com[b, 2]
-            wx = W[b, 0]
-            wy = W[b, 1]
-            wz = W[b, 2]
-            dwx = DW[b, 0]
-            dwy = DW[b, 1]
-            dwz = DW[b, 2]
-            tx = wy * sz - wz * sy
-            ty = wz * sx - wx * sz
-            tz = wx * sy - wy * sx
-            acx = A[b, 0] + (dwy * sz - dwz * sy) + (wy * tz - wz * ty)
-            acy = A[b, 1] + (dwz * sx - dwx * sz) + (wz * tx - wx * tz)
-            acz = A[b, 2] + (dwx * sy - dwy * sx) + (wx * ty - wy * tx)
-            px = P[b, 0] + sx
-            py = P[b, 1] + sy
-            pz = P[b, 2] + sz
+                A[b, 0, j] = A[pp, 0, j] + (dwy * oz - dwz * oy) + (wy * tz - wz * ty)
+                A[b, 1, j] = A[pp, 1, j] + (dwz * ox - dwx * oz) + (wz * tx - wx * tz)
+                A[b, 2, j] = A[pp, 2, j] + (dwx * oy - dwy * ox) + (wx * ty - wy * tx)
+        # 2. each body's wrench; S accumulates Σ n_b (0-2), Σ m_b c_b (3-5) and Σ m_b c̈_b (6-8), in body order
+        for r in range(9):
+            for j in range(n):
+                S[r, j] = 0.0
+        for b in range(nb):
+            c0 = com[b, 0]
+            c1 = com[b, 1]
+            c2 = com[b, 2]
             m = mass[b]
-            fx = m * acx
-            fy = m * acy
-            fz = m * (acz + g)
-            # rotational term in body axes: I ω̇' + ω' × I ω'
-            bwx = R[b, 0, 0] * wx + R[b, 1, 0] * wy + R[b, 2, 0] * wz
-            bwy = R[b, 0, 1] * wx + R[b, 1, 1] * wy + R[b, 2, 1] * wz
-            bwz = R[b, 0, 2] * wx + R[b, 1, 2] * wy + R[b, 2, 2] * wz
-            bdx = R[b, 0, 0] * dwx + R[b, 1, 0] * dwy + R[b, 2, 0] * dwz
-            bdy = R[b, 0, 1] * dwx + R[b, 1, 1] * dwy + R[b, 2, 1] * dwz
-            bdz = R[b, 0, 2] * dwx + R[b, 1, 2] * dwy + R[b, 2, 2] * dwz
-            lx = inertia[b, 0, 0] * bwx + inertia[b, 0, 1] * bwy + inertia[b, 0, 2] * bwz
-            ly = inertia[b, 1, 0] * bwx + inertia[b, 1, 1] * bwy + inertia[b, 1, 2] * bwz
-            lz = inertia[b, 2, 0] * bwx + inertia[b, 2, 1] * bwy + inertia[b, 2, 2] * bwz
-            nbx = inertia[b, 0, 0] * bdx + inertia[b, 0, 1] * bdy + inertia[b, 0, 2] * bdz + (bwy * lz - bwz * ly)
-            nby = inertia[b, 1, 0] * bdx + inertia[b, 1, 1] * bdy + inertia[b, 1, 2] * bdz + (bwz * lx - bwx * lz)
-            nbz = inertia[b, 2, 0] * bdx + inertia[b, 2, 1] * bdy + inertia[b, 2, 2] * bdz + (bwx * ly - bwy * lx)
-            nx = R[b, 0, 0] * nbx + R[b, 0, 1] * nby + R[b, 0, 2] * nbz
-            ny = R[b, 1, 0] * nbx + R[b, 1, 1] * nby + R[b, 1, 2] * nbz
-            nz = R[b, 2, 0] * nbx + R[b, 2, 1] * nby + R[b, 2, 2] * nbz
-            rx += nx
-            ry += ny
-            rz += nz
-            cx += m * px
-            cy += m * py
-            cz += m * pz
-            ax_ += m * acx
-            ay_ += m * acy
-            az_ += m * acz
-            F[b, 0] = fx
-            F[b, 1] = fy
-            F[b, 2] = fz
-            F[b, 3] = py * fz - pz * fy + nx
-            F[b, 4] = pz * fx - px * fz + ny
-            F[b, 5] = px * fy - py * fx + nz
-        # backward pass: subtree wrenches
+            i00, i01, i02 = inertia[b, 0, 0], inertia[b, 0, 1], inertia[b, 0, 2]
+            i10, i11, i12 = inertia[b, 1, 0], inertia[b, 1, 1], inertia[b, 1, 2]
+            i20, i21, i22 = inertia[b, 2, 0], inertia[b, 2, 1], inertia[b, 2, 2]
+            for j in range(n):
+                # body CoM and its acceleration
+                sx = R[b, 0, j] * c0 + R[b, 1, j] * c1 + R[b, 2, j] * c2
+                sy = R[b, 3, j] * c0 + R[b, 4, j] * c1 + R[b, 5, j] * c2
+                sz = R[b, 6, j] * c0 + R[b, 7, j] * c1 + R[b, 8, j] * c2
+                wx = W[b, 0, j]
+                wy = W[b, 1, j]
+                wz = W[b, 2, j]
+                dwx = DW[b, 0, j]
+                dwy = DW[b, 1, j]
+                dwz = DW[b, 2, j]
+                tx = wy * sz - wz * sy
+                ty = wz * sx - wx * sz
+                tz = wx * sy - wy * sx
+                acx = A[b, 0, j] + (dwy * sz - dwz * sy) + (wy * tz - wz * ty)
+                acy = A[b, 1, j] + (dwz * sx - dwx * sz) + (wz * tx - wx * tz)
+                acz = A[b, 2, j] + (dwx * sy - dwy * sx) + (wx * ty - wy * tx)
+                px = P[b, 0, j] + sx
+                py = P[b, 1, j] + sy
+                pz = P[b, 2, j] + sz
+                fx = m * acx
+                fy = m * acy
+                fz = m * (acz + g)
+                # rotational term in body axes: I ω̇' + ω' × I ω'
+                bwx = R[b, 0, j] * wx + R[b, 3, j] * wy + R[b, 6, j] * wz
+                bwy = R[b, 1, j] * wx + R[b, 4, j] * wy + R[b, 7, j] * wz
+                bwz = R[b, 2, j] * wx + R[b, 5, j] * wy + R[b, 8, j] * wz
+                bdx = R[b, 0, j] * dwx + R[b, 3, j] * dwy + R[b, 6, j] * dwz
+                bdy = R[b, 1, j] * dwx + R[b, 4, j] * dwy + R[b, 7, j] * dwz
+                bdz = R[b, 2, j] * dwx + R[b, 5, j] * dwy + R[b, 8, j] * dwz
+                lx = i00 * bwx + i01 * bwy + i02 * bwz
+                ly = i10 * bwx + i11 * bwy + i12 * bwz
+                lz = i20 * bwx + i21 * bwy + i22 * bwz
+                nbx = i00 * bdx + i01 * bdy + i02 * bdz + (bwy * lz - bwz * ly)
+                nby = i10 * bdx + i11 * bdy + i12 * bdz + (bwz * lx - bwx * lz)
+                nbz = i20 * bdx + i21 * bdy + i22 * bdz + (bwx * ly - bwy * lx)
+                nx = R[b, 0, j] * nbx + R[b, 1, j] * nby + R[b, 2, j] * nbz
+                ny = R[b, 3, j] * nbx + R[b, 4, j] * nby + R[b, 5, j] * nbz
+                nz = R[b, 6, j] * nbx + R[b, 7, j] * nby + R[b, 8, j] * nbz
+                S[0, j] += nx
+                S[1, j] += ny
+                S[2, j] += nz
+                S[3, j] += m * px
+                S[4, j] += m * py
+                S[5, j] += m * pz
+                S[6, j] += m * acx
+                S[7, j] += m * acy
+                S[8, j] += m * acz
+                F[b, 0, j] = fx
+                F[b, 1, j] = fy
+                F[b, 2, j] = fz
+                F[b, 3, j] = py * fz - pz * fy + nx
+                F[b, 4, j] = pz * fx - px * fz + ny
+                F[b, 5, j] = px * fy - py * fx + nz
+        # 3. the backward pass: subtree wrenches
         for b in range(nb - 1, 0, -1):
             pp = parent[b]
             for r in range(6):
-                F[pp, r] += F[b, r]
+                for j in range(n):
+                    F[pp, r, j] += F[b, r, j]
         for b in range(1, nb):
-            tau[i, b - 1] = (Z[b, 0] * (F[b, 3] - (P[b, 1] * F[b, 2] - P[b, 2] * F[b, 1]))
-                             + Z[b, 1] * (F[b, 4] - (P[b, 2] * F[b, 0] - P[b, 0] * F[b, 2]))
-                             + Z[b, 2] * (F[b, 5] - (P[b, 0] * F[b, 1] - P[b, 1] * F[b, 0])))
-        for r in range(6):
-            wrench[i, r] = F[0, r]
-        rotm[i, 0] = rx
-        rotm[i, 1] = ry
-        rotm[i, 2] = rz
-        comp[i, 0] = cx / mt
-        comp[i, 1] = cy / mt
-        comp[i, 2] = cz / mt
-        coma[i, 0] = ax_ / mt
-        coma[i, 1] = ay_ / mt
-        coma[i, 2] = az_ / mt
-        # sole frames
-        for s in range(2):
-            fb = foot[s]
+            for j in range(n):
+                tau[i0 + j, b - 1] = (
+                    Z[b, 0, j] * (F[b, 3, j] - (P[b, 1, j] * F[b, 2, j] - P[b, 2, j] * F[b, 1, j]))
+                    + Z[b, 1, j] * (F[b, 4, j] - (P[b, 2, j] * F[b, 0, j] - P[b, 0, j] * F[b, 2, j]))
+                    + Z[b, 2, j] * (F[b, 5, j] - (P[b, 0, j] * F[b, 1, j] - P[b, 1, j] * F[b, 0, j])))
+        # 4. per sample: the sums, the sole frames, the contact wrenches and the torques they take, the power
+        for j in range(n):
+            i = i0 + j
+            for r in range(6):
+                wrench[i, r] = F[0, r, j]
             for r in range(3):
-                solep[i, s, r] = (P[fb, r] + R[fb, r, 0] * sole_off[0] + R[fb, r, 1] * sole_off[1]
-                                  + R[fb, r, 2] * sole_off[2])
-                for c in range(3):
-                    soler[i, s, r, c] = R[fb, r, c]
-            for r in range(3):
-                solec[i, s, r] = (solep[i, s, r] + R[fb, r, 0] * sole_c[0] + R[fb, r, 1] * sole_c[1]
-                                  + R[fb, r, 2] * sole_c[2])
-        # contact wrenches
-        for s in range(2):
-            for r in range(6):
-                cwrench[i, s, r] = 0.0
-        cl = contact[i, 0]
-        cr = contact[i, 1]
-        if cl and not cr:
-            for r in range(6):
-                cwrench[i, 0, r] = F[0, r]
-        elif cr and not cl:
-            for r in range(6):
-                cwrench[i, 1, r] = F[0, r]
-        elif cl and cr:
-            fx = F[0, 0]
-            fy = F[0, 1]
-            fz = F[0, 2]
-            if fz > FZ_EPS:
-                zx = -F[0, 4] / fz
-                zy = F[0, 3] / fz
-                mz = F[0, 5] - zx * fy + zy * fx
-                ar = double_support_share(zx, zy, solec[i, 0, 0], solec[i, 0, 1], solec[i, 1, 0], solec[i, 1, 1])
-                al = 1.0 - ar
-                dx = zx - (al * solec[i, 0, 0] + ar * solec[i, 1, 0])
-                dy = zy - (al * solec[i, 0, 1] + ar * solec[i, 1, 1])
-                for s in range(2):
-                    a = al if s == 0 else ar
-                    qx = solec[i, s, 0] + dx
-                    qy = solec[i, s, 1] + dy
-                    cwrench[i, s, 0] = a * fx
-                    cwrench[i, s, 1] = a * fy
-                    cwrench[i, s, 2] = a * fz
-                    cwrench[i, s, 3] = a * (qy * fz)
-                    cwrench[i, s, 4] = a * (-qx * fz)
-                    cwrench[i, s, 5] = a * (qx * fy - qy * fx + mz)
-            else:
-                for s in range(2):
-                    for r in range(6):
-                        cwrench[i, s, r] = 0.5 * F[0, r]
-        for s in range(2):
-            if (s == 0 and cl) or (s == 1 and cr):
-                for b in range(1, nb):
-                    if chain[s, b]:
-                        tau[i, b - 1] -= (
-                            Z[b, 0] * (cwrench[i, s, 3] - (P[b, 1] * cwrench[i, s, 2] - P[b, 2] * cwrench[i, s, 1]))
-                            + Z[b, 1] * (cwrench[i, s, 4] - (P[b, 2] * cwrench[i, s, 0] - P[b, 0] * cwrench[i, s, 2]))
-                            + Z[b, 2] * (cwrench[i, s, 5] - (P[b, 0] * cwrench[i, s, 1] - P[b, 1] * cwrench[i, s, 0])))
-        # Σ_j |τ_j q̇_j|, the integrand of J_e (eq. 10)
-        pw = 0.0
-        for j in range(nb - 1):
-            pw += abs(tau[i, j] * qd[i, j])
-        apow[i] = pw
-
-
-@njit(cache=True, nogil=True)
-def _ne_scratch(nb):  # pragma: no cover - numba
-    """One sample's per-body work arrays (R, P, W, DW, A, Z, F) for :func:`_ne_range`."""
-    return (np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3)),
-            np.zeros((nb, 3)), np.empty((nb, 6)))
+                rotm[i, r] = S[r, j]
+                comp[i, r] = S[3 + r, j] / mt
+                coma[i, r] = S[6 + r, j] / mt
+            for s in range(2):
+                fb = foot[s]
+                for r in range(3):
+                    solep[i, s, r] = (P[fb, r, j] + R[fb, 3 * r, j] * sole_off[0] + R[fb, 3 * r + 1, j] * sole_off[1]
+                                      + R[fb, 3 * r + 2, j] * sole_off[2])
+                    for c in range(3):
+                        soler[i, s, r, c] = R[fb, 3 * r + c, j]
+                for r in range(3):
+                    solec[i, s, r] = (solep[i, s, r] + R[fb, 3 * r, j] * sole_c[0] + R[fb, 3 * r + 1, j] * sole_c[1]
+                                      + R[fb, 3 * r + 2, j] * sole_c[2])
+            for s in range(2):
+                for r in range(6):
+                    cwrench[i, s, r] = 0.0
+            cl = contact[i, 0]
+            cr = contact[i, 1]
+            if cl and not cr:
+                for r in range(6):
+                    cwrench[i, 0, r] = F[0, r, j]
+            elif cr and not cl:
+                for r in range(6):
+                    cwrench[i, 1, r] = F[0, r, j]
+            elif cl and cr:
+                fx = F[0, 0, j]
+                fy = F[0, 1, j]
+                fz = F[0, 2, j]
+                if fz > FZ_EPS:
+                    zx = -F[0, 4, j] / fz
+                    zy = F[0, 3, j] / fz
+                    mz = F[0, 5, j] - zx * fy + zy * fx
+                    ar = double_support_share(zx, zy, solec[i, 0, 0], solec[i, 0, 1], solec[i, 1, 0],
+                                              solec[i, 1, 1])
+                    al = 1.0 - ar
+                    dx = zx - (al * solec[i, 0, 0] + ar * solec[i, 1, 0])
+                    dy = zy - (al * solec[i, 0, 1] + ar * solec[i, 1, 1])
+                    for s in range(2):
+                        a = al if s == 0 else ar
+                        qx = solec[i, s, 0] + dx
+                        qy = solec[i, s, 1] + dy
+                        cwrench[i, s, 0] = a * fx
+                        cwrench[i, s, 1] = a * fy
+                        cwrench[i, s, 2] = a * fz
+                        cwrench[i, s, 3] = a * (qy * fz)
+                        cwrench[i, s, 4] = a * (-qx * fz)
+                        cwrench[i, s, 5] = a * (qx * fy - qy * fx + mz)
+                else:
+                    for s in range(2):
+                        for r in range(6):
+                            cwrench[i, s, r] = 0.5 * F[0, r, j]
+            for s in range(2):
+                if (s == 0 and cl) or (s == 1 and cr):
+                    c0, c1, c2 = cwrench[i, s, 0], cwrench[i, s, 1], cwrench[i, s, 2]
+                    c3, c4, c5 = cwrench[i, s, 3], cwrench[i, s, 4], cwrench[i, s, 5]
+                    for b in range(1, nb):
+                        if chain[s, b]:
+                            tau[i, b - 1] -= (Z[b, 0, j] * (c3 - (P[b, 1, j] * c2 - P[b, 2, j] * c1))
+                                              + Z[b, 1, j] * (c4 - (P[b, 2, j] * c0 - P[b, 0, j] * c2))
+                                              + Z[b, 2, j] * (c5 - (P[b, 0, j] * c1 - P[b, 1, j] * c0)))
+            # Σ_j |τ_j q̇_j|, the integrand of J_e (eq. 10)
+            pw = 0.0
+            for jt in range(nb - 1):
+                pw += abs(tau[i, jt] * qd[i, jt])
+            apow[i] = pw
 
 
 @njit(cache=True, nogil=True)
 def _ne_serial(tree, ins, outs):  # pragma: no cover - numba
-    # scratch, once per call: the per-sample loop allocates nothing
-    _ne_range(0, ins[8].shape[0], tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
+    # scratch, once per call (in _ne_range): the per-sample loop allocates nothing
+    _ne_range(0, ins[8].shape[0], tree, ins, outs)
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -357,7 +388,7 @@ def _ne_parallel(tree, ins, n_chunks, outs):  # pragma: no cover - numba
     for ch in prange(n_chunks):
         # scratch, once per chunk; each sample writes only its own rows, so the split cannot change results
         lo = ch * step
-        _ne_range(lo, min(m_samples, lo + step), tree, ins, _ne_scratch(tree.parent.shape[0]), outs)
+        _ne_range(lo, min(m_samples, lo + step), tree, ins, outs)
 
 
 _NO_ROWS = np.empty((0, 0))
