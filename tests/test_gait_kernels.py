@@ -246,3 +246,36 @@ def test_a_leg_folded_onto_its_hip_gets_nan_rates_in_the_planner_and_raises_in_l
     # the target is projected onto the inner shell (the knee folded) and the distance reported
     assert np.isfinite(q[0, k]).all() and q[0, k, 3] == pytest.approx(np.pi) and 0 < reach[0, k, 0] < 1e-9
     np.testing.assert_array_equal(np.delete(qd[0], k, axis=0), np.delete(tr.qd[0], k, axis=0))
+
+
+@pytest.mark.parametrize("t", [1, 15, 16, 17, 40])
+def test_leg_motion_blocks_give_each_sample_its_own_result(t):
+    """leg_motion works on blocks of LEG_BLOCK samples, one leg at a time: a sample's angles (or their cosines and
+    sines), rates, accelerations and reach are the same, bit for bit, wherever it sits in a block (the last one
+    partly filled) as computed alone."""
+    from rungait.gait._kernels import LEG_BLOCK, leg_motion
+
+    assert LEG_BLOCK == 16
+    tr = generate_gaits(nominal_params(), ROBOT)
+    k = np.linspace(0, tr.t.size - 1, t).astype(int)
+    fields = (tr.base_pos, tr.base_rot, tr.base_lin_vel, tr.base_lin_acc, tr.base_ang_vel, tr.base_ang_acc,
+              tr.sole_pos, tr.sole_vel, tr.sole_acc)
+    sub = [np.ascontiguousarray(x[0, k]) for x in fields]
+    leg = leg_arrays(ROBOT)
+    for cos_sin in (False, True):
+        whole = leg_motion(tuple(sub[:6]), tuple(sub[6:]), leg, cos_sin=cos_sin)
+        for j in (0, t // 2, t - 1):
+            one = leg_motion(tuple(x[j:j + 1] for x in sub[:6]), tuple(x[j:j + 1] for x in sub[6:]), leg,
+                             cos_sin=cos_sin)
+            for a, b in zip(flat_outputs(whole), flat_outputs(one), strict=True):
+                np.testing.assert_array_equal(a[j:j + 1], b)
+        # and the block path gives the gait's own joint motion (computed in one call over all its samples)
+        if not cos_sin:
+            np.testing.assert_array_equal(whole[0], tr.q[0, k])
+            np.testing.assert_array_equal(whole[1], tr.qd[0, k])
+
+
+def flat_outputs(out):
+    """leg_motion's outputs as a flat list of arrays (the angles may be a (cos, sin) pair)."""
+    angles, *rest = out
+    return [*(angles if isinstance(angles, tuple) else (angles,)), *rest]

@@ -4,7 +4,7 @@ one numba pass, and the planner's other node kernels (whole-body CoM, base solve
 One leg-sample is one loop iteration that touches only scalars; the closed-form IK gives each joint angle's cosine
 and sine without trigonometry, and the leg's 6×6 Jacobian system splits into two 3 × 3 systems (the hip's three
 axes meet in a point, the ankle's two pass through the ankle point), solved by their adjugates for both
-q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion (:func:`_leg_sample_io`).
+q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion (:func:`_leg_sample`).
 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero determinant gives inf and is
 reported: :func:`leg_ik_rates` raises like ``numpy.linalg.solve``, :func:`leg_motion` gives NaN rates), which also
@@ -36,6 +36,9 @@ __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate
 # Never drive the knee to full extension: the Jacobian is singular there. The reachable shell is
 # |hip − ankle| ≤ (A + B)·REACH; farther targets are projected onto it and reported.
 REACH = 1.0 - 1e-6
+
+#: samples per block of :func:`_motion_range`'s scratch
+LEG_BLOCK = 16
 
 #: below this many planning nodes per thread the node kernels (whole-body CoM, base solve) run serially: a node
 #: costs several leg-samples (two leg IKs and the tree's forward kinematics per pass), so the threshold is lower
@@ -81,8 +84,22 @@ def leg_arrays(robot: Robot) -> LegArrays:
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
-    """Inverse kinematics (leg_ik) of row ``i`` as the cosine and sine of each joint angle, without an angle:
+def _fmax(a, b):  # pragma: no cover - numba
+    """max(a, b) as Python's builtin (b if b > a, else a; so a NaN a stays), as a select the compiler vectorises (the
+    builtin is a call that stops a loop from running as SIMD instructions)."""
+    return b if b > a else a
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _fmin(a, b):  # pragma: no cover - numba
+    """min(a, b) as Python's builtin (b if b < a, else a), as a select: :func:`_fmax`."""
+    return b if b < a else a
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _leg_solve(ank, fr, leg):  # pragma: no cover - numba
+    """Inverse kinematics (leg_ik) of one leg-sample, the ankle target ``ank`` (3 scalars) and the foot rotation
+    ``fr`` (9 scalars, row-major), as the cosine and sine of each joint angle, without an angle:
     ``cs`` = (cos, sin) of hip yaw, hip roll, hip pitch, knee, ankle pitch, ankle roll (12 values), the reach
     violation [m], and ``parts``, the arguments :func:`_angles_of` takes the angles from. Only square roots and
     divisions (each angle's cosine and sine are the normalised arguments of its arctangent), so that the forward
@@ -91,22 +108,23 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     a, b, c_max, c_min = leg.thigh, leg.shank, leg.c_max, leg.c_min
     # r = foot_rotᵀ (−ankle): the hip seen from the ankle, in the foot frame. Negate before the products, as numpy
     # does, so that even the signed zeros of a target exactly at the hip match.
-    x0, x1, x2 = -ankle[i, 0], -ankle[i, 1], -ankle[i, 2]
-    r0 = foot_rot[i, 0, 0] * x0 + foot_rot[i, 1, 0] * x1 + foot_rot[i, 2, 0] * x2
-    r1 = foot_rot[i, 0, 1] * x0 + foot_rot[i, 1, 1] * x1 + foot_rot[i, 2, 1] * x2
-    r2 = foot_rot[i, 0, 2] * x0 + foot_rot[i, 1, 2] * x1 + foot_rot[i, 2, 2] * x2
+    f00, f01, f02, f10, f11, f12, f20, f21, f22 = fr
+    x0, x1, x2 = -ank[0], -ank[1], -ank[2]
+    r0 = f00 * x0 + f10 * x1 + f20 * x2
+    r1 = f01 * x0 + f11 * x1 + f21 * x2
+    r2 = f02 * x0 + f12 * x1 + f22 * x2
     c_raw = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    violation = max(c_raw - c_max, 0.0) + max(c_min - c_raw, 0.0)
-    c = min(max(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
-    scale = c / max(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
+    violation = _fmax(c_raw - c_max, 0.0) + _fmax(c_min - c_raw, 0.0)
+    c = _fmin(_fmax(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
+    scale = c / _fmax(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
     r0 *= scale
     r1 *= scale
     r2 *= scale
     # knee = π − acos(u) ∈ [0, π]: cos = −u, sin = √(1 − u²) ≥ 0
-    u = min(max((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0)
+    u = _fmin(_fmax((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0)
     ck, sk = -u, math.sqrt((1.0 - u) * (1.0 + u))
     # α = asin(a sin(knee) / c) ∈ [−π/2, π/2]: cos α ≥ 0
-    sa = min(max(a * sk / c, -1.0), 1.0)
+    sa = _fmin(_fmax(a * sk / c, -1.0), 1.0)
     ca = math.sqrt((1.0 - sa) * (1.0 + sa))
     # ankle roll = atan2(r1, r2), wrapped into [−π/2, π/2] (the foot may face either way along the shank)
     hr = math.sqrt(r1 * r1 + r2 * r2)
@@ -125,11 +143,11 @@ def _leg_solve(i, ankle, foot_rot, leg):  # pragma: no cover - numba
     # rr = foot_rot · Rx(−roll) · Ry(−pitch − knee): only the five entries the hip angles need
     cx, sx = car, -sar
     cy, sy = cap * ck - sap * sk, -(sap * ck + cap * sk)
-    rr01 = foot_rot[i, 0, 1] * cx + foot_rot[i, 0, 2] * sx
-    rr11 = foot_rot[i, 1, 1] * cx + foot_rot[i, 1, 2] * sx
-    rr21 = foot_rot[i, 2, 1] * cx + foot_rot[i, 2, 2] * sx
-    m20 = foot_rot[i, 2, 0]
-    m22 = foot_rot[i, 2, 1] * (-sx) + foot_rot[i, 2, 2] * cx
+    rr01 = f01 * cx + f02 * sx
+    rr11 = f11 * cx + f12 * sx
+    rr21 = f21 * cx + f22 * sx
+    m20 = f20
+    m22 = f21 * (-sx) + f22 * cx
     rr20 = m20 * cy + m22 * (-sy)
     rr22 = m20 * sy + m22 * cy
     # hip yaw = atan2(−rr01, rr11), hip roll = atan2(rr21, ·), hip pitch = atan2(−rr20, rr22)
@@ -165,12 +183,12 @@ def _angles_of(parts):  # pragma: no cover - numba
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
-    """One leg-sample: q, q̇, q̈ and the reach violation, reading row ``i`` of ``ins`` = (ankle (M, 3), foot_rot
-    (M, 3, 3), twist (M, 6), twist_rate (M, 6)) and writing row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol
-    (M',), singular (M',) bool, cq, sq (M', 6)), so that a fused caller can pass one-row inputs and write straight
-    into its (N·T·2, …) outputs. ``q`` with no rows skips the angles (their arctangents), ``cq`` and ``sq`` with
-    rows also get the angles' cosines and sines. Scalars only: nothing is allocated or stored between the steps.
+def _leg_sample(ank, fr, tw, tr, leg):  # pragma: no cover - numba
+    """One leg-sample: the IK's (cos, sin) of the joint angles, the reach violation, the IK's ``parts`` (for
+    :func:`_angles_of`), q̇ and q̈ (6 scalars each) and whether the leg is exactly singular, from the ankle target
+    ``ank`` (3 scalars), the foot rotation ``fr`` (9, row-major), the twist ``tw`` and its rate ``tr`` (6 each):
+    scalars in, scalars out, nothing stored between the steps, so that a caller's loop over samples can run as SIMD
+    instructions (:func:`_store_leg` writes the result).
 
     The rates solve J q̇ = ξ in the leg's structure (docs/model.md §4, *Inverse kinematics*). The three hip axes
     meet at the hip and the two ankle axes pass through the ankle point p, so with the twist taken about the hip,
@@ -184,18 +202,9 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
 
         J̇q̇ = (Σⱼ [żⱼ × (p − pⱼ) + zⱼ × (ṗ − ṗⱼ)] q̇ⱼ,  Σⱼ żⱼ q̇ⱼ),  ṗⱼ = 0 (hip), ω_<3 × k (knee), ṗ (ankle).
 
-    A leg whose system is exactly singular (a zero determinant) is flagged in ``singular``."""
-    ankle, foot_rot, twist, twist_rate = ins
-    q, qd, qdd, viol, singular, cq, sq = outs
+    A leg whose system is exactly singular (a zero determinant) is flagged."""
     a, b = leg.thigh, leg.shank
-    cs, violation, parts = _leg_solve(i, ankle, foot_rot, leg)
-    viol[o] = violation
-    if q.shape[0]:
-        q[o, 0], q[o, 1], q[o, 2], q[o, 3], q[o, 4], q[o, 5] = _angles_of(parts)
-    if cq.shape[0]:
-        for j in range(6):
-            cq[o, j] = cs[2 * j]
-            sq[o, j] = cs[2 * j + 1]
+    cs, violation, parts = _leg_solve(ank, fr, leg)
 
     # ---- the chain: joint axes and points relative to the hip, base frame ----
     # R1 = Rz(q0); R2 = R1 Rx(q1); R3 = R2 Ry(q2); R4 = R3 Ry(q3); R5 = R4 Ry(q4). Columns kept as scalars.
@@ -231,8 +240,8 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     w1x, w1y = a1y, -a1x
     w2x, w2y = -z1y, z1x
     det_z = w0z  # ẑ · (z1 × a1) = cos(hip roll)
-    if det_m == 0.0 or det_z == 0.0:
-        singular[o] = True  # leg_ik_rates raises, as numpy.linalg.solve would; leg_motion gives NaN rates
+    # leg_ik_rates raises, as numpy.linalg.solve would; leg_motion gives NaN rates
+    singular = (det_m == 0.0) | (det_z == 0.0)
     inv_m = 1.0 / det_m
     inv_z = 1.0 / det_z
 
@@ -240,9 +249,8 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
            w0x, w0y, w0z, w1x, w1y, w2x, w2y, inv_z)
 
     # ---- q̇ = J⁻¹ ξ ----
-    vx, vy, vz = twist[i, 0], twist[i, 1], twist[i, 2]
-    r0, r1, r2, r3, r4, r5 = _rates_of(geo, vx, vy, vz, twist[i, 3], twist[i, 4], twist[i, 5])
-    qd[o, 0], qd[o, 1], qd[o, 2], qd[o, 3], qd[o, 4], qd[o, 5] = r0, r1, r2, r3, r4, r5
+    vx, vy, vz = tw[0], tw[1], tw[2]
+    r0, r1, r2, r3, r4, r5 = _rates_of(geo, vx, vy, vz, tw[3], tw[4], tw[5])
 
     # ---- J̇ q̇ by the chain's recursion; ṗ = v ----
     # ω_<1 = z0 q̇0 = (0, 0, r0); ż1 = ω_<1 × z1
@@ -273,15 +281,47 @@ def _leg_sample_io(i, o, ins, leg, outs):  # pragma: no cover - numba
     blz += ((t3x * ey - t3y * ex) + (a1x * ny - a1y * nx)) * r3
 
     # ---- q̈ = J⁻¹ (ξ̇ − J̇ q̇), the same two systems ----
-    a0, a1, a2, a3, a4, a5 = _rates_of(geo, twist_rate[i, 0] - blx, twist_rate[i, 1] - bly, twist_rate[i, 2] - blz,
-                                       twist_rate[i, 3] - bax, twist_rate[i, 4] - bay, twist_rate[i, 5] - baz)
-    qdd[o, 0], qdd[o, 1], qdd[o, 2], qdd[o, 3], qdd[o, 4], qdd[o, 5] = a0, a1, a2, a3, a4, a5
+    accs = _rates_of(geo, tr[0] - blx, tr[1] - bly, tr[2] - blz, tr[3] - bax, tr[4] - bay, tr[5] - baz)
+    return cs, violation, parts, (r0, r1, r2, r3, r4, r5), accs, singular
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _store_leg(o, sample, outs):  # pragma: no cover - numba
+    """Write a :func:`_leg_sample` result to row ``o`` of ``outs`` = (q, qd, qdd (M', 6), viol (M',), singular (M',)
+    bool, cq, sq (M', 6)). ``q`` with no rows skips the angles (their arctangents), ``cq`` and ``sq`` with rows also
+    get the angles' cosines and sines."""
+    q, qd, qdd, viol, singular, cq, sq = outs
+    cs, violation, parts, rates, accs, sing = sample
+    viol[o] = violation
+    if q.shape[0]:
+        q[o, 0], q[o, 1], q[o, 2], q[o, 3], q[o, 4], q[o, 5] = _angles_of(parts)
+    if cq.shape[0]:
+        for j in range(6):
+            cq[o, j] = cs[2 * j]
+            sq[o, j] = cs[2 * j + 1]
+    for j in range(6):
+        qd[o, j] = rates[j]
+        qdd[o, j] = accs[j]
+    singular[o] = sing
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _leg_row(i, ins, leg, outs):  # pragma: no cover - numba
+    """Row ``i`` of ``ins`` = (ankle (M, 3), foot_rot (M, 3, 3), twist (M, 6), twist_rate (M, 6)) into row ``i`` of
+    ``outs`` (:func:`_store_leg`)."""
+    ankle, foot_rot, twist, twist_rate = ins
+    fr = (foot_rot[i, 0, 0], foot_rot[i, 0, 1], foot_rot[i, 0, 2], foot_rot[i, 1, 0], foot_rot[i, 1, 1],
+          foot_rot[i, 1, 2], foot_rot[i, 2, 0], foot_rot[i, 2, 1], foot_rot[i, 2, 2])
+    tw = (twist[i, 0], twist[i, 1], twist[i, 2], twist[i, 3], twist[i, 4], twist[i, 5])
+    tr = (twist_rate[i, 0], twist_rate[i, 1], twist_rate[i, 2], twist_rate[i, 3], twist_rate[i, 4],
+          twist_rate[i, 5])
+    _store_leg(i, _leg_sample((ankle[i, 0], ankle[i, 1], ankle[i, 2]), fr, tw, tr, leg), outs)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
     """The joint rates (or accelerations) for a twist (or its rate less J̇q̇) (v, ω) of the ankle point and the foot:
-    :func:`_leg_sample_io`'s two 3 × 3 systems by their adjugates. ``geo`` = (the ankle point p, the pitch axis, the
+    :func:`_leg_sample`'s two 3 × 3 systems by their adjugates. ``geo`` = (the ankle point p, the pitch axis, the
     ankle-roll axis, the rows of M's adjugate and 1/det M, the rows of Z's adjugate and 1/det Z)."""
     (px, py, pz, a1x, a1y, a1z, z5x, z5y, z5z, u0x, u0y, u0z, u1x, u1y, u1z, u2x, u2y, u2z, inv_m,
      w0x, w0y, w0z, w1x, w1y, w2x, w2y, inv_z) = geo
@@ -301,7 +341,7 @@ def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
 @njit(cache=True, nogil=True, error_model="numpy")
 def _serial(ins, leg, outs):  # pragma: no cover - numba
     for i in range(ins[0].shape[0]):
-        _leg_sample_io(i, i, ins, leg, outs)
+        _leg_row(i, ins, leg, outs)
 
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
@@ -311,7 +351,7 @@ def _parallel(ins, leg, n_chunks, outs):  # pragma: no cover - numba
     for ch in prange(n_chunks):
         # each sample writes only its own output rows, so the split cannot change results
         for i in range(ch * step, min(m, (ch + 1) * step)):
-            _leg_sample_io(i, i, ins, leg, outs)
+            _leg_row(i, ins, leg, outs)
 
 
 def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarray:
@@ -388,9 +428,8 @@ def leg_ik_rates(
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _com_scratch(nb):  # pragma: no cover - numba
-    """(ank, fr, cq, sq, rot, pos): one node's work arrays for :func:`_com_at`."""
-    return (np.empty((1, 3)), np.empty((1, 3, 3)), np.empty(nb - 1), np.empty(nb - 1), np.empty((nb, 3, 3)),
-            np.empty((nb, 3)))
+    """(cq, sq, rot, pos): one node's work arrays for :func:`_com_at`."""
+    return np.empty(nb - 1), np.empty(nb - 1), np.empty((nb, 3, 3)), np.empty((nb, 3))
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -398,21 +437,21 @@ def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover -
     """Whole-body CoM (x, y, z) [m] and the worst leg's reach violation [m] of one base pose (3,), (3, 3) with flat
     soles at ``sole`` (2, 3): leg IK, then the tree's forward kinematics
     (:func:`rungait.dynamics.kinematics.tree_poses_cs`), on the angles' cosines and sines from the IK."""
-    ank, fr, cq, sq, rot, pos = scratch
+    cq, sq, rot, pos = scratch
     hips, ankle_h = leg.hips, leg.ankle_height
     mass, com = tree.mass, tree.com
     nb = mass.shape[0]
-    for r in range(3):
-        for c in range(3):
-            fr[0, r, c] = base_rot[c, r]  # Rᵀ: the flat sole's orientation in the base frame
+    # Rᵀ: the flat sole's orientation in the base frame
+    fr = (base_rot[0, 0], base_rot[1, 0], base_rot[2, 0], base_rot[0, 1], base_rot[1, 1], base_rot[2, 1],
+          base_rot[0, 2], base_rot[1, 2], base_rot[2, 2])
     worst = 0.0
     for f in range(2):
         d0 = sole[f, 0] - base_pos[0]
         d1 = sole[f, 1] - base_pos[1]
         d2 = sole[f, 2] + ankle_h - base_pos[2]
-        for r in range(3):
-            ank[0, r] = fr[0, r, 0] * d0 + fr[0, r, 1] * d1 + fr[0, r, 2] * d2 - hips[f, r]
-        cs, v, _ = _leg_solve(0, ank, fr, leg)
+        ank = (fr[0] * d0 + fr[1] * d1 + fr[2] * d2 - hips[f, 0], fr[3] * d0 + fr[4] * d1 + fr[5] * d2 - hips[f, 1],
+               fr[6] * d0 + fr[7] * d1 + fr[8] * d2 - hips[f, 2])
+        cs, v, _ = _leg_solve(ank, fr, leg)
         for j in range(6):
             cq[6 * f + j] = cs[2 * j]
             sq[6 * f + j] = cs[2 * j + 1]
@@ -573,53 +612,96 @@ def solve_base_nodes(target: np.ndarray, base_rot: np.ndarray, sole: np.ndarray,
 @njit(cache=True, nogil=True, error_model="numpy")
 def _motion_range(lo, hi, base, soles, leg, outs):  # pragma: no cover - numba
     """Rows lo … hi − 1 of :func:`leg_motion`: the ankle target and its twist in the base frame from the base and
-    sole motion (world frame), then :func:`_leg_sample_io` for each leg. ``base`` = (position, rotation, velocity,
-    acceleration, ω, ω̇), ``soles`` = (position, velocity, acceleration), ``outs`` as for :func:`_leg_sample_io`."""
+    sole motion (world frame), then :func:`_leg_sample` for each leg. ``base`` = (position, rotation, velocity,
+    acceleration, ω, ω̇), ``soles`` = (position, velocity, acceleration), ``outs`` as for :func:`_store_leg`.
+
+    One leg at a time, in blocks of :data:`LEG_BLOCK` samples: a first loop gathers the block's inputs into this
+    call's own scratch, the second, which holds scalars only and reads and writes nothing but that scratch, the
+    compiler runs as SIMD instructions over several samples at once (reading the inputs in place, or written as one
+    loop over the samples with both legs inside, it does not), and a third writes the block to the outputs. Each
+    sample's arithmetic and its order are those of one sample alone, so the results do not depend on the blocks."""
     bp, br, bv, ba, bw, bwd = base
     sp, sv, sa = soles
     hips, ankle_h = leg.hips, leg.ankle_height
-    ank = np.empty((1, 3))
-    fr = np.empty((1, 3, 3))
-    tw = np.empty((1, 6))
-    tr = np.empty((1, 6))
-    ins = (ank, fr, tw, tr)
-    for i in range(lo, hi):
-        for r in range(3):
-            for c in range(3):
-                fr[0, r, c] = br[i, c, r]  # Rᵀ: base-from-world, also the flat sole's orientation in the base frame
-        # ω and ω̇ in base coordinates
-        w0 = fr[0, 0, 0] * bw[i, 0] + fr[0, 0, 1] * bw[i, 1] + fr[0, 0, 2] * bw[i, 2]
-        w1 = fr[0, 1, 0] * bw[i, 0] + fr[0, 1, 1] * bw[i, 1] + fr[0, 1, 2] * bw[i, 2]
-        w2 = fr[0, 2, 0] * bw[i, 0] + fr[0, 2, 1] * bw[i, 1] + fr[0, 2, 2] * bw[i, 2]
-        e0 = fr[0, 0, 0] * bwd[i, 0] + fr[0, 0, 1] * bwd[i, 1] + fr[0, 0, 2] * bwd[i, 2]
-        e1 = fr[0, 1, 0] * bwd[i, 0] + fr[0, 1, 1] * bwd[i, 1] + fr[0, 1, 2] * bwd[i, 2]
-        e2 = fr[0, 2, 0] * bwd[i, 0] + fr[0, 2, 1] * bwd[i, 1] + fr[0, 2, 2] * bwd[i, 2]
-        for f in range(2):
+    # one block's scratch, allocated here: the compiler then knows that it overlaps nothing else
+    blk_in = np.empty((24, LEG_BLOCK))
+    blk_cs = np.empty((12, LEG_BLOCK))
+    blk_parts = np.empty((12, LEG_BLOCK))
+    blk_qd = np.empty((6, LEG_BLOCK))
+    blk_qdd = np.empty((6, LEG_BLOCK))
+    blk_viol = np.empty(LEG_BLOCK)
+    blk_sing = np.empty(LEG_BLOCK, dtype=np.bool_)
+    nblk = (hi - lo + LEG_BLOCK - 1) // LEG_BLOCK
+    for fb in range(2 * nblk):
+        f = fb // nblk
+        i0 = lo + (fb % nblk) * LEG_BLOCK
+        h0, h1, h2 = hips[f, 0], hips[f, 1], hips[f, 2]
+        n = min(LEG_BLOCK, hi - i0)
+        # the block's inputs, gathered into this call's scratch: the loop below then reads nothing else
+        for j in range(n):
+            i = i0 + j
+            for r in range(3):
+                for c in range(3):
+                    blk_in[3 * r + c, j] = br[i, c, r]  # Rᵀ: base-from-world, also the flat sole's orientation
+                blk_in[9 + r, j] = bw[i, r]
+                blk_in[12 + r, j] = bwd[i, r]
+                blk_in[15 + r, j] = sp[i, f, r] - bp[i, r]
+                blk_in[18 + r, j] = sv[i, f, r] - bv[i, r]
+                blk_in[21 + r, j] = sa[i, f, r] - ba[i, r]
+            blk_in[17, j] = sp[i, f, 2] + ankle_h - bp[i, 2]
+        for j in range(n):
+            x = blk_in[:, j]
+            fr = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8])
+            f00, f01, f02, f10, f11, f12, f20, f21, f22 = fr
+            # ω and ω̇ in base coordinates
+            w0 = f00 * x[9] + f01 * x[10] + f02 * x[11]
+            w1 = f10 * x[9] + f11 * x[10] + f12 * x[11]
+            w2 = f20 * x[9] + f21 * x[10] + f22 * x[11]
+            e0 = f00 * x[12] + f01 * x[13] + f02 * x[14]
+            e1 = f10 * x[12] + f11 * x[13] + f12 * x[14]
+            e2 = f20 * x[12] + f21 * x[13] + f22 * x[14]
             # world offsets of the ankle from the base: position, velocity, acceleration
-            d0, d1, d2 = sp[i, f, 0] - bp[i, 0], sp[i, f, 1] - bp[i, 1], sp[i, f, 2] + ankle_h - bp[i, 2]
-            v0, v1, v2 = sv[i, f, 0] - bv[i, 0], sv[i, f, 1] - bv[i, 1], sv[i, f, 2] - bv[i, 2]
-            g0, g1, g2 = sa[i, f, 0] - ba[i, 0], sa[i, f, 1] - ba[i, 1], sa[i, f, 2] - ba[i, 2]
-            u0 = fr[0, 0, 0] * d0 + fr[0, 0, 1] * d1 + fr[0, 0, 2] * d2
-            u1 = fr[0, 1, 0] * d0 + fr[0, 1, 1] * d1 + fr[0, 1, 2] * d2
-            u2 = fr[0, 2, 0] * d0 + fr[0, 2, 1] * d1 + fr[0, 2, 2] * d2
-            p0 = fr[0, 0, 0] * v0 + fr[0, 0, 1] * v1 + fr[0, 0, 2] * v2  # Rᵀ ḋ
-            p1 = fr[0, 1, 0] * v0 + fr[0, 1, 1] * v1 + fr[0, 1, 2] * v2
-            p2 = fr[0, 2, 0] * v0 + fr[0, 2, 1] * v1 + fr[0, 2, 2] * v2
+            d0, d1, d2 = x[15], x[16], x[17]
+            v0, v1, v2 = x[18], x[19], x[20]
+            g0, g1, g2 = x[21], x[22], x[23]
+            u0 = f00 * d0 + f01 * d1 + f02 * d2
+            u1 = f10 * d0 + f11 * d1 + f12 * d2
+            u2 = f20 * d0 + f21 * d1 + f22 * d2
+            p0 = f00 * v0 + f01 * v1 + f02 * v2  # Rᵀ ḋ
+            p1 = f10 * v0 + f11 * v1 + f12 * v2
+            p2 = f20 * v0 + f21 * v1 + f22 * v2
             # u̇ = Rᵀḋ − ω_b × u
             ud0 = p0 - (w1 * u2 - w2 * u1)
             ud1 = p1 - (w2 * u0 - w0 * u2)
             ud2 = p2 - (w0 * u1 - w1 * u0)
             # ü = Rᵀd̈ − ω_b × Rᵀḋ − ω̇_b × u − ω_b × u̇
-            a0 = fr[0, 0, 0] * g0 + fr[0, 0, 1] * g1 + fr[0, 0, 2] * g2
-            a1 = fr[0, 1, 0] * g0 + fr[0, 1, 1] * g1 + fr[0, 1, 2] * g2
-            a2 = fr[0, 2, 0] * g0 + fr[0, 2, 1] * g1 + fr[0, 2, 2] * g2
+            a0 = f00 * g0 + f01 * g1 + f02 * g2
+            a1 = f10 * g0 + f11 * g1 + f12 * g2
+            a2 = f20 * g0 + f21 * g1 + f22 * g2
             a0 -= (w1 * p2 - w2 * p1) + (e1 * u2 - e2 * u1) + (w1 * ud2 - w2 * ud1)
             a1 -= (w2 * p0 - w0 * p2) + (e2 * u0 - e0 * u2) + (w2 * ud0 - w0 * ud2)
             a2 -= (w0 * p1 - w1 * p0) + (e0 * u1 - e1 * u0) + (w0 * ud1 - w1 * ud0)
-            ank[0, 0], ank[0, 1], ank[0, 2] = u0 - hips[f, 0], u1 - hips[f, 1], u2 - hips[f, 2]
-            tw[0, 0], tw[0, 1], tw[0, 2], tw[0, 3], tw[0, 4], tw[0, 5] = ud0, ud1, ud2, -w0, -w1, -w2
-            tr[0, 0], tr[0, 1], tr[0, 2], tr[0, 3], tr[0, 4], tr[0, 5] = a0, a1, a2, -e0, -e1, -e2
-            _leg_sample_io(0, 2 * i + f, ins, leg, outs)
+            cs, violation, parts, rates, accs, sing = _leg_sample(
+                (u0 - h0, u1 - h1, u2 - h2), fr, (ud0, ud1, ud2, -w0, -w1, -w2), (a0, a1, a2, -e0, -e1, -e2), leg)
+            (blk_cs[0, j], blk_cs[1, j], blk_cs[2, j], blk_cs[3, j], blk_cs[4, j], blk_cs[5, j], blk_cs[6, j],
+             blk_cs[7, j], blk_cs[8, j], blk_cs[9, j], blk_cs[10, j], blk_cs[11, j]) = cs
+            (blk_parts[0, j], blk_parts[1, j], blk_parts[2, j], blk_parts[3, j], blk_parts[4, j], blk_parts[5, j],
+             blk_parts[6, j], blk_parts[7, j], blk_parts[8, j], blk_parts[9, j], blk_parts[10, j],
+             blk_parts[11, j]) = parts
+            blk_qd[0, j], blk_qd[1, j], blk_qd[2, j], blk_qd[3, j], blk_qd[4, j], blk_qd[5, j] = rates
+            blk_qdd[0, j], blk_qdd[1, j], blk_qdd[2, j], blk_qdd[3, j], blk_qdd[4, j], blk_qdd[5, j] = accs
+            blk_viol[j] = violation
+            blk_sing[j] = sing
+        # then a sample at a time into the outputs (and the angles' arctangents, if wanted)
+        for j in range(n):
+            cj, tj = blk_cs[:, j], blk_parts[:, j]
+            sample = ((cj[0], cj[1], cj[2], cj[3], cj[4], cj[5], cj[6], cj[7], cj[8], cj[9], cj[10], cj[11]),
+                      blk_viol[j],
+                      (tj[0], tj[1], tj[2], tj[3], tj[4], tj[5], tj[6], tj[7], tj[8], tj[9], tj[10], tj[11]),
+                      (blk_qd[0, j], blk_qd[1, j], blk_qd[2, j], blk_qd[3, j], blk_qd[4, j], blk_qd[5, j]),
+                      (blk_qdd[0, j], blk_qdd[1, j], blk_qdd[2, j], blk_qdd[3, j], blk_qdd[4, j], blk_qdd[5, j]),
+                      blk_sing[j])
+            _store_leg(2 * (i0 + j) + f, sample, outs)
 
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
