@@ -279,3 +279,27 @@ def flat_outputs(out):
     """leg_motion's outputs as a flat list of arrays (the angles may be a (cos, sin) pair)."""
     angles, *rest = out
     return [*(angles if isinstance(angles, tuple) else (angles,)), *rest]
+
+
+def test_node_blocks_give_each_node_its_own_result(nodes):
+    """The whole-body CoM and the base solve work on blocks of NODE_BLOCK nodes: a node's CoM, reach, base and
+    inverse Jacobian are the same, bit for bit, wherever it sits in a block (20 nodes: the second block partly
+    filled; and the nodes shifted by one) as computed alone. A node with no finite target (NaN) spoils only itself."""
+    from rungait.gait._kernels import NODE_BLOCK
+
+    assert NODE_BLOCK == 16
+    pos, rot, sole, target = nodes
+    leg, tree = leg_arrays(ROBOT), tree_arrays(ROBOT)
+    bad = sole.copy()
+    bad[5, 1, 0] = np.nan
+    guess = pos + 2e-3
+    for sl in (slice(None), slice(1, None)):
+        com, reach = whole_body_com(pos[sl], rot[sl], bad[sl], leg, tree)
+        p, inv = solve_base_nodes(target[sl], rot[sl], bad[sl], guess[sl], 3, leg, tree)
+        for j in range(com.shape[0]):
+            one = slice(j, j + 1)
+            c1, r1 = whole_body_com(pos[sl][one], rot[sl][one], bad[sl][one], leg, tree)
+            p1, inv1 = solve_base_nodes(target[sl][one], rot[sl][one], bad[sl][one], guess[sl][one], 3, leg, tree)
+            for a, b in ((com[one], c1), (reach[one], r1), (p[one], p1), (inv[one], inv1)):
+                np.testing.assert_array_equal(a, b)
+        assert np.isfinite(p).all(axis=1).sum() == p.shape[0] - 1

@@ -2,9 +2,12 @@
 
 The tree is the robot's :class:`~rungait.robot.KinematicTree`: every joint is revolute about a body axis
 (x, y or z) and every joint origin is a pure translation in the parent frame, so a body's rotation is its parent's
-times one elementary rotation. The same recursion is inlined (with velocities and accelerations) in the
-Newton–Euler kernel of :mod:`rungait.dynamics.newton_euler`; this module is the position-only version, for
-callers that want every body's pose (plots, tests) rather than wrenches.
+times one elementary rotation. This module's recursion, :func:`tree_poses_block`, works on blocks of configurations
+(structure of arrays, so that it runs as SIMD instructions); it is inlined into the planner's whole-body CoM and
+base solve (:mod:`rungait.gait._kernels`) and called by :func:`forward_kinematics` for callers that want every
+body's pose (plots, tests). The Newton–Euler kernel of :mod:`rungait.dynamics.newton_euler` carries the same
+recursion with velocities and accelerations (its position step adds R_p·o_b as one term, which it also needs for
+the accelerations).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from numba import njit
 from ..errors import ConfigError
 from ..robot import Robot
 
-__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses", "tree_poses_cs", "forward_kinematics",
+__all__ = ["TreeArrays", "BodyPoses", "tree_arrays", "tree_poses_block", "forward_kinematics",
            "SOLE_SIDES"]
 
 SOLE_SIDES = ("l", "r")
@@ -121,48 +124,36 @@ class BodyPoses:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _tree_link(tree, b, cq, sq, rot, pos):  # pragma: no cover - numba
-    """Body b's rotation and origin from its parent's, for the cosine ``cq`` and sine ``sq`` of its joint angle."""
-    pp = tree.parent[b]
-    k = tree.axis[b]
-    origin = tree.origin
-    ci = (k + 1) % 3
-    cj = (k + 2) % 3
-    for r in range(3):
-        pos[b, r] = (pos[pp, r] + rot[pp, r, 0] * origin[b, 0] + rot[pp, r, 1] * origin[b, 1]
-                     + rot[pp, r, 2] * origin[b, 2])
-        ri = rot[pp, r, ci]
-        rj = rot[pp, r, cj]
-        rot[b, r, k] = rot[pp, r, k]
-        rot[b, r, ci] = cq * ri + sq * rj
-        rot[b, r, cj] = -sq * ri + cq * rj
+def tree_poses_block(tree, n, cq, sq, rot, pos):  # pragma: no cover - numba
+    """The tree recursion every compiled caller shares, for a block of ``n`` configurations at once, structure of
+    arrays: from the root's rotation
+    ``rot[0]`` (9, ·) (row-major) and origin ``pos[0]`` (3, ·), every body's rotation ``rot`` (B, 9, ·) and origin
+    ``pos`` (B, 3, ·), world frame, for joint angles given by their cosines ``cq`` and sines ``sq`` (B − 1, ·) (the
+    leg IK gives them without trigonometry): R_b = R_p·Rot_k(q), p_b = p_p + R_p·o_b, with the block's
+    configurations in the innermost loop: the compiler runs it as SIMD instructions over several of them
+    at once when the caller's arrays are its own (allocated in the compiled caller that this is inlined into)."""
+    parent, axis, origin = tree.parent, tree.axis, tree.origin
+    for b in range(1, parent.shape[0]):
+        pp = parent[b]
+        k = axis[b]
+        ci = (k + 1) % 3
+        cj = (k + 2) % 3
+        o0, o1, o2 = origin[b, 0], origin[b, 1], origin[b, 2]
+        for j in range(n):
+            c = cq[b - 1, j]
+            s = sq[b - 1, j]
+            for r in range(3):
+                pos[b, r, j] = pos[pp, r, j] + rot[pp, 3 * r, j] * o0 + rot[pp, 3 * r + 1, j] * o1 + rot[
+                    pp, 3 * r + 2, j] * o2
+                ri = rot[pp, 3 * r + ci, j]
+                rj = rot[pp, 3 * r + cj, j]
+                rot[b, 3 * r + k, j] = rot[pp, 3 * r + k, j]
+                rot[b, 3 * r + ci, j] = c * ri + s * rj
+                rot[b, 3 * r + cj, j] = -s * ri + c * rj
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _tree_root(base_pos, base_rot, rot, pos):  # pragma: no cover - numba
-    for r in range(3):
-        pos[0, r] = base_pos[r]
-        for c in range(3):
-            rot[0, r, c] = base_rot[r, c]
-
-
-@njit(cache=True, nogil=True, inline="always")
-def tree_poses(tree, base_pos, base_rot, q, rot, pos):  # pragma: no cover - numba
-    """One configuration's body rotations ``rot`` (B, 3, 3) and origins ``pos`` (B, 3), world frame, from the base
-    pose (3,), (3, 3) and the joint angles ``q`` (B − 1,): the tree recursion every compiled caller shares
-    (inlined into them: a call passing arrays costs reference counting on each)."""
-    _tree_root(base_pos, base_rot, rot, pos)
-    for b in range(1, tree.parent.shape[0]):
-        _tree_link(tree, b, np.cos(q[b - 1]), np.sin(q[b - 1]), rot, pos)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos):  # pragma: no cover - numba
-    """:func:`tree_poses` for joint angles given by their cosines ``cq`` and sines ``sq`` (B − 1,): a caller that
-    has them without trigonometry (the leg IK) saves two transcendental calls per joint."""
-    _tree_root(base_pos, base_rot, rot, pos)
-    for b in range(1, tree.parent.shape[0]):
-        _tree_link(tree, b, cq[b - 1], sq[b - 1], rot, pos)
+#: configurations per block of :func:`tree_poses_block`'s callers here
+FK_BLOCK = 16
 
 
 @njit(cache=True, nogil=True)
@@ -170,12 +161,29 @@ def _fk_kernel(tree, base_pos, base_rot, q, rot, pos, cpos):  # pragma: no cover
     m_samples = q.shape[0]
     nb = tree.parent.shape[0]
     com = tree.com
-    for i in range(m_samples):
-        tree_poses(tree, base_pos[i], base_rot[i], q[i], rot[i], pos[i])
-        for b in range(nb):
+    cq, sq = np.empty((nb - 1, FK_BLOCK)), np.empty((nb - 1, FK_BLOCK))
+    r_blk, p_blk = np.empty((nb, 9, FK_BLOCK)), np.empty((nb, 3, FK_BLOCK))
+    for i0 in range(0, m_samples, FK_BLOCK):
+        n = min(FK_BLOCK, m_samples - i0)
+        for j in range(n):
+            i = i0 + j
             for r in range(3):
-                cpos[i, b, r] = (pos[i, b, r] + rot[i, b, r, 0] * com[b, 0] + rot[i, b, r, 1] * com[b, 1]
-                                 + rot[i, b, r, 2] * com[b, 2])
+                p_blk[0, r, j] = base_pos[i, r]
+                for c in range(3):
+                    r_blk[0, 3 * r + c, j] = base_rot[i, r, c]
+            for b in range(nb - 1):
+                cq[b, j] = np.cos(q[i, b])
+                sq[b, j] = np.sin(q[i, b])
+        tree_poses_block(tree, n, cq, sq, r_blk, p_blk)
+        for j in range(n):
+            i = i0 + j
+            for b in range(nb):
+                for r in range(3):
+                    pos[i, b, r] = p_blk[b, r, j]
+                    for c in range(3):
+                        rot[i, b, r, c] = r_blk[b, 3 * r + c, j]
+                    cpos[i, b, r] = (p_blk[b, r, j] + r_blk[b, 3 * r, j] * com[b, 0]
+                                     + r_blk[b, 3 * r + 1, j] * com[b, 1] + r_blk[b, 3 * r + 2, j] * com[b, 2])
 
 
 def forward_kinematics(robot: Robot, base_pos: np.ndarray, base_rot: np.ndarray, q: np.ndarray) -> BodyPoses:

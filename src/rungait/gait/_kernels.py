@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..config import PARALLEL_MIN_SAMPLES
-from ..dynamics.kinematics import TreeArrays, tree_poses_cs
+from ..dynamics.kinematics import TreeArrays, tree_poses_block
 from ..robot import Robot
 
 __all__ = ["REACH", "JACOBIAN_STEP", "LegArrays", "euler_kinematics", "integrate_to_zero", "leg_arrays",
@@ -39,6 +39,8 @@ REACH = 1.0 - 1e-6
 
 #: samples per block of :func:`_motion_range`'s scratch
 LEG_BLOCK = 16
+#: planning nodes per block of the whole-body CoM and the base solve (:func:`_com_block`)
+NODE_BLOCK = 16
 
 #: below this many planning nodes per thread the node kernels (whole-body CoM, base solve) run serially: a node
 #: costs several leg-samples (two leg IKs and the tree's forward kinematics per pass), so the threshold is lower
@@ -426,54 +428,85 @@ def leg_ik_rates(
     return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _com_scratch(nb):  # pragma: no cover - numba
-    """(cq, sq, rot, pos): one node's work arrays for :func:`_com_at`."""
-    return np.empty(nb - 1), np.empty(nb - 1), np.empty((nb, 3, 3)), np.empty((nb, 3))
-
-
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _com_at(base_pos, base_rot, sole, leg, tree, scratch):  # pragma: no cover - numba
-    """Whole-body CoM (x, y, z) [m] and the worst leg's reach violation [m] of one base pose (3,), (3, 3) with flat
-    soles at ``sole`` (2, 3): leg IK, then the tree's forward kinematics
-    (:func:`rungait.dynamics.kinematics.tree_poses_cs`), on the angles' cosines and sines from the IK."""
+def _com_block(n, p, br, sole, leg, tree, scratch, out, reach):  # pragma: no cover - numba
+    """Whole-body CoM ``out`` (3, ·) [m] and the worst leg's reach violation ``reach`` (·) [m] of a block of ``n``
+    base poses, ``p`` (3, ·) and the rotations ``br`` (9, ·) (row-major), with flat soles at ``sole`` (6, ·) (left
+    x y z, right x y z): both legs' IK, then the tree's forward kinematics
+    (:func:`rungait.dynamics.kinematics.tree_poses_block`) on the angles' cosines and sines from the IK, then the
+    mass-weighted sum. ``scratch`` = (cq, sq (B − 1, ·), rot (B, 9, ·), pos (B, 3, ·)). Structure of arrays, the
+    block's poses in the innermost loops: with the caller's own arrays (this is inlined into it), the compiler runs
+    them as SIMD instructions."""
     cq, sq, rot, pos = scratch
     hips, ankle_h = leg.hips, leg.ankle_height
     mass, com = tree.mass, tree.com
-    nb = mass.shape[0]
-    # Rᵀ: the flat sole's orientation in the base frame
-    fr = (base_rot[0, 0], base_rot[1, 0], base_rot[2, 0], base_rot[0, 1], base_rot[1, 1], base_rot[2, 1],
-          base_rot[0, 2], base_rot[1, 2], base_rot[2, 2])
-    worst = 0.0
-    for f in range(2):
-        d0 = sole[f, 0] - base_pos[0]
-        d1 = sole[f, 1] - base_pos[1]
-        d2 = sole[f, 2] + ankle_h - base_pos[2]
-        ank = (fr[0] * d0 + fr[1] * d1 + fr[2] * d2 - hips[f, 0], fr[3] * d0 + fr[4] * d1 + fr[5] * d2 - hips[f, 1],
-               fr[6] * d0 + fr[7] * d1 + fr[8] * d2 - hips[f, 2])
-        cs, v, _ = _leg_solve(ank, fr, leg)
-        for j in range(6):
-            cq[6 * f + j] = cs[2 * j]
-            sq[6 * f + j] = cs[2 * j + 1]
-        worst = max(worst, v)
-    tree_poses_cs(tree, base_pos, base_rot, cq, sq, rot, pos)
-    cx, cy, cz = 0.0, 0.0, 0.0
-    for bb in range(nb):
+    for f in range(2):  # one leg at a time: the loop over the block is then the innermost
+        o = 6 * f
+        h0, h1, h2 = hips[f, 0], hips[f, 1], hips[f, 2]
+        for j in range(n):
+            # Rᵀ: the flat sole's orientation in the base frame
+            fr = (br[0, j], br[3, j], br[6, j], br[1, j], br[4, j], br[7, j], br[2, j], br[5, j], br[8, j])
+            d0 = sole[o // 2, j] - p[0, j]
+            d1 = sole[o // 2 + 1, j] - p[1, j]
+            d2 = sole[o // 2 + 2, j] + ankle_h - p[2, j]
+            ank = (fr[0] * d0 + fr[1] * d1 + fr[2] * d2 - h0, fr[3] * d0 + fr[4] * d1 + fr[5] * d2 - h1,
+                   fr[6] * d0 + fr[7] * d1 + fr[8] * d2 - h2)
+            cs, v, _ = _leg_solve(ank, fr, leg)
+            cq[o, j], sq[o, j], cq[o + 1, j], sq[o + 1, j], cq[o + 2, j], sq[o + 2, j] = cs[:6]
+            cq[o + 3, j], sq[o + 3, j], cq[o + 4, j], sq[o + 4, j], cq[o + 5, j], sq[o + 5, j] = cs[6:]
+            reach[j] = _fmax(0.0 if f == 0 else reach[j], v)  # the worst leg
+    for j in range(n):
+        for r in range(3):
+            pos[0, r, j] = p[r, j]
+        for r in range(9):
+            rot[0, r, j] = br[r, j]
+    tree_poses_block(tree, n, cq, sq, rot, pos)
+    for j in range(n):
+        out[0, j] = 0.0
+        out[1, j] = 0.0
+        out[2, j] = 0.0
+    for bb in range(mass.shape[0]):
         mb = mass[bb]
         k0, k1, k2 = com[bb, 0], com[bb, 1], com[bb, 2]
-        cx += mb * (pos[bb, 0] + rot[bb, 0, 0] * k0 + rot[bb, 0, 1] * k1 + rot[bb, 0, 2] * k2)
-        cy += mb * (pos[bb, 1] + rot[bb, 1, 0] * k0 + rot[bb, 1, 1] * k1 + rot[bb, 1, 2] * k2)
-        cz += mb * (pos[bb, 2] + rot[bb, 2, 0] * k0 + rot[bb, 2, 1] * k1 + rot[bb, 2, 2] * k2)
+        for j in range(n):
+            out[0, j] += mb * (pos[bb, 0, j] + rot[bb, 0, j] * k0 + rot[bb, 1, j] * k1 + rot[bb, 2, j] * k2)
+            out[1, j] += mb * (pos[bb, 1, j] + rot[bb, 3, j] * k0 + rot[bb, 4, j] * k1 + rot[bb, 5, j] * k2)
+            out[2, j] += mb * (pos[bb, 2, j] + rot[bb, 6, j] * k0 + rot[bb, 7, j] * k1 + rot[bb, 8, j] * k2)
     total = tree.total_mass
-    return cx / total, cy / total, cz / total, worst
+    for j in range(n):
+        out[0, j] = out[0, j] / total
+        out[1, j] = out[1, j] / total
+        out[2, j] = out[2, j] / total
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _gather_nodes(i0, n, base_pos, base_rot, sole, p, br, so):  # pragma: no cover - numba
+    """Rows i0 … i0 + n − 1 of the base positions (M, 3), rotations (M, 3, 3) and soles (M, 2, 3) into a block's
+    ``p`` (3, ·), ``br`` (9, ·) and ``so`` (6, ·)."""
+    for j in range(n):
+        i = i0 + j
+        for r in range(3):
+            p[r, j] = base_pos[i, r]
+            for c in range(3):
+                br[3 * r + c, j] = base_rot[i, r, c]
+            so[r, j] = sole[i, 0, r]
+            so[3 + r, j] = sole[i, 1, r]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _com_range(lo, hi, base_pos, base_rot, sole, leg, tree, out, reach):  # pragma: no cover - numba
-    """Rows lo … hi − 1 of :func:`whole_body_com`."""
-    scratch = _com_scratch(tree.parent.shape[0])
-    for i in range(lo, hi):
-        out[i, 0], out[i, 1], out[i, 2], reach[i] = _com_at(base_pos[i], base_rot[i], sole[i], leg, tree, scratch)
+    """Rows lo … hi − 1 of :func:`whole_body_com`, in blocks of :data:`NODE_BLOCK` nodes."""
+    nb = tree.parent.shape[0]
+    scratch = (np.empty((nb - 1, NODE_BLOCK)), np.empty((nb - 1, NODE_BLOCK)), np.empty((nb, 9, NODE_BLOCK)),
+               np.empty((nb, 3, NODE_BLOCK)))
+    p, br, so = np.empty((3, NODE_BLOCK)), np.empty((9, NODE_BLOCK)), np.empty((6, NODE_BLOCK))
+    c, rc = np.empty((3, NODE_BLOCK)), np.empty(NODE_BLOCK)
+    for i0 in range(lo, hi, NODE_BLOCK):
+        n = min(NODE_BLOCK, hi - i0)
+        _gather_nodes(i0, n, base_pos, base_rot, sole, p, br, so)
+        _com_block(n, p, br, so, leg, tree, scratch, c, rc)
+        for j in range(n):
+            out[i0 + j, 0], out[i0 + j, 1], out[i0 + j, 2], reach[i0 + j] = c[0, j], c[1, j], c[2, j], rc[j]
 
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
@@ -544,33 +577,48 @@ def _inverse_jacobian(j, inv):  # pragma: no cover - numba
 @njit(cache=True, nogil=True, error_model="numpy")
 def _solve_range(lo, hi, target, base_rot, sole, guess, iterations, fresh, leg, tree, pos, inv
                  ):  # pragma: no cover - numba
-    """Rows lo … hi − 1 of :func:`solve_base_nodes`."""
-    scratch = _com_scratch(tree.parent.shape[0])
-    p = np.empty(3)
-    d = np.empty(3)
+    """Rows lo … hi − 1 of :func:`solve_base_nodes`, in blocks of :data:`NODE_BLOCK` nodes: each step (the CoM at
+    the guess, at its three offsets, at each iterate) for the whole block at once (:func:`_com_block`); each node's
+    arithmetic, and its order, that of the node alone."""
+    nb = tree.parent.shape[0]
+    scratch = (np.empty((nb - 1, NODE_BLOCK)), np.empty((nb - 1, NODE_BLOCK)), np.empty((nb, 9, NODE_BLOCK)),
+               np.empty((nb, 3, NODE_BLOCK)))
+    p, br, so = np.empty((3, NODE_BLOCK)), np.empty((9, NODE_BLOCK)), np.empty((6, NODE_BLOCK))
+    d = np.empty((3, NODE_BLOCK))
+    c, e = np.empty((3, NODE_BLOCK)), np.empty((3, NODE_BLOCK))
+    rc = np.empty(NODE_BLOCK)
+    jac_all = np.empty((3, 3, NODE_BLOCK))
     jac = np.empty((3, 3))
     h = JACOBIAN_STEP
-    for i in range(lo, hi):
-        for r in range(3):
-            p[r] = guess[i, r]
-        c0, c1, c2, _ = _com_at(p, base_rot[i], sole[i], leg, tree, scratch)
+    for i0 in range(lo, hi, NODE_BLOCK):
+        n = min(NODE_BLOCK, hi - i0)
+        _gather_nodes(i0, n, guess, base_rot, sole, p, br, so)
+        _com_block(n, p, br, so, leg, tree, scratch, c, rc)
         if fresh:  # ∂c/∂p by forward differences at the guess
             for a in range(3):
+                for j in range(n):
+                    for r in range(3):
+                        d[r, j] = p[r, j] + (h if r == a else 0.0)
+                _com_block(n, d, br, so, leg, tree, scratch, e, rc)
+                for j in range(n):
+                    for r in range(3):
+                        jac_all[r, a, j] = (e[r, j] - c[r, j]) / h
+            for j in range(n):
                 for r in range(3):
-                    d[r] = p[r] + (h if r == a else 0.0)
-                e0, e1, e2, _ = _com_at(d, base_rot[i], sole[i], leg, tree, scratch)
-                jac[0, a] = (e0 - c0) / h
-                jac[1, a] = (e1 - c1) / h
-                jac[2, a] = (e2 - c2) / h
-            _inverse_jacobian(jac, inv[i])
+                    for a in range(3):
+                        jac[r, a] = jac_all[r, a, j]
+                _inverse_jacobian(jac, inv[i0 + j])
         for it in range(iterations):
             if it:
-                c0, c1, c2, _ = _com_at(p, base_rot[i], sole[i], leg, tree, scratch)
-            v0, v1, v2 = target[i, 0] - c0, target[i, 1] - c1, target[i, 2] - c2
+                _com_block(n, p, br, so, leg, tree, scratch, c, rc)
+            for j in range(n):
+                i = i0 + j
+                v0, v1, v2 = target[i, 0] - c[0, j], target[i, 1] - c[1, j], target[i, 2] - c[2, j]
+                for r in range(3):
+                    p[r, j] = p[r, j] + (inv[i, r, 0] * v0 + inv[i, r, 1] * v1 + inv[i, r, 2] * v2)
+        for j in range(n):
             for r in range(3):
-                p[r] = p[r] + (inv[i, r, 0] * v0 + inv[i, r, 1] * v1 + inv[i, r, 2] * v2)
-        for r in range(3):
-            pos[i, r] = p[r]
+                pos[i0 + j, r] = p[r, j]
 
 
 @njit(cache=True, nogil=True, parallel=True, error_model="numpy")
