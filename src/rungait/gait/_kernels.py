@@ -1,10 +1,12 @@
 """Compiled leg IK and joint rates (:func:`leg_ik_rates`; :func:`~rungait.gait.ik.leg_ik` is its angles only) in
 one numba pass, and the planner's other node kernels (whole-body CoM, base solve, leg motion, phase polynomials).
 
-One leg-sample is one loop iteration that touches only scalars; the closed-form IK gives each joint angle's cosine
-and sine without trigonometry, and the leg's 6×6 Jacobian system splits into two 3 × 3 systems (the hip's three
-axes meet in a point, the ankle's two pass through the ankle point), solved by their adjugates for both
-q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion (:func:`_leg_sample`).
+One leg-sample is one loop iteration that touches only scalars (:func:`_leg_sample`: scalars in, scalars out), and the
+leg kernel and the whole-body CoM run those iterations over blocks of 16 samples or nodes held in their own scratch
+(:func:`_motion_range`, :func:`_com_block`), which the compiler turns into SIMD instructions. The closed-form IK
+gives each joint angle's cosine and sine without trigonometry, and the leg's 6×6 Jacobian system splits into two
+3 × 3 systems (the hip's three axes meet in a point, the ankle's two pass through the ankle point), solved by
+their adjugates for both q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion.
 
 Compiled with ``error_model="numpy"``: a float division does not test for zero (a zero determinant gives inf and is
 reported: :func:`leg_ik_rates` raises like ``numpy.linalg.solve``, :func:`leg_motion` gives NaN rates), which also
