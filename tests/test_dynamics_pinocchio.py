@@ -249,3 +249,22 @@ def test_blocks_of_samples_give_each_sample_its_own_result(t):
                   "sole_rot", "sole_center", "abs_power"):
             np.testing.assert_array_equal(getattr(res, f)[:, k:k + 1], getattr(alone, f), err_msg=f)
     assert np.all(np.isfinite(res.tau)) and np.abs(res.tau).max() > 1.0
+
+
+def test_forward_kinematics_refuses_arrays_of_the_wrong_shape():
+    """The kernel indexes every array sample by sample: a q with too few joints, or base arrays of other samples,
+    is a ConfigError naming each bad array, before any compiled code reads past an array's end."""
+    from rungait.errors import ConfigError
+
+    mot = random_motion(2, 3, seed=5)
+    ok = forward_kinematics(ROBOT, mot.base_pos, mot.base_rot, mot.q)
+    assert ok.total_com.shape == (2, 3, 3) and np.isfinite(ok.total_com).all()
+    with pytest.raises(ConfigError) as err:
+        forward_kinematics(ROBOT, mot.base_pos, mot.base_rot, mot.q[..., :11])
+    assert "q: shape (2, 3, 11)" in str(err.value) and "12 joints" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        forward_kinematics(ROBOT, mot.base_pos[:1], mot.base_rot[:, :2], mot.q)
+    msg = str(err.value)
+    assert "base_pos: shape (1, 3, 3)" in msg and "base_rot: shape (2, 2, 3, 3)" in msg and "q:" not in msg
+    with pytest.raises(ConfigError):
+        forward_kinematics(ROBOT, np.zeros(3), np.eye(3), np.float64(0.0))

@@ -192,11 +192,22 @@ def forward_kinematics(robot: Robot, base_pos: np.ndarray, base_rot: np.ndarray,
     Args:
         base_pos: (*S, 3) base origin [m]. base_rot: (*S, 3, 3) world-from-base rotation.
         q: (*S, 12) joint angles in URDF order [rad].
+
+    Raises:
+        ConfigError: naming each array whose shape is not the one above (the same samples ``S`` in all three).
     """
     tree = tree_arrays(robot)
-    shape = q.shape[:-1]
-    m = int(np.prod(shape)) if shape else 1
     nb = tree.parent.size
+    base_pos, base_rot, q = np.asarray(base_pos), np.asarray(base_rot), np.asarray(q)
+    shape = q.shape[:-1]
+    # the kernel indexes every array sample by sample: check the shapes first (a wrong one is a ConfigError, never a
+    # read past an array's end)
+    want = {"base_pos": (base_pos, (*shape, 3)), "base_rot": (base_rot, (*shape, 3, 3)), "q": (q, (*shape, nb - 1))}
+    problems = [f"{name}: shape {a.shape}, need {need} (the same samples in every array; q with {nb - 1} joints)"
+                for name, (a, need) in want.items() if q.ndim < 1 or a.shape != need]
+    if problems:
+        raise ConfigError(problems, source="forward_kinematics")
+    m = int(np.prod(shape)) if shape else 1
     bp = np.ascontiguousarray(base_pos, dtype=np.float64).reshape(m, 3)
     br = np.ascontiguousarray(base_rot, dtype=np.float64).reshape(m, 3, 3)
     qq = np.ascontiguousarray(q, dtype=np.float64).reshape(m, -1)
