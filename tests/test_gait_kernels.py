@@ -303,3 +303,31 @@ def test_node_blocks_give_each_node_its_own_result(nodes):
             for a, b in ((com[one], c1), (reach[one], r1), (p[one], p1), (inv[one], inv1)):
                 np.testing.assert_array_equal(a, b)
         assert np.isfinite(p).all(axis=1).sum() == p.shape[0] - 1
+
+
+def test_leg_ik_rates_compiles_and_is_bit_identical_on_its_parallel_path():
+    """leg_ik_rates above its parallel threshold (two chunks of 4096 samples or more) compiles (numba's parallel pass
+    once refused the inlined leg-sample) and gives the serial path's bits."""
+    from rungait.config import PARALLEL_MIN_SAMPLES
+    from rungait.gait import leg_ik_rates
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("one numba thread: no parallel path")
+    n = 2 * PARALLEL_MIN_SAMPLES + 17
+    rng = np.random.default_rng(4)
+    ankle = np.array([0.01, 0.0, -0.2]) + rng.normal(scale=0.02, size=(n, 3))
+    rot = Rotation.from_rotvec(rng.normal(scale=0.2, size=(n, 3))).as_matrix()
+    tw, tr = rng.normal(size=(n, 6)), rng.normal(size=(n, 6))
+    a, b = ROBOT.thigh_length, ROBOT.shank_length
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        serial = leg_ik_rates(ankle, rot, tw, tr, a, b)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        threaded = leg_ik_rates(ankle, rot, tw, tr, a, b)
+    finally:
+        numba.set_num_threads(before)
+    for x, y in zip(serial, threaded, strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert np.isfinite(serial[1]).all() and np.abs(serial[1]).max() > 1.0
+    np.testing.assert_array_equal(leg_ik_rates(ankle[-5:], rot[-5:], tw[-5:], tr[-5:], a, b)[2], serial[2][-5:])

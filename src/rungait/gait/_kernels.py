@@ -343,8 +343,10 @@ def _rates_of(geo, vx, vy, vz, wx, wy, wz):  # pragma: no cover - numba
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _serial(ins, leg, outs):  # pragma: no cover - numba
-    for i in range(ins[0].shape[0]):
+def _leg_rows(lo, hi, ins, leg, outs):  # pragma: no cover - numba
+    """Rows lo … hi − 1 of :func:`leg_ik_rates` (a function of its own, not inlined into the parallel loop: numba's
+    parallel pass cannot analyse the leg-sample's tuples and refuses to compile them there)."""
+    for i in range(lo, hi):
         _leg_row(i, ins, leg, outs)
 
 
@@ -354,8 +356,7 @@ def _parallel(ins, leg, n_chunks, outs):  # pragma: no cover - numba
     step = (m + n_chunks - 1) // n_chunks
     for ch in prange(n_chunks):
         # each sample writes only its own output rows, so the split cannot change results
-        for i in range(ch * step, min(m, (ch + 1) * step)):
-            _leg_row(i, ins, leg, outs)
+        _leg_rows(ch * step, min(m, (ch + 1) * step), ins, leg, outs)
 
 
 def _flat(x: np.ndarray, shape: tuple[int, ...], m: int, *tail: int) -> np.ndarray:
@@ -424,7 +425,7 @@ def leg_ik_rates(
     if n_chunks >= 2:
         _parallel(ins, leg, n_chunks, outs)
     else:
-        _serial(ins, leg, outs)
+        _leg_rows(0, m, ins, leg, outs)
     if singular.any():
         raise np.linalg.LinAlgError("Singular matrix")
     return q.reshape(*shape, 6), qd.reshape(*shape, 6), qdd.reshape(*shape, 6), viol.reshape(shape)
