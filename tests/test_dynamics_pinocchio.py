@@ -235,20 +235,32 @@ def test_generated_gaits_match_pinocchio(pin_model):
 
 @pytest.mark.parametrize("t", [1, 15, 16, 17, 40])
 def test_blocks_of_samples_give_each_sample_its_own_result(t):
-    """The kernel works on blocks of NE_BLOCK samples: a sample's result is the same, bit for bit, wherever it sits
-    in a block (the last block partly filled), as computed alone; and the blocks hold no state between them."""
+    """The kernel works on blocks of NE_BLOCK samples: every sample's result is the same, bit for bit, wherever it
+    sits in a block (the last block partly filled), as computed alone, on the angle path and the cosine-sine path,
+    for flight, left, right and double support and a double-support sample in free fall (f_z = 0: the 50/50 split);
+    the blocks hold no state between samples."""
     from rungait.dynamics.newton_euler import NE_BLOCK
 
     assert NE_BLOCK == 16
     mot = random_motion(1, t, seed=11 + t)
-    res = inverse_dynamics(mot, ROBOT)
-    for k in (0, t // 2, t - 1):
-        one = types.SimpleNamespace(**{f: v[:, k:k + 1] for f, v in vars(mot).items()})
-        alone = inverse_dynamics(one, ROBOT)
-        for f in ("tau", "ground_wrench", "contact_wrench", "rotational_moment", "com", "com_acc", "sole_pos",
-                  "sole_rot", "sole_center", "abs_power"):
-            np.testing.assert_array_equal(getattr(res, f)[:, k:k + 1], getattr(alone, f), err_msg=f)
-    assert np.all(np.isfinite(res.tau)) and np.abs(res.tau).max() > 1.0
+    free = max(t // 3, 1) % t  # free fall in double support: no joint or base rotation, the base falling at g
+    for f in ("base_ang_vel", "base_ang_acc", "qd", "qdd"):
+        getattr(mot, f)[0, free] = 0.0
+    mot.base_lin_acc[0, free] = [0.0, 0.0, -ROBOT.gravity]
+    mot.contact[0, free] = True
+    fields = ("tau", "ground_wrench", "contact_wrench", "rotational_moment", "com", "com_acc", "sole_pos",
+              "sole_rot", "sole_center", "abs_power")
+    for cos_sin in (None, (np.cos(mot.q), np.sin(mot.q))):
+        res = inverse_dynamics(mot, ROBOT, cos_sin=cos_sin)
+        for k in range(t):
+            one = types.SimpleNamespace(**{f: v[:, k:k + 1] for f, v in vars(mot).items()})
+            alone = inverse_dynamics(one, ROBOT, cos_sin=None if cos_sin is None else
+                                     tuple(c[:, k:k + 1] for c in cos_sin))
+            for f in fields:
+                np.testing.assert_array_equal(getattr(res, f)[:, k:k + 1], getattr(alone, f), err_msg=f"{f} {k}")
+        assert np.all(np.isfinite(res.tau)) and (t == 1 or np.abs(res.tau).max() > 1.0)
+        assert res.ground_wrench[0, free, 2] == 0.0
+        np.testing.assert_array_equal(res.contact_wrench[0, free, 0], res.contact_wrench[0, free, 1])
 
 
 def test_forward_kinematics_refuses_arrays_of_the_wrong_shape():
@@ -266,5 +278,8 @@ def test_forward_kinematics_refuses_arrays_of_the_wrong_shape():
         forward_kinematics(ROBOT, mot.base_pos[:1], mot.base_rot[:, :2], mot.q)
     msg = str(err.value)
     assert "base_pos: shape (1, 3, 3)" in msg and "base_rot: shape (2, 2, 3, 3)" in msg and "q:" not in msg
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError) as err:
         forward_kinematics(ROBOT, np.zeros(3), np.eye(3), np.float64(0.0))
+    assert "q: shape ()" in str(err.value) and "base_pos" not in str(err.value)
+    empty = forward_kinematics(ROBOT, np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 12)))
+    assert empty.total_com.shape == (0, 3) and empty.rot.shape == (0, 13, 3, 3)

@@ -250,9 +250,10 @@ def test_a_leg_folded_onto_its_hip_gets_nan_rates_in_the_planner_and_raises_in_l
 
 @pytest.mark.parametrize("t", [1, 15, 16, 17, 40])
 def test_leg_motion_blocks_give_each_sample_its_own_result(t):
-    """leg_motion works on blocks of LEG_BLOCK samples, one leg at a time: a sample's angles (or their cosines and
-    sines), rates, accelerations and reach are the same, bit for bit, wherever it sits in a block (the last one
-    partly filled) as computed alone."""
+    """leg_motion works on blocks of LEG_BLOCK samples, one leg at a time: every sample's angles (or their cosines
+    and sines), rates, accelerations and reach are the same, bit for bit, wherever it sits in a block (the last one
+    partly filled) as computed alone, including a left sole out of reach (reach > 0) and a left ankle at the hip
+    (a singular leg: NaN rates) next to ordinary samples."""
     from rungait.gait._kernels import LEG_BLOCK, leg_motion
 
     assert LEG_BLOCK == 16
@@ -262,17 +263,26 @@ def test_leg_motion_blocks_give_each_sample_its_own_result(t):
               tr.sole_pos, tr.sole_vel, tr.sole_acc)
     sub = [np.ascontiguousarray(x[0, k]) for x in fields]
     leg = leg_arrays(ROBOT)
+    far, fold = t // 2, t - 1  # one sample with the left sole 30 cm too low, one with the left ankle at the hip
+    if t > 1:
+        sub[6][far, 0, 2] -= 0.3
+    sub[6][fold, 0] = sub[0][fold] + sub[1][fold] @ leg.hips[0] - np.array([0.0, 0.0, leg.ankle_height])
     for cos_sin in (False, True):
         whole = leg_motion(tuple(sub[:6]), tuple(sub[6:]), leg, cos_sin=cos_sin)
-        for j in (0, t // 2, t - 1):
+        for j in range(t):
             one = leg_motion(tuple(x[j:j + 1] for x in sub[:6]), tuple(x[j:j + 1] for x in sub[6:]), leg,
                              cos_sin=cos_sin)
             for a, b in zip(flat_outputs(whole), flat_outputs(one), strict=True):
                 np.testing.assert_array_equal(a[j:j + 1], b)
+        reach, qd = whole[3], whole[1]
+        assert np.isnan(qd[fold, :6]).all() and np.isfinite(np.delete(qd, fold, axis=0)).all()
+        if t > 1:
+            assert reach[far, 0] > 0.05 and (np.delete(reach, [far, fold], axis=0) == 0.0).all()
         # and the block path gives the gait's own joint motion (computed in one call over all its samples)
         if not cos_sin:
-            np.testing.assert_array_equal(whole[0], tr.q[0, k])
-            np.testing.assert_array_equal(whole[1], tr.qd[0, k])
+            ok = np.setdiff1d(np.arange(t), [far, fold])
+            np.testing.assert_array_equal(whole[0][ok], tr.q[0, k[ok]])
+            np.testing.assert_array_equal(whole[1][ok], tr.qd[0, k[ok]])
 
 
 def flat_outputs(out):
@@ -292,6 +302,7 @@ def test_node_blocks_give_each_node_its_own_result(nodes):
     leg, tree = leg_arrays(ROBOT), tree_arrays(ROBOT)
     bad = sole.copy()
     bad[5, 1, 0] = np.nan
+    bad[9, 0, 2] -= 0.3  # the left sole out of reach: its reach is reported, its neighbours' stay 0
     guess = pos + 2e-3
     for sl in (slice(None), slice(1, None)):
         com, reach = whole_body_com(pos[sl], rot[sl], bad[sl], leg, tree)
@@ -303,6 +314,8 @@ def test_node_blocks_give_each_node_its_own_result(nodes):
             for a, b in ((com[one], c1), (reach[one], r1), (p[one], p1), (inv[one], inv1)):
                 np.testing.assert_array_equal(a, b)
         assert np.isfinite(p).all(axis=1).sum() == p.shape[0] - 1
+        far = 9 - (sl.start or 0)
+        assert reach[far] > 0.05 and (np.delete(reach, [far, 5 - (sl.start or 0)]) == 0.0).all()
 
 
 def test_leg_ik_rates_compiles_and_is_bit_identical_on_its_parallel_path():

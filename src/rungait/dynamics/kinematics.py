@@ -3,9 +3,9 @@
 The tree is the robot's :class:`~rungait.robot.KinematicTree`: every joint is revolute about a body axis
 (x, y or z) and every joint origin is a pure translation in the parent frame, so a body's rotation is its parent's
 times one elementary rotation. This module's recursion, :func:`tree_poses_block`, works on blocks of configurations
-(structure of arrays, so that it runs as SIMD instructions); it is inlined into the planner's whole-body CoM and
-base solve (:mod:`rungait.gait._kernels`) and called by :func:`forward_kinematics` for callers that want every
-body's pose (plots, tests). The Newton–Euler kernel of :mod:`rungait.dynamics.newton_euler` carries the same
+(structure of arrays); it is inlined into the planner's whole-body CoM and base solve (:mod:`rungait.gait._kernels`),
+whose IK loops around it run as SIMD instructions, and called by :func:`forward_kinematics` for callers that want
+every body's pose (plots, tests). The Newton–Euler kernel of :mod:`rungait.dynamics.newton_euler` carries the same
 recursion with velocities and accelerations (its position step adds R_p·o_b as one term, which it also needs for
 the accelerations).
 """
@@ -130,8 +130,8 @@ def tree_poses_block(tree, n, cq, sq, rot, pos):  # pragma: no cover - numba
     ``rot[0]`` (9, ·) (row-major) and origin ``pos[0]`` (3, ·), every body's rotation ``rot`` (B, 9, ·) and origin
     ``pos`` (B, 3, ·), world frame, for joint angles given by their cosines ``cq`` and sines ``sq`` (B − 1, ·) (the
     leg IK gives them without trigonometry): R_b = R_p·Rot_k(q), p_b = p_p + R_p·o_b, with the block's
-    configurations in the innermost loop: the compiler runs it as SIMD instructions over several of them
-    at once when the caller's arrays are its own (allocated in the compiled caller that this is inlined into)."""
+    configurations in the innermost loop. The compiler keeps this loop scalar (it declines it for the run-time
+    overlap checks between a body's and its parent's rows); the callers' loops around it vectorise."""
     parent, axis, origin = tree.parent, tree.axis, tree.origin
     for b in range(1, parent.shape[0]):
         pp = parent[b]
@@ -202,15 +202,18 @@ def forward_kinematics(robot: Robot, base_pos: np.ndarray, base_rot: np.ndarray,
     shape = q.shape[:-1]
     # the kernel indexes every array sample by sample: check the shapes first (a wrong one is a ConfigError, never a
     # read past an array's end)
+    if q.ndim < 1:
+        raise ConfigError([f"q: shape {q.shape}, need (..., {nb - 1}): the joint angles of each sample"],
+                          source="forward_kinematics")
     want = {"base_pos": (base_pos, (*shape, 3)), "base_rot": (base_rot, (*shape, 3, 3)), "q": (q, (*shape, nb - 1))}
     problems = [f"{name}: shape {a.shape}, need {need} (the same samples in every array; q with {nb - 1} joints)"
-                for name, (a, need) in want.items() if q.ndim < 1 or a.shape != need]
+                for name, (a, need) in want.items() if a.shape != need]
     if problems:
         raise ConfigError(problems, source="forward_kinematics")
     m = int(np.prod(shape)) if shape else 1
     bp = np.ascontiguousarray(base_pos, dtype=np.float64).reshape(m, 3)
     br = np.ascontiguousarray(base_rot, dtype=np.float64).reshape(m, 3, 3)
-    qq = np.ascontiguousarray(q, dtype=np.float64).reshape(m, -1)
+    qq = np.ascontiguousarray(q, dtype=np.float64).reshape(m, nb - 1)
     rot = np.empty((m, nb, 3, 3))
     pos = np.empty((m, nb, 3))
     cpos = np.empty((m, nb, 3))

@@ -119,10 +119,12 @@ def _ne_range(lo, hi, tree, ins, outs):  # pragma: no cover - numba
     as the sample.
 
     Structure of arrays: the scratch holds a block of samples per body quantity, ``X[body, component, sample]``,
-    and every step of the recursion runs over the block's samples in its innermost loop, the same operation on each,
-    which the compiler turns into SIMD instructions. A sample at a time, the scalar form of the same arithmetic took
-    about 2.5× as long (benchmarks/bench_evaluate.py, the kernel alone). Each sample's operations and their order
-    are the same in both forms, and so are the results, bit for bit.
+    and every step of the recursion runs over the block's samples in its innermost loop. The compiler runs the body
+    wrenches' loop as SIMD instructions; it keeps the forward pass, the backward pass and the torques scalar (it
+    declines them for the run-time overlap checks they would need). Even so, the per-sample form of the same
+    arithmetic, with its work arrays passed in, took about 2.5× as long (the kernel alone, 12 840 samples). Each
+    sample's operations and their order are the same in both forms, and so are the results, bit for bit (but for
+    the sign of a NaN).
 
     ``tree`` is the robot's :class:`~rungait.dynamics.kinematics.TreeArrays`; ``ins`` = (base_pos, base_rot,
     base_w, base_a, base_dw, q, cq, sq, qd, qdd, contact) (M, …), cq and sq the cosines and sines of q if they

@@ -3,7 +3,8 @@ one numba pass, and the planner's other node kernels (whole-body CoM, base solve
 
 One leg-sample is one loop iteration that touches only scalars (:func:`_leg_sample`: scalars in, scalars out), and the
 leg kernel and the whole-body CoM run those iterations over blocks of 16 samples or nodes held in their own scratch
-(:func:`_motion_range`, :func:`_com_block`), which the compiler turns into SIMD instructions. The closed-form IK
+(:func:`_motion_range`, :func:`_com_block`), which the compiler turns into SIMD instructions (the CoM's tree
+recursion stays scalar). The closed-form IK
 gives each joint angle's cosine and sine without trigonometry, and the leg's 6×6 Jacobian system splits into two
 3 × 3 systems (the hip's three axes meet in a point, the ankle's two pass through the ankle point), solved by
 their adjugates for both q̇ = J⁻¹ξ and q̈ = J⁻¹(ξ̇ − J̇q̇), with J̇q̇ from the chain's recursion.
@@ -88,19 +89,6 @@ def leg_arrays(robot: Robot) -> LegArrays:
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _fmax(a, b):  # pragma: no cover - numba
-    """max(a, b) as Python's builtin (b if b > a, else a; so a NaN a stays), as a select the compiler vectorises (the
-    builtin is a call that stops a loop from running as SIMD instructions)."""
-    return b if b > a else a
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _fmin(a, b):  # pragma: no cover - numba
-    """min(a, b) as Python's builtin (b if b < a, else a), as a select: :func:`_fmax`."""
-    return b if b < a else a
-
-
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _leg_solve(ank, fr, leg):  # pragma: no cover - numba
     """Inverse kinematics (leg_ik) of one leg-sample, the ankle target ``ank`` (3 scalars) and the foot rotation
     ``fr`` (9 scalars, row-major), as the cosine and sine of each joint angle, without an angle:
@@ -118,17 +106,17 @@ def _leg_solve(ank, fr, leg):  # pragma: no cover - numba
     r1 = f01 * x0 + f11 * x1 + f21 * x2
     r2 = f02 * x0 + f12 * x1 + f22 * x2
     c_raw = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    violation = _fmax(c_raw - c_max, 0.0) + _fmax(c_min - c_raw, 0.0)
-    c = _fmin(_fmax(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
-    scale = c / _fmax(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
+    violation = max(c_raw - c_max, 0.0) + max(c_min - c_raw, 0.0)
+    c = min(max(c_raw, c_min), c_max)  # np.clip order: lower bound first, then upper
+    scale = c / max(c_raw, 1e-300)  # project onto the shell; r = 0 stays 0 (no division by zero)
     r0 *= scale
     r1 *= scale
     r2 *= scale
     # knee = π − acos(u) ∈ [0, π]: cos = −u, sin = √(1 − u²) ≥ 0
-    u = _fmin(_fmax((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0)
+    u = min(max((a * a + b * b - c * c) / (2 * a * b), -1.0), 1.0)
     ck, sk = -u, math.sqrt((1.0 - u) * (1.0 + u))
     # α = asin(a sin(knee) / c) ∈ [−π/2, π/2]: cos α ≥ 0
-    sa = _fmin(_fmax(a * sk / c, -1.0), 1.0)
+    sa = min(max(a * sk / c, -1.0), 1.0)
     ca = math.sqrt((1.0 - sa) * (1.0 + sa))
     # ankle roll = atan2(r1, r2), wrapped into [−π/2, π/2] (the foot may face either way along the shank)
     hr = math.sqrt(r1 * r1 + r2 * r2)
@@ -439,7 +427,7 @@ def _com_block(n, p, br, sole, leg, tree, scratch, out, reach):  # pragma: no co
     (:func:`rungait.dynamics.kinematics.tree_poses_block`) on the angles' cosines and sines from the IK, then the
     mass-weighted sum. ``scratch`` = (cq, sq (B − 1, ·), rot (B, 9, ·), pos (B, 3, ·)). Structure of arrays, the
     block's poses in the innermost loops: with the caller's own arrays (this is inlined into it), the compiler runs
-    them as SIMD instructions."""
+    the IK loop as SIMD instructions (the tree recursion stays scalar)."""
     cq, sq, rot, pos = scratch
     hips, ankle_h = leg.hips, leg.ankle_height
     mass, com = tree.mass, tree.com
@@ -457,7 +445,7 @@ def _com_block(n, p, br, sole, leg, tree, scratch, out, reach):  # pragma: no co
             cs, v, _ = _leg_solve(ank, fr, leg)
             cq[o, j], sq[o, j], cq[o + 1, j], sq[o + 1, j], cq[o + 2, j], sq[o + 2, j] = cs[:6]
             cq[o + 3, j], sq[o + 3, j], cq[o + 4, j], sq[o + 4, j], cq[o + 5, j], sq[o + 5, j] = cs[6:]
-            reach[j] = _fmax(0.0 if f == 0 else reach[j], v)  # the worst leg
+            reach[j] = max(0.0 if f == 0 else reach[j], v)  # the worst leg
     for j in range(n):
         for r in range(3):
             pos[0, r, j] = p[r, j]
