@@ -263,7 +263,8 @@ def test_leg_motion_blocks_give_each_sample_its_own_result(t):
               tr.sole_pos, tr.sole_vel, tr.sole_acc)
     sub = [np.ascontiguousarray(x[0, k]) for x in fields]
     leg = leg_arrays(ROBOT)
-    far, fold = t // 2, t - 1  # one sample with the left sole 30 cm too low, one with the left ankle at the hip
+    # one sample with the left sole 30 cm too low, one with the left ankle at the hip, each with samples after it
+    far, fold = t // 2, (t // 4 if t > 3 else t - 1)
     if t > 1:
         sub[6][far, 0, 2] -= 0.3
     sub[6][fold, 0] = sub[0][fold] + sub[1][fold] @ leg.hips[0] - np.array([0.0, 0.0, leg.ankle_height])
